@@ -1,0 +1,178 @@
+"""Modal analysis of the finite-element beam: natural frequencies and mass-normalized modes.
+
+Small models are solved densely (singular values of the stiffness factor against the
+Cholesky factor of M, NumPy only, so the command line stays light). Large models use ARPACK in shift-invert mode with
+a negative shift and a banded Cholesky factorization of K − σM: the lowest modes of a fine
+mesh are then computed to near machine precision, where a dense generalized solver loses
+digits to the ~1e14 spread of the stiffness-to-mass eigenvalues.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from waveabsorb.beam.fe import FEModel, banded_matvec, full_dof_vectors, stiffness_factor
+
+DENSE_LIMIT = 400
+"""Models with at most this many DOFs are solved densely."""
+
+RITZ_GUARD_MODES = 20
+"""Extra modes computed by shift-invert to form the Rayleigh–Ritz refinement subspace."""
+
+
+@dataclass(frozen=True)
+class ModalModel:
+    """Natural frequencies and mass-normalized mode shapes of a finite-element model.
+
+    Attributes
+    ----------
+    fe
+        The finite-element model.
+    natural_frequencies_rad_s
+        ω_i (rad/s), ascending, shape ``(n_modes,)``.
+    mode_shapes
+        Φ with ΦᵀMΦ = I, shape ``(n_dof, n_modes)`` (m/√kg for translations, rad/√kg for
+        rotations). Each column's largest-magnitude entry is positive.
+    """
+
+    fe: FEModel
+    natural_frequencies_rad_s: np.ndarray
+    mode_shapes: np.ndarray
+
+    @property
+    def n_modes(self) -> int:
+        return int(self.natural_frequencies_rad_s.size)
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        """Natural frequencies (Hz)."""
+        return self.natural_frequencies_rad_s / (2.0 * np.pi)
+
+    def participation(self, load: np.ndarray) -> np.ndarray:
+        """Modal participation Φᵀf of a nodal load vector, shape ``(n_modes, ...)``."""
+        return self.mode_shapes.T @ load
+
+    def node_shapes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Displacement and rotation of every node in every mode.
+
+        Returns
+        -------
+        displacement, rotation
+            Arrays ``(n_nodes, n_modes)``; constrained DOFs are zero.
+        """
+        full = full_dof_vectors(self.fe, self.mode_shapes)
+        return full[0::2], full[1::2]
+
+
+def _check_count(fe: FEModel, count: int | None) -> int:
+    if count is None:
+        return fe.n_dof
+    if isinstance(count, bool) or not isinstance(count, int | np.integer) or count < 1:
+        raise ValueError(f"count must be a positive integer (got {count!r})")
+    if count > fe.n_dof:
+        raise ValueError(
+            f"count = {count} modes requested but the model has only {fe.n_dof} degrees "
+            "of freedom"
+        )
+    return int(count)
+
+
+def _dense_modes(fe: FEModel, count: int) -> tuple[np.ndarray, np.ndarray]:
+    # K = GᵀG and M = LLᵀ, so the eigenvalues of (K, M) are the squared singular values of
+    # G L⁻ᵀ. The SVD of the factor loses only sqrt of the digits that forming K would.
+    n = fe.n_dof
+    factor = stiffness_factor(fe, np.eye(n))
+    lower = np.linalg.cholesky(fe.mass_dense())
+    scaled = np.linalg.solve(lower, factor.T).T
+    _, singular, vt = np.linalg.svd(scaled, full_matrices=True)
+    eigenvalues = np.zeros(n)
+    eigenvalues[: singular.size] = singular**2
+    order = np.argsort(eigenvalues)[:count]
+    shapes = np.linalg.solve(lower.T, vt.T[:, order])
+    return eigenvalues[order], shapes
+
+
+def _shift_invert_modes(fe: FEModel, count: int) -> tuple[np.ndarray, np.ndarray]:
+    from scipy.linalg import cho_solve_banded, cholesky_banded
+    from scipy.sparse.linalg import LinearOperator, eigsh
+
+    beam = fe.beam
+    # A negative shift keeps K − σM positive definite even with rigid-body modes (free
+    # ends), and every eigenvalue (≥ 0) lies above it, so "nearest σ" means "lowest".
+    sigma = -beam.flexural_rigidity_n_m2 / (beam.linear_density_kg_m * beam.total_length_m**4)
+    shifted = fe.stiffness_banded - sigma * fe.mass_banded
+    factor = cholesky_banded(shifted, lower=True)
+    n = fe.n_dof
+    op_inv = LinearOperator(
+        (n, n), matvec=lambda x: cho_solve_banded((factor, True), x), dtype=float
+    )
+    mass_op = LinearOperator((n, n), matvec=lambda x: banded_matvec(fe.mass_banded, x))
+    # ARPACK works on OPinv·M; A is only consulted when OPinv is not given.
+    subspace = min(count + RITZ_GUARD_MODES, n - 1)
+    eigenvalues, vectors = eigsh(
+        _stiffness_operator(fe), k=subspace, M=mass_op, sigma=sigma, which="LM", OPinv=op_inv,
+        tol=0.0,
+    )
+    # Rayleigh–Ritz on that subspace with K in factored form (exact rigid-body null
+    # space): removes the O(eps·|K|) error of the assembled matrix from the low modes.
+    g = stiffness_factor(fe, vectors)
+    reduced_k = g.T @ g
+    reduced_m = vectors.T @ banded_matvec(fe.mass_banded, vectors)
+    from scipy.linalg import eigh
+
+    eigenvalues, ritz = eigh(reduced_k, reduced_m)
+    return eigenvalues[:count], vectors @ ritz[:, :count]
+
+
+def _stiffness_operator(fe: FEModel):
+    from scipy.sparse.linalg import LinearOperator
+
+    n = fe.n_dof
+    return LinearOperator((n, n), matvec=lambda x: banded_matvec(fe.stiffness_banded, x))
+
+
+def modal_analysis(
+    fe: FEModel,
+    count: int | None = None,
+    *,
+    method: Literal["auto", "dense", "shift-invert"] = "auto",
+) -> ModalModel:
+    """Lowest natural frequencies and mass-normalized mode shapes.
+
+    Parameters
+    ----------
+    fe
+        Assembled model (:func:`waveabsorb.beam.fe.assemble`).
+    count
+        Number of modes, 1 ≤ count ≤ ``fe.n_dof``; all of them when ``None``.
+    method
+        ``"dense"`` (SVD of the stiffness factor against chol(M)), ``"shift-invert"`` (ARPACK,
+        banded factorization), or ``"auto"``: dense up to :data:`DENSE_LIMIT` DOFs or when
+        most modes are wanted, shift-invert otherwise.
+
+    Returns
+    -------
+    ModalModel
+    """
+    count = _check_count(fe, count)
+    if method not in ("auto", "dense", "shift-invert"):
+        raise ValueError(f"method must be 'auto', 'dense' or 'shift-invert' (got {method!r})")
+    use_dense = method == "dense" or (
+        method == "auto" and (fe.n_dof <= DENSE_LIMIT or 2 * count >= fe.n_dof)
+    )
+    if method == "shift-invert" and count >= fe.n_dof:
+        raise ValueError(
+            f"count = {count}: shift-invert needs fewer modes than DOFs ({fe.n_dof})"
+        )
+    eigenvalues, shapes = (_dense_modes if use_dense else _shift_invert_modes)(fe, count)
+
+    # Mass-normalize explicitly (whatever the solver returned) and fix the sign.
+    modal_mass = np.einsum("ij,ij->j", shapes, banded_matvec(fe.mass_banded, shapes))
+    shapes = shapes / np.sqrt(modal_mass)
+    largest = shapes[np.argmax(np.abs(shapes), axis=0), np.arange(shapes.shape[1])]
+    shapes = shapes * np.sign(largest)
+    omega = np.sqrt(np.clip(eigenvalues, 0.0, None))
+    return ModalModel(fe=fe, natural_frequencies_rad_s=omega, mode_shapes=shapes)

@@ -1,0 +1,51 @@
+"""The ``waveabsorb`` command line.
+
+Every command accepts ``--json``. Errors (bad options, bad config, bad values) print one
+line on stderr and exit with status 2; there are no tracebacks for user mistakes.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from waveabsorb.cli.modes import modes
+from waveabsorb.cli.preset import preset
+
+EXIT_USAGE = 2
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="waveabsorb")
+def cli() -> None:
+    """Wave-absorbing vibration control of flexible beams (after Strong, 1994)."""
+
+
+cli.add_command(modes)
+cli.add_command(preset)
+
+
+def _fail(message: str) -> int:
+    sys.stderr.write(f"waveabsorb: error: {message.splitlines()[0] if message else 'failed'}\n")
+    return EXIT_USAGE
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns (and, as a script, exits with) the status."""
+    try:
+        result = cli.main(args=argv, prog_name="waveabsorb", standalone_mode=False)
+    except click.exceptions.NoArgsIsHelpError as exc:
+        click.echo(exc.ctx.get_help() if exc.ctx else "", err=False)
+        return 0
+    except click.ClickException as exc:
+        return _fail(exc.format_message())
+    except click.exceptions.Abort:
+        return _fail("aborted")
+    except (ValueError, FileExistsError, FileNotFoundError) as exc:
+        return _fail(str(exc))
+    return result if isinstance(result, int) else 0
+
+
+def entry_point() -> None:
+    sys.exit(main())

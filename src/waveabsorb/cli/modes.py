@@ -1,0 +1,54 @@
+"""``waveabsorb modes``: natural frequencies (and mode shapes) of the finite-element beam."""
+
+from __future__ import annotations
+
+import click
+
+from waveabsorb.cli.common import config_argument, json_option, print_json, print_table
+
+
+@click.command()
+@config_argument
+@click.option("--count", type=int, default=None, help="Number of modes [default: all, at most 16].")
+@click.option("--shapes", is_flag=True, help="Include mass-normalized mode shapes.")
+@json_option
+def modes(config: str | None, count: int | None, shapes: bool, as_json: bool) -> None:
+    """Natural frequencies of the beam in CONFIG (default: the built-in FSS beam)."""
+    from waveabsorb.beam.fe import assemble
+    from waveabsorb.beam.modal import modal_analysis
+    from waveabsorb.config import load_study
+
+    beam = load_study(config).beam
+    fe = assemble(beam)
+    if count is None:
+        count = min(16, fe.n_dof)
+    modal = modal_analysis(fe, count)
+    payload: dict = {"beam": beam.name, "frequencies_hz": modal.frequencies_hz}
+    if shapes:
+        displacement, rotation = modal.node_shapes()
+        payload["node_positions_m"] = beam.node_positions_m
+        payload["mode_shapes"] = [
+            {
+                "mode": i + 1,
+                "displacement_m_per_sqrt_kg": displacement[:, i],
+                "rotation_rad_per_sqrt_kg": rotation[:, i],
+            }
+            for i in range(modal.n_modes)
+        ]
+    if as_json:
+        print_json(payload)
+        return
+    rows = [
+        (i + 1, f, w)
+        for i, (f, w) in enumerate(
+            zip(modal.frequencies_hz, modal.natural_frequencies_rad_s, strict=True)
+        )
+    ]
+    print_table(f"Natural frequencies: {beam.name}", ["mode", "frequency_hz", "omega_rad_s"], rows)
+    if shapes:
+        displacement, _ = modal.node_shapes()
+        columns = ["node", "x_m"] + [f"mode {i + 1} w" for i in range(modal.n_modes)]
+        shape_rows = [
+            (node, x, *displacement[node]) for node, x in enumerate(beam.node_positions_m)
+        ]
+        print_table("Mode shapes (displacement, m/√kg)", columns, shape_rows)

@@ -1,0 +1,101 @@
+"""Configuration: TOML files and built-in presets → validated :class:`Study` objects.
+
+A config file is a TOML document with a ``[beam]`` table (see
+:class:`waveabsorb.beam.description.Beam`). Presets are TOML files shipped in
+``waveabsorb/presets``; ``fss`` (the thesis beam) is the default when no file is given.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from waveabsorb.beam.description import Beam
+
+DEFAULT_PRESET = "fss"
+
+
+class ConfigError(ValueError):
+    """A config file or preset that cannot be read or validated; the message is one line."""
+
+
+class Study(BaseModel):
+    """Everything a config file describes."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    beam: Beam
+
+
+def preset_names() -> list[str]:
+    """Names of the built-in presets."""
+    folder = resources.files("waveabsorb.presets")
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def preset_text(name: str) -> str:
+    """The TOML text of a built-in preset."""
+    if name not in preset_names():
+        raise ConfigError(f"unknown preset {name!r} (available: {', '.join(preset_names())})")
+    return resources.files("waveabsorb.presets").joinpath(f"{name}.toml").read_text("utf-8")
+
+
+def describe_validation_error(error: ValidationError) -> str:
+    """One line naming the first offending field, its problem and the value given."""
+    first = error.errors(include_url=False)[0]
+    location = ".".join(str(part) for part in first["loc"])
+    message = first["msg"].removeprefix("Value error, ")
+    given = first.get("input")
+    text = f"{location}: {message}" if location else message
+    if first["type"] not in ("value_error", "missing") and not isinstance(given, dict):
+        text += f" (got {given!r})"
+    more = error.error_count() - 1
+    return text + (f" (and {more} more problem{'s' * (more > 1)})" if more else "")
+
+
+def parse_study(text: str, source: str = "<config>") -> Study:
+    """Validate TOML text into a :class:`Study`.
+
+    Raises
+    ------
+    ConfigError
+        Malformed TOML or a field that fails validation; the message names the source
+        and the field.
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: malformed TOML: {exc}") from None
+    try:
+        return Study.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(f"{source}: {describe_validation_error(exc)}") from None
+
+
+def load_study(path: str | Path | None = None) -> Study:
+    """Load a config file, or the default preset when ``path`` is ``None``.
+
+    A ``path`` of the form ``preset:NAME`` loads a built-in preset.
+    """
+    if path is None:
+        return parse_study(preset_text(DEFAULT_PRESET), f"preset {DEFAULT_PRESET}")
+    path_text = str(path)
+    if path_text.startswith("preset:"):
+        name = path_text.removeprefix("preset:")
+        return parse_study(preset_text(name), f"preset {name}")
+    file = Path(path)
+    if not file.is_file():
+        raise ConfigError(f"config file not found: {file}")
+    try:
+        text = file.read_text("utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read config file {file}: {exc}") from None
+    return parse_study(text, str(file))
+
+
+def default_beam() -> Beam:
+    """The built-in FSS beam."""
+    return load_study().beam
