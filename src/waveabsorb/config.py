@@ -45,7 +45,9 @@ def preset_text(name: str) -> str:
 
 def describe_validation_error(error: ValidationError) -> str:
     """One line naming the first offending field, its problem and the value given."""
-    first = error.errors(include_url=False)[0]
+    # An unknown key usually explains the "missing" ones (a typo), so name it first.
+    errors = sorted(error.errors(include_url=False), key=lambda e: e["type"] != "extra_forbidden")
+    first = errors[0]
     location = ".".join(str(part) for part in first["loc"])
     message = first["msg"].removeprefix("Value error, ")
     given = first.get("input")

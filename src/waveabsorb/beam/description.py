@@ -105,9 +105,7 @@ class Beam(BaseModel):
         has_direct = self.mass_per_length_kg_m is not None
         has_parts = self.density_kg_m3 is not None or self.area_m2 is not None
         if has_direct == has_parts:
-            raise ValueError(
-                "give either mass_per_length_kg_m or both density_kg_m3 and area_m2"
-            )
+            raise ValueError("give either mass_per_length_kg_m or both density_kg_m3 and area_m2")
         if has_parts and (self.density_kg_m3 is None or self.area_m2 is None):
             raise ValueError("density_kg_m3 and area_m2 must be given together")
         has_list = self.element_lengths_m is not None
@@ -125,13 +123,11 @@ class Beam(BaseModel):
         for k, lumped in enumerate(self.lumped_masses):
             if lumped.node > n:
                 raise ValueError(
-                    f"lumped_masses.{k}.node = {lumped.node} does not exist "
-                    f"(nodes are 0..{n})"
+                    f"lumped_masses.{k}.node = {lumped.node} does not exist (nodes are 0..{n})"
                 )
         if self.patch is not None and self.patch.end_node > n:
             raise ValueError(
-                f"patch.end_node = {self.patch.end_node} lies outside the beam "
-                f"(nodes are 0..{n})"
+                f"patch.end_node = {self.patch.end_node} lies outside the beam (nodes are 0..{n})"
             )
         return self
 

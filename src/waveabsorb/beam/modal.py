@@ -1,10 +1,15 @@
 """Modal analysis of the finite-element beam: natural frequencies and mass-normalized modes.
 
-Small models are solved densely (singular values of the stiffness factor against the
-Cholesky factor of M, NumPy only, so the command line stays light). Large models use ARPACK in shift-invert mode with
-a negative shift and a banded Cholesky factorization of K − σM: the lowest modes of a fine
-mesh are then computed to near machine precision, where a dense generalized solver loses
-digits to the ~1e14 spread of the stiffness-to-mass eigenvalues.
+Small models are solved densely: the eigenvalues of (K, M) are the squared singular values
+of G·L⁻ᵀ, with K = GᵀG the element-level stiffness factor and M = LLᵀ (NumPy only, so the
+command line stays light).
+
+Large models use ARPACK in shift-invert mode (negative shift, banded Cholesky of K − σM)
+for a subspace of a few more modes than asked, then a Rayleigh–Ritz step on that subspace
+with K in factored form. The step matters: on a fine mesh the *assembled* K has entries
+~EI/h³, and their rounding alone moves the lowest eigenvalue by O(1) at 10,000 elements,
+whatever solver is used; the factored energy keeps the rigid-body null space exact and
+gives the lowest modes to ~1e-9.
 """
 
 from __future__ import annotations
@@ -74,8 +79,7 @@ def _check_count(fe: FEModel, count: int | None) -> int:
         raise ValueError(f"count must be a positive integer (got {count!r})")
     if count > fe.n_dof:
         raise ValueError(
-            f"count = {count} modes requested but the model has only {fe.n_dof} degrees "
-            "of freedom"
+            f"count = {count} modes requested but the model has only {fe.n_dof} degrees of freedom"
         )
     return int(count)
 
@@ -113,7 +117,12 @@ def _shift_invert_modes(fe: FEModel, count: int) -> tuple[np.ndarray, np.ndarray
     # ARPACK works on OPinv·M; A is only consulted when OPinv is not given.
     subspace = min(count + RITZ_GUARD_MODES, n - 1)
     eigenvalues, vectors = eigsh(
-        _stiffness_operator(fe), k=subspace, M=mass_op, sigma=sigma, which="LM", OPinv=op_inv,
+        _stiffness_operator(fe),
+        k=subspace,
+        M=mass_op,
+        sigma=sigma,
+        which="LM",
+        OPinv=op_inv,
         tol=0.0,
     )
     # Rayleigh–Ritz on that subspace with K in factored form (exact rigid-body null
@@ -164,9 +173,7 @@ def modal_analysis(
         method == "auto" and (fe.n_dof <= DENSE_LIMIT or 2 * count >= fe.n_dof)
     )
     if method == "shift-invert" and count >= fe.n_dof:
-        raise ValueError(
-            f"count = {count}: shift-invert needs fewer modes than DOFs ({fe.n_dof})"
-        )
+        raise ValueError(f"count = {count}: shift-invert needs fewer modes than DOFs ({fe.n_dof})")
     eigenvalues, shapes = (_dense_modes if use_dense else _shift_invert_modes)(fe, count)
 
     # Mass-normalize explicitly (whatever the solver returned) and fix the sign.

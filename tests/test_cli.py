@@ -1,0 +1,66 @@
+"""The command line: the acceptance numbers through --json, start-up weight, usage errors."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+
+from tests.test_modal import APPENDIX_B_HZ
+
+
+def test_modes_json_reproduces_appendix_b(run_json):
+    payload = run_json("modes", "--count", "16")
+    np.testing.assert_allclose(payload["frequencies_hz"], APPENDIX_B_HZ, rtol=1e-9)
+    assert "mode_shapes" not in payload
+
+
+def test_modes_shapes(run_json):
+    payload = run_json("modes", "--count", "3", "--shapes")
+    assert len(payload["mode_shapes"]) == 3
+    first = payload["mode_shapes"][0]
+    assert first["mode"] == 1
+    assert len(first["displacement_m_per_sqrt_kg"]) == len(payload["node_positions_m"]) == 9
+    assert first["displacement_m_per_sqrt_kg"][0] == 0.0  # clamped root
+
+
+def test_modes_table(run_cli):
+    status, out, _ = run_cli("modes", "--count", "2")
+    assert status == 0 and "frequency_hz" in out and "17.753" in out
+
+
+def test_usage_errors_are_one_line(run_cli):
+    for args in (["modes", "--bogus"], ["modes", "--count", "x"], ["nosuch"]):
+        status, _, err = run_cli(*args)
+        assert status == 2, args
+        assert err.count("\n") == 1 and err.startswith("waveabsorb: error:"), err
+
+
+def test_every_command_accepts_json(run_cli):
+    from waveabsorb.cli import cli
+
+    for name in cli.commands:
+        status, _, err = run_cli(name, "--help")
+        assert status == 0, err
+        status, out, _ = run_cli(name, "--help")
+        assert "--json" in out, name
+
+
+def test_import_is_light_and_console_script_works():
+    code = (
+        "import sys, waveabsorb, waveabsorb.cli, waveabsorb.plant, waveabsorb.config;"
+        "heavy = [m for m in ('matplotlib', 'control', 'scipy.signal') if m in sys.modules];"
+        "print(heavy)"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    assert result.stdout.strip() == "[]"
+    result = subprocess.run(
+        [sys.executable, "-m", "waveabsorb", "modes", "--count", "1", "--json"],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 0, result.stderr
+    assert '"frequencies_hz"' in result.stdout
