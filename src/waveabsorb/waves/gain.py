@@ -1,0 +1,17 @@
+"""The closed-form gain of the H∞ wave-absorbing controller ``C(s) = κ√s`` (thesis eq. 2.66)."""
+
+from __future__ import annotations
+
+import math
+
+from waveabsorb.beam.description import Beam
+
+
+def kappa_hinf(beam: Beam) -> float:
+    """κ = (√2/3)(EI)^¾(ρA)^¼ (N·m·s^½/rad) of the half-differentiator ``M = −κ√s θ``.
+
+    This is the analytic optimum of the junction design (X = ½, σ̄ = 1/√2); the numerical
+    design in :mod:`waveabsorb.waves` reproduces it. For the FSS beam κ = 0.186209, 1.79 % above
+    BEAM.M's hard-coded ``kh = 0.182926``.
+    """
+    return math.sqrt(2.0) / 3.0 * beam.flexural_rigidity_n_m2**0.75 * beam.linear_density_kg_m**0.25
