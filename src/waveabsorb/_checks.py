@@ -1,0 +1,30 @@
+"""Argument checks shared by the public functions; each raises ValueError naming the argument."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def check_positive(value: float, name: str, unit: str = "") -> float:
+    """A finite number > 0."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ValueError(f"{name} must be a number (got {value!r})")
+    if not (np.isfinite(value) and value > 0):
+        suffix = f" {unit}" if unit else ""
+        raise ValueError(f"{name} must be a finite positive number{suffix} (got {value!r})")
+    return float(value)
+
+
+def check_dt(dt: float) -> float:
+    """A sampling period: finite and > 0 (s)."""
+    return check_positive(dt, "dt (sampling period)", "in s")
+
+
+def check_count(value: int, name: str, low: int = 1, high: int | None = None) -> int:
+    """An integer in [low, high]."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise ValueError(f"{name} must be an integer (got {value!r})")
+    if value < low or (high is not None and value > high):
+        span = f"{low}..{high}" if high is not None else f">= {low}"
+        raise ValueError(f"{name} must be in {span} (got {value})")
+    return int(value)

@@ -1,0 +1,98 @@
+"""Discretization of zero-pole-gain controllers: matched pole–zero and Tustin.
+
+Both map roots one by one, never polynomials. python-control's ``sample_system(...,
+'matched')`` works on transfer-function coefficients and fails for poles at s = 0, and
+SciPy's ``cont2discrete`` costs a 1.3 s import of ``scipy.signal``; mapping roots is a few
+lines and exact, so it is done here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from waveabsorb._checks import check_dt
+from waveabsorb.controllers.zpk import Zpk
+
+_ORIGIN_TOLERANCE = 1e-12
+
+
+def _continuous(tf: Zpk) -> Zpk:
+    if tf.dt is not None:
+        raise ValueError("expected a continuous transfer function (dt is None)")
+    return tf
+
+
+def _split_origin(roots: np.ndarray) -> tuple[int, np.ndarray]:
+    at_origin = np.abs(roots) <= _ORIGIN_TOLERANCE
+    return int(np.count_nonzero(at_origin)), roots[~at_origin]
+
+
+def matched(tf: Zpk, dt: float) -> Zpk:
+    """Matched pole–zero discretization (thesis §III.B, eq. 3.18 with corrected signs).
+
+    Each root r maps to e^{rT} (so a factor s + a becomes z − e^{−aT}); zeros at infinity
+    map to z = −1. The gain matches the low-frequency behaviour: the DC gain
+    ``H(z=1) = H(s=0)`` when that is finite, and in general the leading term
+    ``A·s^{−m}`` (m = poles minus zeros at the origin) against ``A·((z − 1)/T)^{−m}``,
+    so integrators and differentiators are matched too.
+    """
+    tf = _continuous(tf)
+    dt = check_dt(dt)
+    m_poles, poles = _split_origin(tf.poles)
+    m_zeros, zeros = _split_origin(tf.zeros)
+    excess = tf.poles.size - tf.zeros.size
+    z_zeros = np.concatenate([np.exp(tf.zeros * dt), -np.ones(excess)])
+    z_poles = np.exp(tf.poles * dt)
+    # Leading low-frequency coefficient of the continuous function (origin roots removed).
+    continuous_lead = tf.gain * np.prod(-zeros) / np.prod(-poles)
+    finite_zeros = np.concatenate([np.exp(zeros * dt), -np.ones(excess)])
+    discrete_lead = np.prod(1.0 - finite_zeros) / np.prod(1.0 - np.exp(poles * dt))
+    m = m_poles - m_zeros
+    gain = continuous_lead * dt**m / discrete_lead
+    return Zpk(z_zeros, z_poles, float(np.real(gain)), dt, name=f"matched {tf.name}".strip())
+
+
+def tustin(tf: Zpk, dt: float, *, prewarp_rad_s: float | None = None) -> Zpk:
+    """Tustin (bilinear) discretization, optionally prewarped to match at ``prewarp_rad_s``.
+
+    With c = T/2 (or tan(ω₀T/2)/ω₀ when prewarped), s = (1/c)(z − 1)/(z + 1), so each factor
+    s − r becomes ((1 − cr)/c)·(z − z_r)/(z + 1) with z_r = (1 + cr)/(1 − cr); zeros at
+    infinity land at z = −1. Exact, root by root.
+    """
+    tf = _continuous(tf)
+    dt = check_dt(dt)
+    c = dt / 2.0
+    if prewarp_rad_s is not None:
+        w0 = float(prewarp_rad_s)
+        if not (np.isfinite(w0) and 0 < w0 < np.pi / dt):
+            raise ValueError(
+                f"prewarp_rad_s must lie in (0, Nyquist = {np.pi / dt:g} rad/s) (got {w0!r})"
+            )
+        c = np.tan(w0 * dt / 2.0) / w0
+    for roots, name in ((tf.zeros, "zeros"), (tf.poles, "poles")):
+        if np.any(np.isclose(c * roots, 1.0, rtol=0, atol=1e-14)):
+            raise ValueError(f"{name} at s = 1/c cannot be mapped by Tustin at dt={dt}")
+    excess = tf.poles.size - tf.zeros.size
+    z_zeros = np.concatenate([(1 + c * tf.zeros) / (1 - c * tf.zeros), -np.ones(excess)])
+    z_poles = (1 + c * tf.poles) / (1 - c * tf.poles)
+    gain = tf.gain * np.prod((1 - c * tf.zeros) / c) / np.prod((1 - c * tf.poles) / c)
+    return Zpk(z_zeros, z_poles, float(np.real(gain)), dt, name=f"tustin {tf.name}".strip())
+
+
+def zero_order_hold(tf: Zpk, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Zero-order-hold equivalent of a controller, as a discrete state space ``(A, B, C, D)``.
+
+    Uses the matrix exponential of the augmented matrix [[A, B], [0, 0]]·T (Van Loan),
+    SciPy's ``expm`` imported here.
+    """
+    from scipy.linalg import expm
+
+    tf = _continuous(tf)
+    dt = check_dt(dt)
+    a, b, c, d = tf.state_space()
+    n, m = a.shape[0], b.shape[1]
+    augmented = np.zeros((n + m, n + m))
+    augmented[:n, :n] = a
+    augmented[:n, n:] = b
+    exponential = expm(augmented * dt)
+    return exponential[:n, :n], exponential[:n, n:], c, d

@@ -1,0 +1,266 @@
+"""Control laws from sensor angle θ (rad) to actuator moment M (N·m), applied as M = −C θ.
+
+Gain convention (``waveabsorb``): **gain = 1 is the wave-absorbing design κ√s**, with κ
+from :func:`waveabsorb.waves.kappa_hinf`. Laws that are not √s are scaled to the same
+magnitude at a reference frequency ω_r (default: the beam's first natural frequency), so
+"gain 1" means the same control effort at mode 1 for every law:
+
+==================  =================================================
+``sqrt``            g κ √s                      (rational: g κ R(s))
+``sqrt-filter``     g κ √s F(s)
+``derivative``      g κ ω_r^{-1/2} s
+``derivative-filter`` g κ ω_r^{-1/2} s F(s)
+``integral``        g κ ω_r^{3/2} / s
+``rational``        g · (user zeros, poles, gain)
+==================  =================================================
+
+F(s) = ω_c²/(s² + 2ζω_c s + ω_c²) with ζ = 0.707 is the sensor low-pass filter, R(s) a
+rational approximation of √s (:mod:`waveabsorb.controllers.fractional`).
+
+The literal BEAM.M convention (thesis Appendix A) is :func:`beam_m_law`: it returns the
+discrete controller exactly as BEAM.M builds it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from waveabsorb._checks import check_count, check_positive
+from waveabsorb.beam.description import Beam
+from waveabsorb.controllers import fractional
+from waveabsorb.controllers.discretize import matched, tustin
+from waveabsorb.controllers.zpk import Zpk
+
+LawName = Literal["sqrt", "sqrt-filter", "derivative", "derivative-filter", "integral", "rational"]
+LAWS: tuple[str, ...] = (
+    "sqrt",
+    "sqrt-filter",
+    "derivative",
+    "derivative-filter",
+    "integral",
+    "rational",
+)
+ApproximationName = Literal["oustaloup", "refined-oustaloup", "thesis"]
+APPROXIMATIONS: tuple[str, ...] = ("oustaloup", "refined-oustaloup", "thesis")
+
+FILTER_DAMPING = 0.707
+"""Damping ratio of the second-order sensor filter (thesis §IV.B.1)."""
+DEFAULT_CUTOFF_RAD_S = 30.0
+"""The filter the experiment settled on: 30 rad/s (4.8 Hz)."""
+DEFAULT_BAND_RAD_S = (1e-1, 1e3)
+DEFAULT_ORDER = 6
+BEAM_M_KH = 0.182926
+"""BEAM.M's hard-coded "H infinity gain (due to beam properties)"."""
+
+
+def low_pass(cutoff_rad_s: float, damping: float = FILTER_DAMPING) -> Zpk:
+    """F(s) = ω_c²/(s² + 2ζω_c s + ω_c²), unit DC gain."""
+    wc = check_positive(cutoff_rad_s, "cutoff_rad_s", "rad/s")
+    if not 0 < damping < 1:
+        raise ValueError(f"damping must be in (0, 1) (got {damping!r})")
+    pole = wc * complex(-damping, np.sqrt(1 - damping**2))
+    return Zpk([], [pole, pole.conjugate()], wc**2, name=f"low-pass {wc:g} rad/s")
+
+
+def sqrt_approximation(
+    approximation: ApproximationName = "oustaloup",
+    *,
+    order: int = DEFAULT_ORDER,
+    band_rad_s: tuple[float, float] = DEFAULT_BAND_RAD_S,
+) -> Zpk:
+    """A rational R(s) ≈ √s scaled to |R(jω_c)| = √ω_c at the band's geometric centre.
+
+    ``"thesis"`` is eq. 2.67 scaled over its own band [1e-4, 1e3] rad/s (``order`` and
+    ``band_rad_s`` do not apply to it).
+    """
+    if approximation == "thesis":
+        return fractional.scale_to_centre(
+            fractional.thesis_sqrt(), 0.5, fractional.THESIS_BAND_RAD_S
+        )
+    if approximation in ("oustaloup", "refined-oustaloup"):
+        check_count(order, "order", 1, 64)
+        return fractional.oustaloup(
+            0.5, band_rad_s, order, refined=approximation == "refined-oustaloup"
+        )
+    raise ValueError(f"approximation must be one of {APPROXIMATIONS} (got {approximation!r})")
+
+
+@dataclass(frozen=True)
+class ControlLaw:
+    """A continuous control law C(s) = M/θ (N·m/rad) with its ideal (irrational) form.
+
+    Attributes
+    ----------
+    law, gain
+        Law name and gain factor (1 = wave-absorbing design).
+    kappa_nm_s05_per_rad
+        κ of the beam (N·m·s^½/rad).
+    reference_rad_s
+        ω_r used to scale non-√s laws (rad/s), or ``None``.
+    cutoff_rad_s
+        Filter cutoff (rad/s), or ``None`` for unfiltered laws.
+    rational
+        The implementable rational controller.
+    """
+
+    law: str
+    gain: float
+    kappa_nm_s05_per_rad: float
+    reference_rad_s: float | None
+    cutoff_rad_s: float | None
+    rational: Zpk
+
+    def ideal(self, s) -> np.ndarray:
+        """The law with the exact √s (principal branch, cut along the negative real axis).
+
+        Raises
+        ------
+        ValueError
+            For non-finite s or s on the branch cut (real and negative).
+        """
+        s = np.asarray(s, dtype=complex)
+        if not np.all(np.isfinite(s)):
+            raise ValueError("s must be finite")
+        if self.law in ("sqrt", "sqrt-filter"):
+            on_cut = (s.imag == 0) & (s.real < 0)
+            if np.any(on_cut):
+                raise ValueError(
+                    f"s = {s[on_cut].ravel()[0]} lies on the branch cut of √s (negative real axis)"
+                )
+            value = self.gain * self.kappa_nm_s05_per_rad * np.sqrt(s)
+            if self.cutoff_rad_s is not None:
+                value = value * low_pass(self.cutoff_rad_s).evaluate(s)
+            return value
+        return self.rational.evaluate(s)
+
+
+def first_natural_frequency_rad_s(beam: Beam) -> float:
+    """ω₁ (rad/s) of the beam's finite-element model."""
+    from waveabsorb.beam.fe import assemble
+    from waveabsorb.beam.modal import modal_analysis
+
+    return float(modal_analysis(assemble(beam), 1).natural_frequencies_rad_s[0])
+
+
+def make_law(
+    beam: Beam,
+    law: LawName = "sqrt-filter",
+    gain: float = 1.0,
+    *,
+    cutoff_rad_s: float = DEFAULT_CUTOFF_RAD_S,
+    approximation: ApproximationName = "oustaloup",
+    order: int = DEFAULT_ORDER,
+    band_rad_s: tuple[float, float] = DEFAULT_BAND_RAD_S,
+    reference_rad_s: float | None = None,
+    zeros_rad_s: Sequence[complex] = (),
+    poles_rad_s: Sequence[complex] = (),
+    rational_gain: float = 1.0,
+) -> ControlLaw:
+    """Build a control law in the waveabsorb gain convention (see the module docstring).
+
+    Parameters
+    ----------
+    beam
+        Supplies κ (and ω₁ for ``reference_rad_s`` when not given).
+    law
+        One of :data:`LAWS`.
+    gain
+        Gain factor g; may be 0 (open loop) but not negative or non-finite.
+    cutoff_rad_s
+        Cutoff ω_c (rad/s) of the filter of the ``*-filter`` laws.
+    approximation, order, band_rad_s
+        The √s approximation (``sqrt`` laws).
+    reference_rad_s
+        ω_r (rad/s) for ``derivative*`` and ``integral``; default ω₁ of the beam.
+    zeros_rad_s, poles_rad_s, rational_gain
+        The ``rational`` law's zeros, poles (rad/s) and leading gain.
+    """
+    from waveabsorb.waves import kappa_hinf
+
+    if law not in LAWS:
+        raise ValueError(f"law must be one of {LAWS} (got {law!r})")
+    if isinstance(gain, bool) or not np.isfinite(gain) or gain < 0:
+        raise ValueError(f"gain must be a finite number >= 0 (got {gain!r})")
+    kappa = kappa_hinf(beam)
+    filtered = law.endswith("-filter")
+    cutoff = check_positive(cutoff_rad_s, "cutoff_rad_s", "rad/s") if filtered else None
+    reference = None
+    if law in ("derivative", "derivative-filter", "integral"):
+        reference = (
+            first_natural_frequency_rad_s(beam)
+            if reference_rad_s is None
+            else check_positive(reference_rad_s, "reference_rad_s", "rad/s")
+        )
+    if law in ("sqrt", "sqrt-filter"):
+        core = sqrt_approximation(approximation, order=order, band_rad_s=band_rad_s) * kappa
+    elif law in ("derivative", "derivative-filter"):
+        core = Zpk([0.0], [], kappa / np.sqrt(reference), name="derivative")
+    elif law == "integral":
+        core = Zpk([], [0.0], kappa * reference**1.5, name="integral")
+    else:
+        core = Zpk(zeros_rad_s, poles_rad_s, rational_gain, name="rational")
+    if filtered:
+        core = core * low_pass(cutoff)
+    if core.zeros.size > core.poles.size:
+        # A pure derivative is improper; it needs the filter (or a rational law).
+        raise ValueError(f"law {law!r} is improper; use '{law}-filter' or add poles")
+    return ControlLaw(law, float(gain), kappa, reference, cutoff, core * float(gain))
+
+
+def beam_m_law(
+    law: LawName,
+    gain: float,
+    dt: float,
+    *,
+    cutoff_rad_s: float = DEFAULT_CUTOFF_RAD_S,
+    kh: float = BEAM_M_KH,
+) -> Zpk:
+    """The discrete controller exactly as BEAM.M builds it (thesis Appendix A).
+
+    * ``integral``: gain·T z/(z − 1);
+    * ``derivative-filter``: gain·(z − 1)/(T z) · Tustin(F) (BEAM.M ignores the gain
+      factor here; it is applied, so gain = 1 reproduces BEAM.M);
+    * ``sqrt``: gain·kh·matched(eq. 2.67), the approximation unscaled;
+    * ``sqrt-filter``: Tustin(F) · gain·kh·matched(eq. 2.67).
+    """
+    if isinstance(gain, bool) or not np.isfinite(gain) or gain < 0:
+        raise ValueError(f"gain must be a finite number >= 0 (got {gain!r})")
+    check_positive(dt, "dt", "s")
+    if law.endswith("-filter"):
+        check_cutoff_below_nyquist(check_positive(cutoff_rad_s, "cutoff_rad_s", "rad/s"), dt)
+    if law == "integral":
+        return Zpk([0.0], [1.0], gain * dt, dt, name="BEAM.M integral")
+    if law == "derivative-filter":
+        derivative = Zpk([1.0], [0.0], gain / dt, dt, name="BEAM.M derivative")
+        return derivative * tustin(low_pass(cutoff_rad_s), dt)
+    if law in ("sqrt", "sqrt-filter"):
+        core = matched(fractional.thesis_sqrt(), dt) * (gain * kh)
+        if law == "sqrt-filter":
+            core = tustin(low_pass(cutoff_rad_s), dt) * core
+        return core
+    raise ValueError(
+        f"the thesis convention offers integral, derivative-filter, sqrt, sqrt-filter (got {law!r})"
+    )
+
+
+def check_cutoff_below_nyquist(cutoff_rad_s: float | None, dt: float) -> None:
+    nyquist = np.pi / dt
+    if cutoff_rad_s is not None and cutoff_rad_s >= nyquist:
+        raise ValueError(
+            f"cutoff_rad_s = {cutoff_rad_s:g} rad/s is not below the Nyquist frequency "
+            f"{nyquist:g} rad/s of dt = {dt:g} s"
+        )
+
+
+def discretize_law(law: ControlLaw, dt: float, method: str = "matched") -> Zpk:
+    """Discretize a law: ``"matched"`` (default, eq. 3.18) or ``"tustin"``."""
+    check_cutoff_below_nyquist(law.cutoff_rad_s, check_positive(dt, "dt", "s"))
+    if method == "matched":
+        return matched(law.rational, dt)
+    if method == "tustin":
+        return tustin(law.rational, dt)
+    raise ValueError(f"controller discretization must be 'matched' or 'tustin' (got {method!r})")

@@ -1,0 +1,207 @@
+"""Zero-pole-gain transfer functions, evaluated and realized without polynomials.
+
+A :class:`Zpk` is continuous (``dt is None``, roots in rad/s) or discrete (``dt`` in s,
+roots in the z-plane). Evaluation is the product of root factors; realization is a cascade
+of first- and second-order real sections. Neither ever forms a high-order polynomial,
+whose coefficients would lose the clustered roots of a √s approximation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+_PAIR_TOLERANCE = 1e-9
+
+
+def _as_roots(values, name: str) -> np.ndarray:
+    roots = np.atleast_1d(np.asarray(values, dtype=complex)).ravel()
+    if not np.all(np.isfinite(roots)):
+        raise ValueError(f"{name} must be finite (got {values!r})")
+    return roots
+
+
+def _pair_conjugates(roots: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Split roots into real ones and one representative (Im > 0) of each conjugate pair."""
+    tol = _PAIR_TOLERANCE * np.maximum(1.0, np.abs(roots))
+    real = roots[np.abs(roots.imag) <= tol].real
+    upper = roots[roots.imag > tol]
+    lower = roots[roots.imag < -tol]
+    if upper.size != lower.size or not np.allclose(
+        np.sort_complex(upper), np.sort_complex(lower.conj()), rtol=1e-9, atol=0
+    ):
+        raise ValueError(f"{name} must come in complex-conjugate pairs")
+    return np.sort(real), np.sort_complex(upper)
+
+
+@dataclass(frozen=True)
+class Zpk:
+    """A rational transfer function ``gain · Π(x − zᵢ) / Π(x − pᵢ)``.
+
+    Parameters
+    ----------
+    zeros, poles
+        Roots (rad/s for continuous, z-plane for discrete); complex ones in conjugate pairs.
+    gain
+        The leading factor (not the DC gain).
+    dt
+        Sampling period (s) for a discrete transfer function, ``None`` for continuous.
+    """
+
+    zeros: np.ndarray
+    poles: np.ndarray
+    gain: float
+    dt: float | None = None
+    name: str = field(default="", compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "zeros", _as_roots(self.zeros, "zeros"))
+        object.__setattr__(self, "poles", _as_roots(self.poles, "poles"))
+        if not np.isfinite(self.gain):
+            raise ValueError(f"gain must be finite (got {self.gain!r})")
+        object.__setattr__(self, "gain", float(self.gain))
+        if self.dt is not None and not (np.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"dt must be a positive sampling period in s (got {self.dt!r})")
+        if self.zeros.size > self.poles.size:
+            raise ValueError(
+                f"improper transfer function: {self.zeros.size} zeros > {self.poles.size} poles"
+            )
+        _pair_conjugates(self.zeros, "zeros")
+        _pair_conjugates(self.poles, "poles")
+
+    @property
+    def order(self) -> int:
+        return int(self.poles.size)
+
+    @property
+    def is_discrete(self) -> bool:
+        return self.dt is not None
+
+    def evaluate(self, x) -> np.ndarray:
+        """Value at complex points ``x`` (s for continuous, z for discrete)."""
+        x = np.asarray(x, dtype=complex)
+        out = np.full(x.shape, self.gain, dtype=complex)
+        for zero in self.zeros:
+            out *= x - zero
+        for pole in self.poles:
+            out /= x - pole
+        return out
+
+    def frequency_response(self, omega_rad_s) -> np.ndarray:
+        """Value at s = jω (continuous) or z = e^{jωT} (discrete)."""
+        omega = np.asarray(omega_rad_s, dtype=float)
+        point = 1j * omega if self.dt is None else np.exp(1j * omega * self.dt)
+        return self.evaluate(point)
+
+    def __mul__(self, other: Zpk | float) -> Zpk:
+        """Series connection (or scaling by a real number)."""
+        if isinstance(other, Zpk):
+            if other.dt != self.dt:
+                raise ValueError(f"cannot connect dt={self.dt} with dt={other.dt}")
+            return Zpk(
+                np.concatenate([self.zeros, other.zeros]),
+                np.concatenate([self.poles, other.poles]),
+                self.gain * other.gain,
+                self.dt,
+                name=f"{self.name}·{other.name}".strip("·"),
+            )
+        return Zpk(self.zeros, self.poles, self.gain * float(other), self.dt, name=self.name)
+
+    __rmul__ = __mul__
+
+    def state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """A real minimal realization ``(A, B, C, D)`` as a cascade of low-order sections.
+
+        Each pole is paired with the nearest remaining zero; a real section
+        ``(x − z)/(x − p) = 1 + (p − z)/(x − p)`` is realized as ``A = p, B = 1,
+        C = p − z, D = 1``; complex pairs as second-order sections in modal (real Jordan)
+        form. The same formulas serve continuous and discrete systems.
+        """
+        sections = _sections(self)
+        a = np.zeros((0, 0))
+        b = np.zeros((0, 1))
+        c = np.zeros((1, 0))
+        d = np.array([[self.gain]])
+        for sa, sb, sc, sd in sections:
+            # series: previous (a, b, c, d) feeds the new section
+            n_prev, n_new = a.shape[0], sa.shape[0]
+            a_new = np.zeros((n_prev + n_new, n_prev + n_new))
+            a_new[:n_prev, :n_prev] = a
+            a_new[n_prev:, :n_prev] = sb @ c
+            a_new[n_prev:, n_prev:] = sa
+            b = np.vstack([b, sb @ d])
+            c = np.hstack([sd @ c, sc])
+            d = sd @ d
+            a = a_new
+        return a, b, c, d
+
+
+def _sections(tf: Zpk) -> list[tuple[np.ndarray, ...]]:
+    real_poles, complex_poles = _pair_conjugates(tf.poles, "poles")
+    real_zeros, complex_zeros = _pair_conjugates(tf.zeros, "zeros")
+    # Zeros as a pool of factors: complex pairs first to complex poles, then reals.
+    zero_pairs = list(complex_zeros)
+    real_zero_pool = list(real_zeros)
+    sections = []
+    for pole in complex_poles:
+        if zero_pairs:
+            zero = zero_pairs.pop(0)
+            num = (1.0, -2 * zero.real, abs(zero) ** 2)
+        elif len(real_zero_pool) >= 2:
+            z1, z2 = real_zero_pool.pop(0), real_zero_pool.pop(0)
+            num = (1.0, -(z1 + z2), z1 * z2)
+        elif real_zero_pool:
+            z1 = real_zero_pool.pop(0)
+            num = (0.0, 1.0, -z1)
+        else:
+            num = (0.0, 0.0, 1.0)
+        sections.append(_second_order(pole, num))
+    # Leftover complex zero pairs must be absorbed by two real poles.
+    leftover_pairs = [(1.0, -2 * z.real, abs(z) ** 2) for z in zero_pairs]
+    poles = list(real_poles)
+    while leftover_pairs:
+        num = leftover_pairs.pop(0)
+        p1, p2 = poles.pop(0), poles.pop(0)
+        sections.append(_second_order_real(p1, p2, num))
+    for pole in poles:
+        if real_zero_pool:
+            zero = min(real_zero_pool, key=lambda z, p=pole: abs(z - p))
+            real_zero_pool.remove(zero)
+            sections.append(
+                (np.array([[pole]]), np.ones((1, 1)), np.array([[pole - zero]]), np.ones((1, 1)))
+            )
+        else:
+            sections.append(
+                (np.array([[pole]]), np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1)))
+            )
+    return sections
+
+
+def _second_order(pole: complex, num: tuple[float, float, float]) -> tuple[np.ndarray, ...]:
+    """(n0 x² + n1 x + n2) / ((x − p)(x − p̄)) in real Jordan form."""
+    sigma, omega = pole.real, pole.imag
+    a = np.array([[sigma, omega], [-omega, sigma]])
+    return _biproper(a, num, -2 * sigma, sigma**2 + omega**2)
+
+
+def _second_order_real(p1: float, p2: float, num) -> tuple[np.ndarray, ...]:
+    a = np.array([[p1, 0.0], [1.0, p2]])
+    return _biproper(a, num, -(p1 + p2), p1 * p2)
+
+
+def _biproper(a: np.ndarray, num, d1: float, d2: float) -> tuple[np.ndarray, ...]:
+    """Realize (n0x² + n1x + n2)/(x² + d1 x + d2) with the given A (whose char. poly it is).
+
+    D = n0; the strictly proper remainder r1 x + r0 is matched by choosing C for B = e₁
+    from the two Markov-like conditions C·B = r1 and C·A·B + d1·C·B = r0.
+    """
+    n0, n1, n2 = num
+    r1 = n1 - n0 * d1
+    r0 = n2 - n0 * d2
+    b = np.array([[1.0], [0.0]])
+    ab = a @ b
+    # Solve [Bᵀ; (AB + d1 B)ᵀ] Cᵀ = [r1, r0].
+    system = np.vstack([b.T, (ab + d1 * b).T])
+    c = np.linalg.solve(system, np.array([r1, r0])).reshape(1, 2)
+    return a, b, c, np.array([[n0]])

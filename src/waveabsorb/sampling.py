@@ -1,0 +1,181 @@
+"""Sampled-data models of the modal plant: zero-order hold (exact) and Tustin.
+
+Both keep the modal structure: each mode's 2×2 block is discretized in closed form, so a
+16-mode plant is 16 small blocks, not a 32×32 matrix exponential. The zero-order-hold
+(ZOH) model is exact for a digital loop whose D/A holds its output between samples, and is
+the default for loop analysis; Tustin is BEAM.M's choice for the plant and stays
+available.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from waveabsorb._checks import check_dt
+from waveabsorb.plant import ModalPlant
+
+PlantDiscretization = Literal["zoh", "tustin"]
+
+
+@dataclass(frozen=True)
+class DiscreteModalPlant:
+    """A discrete plant with block-diagonal state matrix.
+
+    Attributes
+    ----------
+    continuous
+        The plant it was made from.
+    dt
+        Sampling period (s).
+    method
+        ``"zoh"`` or ``"tustin"``.
+    blocks, input_blocks
+        Per-mode Φᵢ ``(n_modes, 2, 2)`` and Γᵢ ``(n_modes, 2, n_in)``.
+    output, feedthrough
+        C ``(n_out, 2 n_modes)`` (states ordered as in :class:`ModalPlant`) and D.
+    """
+
+    continuous: ModalPlant
+    dt: float
+    method: str
+    blocks: np.ndarray
+    input_blocks: np.ndarray
+    output: np.ndarray
+    feedthrough: np.ndarray
+
+    @property
+    def n_modes(self) -> int:
+        return self.continuous.n_modes
+
+    def state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(A, B, C, D)`` with A block diagonal."""
+        n = self.n_modes
+        a = np.zeros((2 * n, 2 * n))
+        for i in range(2):
+            for j in range(2):
+                a[2 * np.arange(n) + i, 2 * np.arange(n) + j] = self.blocks[:, i, j]
+        b = self.input_blocks.reshape(2 * n, -1)
+        return a, b, self.output.copy(), self.feedthrough.copy()
+
+    def evaluate(self, z) -> np.ndarray:
+        """Transfer matrix at complex ``z``, shape ``(len(z), n_out, n_in)``, via 2×2 inverses."""
+        z = np.atleast_1d(np.asarray(z, dtype=complex))
+        phi = self.blocks
+        # (zI − Φ)⁻¹ = adj / det for each mode and each z.
+        p11, p12, p21, p22 = phi[:, 0, 0], phi[:, 0, 1], phi[:, 1, 0], phi[:, 1, 1]
+        zz = z[:, None]
+        det = (zz - p11) * (zz - p22) - p12 * p21
+        inv = np.empty((z.size, self.n_modes, 2, 2), dtype=complex)
+        inv[..., 0, 0] = (zz - p22) / det
+        inv[..., 0, 1] = p12 / det
+        inv[..., 1, 0] = p21 / det
+        inv[..., 1, 1] = (zz - p11) / det
+        c = self.output.reshape(self.output.shape[0], self.n_modes, 2)
+        response = np.einsum("omi,fmij,mjn->fon", c, inv, self.input_blocks)
+        return response + self.feedthrough[None]
+
+    def frequency_response(self, omega_rad_s) -> np.ndarray:
+        """Response at z = e^{jωT}, shape ``(nfreq, n_out, n_in)``."""
+        omega = np.atleast_1d(np.asarray(omega_rad_s, dtype=float))
+        if omega.size == 0:
+            raise ValueError("omega_rad_s must not be empty")
+        return self.evaluate(np.exp(1j * omega * self.dt))
+
+
+def _continuous_blocks(plant: ModalPlant) -> tuple[np.ndarray, np.ndarray]:
+    a, b, _, _ = plant.state_space()
+    n = plant.n_modes
+    idx = 2 * np.arange(n)
+    blocks = np.stack(
+        [
+            np.stack([a[idx, idx], a[idx, idx + 1]], axis=-1),
+            np.stack([a[idx + 1, idx], a[idx + 1, idx + 1]], axis=-1),
+        ],
+        axis=1,
+    )
+    return blocks, b.reshape(n, 2, -1)
+
+
+def zero_order_hold(plant: ModalPlant, dt: float) -> DiscreteModalPlant:
+    """Exact ZOH discretization, mode by mode in closed form.
+
+    For a block A with eigenvalues λ = −ζω ± jω_d:
+    e^{AT} = Re(e^{λT}) I + Im(e^{λT})/ω_d (A + ζω I) and
+    ∫₀ᵀ e^{Aτ} dτ = Re(J) I + Im(J)/ω_d (A + ζω I) with J = (e^{λT} − 1)/λ evaluated with
+    ``expm1`` (no cancellation at small ωT). Rigid-body modes (ω = 0) use the double
+    integrator's exact formulas.
+    """
+    dt = check_dt(dt)
+    blocks_c, inputs_c = _continuous_blocks(plant)
+    omega = plant.natural_frequencies_rad_s
+    zeta = plant.damping_ratios
+    eye = np.eye(2)
+    phi = np.empty_like(blocks_c)
+    integral = np.empty_like(blocks_c)
+    for i, (w, z) in enumerate(zip(omega, zeta, strict=True)):
+        if w == 0.0:
+            phi[i] = [[1.0, dt], [0.0, 1.0]]
+            integral[i] = [[dt, dt**2 / 2], [0.0, dt]]
+            continue
+        wd = w * np.sqrt(1.0 - z * z)
+        lam = complex(-z * w, wd)
+        shifted = blocks_c[i] + z * w * eye
+        e = np.exp(lam * dt)
+        j = np.expm1(lam * dt) / lam
+        phi[i] = e.real * eye + (e.imag / wd) * shifted
+        integral[i] = j.real * eye + (j.imag / wd) * shifted
+    gamma = integral @ inputs_c
+    _, _, c, d = plant.state_space()
+    return DiscreteModalPlant(plant, dt, "zoh", phi, gamma, c, d)
+
+
+def tustin(
+    plant: ModalPlant, dt: float, *, prewarp_rad_s: float | None = None
+) -> DiscreteModalPlant:
+    """Tustin (bilinear) discretization per mode, optionally prewarped.
+
+    With c = T/2 (or tan(ω₀T/2)/ω₀): Φ = (I − cA)⁻¹(I + cA), Γ = 2c (I − cA)⁻¹ B,
+    C_d = C (I − cA)⁻¹, D_d = D + c C (I − cA)⁻¹ B — the same map as SciPy's bilinear
+    ``cont2discrete``, applied to each 2×2 block.
+    """
+    dt = check_dt(dt)
+    c_factor = dt / 2.0
+    if prewarp_rad_s is not None:
+        w0 = float(prewarp_rad_s)
+        if not (np.isfinite(w0) and 0 < w0 < np.pi / dt):
+            raise ValueError(
+                f"prewarp_rad_s must lie in (0, Nyquist = {np.pi / dt:g} rad/s) (got {w0!r})"
+            )
+        c_factor = np.tan(w0 * dt / 2.0) / w0
+    blocks_c, inputs_c = _continuous_blocks(plant)
+    eye = np.eye(2)
+    left = eye - c_factor * blocks_c
+    left_inv = np.linalg.inv(left)
+    phi = left_inv @ (eye + c_factor * blocks_c)
+    gamma = 2.0 * c_factor * (left_inv @ inputs_c)
+    _, _, c, d = plant.state_space()
+    n = plant.n_modes
+    c_blocks = c.reshape(c.shape[0], n, 2)
+    c_d = np.einsum("omi,mij->omj", c_blocks, left_inv).reshape(c.shape[0], 2 * n)
+    d_d = d + c_factor * np.einsum("omi,mij,mjn->on", c_blocks, left_inv, inputs_c)
+    return DiscreteModalPlant(plant, dt, "tustin", phi, gamma, c_d, d_d)
+
+
+def discretize_plant(
+    plant: ModalPlant,
+    dt: float,
+    method: PlantDiscretization = "zoh",
+    *,
+    prewarp_rad_s: float | None = None,
+) -> DiscreteModalPlant:
+    """Discretize the plant by ``"zoh"`` (default, exact for a sampled loop) or ``"tustin"``."""
+    if method == "zoh":
+        if prewarp_rad_s is not None:
+            raise ValueError("prewarp_rad_s applies to Tustin only")
+        return zero_order_hold(plant, dt)
+    if method == "tustin":
+        return tustin(plant, dt, prewarp_rad_s=prewarp_rad_s)
+    raise ValueError(f"plant discretization must be 'zoh' or 'tustin' (got {method!r})")
