@@ -10,8 +10,12 @@ import sys
 
 import click
 
+from waveabsorb.cli.approximation import approximation
+from waveabsorb.cli.loop import loop
 from waveabsorb.cli.modes import modes
 from waveabsorb.cli.preset import preset
+from waveabsorb.cli.run import run
+from waveabsorb.cli.simulate import simulate
 
 EXIT_USAGE = 2
 
@@ -22,8 +26,12 @@ def cli() -> None:
     """Wave-absorbing vibration control of flexible beams (after Strong, 1994)."""
 
 
+cli.add_command(run)
 cli.add_command(modes)
 cli.add_command(preset)
+cli.add_command(loop)
+cli.add_command(simulate)
+cli.add_command(approximation)
 
 
 def _fail(message: str) -> int:

@@ -50,3 +50,34 @@ def _cell(value: Any) -> str:
     if isinstance(value, float):
         return f"{value:.6g}"
     return str(value)
+
+
+def parse_range(text: str, name: str, parts: int) -> tuple[float, ...]:
+    """Parse ``"a:b"`` or ``"a:b:n"`` option values."""
+    pieces = text.split(":")
+    try:
+        values = tuple(float(p) for p in pieces)
+    except ValueError:
+        raise click.BadParameter(
+            f"{text!r} is not {':'.join('X' * parts)}", param_hint=name
+        ) from None
+    if len(values) != parts:
+        raise click.BadParameter(
+            f"{text!r} must have {parts} parts separated by ':'", param_hint=name
+        )
+    return values
+
+
+def write_outputs(folder: str, files: dict[str, bytes | str], force: bool) -> list[str]:
+    """Write several files into ``folder`` atomically; refuse (before writing any) if one
+    exists and ``force`` is false."""
+    from pathlib import Path
+
+    from waveabsorb.io import write_atomic
+
+    target = Path(folder)
+    if not force:
+        existing = [name for name in files if (target / name).exists()]
+        if existing:
+            raise FileExistsError(f"{target / existing[0]} exists; pass --force to overwrite it")
+    return [str(write_atomic(target / name, data, force=True)) for name, data in files.items()]

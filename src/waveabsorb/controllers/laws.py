@@ -198,16 +198,22 @@ def make_law(
     if law in ("sqrt", "sqrt-filter"):
         core = sqrt_approximation(approximation, order=order, band_rad_s=band_rad_s) * kappa
     elif law in ("derivative", "derivative-filter"):
-        core = Zpk([0.0], [], kappa / np.sqrt(reference), name="derivative")
+        core = (kappa / np.sqrt(reference), [0.0], [])
     elif law == "integral":
         core = Zpk([], [0.0], kappa * reference**1.5, name="integral")
     else:
-        core = Zpk(zeros_rad_s, poles_rad_s, rational_gain, name="rational")
-    if filtered:
+        core = (rational_gain, list(zeros_rad_s), list(poles_rad_s))
+    if isinstance(core, tuple):
+        # Assemble from roots so that a filter can make an improper core proper.
+        k, zeros, poles = core
+        if filtered:
+            f = low_pass(cutoff)
+            k, poles = k * f.gain, [*poles, *f.poles]
+        if len(zeros) > len(poles):
+            raise ValueError(f"law {law!r} is improper; use '{law}-filter' or add poles")
+        core = Zpk(zeros, poles, k, name=law)
+    elif filtered:
         core = core * low_pass(cutoff)
-    if core.zeros.size > core.poles.size:
-        # A pure derivative is improper; it needs the filter (or a rational law).
-        raise ValueError(f"law {law!r} is improper; use '{law}-filter' or add poles")
     return ControlLaw(law, float(gain), kappa, reference, cutoff, core * float(gain))
 
 

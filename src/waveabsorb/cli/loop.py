@@ -1,0 +1,96 @@
+"""``waveabsorb loop``: closed-loop poles, damping per mode, margins, gain sweep."""
+
+from __future__ import annotations
+
+import click
+
+from waveabsorb.cli.common import config_argument, json_option, parse_range, print_json, print_table
+from waveabsorb.cli.loop_options import law_options
+
+
+def loop_report(beam, settings, sweep: tuple[float, float, float] | None = None) -> dict:
+    """The ``loop`` command's result as a JSON-ready dict (also used by ``run``)."""
+    import numpy as np
+
+    from waveabsorb.loop import analyse, gain_sweep, margins
+    from waveabsorb.pipeline import build_loop, modes_above_nyquist
+
+    setup = build_loop(beam, settings)
+    analysis = analyse(setup.plant, setup.controller)
+    margin = margins(setup.plant, setup.controller)
+    report = {
+        "law": settings.law,
+        "gain": settings.gain,
+        "convention": settings.convention,
+        "ts_s": settings.dt,
+        "plant_discretization": (
+            None if settings.dt is None
+            else "tustin" if settings.convention == "thesis" else settings.plant_discretization
+        ),
+        "kappa_nm_s05_per_rad": setup.law.kappa_nm_s05_per_rad if setup.law else None,
+        "controller_order": setup.controller.order,
+        "stable": analysis.stable,
+        "unstable": list(analysis.unstable),
+        "spectral_radius": analysis.spectral_radius,
+        "modes": [m.as_dict() for m in analysis.modes],
+        "gain_margin_db": margin.gain_margin_db,
+        "phase_margin_deg": margin.phase_margin_deg,
+        "phase_crossover_rad_s": margin.phase_crossover_rad_s,
+        "gain_crossover_rad_s": margin.gain_crossover_rad_s,
+    }  # fmt: skip
+    if settings.dt is not None:
+        n_modes = setup.continuous_plant.n_modes
+        report["modes_above_nyquist"] = modes_above_nyquist(setup.modal, n_modes, settings.dt)
+    if sweep is not None:
+        low, high, count = sweep
+        if count < 2 or int(count) != count or not 0 <= low < high:
+            raise ValueError("--gain-sweep must be LO:HI:COUNT with 0 <= LO < HI, COUNT >= 2")
+        base = build_loop(beam, settings.with_(gain=1.0))
+        result = gain_sweep(base.plant, base.controller, np.linspace(low, high, int(count)))
+        report["sweep"] = [
+            {"gain": float(g), "stable": bool(s), "damping_ratios": list(map(float, d))}
+            for g, s, d in zip(result.gains, result.stable, result.damping_ratios, strict=True)
+        ]
+        report["max_stable_gain"] = result.max_stable_gain
+        report["max_stable_mode1_damping"] = result.max_stable_mode1_damping
+        report["all_sweep_gains_stable"] = result.all_stable
+    return report
+
+
+@click.command()
+@config_argument
+@law_options
+@click.option("--gain-sweep", default=None, metavar="LO:HI:COUNT",
+              help="Also sweep the gain factor over LO..HI.")  # fmt: skip
+@json_option
+def loop(config: str | None, settings, gain_sweep: str | None, as_json: bool) -> None:
+    """Close M = −C θ around the beam and report poles, damping and margins."""
+    from waveabsorb.config import load_study
+
+    beam = load_study(config).beam
+    sweep = parse_range(gain_sweep, "--gain-sweep", 3) if gain_sweep else None
+    report = loop_report(beam, settings, sweep)
+    if as_json:
+        print_json(report)
+        return
+    verdict = "stable" if report["stable"] else "UNSTABLE: " + ", ".join(report["unstable"])
+    title = f"{settings.law}, gain {settings.gain:g} ({settings.convention}) — {verdict}"
+    rows = [
+        (m["mode"], m["open_loop_frequency_hz"], m["frequency_hz"],
+         m["open_loop_damping_ratio"], m["damping_ratio"])
+        for m in report["modes"]
+    ]  # fmt: skip
+    print_table(
+        title,
+        ["mode", "open_frequency_hz", "frequency_hz", "open_damping_ratio", "damping_ratio"],
+        rows,
+    )
+    click.echo(
+        f"gain margin {report['gain_margin_db']:.3g} dB, "
+        f"phase margin {report['phase_margin_deg']:.3g} deg"
+    )
+    if sweep is not None:
+        click.echo(
+            f"largest stable gain {report['max_stable_gain']:.4g}; "
+            f"largest stable mode-1 damping {report['max_stable_mode1_damping']:.4g}"
+        )

@@ -1,0 +1,84 @@
+"""The control-law options shared by ``loop``, ``simulate`` and ``run``."""
+
+from __future__ import annotations
+
+import functools
+
+import click
+
+from waveabsorb.cli.common import parse_range
+
+LAW_CHOICES = ["sqrt", "sqrt-filter", "derivative-filter", "integral", "rational"]
+APPROXIMATION_CHOICES = ["oustaloup", "refined-oustaloup", "thesis"]
+
+
+def law_options(func):
+    """Decorate a command with the law/sampling options; it receives ``settings``."""
+    options = [
+        click.option("--law", type=click.Choice(LAW_CHOICES), default="sqrt-filter",
+                     show_default=True, help="Control law."),
+        click.option("--gain", type=float, default=1.0, show_default=True,
+                     help="Gain factor (waveabsorb: 1 = κ√s; thesis: BEAM.M factor)."),
+        click.option("--cutoff", type=float, default=30.0, show_default=True,
+                     help="Low-pass filter cutoff (rad/s) of the *-filter laws."),
+        click.option("--modes", type=int, default=None,
+                     help="Retained modes N [default: all, at most 16]."),
+        click.option("--ts", type=float, default=0.01, show_default=True,
+                     help="Sampling period T (s)."),
+        click.option("--continuous", is_flag=True, help="Analyse the continuous-time loop."),
+        click.option("--approximation", type=click.Choice(APPROXIMATION_CHOICES),
+                     default="oustaloup", show_default=True, help="√s approximation."),
+        click.option("--order", type=int, default=6, show_default=True,
+                     help="Zero/pole pairs of the Oustaloup approximation."),
+        click.option("--band", default="0.1:1000", show_default=True,
+                     help="Approximation band LO:HI (rad/s)."),
+        click.option("--plant-discretization", type=click.Choice(["zoh", "tustin"]),
+                     default="zoh", show_default=True, help="Plant discretization."),
+        click.option("--convention", type=click.Choice(["waveabsorb", "thesis"]),
+                     default="waveabsorb", show_default=True,
+                     help="Gain convention; 'thesis' = BEAM.M literally."),
+        click.option("--zeros", default="", help="Rational law: zeros (rad/s), comma-separated."),
+        click.option("--poles", default="", help="Rational law: poles (rad/s), comma-separated."),
+    ]  # fmt: skip
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        kwargs["settings"] = settings_from_options(kwargs)
+        return func(*args, **kwargs)
+
+    for option in reversed(options):
+        wrapper = option(wrapper)
+    return wrapper
+
+
+def _complex_list(text: str, name: str) -> tuple[complex, ...]:
+    if not text.strip():
+        return ()
+    try:
+        return tuple(complex(item.strip().replace("i", "j")) for item in text.split(","))
+    except ValueError:
+        raise click.BadParameter(
+            f"{text!r} is not a comma-separated list", param_hint=name
+        ) from None
+
+
+def settings_from_options(kwargs: dict):
+    from waveabsorb.pipeline import LoopSettings
+
+    band = parse_range(kwargs.pop("band"), "--band", 2)
+    continuous = kwargs.pop("continuous")
+    ts = kwargs.pop("ts")
+    return LoopSettings(
+        law=kwargs.pop("law"),
+        gain=kwargs.pop("gain"),
+        cutoff_rad_s=kwargs.pop("cutoff"),
+        modes=kwargs.pop("modes"),
+        dt=None if continuous else ts,
+        approximation=kwargs.pop("approximation"),
+        order=kwargs.pop("order"),
+        band_rad_s=band,
+        plant_discretization=kwargs.pop("plant_discretization"),
+        convention=kwargs.pop("convention"),
+        zeros_rad_s=_complex_list(kwargs.pop("zeros"), "--zeros"),
+        poles_rad_s=_complex_list(kwargs.pop("poles"), "--poles"),
+    )

@@ -1,0 +1,108 @@
+"""Figures in the style of the thesis, rendered to PNG bytes (Agg backend).
+
+Each function takes plain arrays and returns the PNG as ``bytes``, so the caller decides
+where (and whether, atomically) to write it.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+
+import numpy as np
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _png(fig) -> bytes:
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
+    _pyplot().close(fig)
+    return buffer.getvalue()
+
+
+def bode_figure(
+    omega_rad_s: np.ndarray,
+    responses: Sequence[tuple[str, np.ndarray]],
+    *,
+    title: str,
+    nyquist_rad_s: float | None = None,
+) -> bytes:
+    """Magnitude (dB) and phase (deg) of several complex responses against ω (thesis Fig. 9)."""
+    plt = _pyplot()
+    fig, (ax_mag, ax_phase) = plt.subplots(2, 1, sharex=True, figsize=(7.5, 6))
+    for label, response in responses:
+        ax_mag.semilogx(omega_rad_s, 20 * np.log10(np.abs(response)), label=label)
+        ax_phase.semilogx(omega_rad_s, np.degrees(np.unwrap(np.angle(response))), label=label)
+    if nyquist_rad_s is not None:
+        for axis in (ax_mag, ax_phase):
+            axis.axvline(nyquist_rad_s, color="grey", linestyle=":", label="Nyquist")
+    ax_mag.set_ylabel("magnitude (dB)")
+    ax_phase.set_ylabel("phase (deg)")
+    ax_phase.set_xlabel("ω (rad/s)")
+    ax_mag.set_title(title)
+    ax_mag.legend(loc="best", fontsize="small")
+    for axis in (ax_mag, ax_phase):
+        axis.grid(True, which="both", alpha=0.3)
+    return _png(fig)
+
+
+def time_response_figure(
+    time_s: np.ndarray,
+    series: Sequence[tuple[str, np.ndarray]],
+    *,
+    title: str,
+    ylabel: str,
+) -> bytes:
+    """Signals against time (thesis Fig. 10 style)."""
+    plt = _pyplot()
+    fig, axis = plt.subplots(figsize=(7.5, 4))
+    for label, values in series:
+        axis.plot(time_s, values, label=label, linewidth=0.9)
+    axis.set_xlabel("time (s)")
+    axis.set_ylabel(ylabel)
+    axis.set_title(title)
+    axis.grid(True, alpha=0.3)
+    axis.legend(loc="best", fontsize="small")
+    return _png(fig)
+
+
+def approximation_figure(
+    omega_rad_s: np.ndarray,
+    approximations: Sequence[tuple[str, np.ndarray]],
+    alpha: float,
+    *,
+    title: str,
+) -> bytes:
+    """Bode plot of rational approximations against the ideal s^α (thesis Fig. 4)."""
+    ideal = (1j * omega_rad_s) ** alpha
+    return bode_figure(
+        omega_rad_s, [(f"s^{alpha:g} (ideal)", ideal), *approximations], title=title
+    )
+
+
+def sweep_figure(
+    gains: np.ndarray,
+    curves: Sequence[tuple[str, np.ndarray, np.ndarray]],
+    *,
+    title: str,
+) -> bytes:
+    """Mode-1 damping ratio against gain factor; unstable gains drawn hollow."""
+    plt = _pyplot()
+    fig, axis = plt.subplots(figsize=(7.5, 4))
+    for label, damping, stable in curves:
+        line = axis.plot(gains, damping, label=label)[0]
+        axis.plot(gains[~stable], damping[~stable], "o", mfc="none", color=line.get_color())
+    axis.set_xlabel("gain factor (1 = κ√s design)")
+    axis.set_ylabel("mode-1 damping ratio")
+    axis.set_title(title + " (hollow: unstable)")
+    axis.grid(True, alpha=0.3)
+    axis.legend(loc="best", fontsize="small")
+    return _png(fig)
