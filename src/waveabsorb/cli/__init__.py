@@ -11,6 +11,7 @@ import sys
 import click
 
 from waveabsorb.cli.approximation import approximation
+from waveabsorb.cli.exact import exact
 from waveabsorb.cli.loop import loop
 from waveabsorb.cli.modes import modes
 from waveabsorb.cli.preset import preset
@@ -28,6 +29,7 @@ def cli() -> None:
 
 cli.add_command(run)
 cli.add_command(modes)
+cli.add_command(exact)
 cli.add_command(preset)
 cli.add_command(loop)
 cli.add_command(simulate)
