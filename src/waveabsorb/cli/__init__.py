@@ -11,6 +11,7 @@ import sys
 import click
 
 from waveabsorb.cli.approximation import approximation
+from waveabsorb.cli.design import design
 from waveabsorb.cli.exact import exact
 from waveabsorb.cli.loop import loop
 from waveabsorb.cli.modes import modes
@@ -34,6 +35,7 @@ cli.add_command(preset)
 cli.add_command(loop)
 cli.add_command(simulate)
 cli.add_command(approximation)
+cli.add_command(design)
 
 
 def _fail(message: str) -> int:

@@ -148,6 +148,13 @@ def end_junction(
     for item in prescribed:
         if item not in STATE_NAMES:
             raise ValueError(f"prescribed component {item!r} is not one of {STATE_NAMES}")
+    # An end holds one quantity of each work-conjugate pair; any other pair (e.g. w and Q)
+    # leaves a power term free and is not an end condition.
+    if sorted(STATE_NAMES.index(item) % 3 == 0 for item in prescribed) != [False, True]:
+        raise ValueError(
+            f"prescribed {prescribed} must hold one of each conjugate pair "
+            "(velocity or shear, and angular_velocity or moment)"
+        )
     e = np.zeros((2, 4))
     for row, item in enumerate(prescribed):
         e[row, STATE_NAMES.index(item)] = 1.0
