@@ -39,11 +39,13 @@ def print_table(title: str, columns: Sequence[str], rows: Sequence[Sequence[Any]
     from rich.table import Table
 
     table = Table(title=title)
+    # Piped output has no terminal width; do not squeeze numbers into 80 columns.
+    console = Console() if sys.stdout.isatty() else Console(width=200)
     for column in columns:
         table.add_column(column, justify="right")
     for row in rows:
         table.add_row(*(_cell(v) for v in row))
-    Console().print(table)
+    console.print(table)
 
 
 def _cell(value: Any) -> str:

@@ -166,8 +166,8 @@ def run(config, out_dir, ts, cutoff, force, as_json) -> None:
     print_table(
         "Gain 1 (wave-absorbing design), sensor filter "
         f"{cutoff:g} rad/s, 1-Hz disturbance",
-        ["law", "stable", "ζ1 open", "ζ1 closed", "ζ2 closed", "reduction_db",
-         "max_stable_gain", "best ζ1"],
+        ["law", "stable", "ζ1 open", "ζ1 closed", "ζ2 closed", "1-Hz reduction (dB)",
+         "max stable gain", "ζ1 at best stable gain"],
         rows,
     )  # fmt: skip
     click.echo("figures: " + ", ".join(report["figures"]))

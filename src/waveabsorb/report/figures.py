@@ -83,9 +83,7 @@ def approximation_figure(
 ) -> bytes:
     """Bode plot of rational approximations against the ideal s^α (thesis Fig. 4)."""
     ideal = (1j * omega_rad_s) ** alpha
-    return bode_figure(
-        omega_rad_s, [(f"s^{alpha:g} (ideal)", ideal), *approximations], title=title
-    )
+    return bode_figure(omega_rad_s, [(f"s^{alpha:g} (ideal)", ideal), *approximations], title=title)
 
 
 def sweep_figure(

@@ -1,0 +1,106 @@
+"""The loop, simulate, approximation and run commands: keys, errors, files."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from waveabsorb.config import default_beam
+from waveabsorb.loop import analyse
+from waveabsorb.pipeline import LoopSettings, build_loop
+
+
+def test_loop_json_keys_and_values(run_json):
+    payload = run_json("loop", "--law", "sqrt-filter", "--gain", "2", "--ts", "0.01")
+    assert payload["stable"] is True
+    assert len(payload["modes"]) == 16
+    assert set(payload["modes"][0]) >= {"frequency_hz", "damping_ratio", "open_loop_damping_ratio"}
+    assert payload["modes_above_nyquist"] == 13
+    assert np.isfinite(payload["gain_margin_db"]) and np.isfinite(payload["phase_margin_deg"])
+    # Same numbers as the library.
+    analysis = analyse(*_plant_controller(gain=2.0))
+    assert payload["modes"][0]["damping_ratio"] == pytest.approx(analysis.modes[0].damping_ratio)
+
+
+def _plant_controller(**changes):
+    setup = build_loop(default_beam(), LoopSettings(**changes))
+    return setup.plant, setup.controller
+
+
+def test_loop_sweep(run_json):
+    payload = run_json("loop", "--gain-sweep", "0:20:11")
+    assert len(payload["sweep"]) == 11
+    assert 0 < payload["max_stable_gain"] < 20
+    assert payload["max_stable_mode1_damping"] > payload["sweep"][0]["damping_ratios"][0]
+
+
+def test_loop_thesis_convention(run_json):
+    payload = run_json("loop", "--convention", "thesis", "--law", "sqrt", "--gain", "1")
+    assert payload["plant_discretization"] == "tustin"
+    # Unscaled eq. 2.67 × kh: almost no damping at gain 1 (BEAM.M's gain factor absorbs it).
+    assert payload["modes"][0]["damping_ratio"] < 0.004
+
+
+def test_unstable_loop_is_reported_not_garbage(run_json):
+    payload = run_json("loop", "--law", "derivative-filter", "--gain", "3")
+    assert payload["stable"] is False
+    assert "mode 2" in payload["unstable"]
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["loop", "--ts", "0"], "dt"),
+        (["loop", "--ts", "-0.01"], "dt"),
+        (["loop", "--cutoff", "400"], "Nyquist"),
+        (["loop", "--modes", "17"], "modes"),
+        (["loop", "--band", "10:10"], "band"),
+        (["loop", "--gain-sweep", "5:1:3"], "gain-sweep"),
+        (["approximation", "--alpha", "1.5"], "alpha"),
+        (["approximation", "--band", "100:1"], "band"),
+        (["simulate", "--disturbance-hz", "70"], "Nyquist"),
+    ],
+)
+def test_bad_input_is_one_line(run_cli, args, fragment):
+    status, out, err = run_cli(*args)
+    assert status == 2 and out == ""
+    assert err.count("\n") == 1 and fragment in err
+
+
+def test_simulate_writes_csv_atomically_and_refuses_to_overwrite(run_cli, tmp_path):
+    target = tmp_path / "forced.csv"
+    status, out, err = run_cli("simulate", "--csv", str(target), "--json")
+    assert status == 0, err
+    payload = json.loads(out)
+    assert {"amplitude_open_rad", "amplitude_closed_rad", "reduction_db"} <= set(payload)
+    assert payload["reduction_db"] == pytest.approx(
+        20 * np.log10(payload["amplitude_open_rad"] / payload["amplitude_closed_rad"])
+    )
+    assert target.read_text().startswith("time_s,")
+    status, _, err = run_cli("simulate", "--csv", str(target))
+    assert status == 2 and "--force" in err
+    assert run_cli("simulate", "--csv", str(target), "--force", "--json")[0] == 0
+
+
+def test_approximation_command(run_json, tmp_path):
+    payload = run_json("approximation", "--out", str(tmp_path))
+    names = [row["approximation"] for row in payload["approximations"]]
+    assert names == ["oustaloup", "refined-oustaloup", "thesis-eq-2.67-scaled"]
+    assert (tmp_path / "approximation.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_run_main_job(run_cli, tmp_path):
+    out_dir = tmp_path / "out"
+    status, out, err = run_cli("run", "--out", str(out_dir), "--json")
+    assert status == 0, err
+    payload = json.loads(out)
+    for name in ("bode.png", "forced_response.png", "gain_sweep.png", "approximation.png"):
+        assert (out_dir / name).read_bytes()[:4] == b"\x89PNG"
+    assert payload["sqrt-filter"]["stable"] is True
+    assert payload["modes_above_nyquist"] == 13
+    status, _, err = run_cli("run", "--out", str(out_dir))
+    assert status == 2 and "--force" in err
+    status, out, _ = run_cli("run", "--out", str(out_dir), "--force")
+    assert status == 0 and "sqrt-filter" in out
