@@ -196,17 +196,19 @@ def test_bad_input_is_rejected_with_names():
 
 def test_design_command(run_json, run_cli, tmp_path):
     payload = run_json("design", "--points", "7")
-    assert payload["kappa_hinf_nm_s05_per_rad"] == pytest.approx(0.18620907, rel=1e-6)
-    assert payload["kappa_hinf_closed_form_nm_s05_per_rad"] == pytest.approx(0.18620907, rel=1e-7)
+    # Eq. 2.66 with BEAM.M's E, I and ρA (Appendix A).
+    kappa = math.sqrt(2) / 3 * (71e9 * 8.46825e-12) ** 0.75 * 0.112014**0.25
+    assert payload["kappa_hinf"] == pytest.approx(kappa, rel=1e-6)
+    assert payload["kappa_hinf_closed_form"] == pytest.approx(kappa, rel=1e-12)
     assert payload["x_opt"] == pytest.approx(0.5, abs=1e-6)
     assert payload["sigma_min"] == pytest.approx(1 / math.sqrt(2), abs=1e-6)
     assert payload["absorbed_fraction_hinf"] == pytest.approx(3 / 8, abs=1e-6)
-    assert payload["kappa_power_nm_s05_per_rad"] == pytest.approx(3 * 0.18620907, rel=1e-6)
+    assert payload["kappa_power"] == pytest.approx(3 * kappa, rel=1e-6)
     assert payload["absorbed_fraction_power"] == pytest.approx(0.5, abs=1e-9)
-    assert payload["kh_beam_m_nm_s05_per_rad"] == 0.182926
-    assert payload["kh_relative_difference"] == pytest.approx(0.01795, abs=1e-5)
+    assert payload["kh_beam_m"] == 0.182926
+    assert payload["kh_relative_difference"] == pytest.approx(kappa / 0.182926 - 1, rel=1e-6)
     status, out, _ = run_cli("design", "--points", "3")
-    assert status == 0 and "kappa_hinf_nm_s05_per_rad" in out and "0.186209" in out
+    assert status == 0 and "kappa_hinf" in out and "0.186209" in out
     (tmp_path / "fss.toml").write_text(_guided_config(), "utf-8")
     status, _, err = run_cli("design", str(tmp_path / "fss.toml"))
     assert status == 2 and err.count("\n") == 1 and "cannot influence" in err, err

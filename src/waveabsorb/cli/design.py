@@ -10,16 +10,16 @@ from waveabsorb.cli.common import config_argument, json_option, print_json, prin
 KH_BEAM_M = 0.182926
 
 _KEYS_HELP = """\b
-Keys (all dimensionless unless a unit is in the name):
-  kappa_hinf_nm_s05_per_rad       numerical H∞ gain κ of M = −κ√s θ (N·m·s^½/rad)
-  kappa_hinf_closed_form_...      (√2/3)(EI)^¾(ρA)^¼, eq. 2.66 (pinned/clamped root)
+Keys (dimensionless unless a unit is given):
+  kappa_hinf                      numerical H∞ gain κ of M = −κ√s θ (N·m·s^½/rad)
+  kappa_hinf_closed_form          (√2/3)(EI)^¾(ρA)^¼, eq. 2.66 (N·m·s^½/rad)
   controller_exponent             fitted α of C = κ s^α (½ for a moment actuator)
   x_opt                           optimal loop gain X (eq. 2.57; ½ for the thesis junction)
   sigma_min                       min over H of sup_ω σ̄(S_cl) (1/√2 for the thesis junction)
   absorbed_fraction_hinf          incident power absorbed with κ_hinf (worst over the band)
-  kappa_power_nm_s05_per_rad      gain maximizing the absorbed fraction (N·m·s^½/rad)
+  kappa_power                     gain maximizing the absorbed fraction (N·m·s^½/rad)
   absorbed_fraction_power         fraction absorbed at kappa_power
-  kh_beam_m_nm_s05_per_rad        BEAM.M's kh = 0.182926 (N·m·s^½/rad)
+  kh_beam_m                       BEAM.M's kh = 0.182926 (N·m·s^½/rad)
   kh_relative_difference          (kappa_hinf − kh)/kh
 """
 
@@ -82,16 +82,16 @@ def design(config: str | None, fmin_hz: float, fmax_hz: float, points: int, as_j
         "frequency_min_hz": fmin_hz,
         "frequency_max_hz": fmax_hz,
         "points": points,
-        "kappa_hinf_nm_s05_per_rad": kappa,
-        "kappa_hinf_closed_form_nm_s05_per_rad": closed_form,
+        "kappa_hinf": kappa,
+        "kappa_hinf_closed_form": closed_form,
         "controller_exponent": exponent,
         "x_opt": float(np.median(result.loop_gain[:, 0, 0].real)),
         "sigma_min": result.sigma_max,
         "absorbed_fraction_hinf": float(np.min(fraction_hinf)),
-        "kappa_power_nm_s05_per_rad": power.kappa,
+        "kappa_power": power.kappa,
         "absorbed_fraction_power": power.worst_fraction,
         "kappa_power_over_kappa_hinf": power.kappa / kappa,
-        "kh_beam_m_nm_s05_per_rad": KH_BEAM_M,
+        "kh_beam_m": KH_BEAM_M,
         "kh_relative_difference": (kappa - KH_BEAM_M) / KH_BEAM_M,
     }
     if as_json:
