@@ -10,7 +10,8 @@ matrix exponentials and eigenvalues accurate up to the highest modes.
 
 Inputs and outputs are named by strings:
 
-* inputs: ``"actuator"`` (the patch moment pair), ``"moment:N"``, ``"force:N"``;
+* inputs: ``"actuator"`` (the patch moment pair), ``"moment:N"``, ``"force:N"``,
+  ``"hub_torque"`` (a torque on a rigid hub root);
 * outputs: ``"sensor"`` (rotation difference across the patch), ``"theta:N"``, ``"w:N"``,
   ``"tip"`` (w at the last node); append ``"_rate"`` to the kind for its time derivative
   (``"sensor_rate"``, ``"theta_rate:N"``).
@@ -140,6 +141,11 @@ def _patch(fe: FEModel):
 
 def input_vector(fe: FEModel, name: str) -> np.ndarray:
     """Nodal load vector of a named input (unit moment N·m or force N)."""
+    if name == "hub_torque":
+        # A torque on the rigid hub (e.g. the momentum wheel's reaction) acts on ψ alone.
+        if fe.beam.root != "hub":
+            raise ValueError(f"input 'hub_torque' needs root = 'hub' (root is {fe.beam.root!r})")
+        return fe.load_vector({(0, "theta"): 1.0})
     kind, node = _parse(name, ("actuator", "moment", "force"))
     if kind == "actuator":
         patch = _patch(fe)

@@ -14,10 +14,21 @@ from functools import cached_property
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    NonNegativeFloat,
+    PositiveFloat,
+    model_validator,
+)
 
 Boundary = Literal["clamped", "pinned", "free", "guided"]
 """End condition: ``clamped`` (w = θ = 0), ``pinned`` (w = 0), ``free``, ``guided`` (θ = 0)."""
+RootBoundary = Literal["clamped", "pinned", "free", "guided", "hub"]
+"""Root condition: an end condition, or ``hub``: clamped to the rim of a rigid hub of rotary
+inertia ``hub_inertia_kg_m2`` and radius ``hub_radius_m`` that rotates freely about its axis
+(w₀ = Rψ, θ₀ = ψ with ψ the hub angle). ``clamped`` is the limit of infinite hub inertia."""
 
 _STRICT = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
@@ -76,7 +87,11 @@ class Beam(BaseModel):
     youngs_modulus_pa, second_moment_m4
         E (Pa) and I (m⁴); the flexural rigidity is EI (N·m²).
     root, tip
-        End conditions at x = 0 and x = L.
+        End conditions at x = 0 and x = L; the root may also be a rigid ``hub``.
+    hub_inertia_kg_m2, hub_radius_m
+        Rotary inertia J (kg·m²) and rim radius R (m) of the hub; required iff
+        ``root = "hub"``. The beam's own mR² terms come out of the assembly, so J is the
+        hub alone.
     damping_ratio
         Modal damping ratio ζ: one value for every mode, or a list per mode (mode 1 first).
     patch
@@ -94,8 +109,10 @@ class Beam(BaseModel):
     element_lengths_m: tuple[PositiveFloat, ...] | None = Field(None, min_length=1)
     length_m: PositiveFloat | None = None
     elements: int | None = Field(None, ge=1, le=10_000_000)
-    root: Boundary = "clamped"
+    root: RootBoundary = "clamped"
     tip: Boundary = "free"
+    hub_inertia_kg_m2: PositiveFloat | None = None
+    hub_radius_m: NonNegativeFloat | None = None
     lumped_masses: tuple[LumpedMass, ...] = ()
     damping_ratio: float | tuple[float, ...] = 0.0
     patch: Patch | None = None
@@ -114,6 +131,14 @@ class Beam(BaseModel):
             raise ValueError("give either element_lengths_m or both length_m and elements")
         if has_uniform and (self.length_m is None or self.elements is None):
             raise ValueError("length_m and elements must be given together")
+        hub_fields = (self.hub_inertia_kg_m2, self.hub_radius_m)
+        if self.root == "hub" and None in hub_fields:
+            raise ValueError("root = 'hub' needs hub_inertia_kg_m2 and hub_radius_m")
+        if self.root != "hub" and hub_fields != (None, None):
+            raise ValueError(
+                f"hub_inertia_kg_m2 and hub_radius_m apply only to root = 'hub' "
+                f"(root is {self.root!r})"
+            )
         zetas = np.atleast_1d(np.asarray(self.damping_ratio, dtype=float))
         if zetas.size == 0 or np.any(zetas < 0.0) or np.any(zetas >= 1.0):
             raise ValueError(

@@ -4,6 +4,11 @@ Degrees of freedom are ordered node by node, ``[w_0, θ_0, w_1, θ_1, …]`` (w 
 rad). Constrained DOFs (end conditions) are removed. The global matrices are symmetric
 with half-bandwidth 3 and are stored in LAPACK lower banded form (``ab[k, j] = A[j + k,
 j]``, shape ``(4, n)``), so a 10,000-element beam costs kilobytes, not gigabytes.
+
+A rigid-hub root is a constraint transformation q_full = T q: the root node's two DOFs
+follow the hub angle ψ (w₀ = Rψ, θ₀ = ψ), and ψ takes θ₀'s place as the first reduced DOF,
+so K = TᵀK_fT and M = TᵀM_fT + Jψ̈ keep half-bandwidth 3. Each full DOF follows at most one
+reduced DOF with one coefficient, stored as ``reduced_index``/``reduced_coefficient``.
 """
 
 from __future__ import annotations
@@ -92,13 +97,18 @@ class FEModel:
         K (N/m …) and M (kg …) of the free DOFs, lower banded storage ``(4, n_dof)``.
     free_dofs
         For each free DOF, its index in the full node-by-node DOF vector (length
-        ``2 * n_nodes``).
+        ``2 * n_nodes``); for a hub root the hub angle ψ is listed as θ₀ (which equals it).
+    reduced_index, reduced_coefficient
+        For each full DOF, the reduced DOF it follows (−1: fixed) and the factor
+        (full = factor · reduced); ``None`` means the identity on ``free_dofs``.
     """
 
     beam: Beam
     stiffness_banded: np.ndarray
     mass_banded: np.ndarray
     free_dofs: np.ndarray
+    reduced_index: np.ndarray | None = None
+    reduced_coefficient: np.ndarray | None = None
 
     @property
     def n_dof(self) -> int:
@@ -106,27 +116,43 @@ class FEModel:
 
     @cached_property
     def _full_to_free(self) -> np.ndarray:
+        if self.reduced_index is not None:
+            return self.reduced_index
         lookup = np.full(2 * (self.beam.n_elements + 1), -1, dtype=np.intp)
         lookup[self.free_dofs] = np.arange(self.n_dof)
         return lookup
 
+    @cached_property
+    def _full_coefficient(self) -> np.ndarray:
+        if self.reduced_coefficient is not None:
+            return self.reduced_coefficient
+        return (self._full_to_free >= 0).astype(float)
+
     def dof(self, node: int, kind: str) -> int | None:
-        """Index of a node's DOF (``kind`` is ``"w"`` or ``"theta"``); ``None`` if constrained."""
+        """Index of a node's DOF (``kind`` is ``"w"`` or ``"theta"``); ``None`` if constrained
+        or, at a hub root, if it is not itself a DOF (w₀ = Rψ; θ₀ is ψ, index 0)."""
         if kind not in DOF_KINDS:
             raise ValueError(f"kind must be one of {DOF_KINDS} (got {kind!r})")
         n_nodes = self.beam.n_elements + 1
         if not 0 <= node < n_nodes:
             raise ValueError(f"node must be in 0..{n_nodes - 1} (got {node})")
-        index = int(self._full_to_free[2 * node + DOF_KINDS.index(kind)])
-        return None if index < 0 else index
+        full = 2 * node + DOF_KINDS.index(kind)
+        index = int(self._full_to_free[full])
+        return None if index < 0 or self._full_coefficient[full] != 1.0 else index
 
     def load_vector(self, loads: dict[tuple[int, str], float]) -> np.ndarray:
-        """Nodal load vector from ``{(node, kind): value}``; loads on constrained DOFs vanish."""
+        """Generalized load vector Tᵀf from nodal loads ``{(node, kind): value}``.
+
+        Loads on constrained DOFs vanish; at a hub root a root force F becomes the hub
+        moment RF. The same vector selects a nodal displacement as an output (y = Tᵀs · q).
+        """
         f = np.zeros(self.n_dof)
         for (node, kind), value in loads.items():
-            index = self.dof(node, kind)
-            if index is not None:
-                f[index] += value
+            self.dof(node, kind)  # validates node and kind
+            full = 2 * node + DOF_KINDS.index(kind)
+            index = int(self._full_to_free[full])
+            if index >= 0:
+                f[index] += self._full_coefficient[full] * value
         return f
 
     def stiffness_dense(self) -> np.ndarray:
@@ -156,8 +182,10 @@ class FEModel:
 
 def full_dof_vectors(fe: FEModel, vectors: np.ndarray) -> np.ndarray:
     """Scatter free-DOF vectors ``(n_dof, k)`` into node-by-node vectors ``(2 n_nodes, k)``."""
-    full = np.zeros((2 * (fe.beam.n_elements + 1), vectors.shape[1]))
-    full[fe.free_dofs] = vectors
+    index = fe._full_to_free
+    kept = index >= 0
+    full = np.zeros((index.size, vectors.shape[1]))
+    full[kept] = fe._full_coefficient[kept, None] * vectors[index[kept]]
     return full
 
 
@@ -181,13 +209,30 @@ def stiffness_factor(fe: FEModel, vectors: np.ndarray) -> np.ndarray:
     return np.vstack([scale * (2.0 * d_start + d_end), scale * np.sqrt(3.0) * d_end])
 
 
+def _dof_map(beam: Beam) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Reduced index and factor of every full DOF, and the free DOFs (module docstring)."""
+    n_full = 2 * (beam.n_elements + 1)
+    root = (0, 1) if beam.root == "hub" else _CONSTRAINED[beam.root]
+    constrained = [*root, *(n_full - 2 + c for c in _CONSTRAINED[beam.tip])]
+    free = np.setdiff1d(np.arange(n_full), constrained)
+    if beam.root == "hub":
+        free = np.concatenate([[1], free])  # ψ is listed as θ₀, which equals it
+    index = np.full(n_full, -1, dtype=np.intp)
+    index[free] = np.arange(free.size)
+    coefficient = (index >= 0).astype(float)
+    if beam.root == "hub":
+        index[0] = 0
+        coefficient[0] = beam.hub_radius_m  # w₀ = Rψ
+    return index, coefficient, free
+
+
 def assemble(beam: Beam) -> FEModel:
     """Assemble the beam's stiffness and consistent mass matrices with its end conditions.
 
-    Lumped masses add to the translational and rotational diagonal of their node.
+    Lumped masses add to the translational and rotational diagonal of their node. A hub
+    root adds the hub inertia J to ψ; the beam's mR² terms come from the transformation.
     """
     n_el = beam.n_elements
-    n_full = 2 * (n_el + 1)
     ke = element_stiffness(beam.flexural_rigidity_n_m2, beam.lengths_m)
     me = element_mass(beam.linear_density_kg_m, beam.lengths_m)
 
@@ -204,18 +249,18 @@ def assemble(beam: Beam) -> FEModel:
         lumped_dofs += [2 * lumped.node, 2 * lumped.node + 1]
         lumped_vals += [lumped.mass_kg, lumped.rotary_inertia_kg_m2]
 
-    constrained = list(_CONSTRAINED[beam.root])
-    constrained += [2 * n_el + c for c in _CONSTRAINED[beam.tip]]
-    free = np.setdiff1d(np.arange(n_full), constrained)
-    full_to_free = np.full(n_full, -1, dtype=np.intp)
-    full_to_free[free] = np.arange(free.size)
+    full_to_free, coefficient, free = _dof_map(beam)
     if free.size == 0:
         raise ValueError("beam has no free degrees of freedom")
+    if beam.root == "hub":
+        lumped_dofs.append(1)  # θ₀ = ψ: the hub's own rotary inertia
+        lumped_vals.append(beam.hub_inertia_kg_m2)
 
     def reduce(r, c, v):
+        factor = coefficient[r] * coefficient[c]
         r, c = full_to_free[r], full_to_free[c]
         keep = (r >= 0) & (c >= 0)
-        return r[keep], c[keep], np.asarray(v)[keep]
+        return r[keep], c[keep], (factor * np.asarray(v))[keep]
 
     stiffness = _banded_lower(*reduce(rows, cols, k_vals), free.size)
     ld = np.asarray(lumped_dofs, dtype=np.intp)
@@ -227,4 +272,12 @@ def assemble(beam: Beam) -> FEModel:
         ),
         free.size,
     )
-    return FEModel(beam=beam, stiffness_banded=stiffness, mass_banded=mass, free_dofs=free)
+    hub = beam.root == "hub"
+    return FEModel(
+        beam=beam,
+        stiffness_banded=stiffness,
+        mass_banded=mass,
+        free_dofs=free,
+        reduced_index=full_to_free if hub else None,
+        reduced_coefficient=coefficient if hub else None,
+    )
