@@ -6,9 +6,6 @@ import click
 
 from waveabsorb.cli.common import config_argument, json_option, print_json, print_table
 
-#: BEAM.M's hard-coded gain (Strong 1994, Appendix A), N·m·s^½/rad.
-KH_BEAM_M = 0.182926
-
 _KEYS_HELP = """\b
 Keys (dimensionless unless a unit is given):
   kappa_hinf                      numerical H∞ gain κ of M = −κ√s θ (N·m·s^½/rad)
@@ -43,57 +40,11 @@ def design(config: str | None, fmin_hz: float, fmax_hz: float, points: int, as_j
     driven by the moment); a free root is driven by the moment alone; a guided root holds the
     rotation, so a moment actuator cannot act there (error).
     """
-    import numpy as np
-
     from waveabsorb.config import load_study
-    from waveabsorb.waves import (
-        WaveMedium,
-        hinf_design,
-        kappa_hinf,
-        power_optimal_gain,
-        root_junction,
-    )
-    from waveabsorb.waves.power import absorbed_fraction
+    from waveabsorb.waves.summary import root_design_summary
 
-    if points < 1:
-        raise ValueError(f"--points must be at least 1 (got {points}): the frequency grid is empty")
-    if not (0.0 < fmin_hz <= fmax_hz):
-        raise ValueError(f"need 0 < --fmin-hz <= --fmax-hz (got {fmin_hz}, {fmax_hz})")
     beam = load_study(config).beam
-    medium = WaveMedium.from_beam(beam)
-    junction = root_junction(beam.root)
-    omega = 2.0 * np.pi * np.geomspace(fmin_hz, fmax_hz, points)
-    result = hinf_design(junction, medium, omega)
-    exponent = 0.5 if points < 2 else float(result.exponent[0, 0])
-    if points < 2:
-        kappa = float((result.controller[0, 0, 0] / np.sqrt(1j * omega[0])).real)
-    else:
-        kappa = float(result.coefficient[0, 0])
-
-    def family(z: np.ndarray) -> np.ndarray:
-        return np.asarray(z, dtype=complex) ** exponent
-
-    fraction_hinf = absorbed_fraction(junction, medium, omega, lambda z: kappa * family(z))
-    power = power_optimal_gain(junction, medium, omega, family)
-    closed_form = kappa_hinf(beam) if beam.root in ("clamped", "pinned") else None
-    payload = {
-        "beam": beam.name,
-        "junction": junction.name,
-        "frequency_min_hz": fmin_hz,
-        "frequency_max_hz": fmax_hz,
-        "points": points,
-        "kappa_hinf": kappa,
-        "kappa_hinf_closed_form": closed_form,
-        "controller_exponent": exponent,
-        "x_opt": float(np.median(result.loop_gain[:, 0, 0].real)),
-        "sigma_min": result.sigma_max,
-        "absorbed_fraction_hinf": float(np.min(fraction_hinf)),
-        "kappa_power": power.kappa,
-        "absorbed_fraction_power": power.worst_fraction,
-        "kappa_power_over_kappa_hinf": power.kappa / kappa,
-        "kh_beam_m": KH_BEAM_M,
-        "kh_relative_difference": (kappa - KH_BEAM_M) / KH_BEAM_M,
-    }
+    payload = root_design_summary(beam, fmin_hz=fmin_hz, fmax_hz=fmax_hz, points=points)
     if as_json:
         print_json(payload)
         return

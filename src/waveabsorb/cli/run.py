@@ -51,12 +51,11 @@ def run(config, out_dir, ts, cutoff, force, as_json) -> None:
     from waveabsorb.cli.common import write_outputs
     from waveabsorb.config import load_study
     from waveabsorb.controllers import fractional
-    from waveabsorb.controllers.laws import BEAM_M_KH
     from waveabsorb.loop import analyse, closed_loop_response, gain_sweep, plant_response
     from waveabsorb.pipeline import LoopSettings, build_loop, modes_above_nyquist
     from waveabsorb.report import figures
     from waveabsorb.simulate import forced_response
-    from waveabsorb.waves import kappa_hinf
+    from waveabsorb.waves.summary import root_design_summary
 
     beam = load_study(config).beam
     report: dict = {"beam": beam.name, "ts_s": ts, "cutoff_rad_s": cutoff}
@@ -72,10 +71,11 @@ def run(config, out_dir, ts, cutoff, force, as_json) -> None:
         n_modes = min(16, modal.n_modes)
         report["frequencies_hz"] = modal.frequencies_hz[:n_modes]
         report["modes_above_nyquist"] = modes_above_nyquist(modal, n_modes, ts)
-        kappa = kappa_hinf(beam)
-        report["kappa_hinf"] = kappa
-        report["kh_beam_m"] = BEAM_M_KH
-        report["kh_relative_difference"] = BEAM_M_KH / kappa - 1.0
+
+        step("wave-scattering design")
+        design = root_design_summary(beam, points=11)
+        report["design"] = design
+        kappa = design["kappa_hinf"]
 
         step("closed loops")
         omega = np.logspace(0, np.log10(np.pi / ts), 400)
@@ -159,9 +159,14 @@ def run(config, out_dir, ts, cutoff, force, as_json) -> None:
         )
     click.echo(
         f"{beam.name}: mode 1 at {report['frequencies_hz'][0]:.4g} Hz, "
-        f"{report['modes_above_nyquist']} of {n_modes} modes above Nyquist at T = {ts:g} s; "
-        f"κ = {kappa:.6g} N·m·s^½/rad (BEAM.M kh {BEAM_M_KH}, "
-        f"{100 * report['kh_relative_difference']:+.2f} %)"
+        f"{report['modes_above_nyquist']} of {n_modes} modes above Nyquist at T = {ts:g} s"
+    )
+    click.echo(
+        f"wave design: κ = {kappa:.6g} N·m·s^½/rad (X = {design['x_opt']:.6g}, "
+        f"σ̄ = {design['sigma_min']:.6g}; BEAM.M kh = {design['kh_beam_m']} is "
+        f"{100 * design['kh_relative_difference']:.2f} % lower); absorbs "
+        f"{design['absorbed_fraction_hinf']:.3g} of incident power, the power-optimal "
+        f"{design['kappa_power']:.4g} absorbs {design['absorbed_fraction_power']:.3g}"
     )
     print_table(
         "Gain 1 (wave-absorbing design), sensor filter "

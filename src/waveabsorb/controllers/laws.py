@@ -34,6 +34,7 @@ from waveabsorb.beam.description import Beam
 from waveabsorb.controllers import fractional
 from waveabsorb.controllers.discretize import matched, tustin
 from waveabsorb.controllers.zpk import Zpk
+from waveabsorb.waves.gain import KH_BEAM_M as BEAM_M_KH
 
 LawName = Literal["sqrt", "sqrt-filter", "derivative", "derivative-filter", "integral", "rational"]
 LAWS: tuple[str, ...] = (
@@ -53,8 +54,6 @@ DEFAULT_CUTOFF_RAD_S = 30.0
 """The filter the experiment settled on: 30 rad/s (4.8 Hz)."""
 DEFAULT_BAND_RAD_S = (1e-1, 1e3)
 DEFAULT_ORDER = 6
-BEAM_M_KH = 0.182926
-"""BEAM.M's hard-coded "H infinity gain (due to beam properties)"."""
 
 
 def low_pass(cutoff_rad_s: float, damping: float = FILTER_DAMPING) -> Zpk:

@@ -6,6 +6,9 @@ import math
 
 from waveabsorb.beam.description import Beam
 
+KH_BEAM_M = 0.182926
+"""BEAM.M's hard-coded "H infinity gain (due to beam properties)", N·m·s^½/rad (Appendix A)."""
+
 
 def kappa_hinf(beam: Beam) -> float:
     """κ = (√2/3)(EI)^¾(ρA)^¼ (N·m·s^½/rad) of the half-differentiator ``M = −κ√s θ``.
