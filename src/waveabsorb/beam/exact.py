@@ -43,6 +43,9 @@ __all__ = [
     "rigid_body_modes",
 ]
 
+SUPPORTED_ENDS = ("clamped", "pinned", "free", "guided")
+"""End conditions of the exact model (others, e.g. a rigid hub, raise ValueError)."""
+
 DEFAULT_FIT_MODES = (1, 6)
 """Elastic modes at which the Rayleigh damping matches the beam's ζ by default."""
 
@@ -109,6 +112,13 @@ def exact_beam(
     -------
     ExactBeam
     """
+    for end in ("root", "tip"):
+        condition = getattr(beam, end)
+        if condition not in SUPPORTED_ENDS:
+            raise ValueError(
+                f"exact_beam: {end} = {condition!r} is not supported by the exact model "
+                f"(supported end conditions: {', '.join(SUPPORTED_ENDS)})"
+            )
     n = beam.n_elements
     kept = {0, n}
     for lumped in beam.lumped_masses:

@@ -1,0 +1,605 @@
+"""The exact closed loop — the non-truncated beam under M = −C(s)·θ — and the truncation report.
+
+Closed-loop poles
+-----------------
+With the patch actuator load vector b and the collocated sensor θ = bᵀx, the exact beam
+D(s)x = b(d − Cθ) closes to (D + C b bᵀ)x = b d. Its poles are the zeros of
+
+    F(s) = det D₀(σ(s)) · (1 + C(s)·G(s)),      G = bᵀD⁻¹b   (matrix determinant lemma),
+
+with D₀ the undamped dynamic stiffness at σ² = (s² + αs)/(1 + τs) (see
+:mod:`waveabsorb.beam.exact_core`; the factor (1 + τs)ⁿ of D has no zero near a mode and
+is left out). F is used rather than 1 + CG because 1 + CG has a pole at every open-loop
+pole, and a lightly damped closed-loop pole sits only ~Δζ·ω from its open-loop pole: a
+root finder started farther away than that is thrown off. F's only poles are the
+clamped–clamped frequencies of the segments; the root finder subdivides the segments so
+those lie far above every root sought (βh ≤ 3 < 4.73, the first clamped–clamped root).
+
+Roots are found by the secant method on F held as a complex logarithm (log-determinant
+plus log(1 + CG)), so that only ratios F(sₖ₋₁)/F(sₖ) = exp(Δlog F) enter and nothing
+overflows. Structural poles are searched in the upper half-plane (their conjugates are
+poles too): that keeps every iterate off the branch cut of √s (the negative real axis).
+Seeds are the truncated model's closed-loop poles, matched to the exact modes by mode shape
+and rescaled by the exact/FE frequency ratio; a mode whose seeded search fails (no
+convergence, a poor residual, or a root claimed by another mode) is found instead by
+continuation in the gain from its exact open-loop pole.
+
+Truncation report
+-----------------
+:func:`truncation_report` compares, mode by mode, the exact natural frequency with the
+configured finite-element mesh and — for a control law — the closed-loop damping of
+(a) the exact plant with the ideal law (κ√s, irrational), (b) the exact plant with the
+law's rational approximation and (c) the truncated FE plant with the rational
+approximation. The FE plant gets the Rayleigh damping of the exact model at its own
+frequencies, so that (b) − (c) is the effect of truncation alone and (a) − (b) that of the
+approximation alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from waveabsorb.beam.description import Beam
+from waveabsorb.beam.exact import ExactBeam, check_s, exact_beam, exact_modes
+from waveabsorb.beam.exact_core import block_pivots, blocks_to_dense
+from waveabsorb.beam.exact_modes import rigid_body_modes, subdivided
+from waveabsorb.beam.fe import assemble, banded_matvec
+from waveabsorb.beam.modal import ModalModel, modal_analysis
+from waveabsorb.controllers.laws import ControlLaw
+
+Controller = Callable[[np.ndarray], np.ndarray]
+"""C(s) (N·m/rad) at an array of complex s (rad/s), e.g. ``law.ideal`` or ``zpk.evaluate``."""
+
+ROOT_FINDING_WAVE_NUMBER_FACTOR = 4.0
+"""Segments are subdivided for βh ≤ 6 at this multiple of the largest |s| (βh ≤ 3 at |s|)."""
+DETERMINANT_DENSE_LIMIT = 240
+"""Dense LU determinant up to this many DOFs, block elimination above."""
+RELATIVE_STEP_LIMIT = 0.05
+"""A secant step is capped at this fraction of |s| (keeps an iterate near its seed)."""
+RESIDUAL_LIMIT = 1e-6
+"""A root is accepted only when |1 + CG| / |CG| is below this at it (a guard against a
+converged step at a pole of F). The residual is the relative gain change that would make s
+an exact root; a barely controllable mode, whose closed-loop pole sits ~1e-6·ω from its
+open-loop pole, shows ~1e-8 even when s is correct to 1e-15."""
+CONTINUATION_STEPS = 16
+"""Gain steps of the fallback continuation from the open-loop pole."""
+MAC_THRESHOLD = 0.5
+"""An exact and an FE mode are the same mode when their modal assurance criterion exceeds this."""
+STALL_TOLERANCE = 1e-10
+"""Relative step below which a root counts as converged once the steps stop shrinking."""
+_TOLERANCE = 1e-15
+_MAX_ITERATIONS = 100
+
+
+# Characteristic function -------------------------------------------------------------------
+
+
+def _log_characteristic(model: ExactBeam, controller: Controller, s: np.ndarray) -> np.ndarray:
+    """log F(s) (any branch; only differences are used), complex ``(len(s),)``.
+
+    Up to :data:`DETERMINANT_DENSE_LIMIT` DOFs F = det(D₀ + C/(1 + τs)·b bᵀ) = det K/(1 + τs)ⁿ
+    is formed directly (defined even where D₀ alone is singular, e.g. at an open-loop pole);
+    above, block elimination gives det D₀ and the lemma adds log(1 + CG).
+    """
+    alpha, tau = model.rayleigh_alpha_per_s, model.rayleigh_tau_s
+    factor = 1.0 + tau * s
+    sigma2 = (s * s + alpha * s) / factor
+    diag, upper = model.blocks(sigma2)
+    c = np.asarray(controller(s), dtype=complex)
+    if model.n_dof <= DETERMINANT_DENSE_LIMIT:
+        b, _ = model.signal_vector("actuator")
+        matrix = blocks_to_dense(diag, upper) + (c / factor)[:, None, None] * np.outer(b, b)
+        sign, log_abs = np.linalg.slogdet(matrix)
+        with np.errstate(divide="ignore"):
+            return log_abs + np.log(sign)
+    pivots, _ = block_pivots(diag, upper)
+    signs, logs = np.linalg.slogdet(pivots)
+    loop = 1.0 + c * model.evaluate(s)[:, 0, 0]
+    with np.errstate(divide="ignore"):
+        return logs.sum(axis=1) + np.log(signs.prod(axis=1)) + np.log(loop)
+
+
+def loop_residual(model: ExactBeam, controller: Controller, s: np.ndarray) -> np.ndarray:
+    """|1 + C(s)G(s)| / |C(s)G(s)| at s (dimensionless): how well s solves 1 + CG = 0."""
+    s = check_s(s)
+    try:
+        loop = np.asarray(controller(s), dtype=complex) * model.evaluate(s)[:, 0, 0]
+    except np.linalg.LinAlgError:  # s exactly at an open-loop pole: no finite G
+        return np.full(s.size, np.nan)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.abs(1.0 + loop) / np.abs(loop)
+
+
+def exact_closed_loop_response(
+    model: ExactBeam, controller: Controller, s: np.ndarray
+) -> np.ndarray:
+    """θ/d = G/(1 + CG) of the exact beam from a disturbance moment at the actuator.
+
+    Parameters
+    ----------
+    model
+        The exact beam (must have a patch).
+    controller
+        C(s) in N·m/rad, applied as M = −C θ.
+    s
+        Complex frequencies (rad/s), e.g. ``1j * omega``; finite, and off the branch cut of
+        an irrational controller (the controller raises ``ValueError`` there).
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex ``(len(s),)`` in rad/(N·m).
+    """
+    s = check_s(s)
+    c = np.asarray(controller(s), dtype=complex)
+    g = model.evaluate(s)[:, 0, 0]
+    return g / (1.0 + c * g)
+
+
+# Root finding ------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ExactClosedLoopPoles:
+    """Closed-loop poles of the exact beam, one per seed.
+
+    Attributes
+    ----------
+    poles
+        The roots s (rad/s) of 1 + C G = 0, upper half-plane (NaN where not converged).
+    residuals
+        |1 + CG| / |CG| at each root.
+    iterations
+        Secant iterations used.
+    converged
+        Whether the last step was below the tolerance and the residual below
+        :data:`RESIDUAL_LIMIT`.
+    """
+
+    poles: np.ndarray
+    residuals: np.ndarray
+    iterations: np.ndarray
+    converged: np.ndarray
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return np.abs(self.poles) / (2.0 * np.pi)
+
+    @property
+    def damping_ratios(self) -> np.ndarray:
+        return -self.poles.real / np.abs(self.poles)
+
+
+def _check_seeds(seeds) -> np.ndarray:
+    seeds = check_s(seeds)
+    bad = ~(seeds.imag > 0.0)
+    if np.any(bad):
+        raise ValueError(
+            f"seeds must lie in the upper half-plane, off the real axis and the branch cut of "
+            f"√s (got {seeds[bad][0]})"
+        )
+    return seeds
+
+
+def _root_model(model: ExactBeam, s: np.ndarray) -> ExactBeam:
+    return subdivided(model, ROOT_FINDING_WAVE_NUMBER_FACTOR * float(np.max(np.abs(s))))
+
+
+def _secant(model: ExactBeam, controller: Controller, seeds: np.ndarray):
+    """Batched secant iteration on log F from ``seeds``; returns roots, iterations, last steps."""
+    s_prev = seeds * (1.0 + 1e-6j)
+    s_now = seeds.copy()
+    f_prev = _log_characteristic(model, controller, s_prev)
+    f_now = _log_characteristic(model, controller, s_now)
+    active = np.ones(seeds.size, dtype=bool)
+    iterations = np.zeros(seeds.size, dtype=int)
+    last_step = np.full(seeds.size, np.inf)
+    for _ in range(_MAX_ITERATIONS):
+        if not np.any(active):
+            break
+        idx = np.flatnonzero(active)
+        with np.errstate(all="ignore"):
+            ratio = np.exp(f_prev[idx] - f_now[idx])  # F(s_{k−1}) / F(s_k)
+            step = -(s_now[idx] - s_prev[idx]) / (1.0 - ratio)
+        step = np.where(np.isfinite(step), step, 0.0)  # F(s_k) = 0 exactly: done
+        cap = RELATIVE_STEP_LIMIT * np.abs(s_now[idx])
+        step = np.where(np.abs(step) > cap, step * cap / np.maximum(np.abs(step), 1e-300), step)
+        new = s_now[idx] + step
+        # Stay in the upper half-plane (and so off the branch cut): halve towards the axis.
+        new = np.where(new.imag > 0.0, new, new.real + 0.5j * s_now[idx].imag)
+        s_prev[idx], f_prev[idx] = s_now[idx], f_now[idx]
+        s_now[idx] = new
+        iterations[idx] += 1
+        size = np.abs(step)
+        # Done at the tolerance, or once rounding stalls the iteration near the root
+        # (steps no longer shrink although already below STALL_TOLERANCE).
+        done = (size <= _TOLERANCE * np.abs(new)) | (
+            (size <= STALL_TOLERANCE * np.abs(new)) & (size >= 0.5 * last_step[idx])
+        )
+        last_step[idx] = size
+        moving = idx[~done]
+        if moving.size:
+            f_now[moving] = _log_characteristic(model, controller, s_now[moving])
+        active[idx[done]] = False
+    return s_now, iterations, last_step
+
+
+def closed_loop_poles(
+    model: ExactBeam, controller: Controller, seeds: np.ndarray
+) -> ExactClosedLoopPoles:
+    """Roots of 1 + C(s)G(s) = 0 of the exact beam, one from each seed (secant method).
+
+    Parameters
+    ----------
+    model
+        The exact beam, with a patch (actuator and collocated sensor).
+    controller
+        C(s) (N·m/rad), analytic and conjugate-symmetric off the negative real axis
+        (``law.ideal``, ``zpk.evaluate``, …); applied as M = −C θ.
+    seeds
+        Starting points (rad/s), one per pole sought, in the upper half-plane.
+
+    Returns
+    -------
+    ExactClosedLoopPoles
+
+    Raises
+    ------
+    ValueError
+        For non-finite seeds or seeds on or below the real axis (the branch cut of √s).
+    """
+    seeds = _check_seeds(seeds)
+    root_model = _root_model(model, seeds)
+    poles, iterations, last_step = _secant(root_model, controller, seeds)
+    residuals = loop_residual(model, controller, poles)
+    converged = (
+        (last_step <= STALL_TOLERANCE * np.abs(poles))
+        & (residuals <= RESIDUAL_LIMIT)
+        & (poles.imag > 0.0)
+    )
+    return ExactClosedLoopPoles(
+        poles=np.where(converged, poles, np.nan + 0j),
+        residuals=residuals,
+        iterations=iterations,
+        converged=converged,
+    )
+
+
+def open_loop_poles(model: ExactBeam, natural_frequencies_rad_s: np.ndarray) -> np.ndarray:
+    """Upper open-loop pole of each mode: root of s² + (α + τω²)s + ω² = 0 (rad/s)."""
+    omega = np.asarray(natural_frequencies_rad_s, dtype=float)
+    half = 0.5 * (model.rayleigh_alpha_per_s + model.rayleigh_tau_s * omega**2)
+    return -half + 1j * np.sqrt(np.maximum(omega**2 - half**2, 0.0))
+
+
+def _distinct(poles: np.ndarray) -> np.ndarray:
+    """True for poles that no other entry repeats (within 1e-8 relative)."""
+    gap = np.abs(poles[:, None] - poles[None, :]) <= 1e-8 * np.abs(poles)[:, None]
+    np.fill_diagonal(gap, False)
+    return ~gap.any(axis=1)
+
+
+def continuation_poles(
+    model: ExactBeam,
+    controller: Controller,
+    open_poles: np.ndarray,
+    steps: int = CONTINUATION_STEPS,
+) -> ExactClosedLoopPoles:
+    """Closed-loop poles followed from the open-loop poles as the gain grows 0 → 1.
+
+    At each of ``steps`` equal steps of t the poles of t·C are found by the secant
+    method, started from the previous step's roots extrapolated linearly in t.
+    """
+    current = _check_seeds(open_poles)
+    previous = current
+    root_model = _root_model(model, 2.0 * current)
+    for k in range(1, steps + 1):
+        t = k / steps
+
+        def scaled(s, t=t):
+            return t * np.asarray(controller(s), dtype=complex)
+
+        guess = 2.0 * current - previous if k > 1 else current
+        guess = np.where(guess.imag > 0.0, guess, current)
+        roots, _, _ = _secant(root_model, scaled, guess)
+        previous, current = current, roots
+    result = closed_loop_poles(model, controller, current)
+    return result
+
+
+def mode_poles(
+    model: ExactBeam,
+    controller: Controller,
+    natural_frequencies_rad_s: np.ndarray,
+    seeds: np.ndarray | None = None,
+) -> tuple[ExactClosedLoopPoles, np.ndarray]:
+    """The closed-loop pole of each elastic mode of the exact beam (the robust variant).
+
+    Parameters
+    ----------
+    model, controller
+        As for :func:`closed_loop_poles`.
+    natural_frequencies_rad_s
+        The exact undamped ωₙ (rad/s) of the modes, all positive.
+    seeds
+        A starting point per mode (e.g. the truncated model's closed-loop poles); NaN or
+        ``None`` entries start from the open-loop pole.
+
+    Returns
+    -------
+    poles, continued
+        The poles, and for each mode whether it needed the gain continuation (its seeded
+        search did not converge, or converged to a root another mode also reached).
+    """
+    omega = np.asarray(natural_frequencies_rad_s, dtype=float)
+    if omega.ndim != 1 or omega.size == 0 or not np.all(np.isfinite(omega) & (omega > 0)):
+        raise ValueError(
+            "natural_frequencies_rad_s must be positive and finite "
+            f"(got {natural_frequencies_rad_s})"
+        )
+    open_poles = open_loop_poles(model, omega)
+    start = open_poles.copy()
+    if seeds is not None:
+        seeds = np.asarray(seeds, dtype=complex)
+        if seeds.shape != omega.shape:
+            raise ValueError(f"seeds must have one entry per mode ({omega.size}, got {seeds.size})")
+        given = np.isfinite(seeds)
+        start[given] = _check_seeds(seeds[given]) if np.any(given) else start[given]
+    first = closed_loop_poles(model, controller, start)
+    retry = ~first.converged | ~_distinct(first.poles)
+    if not np.any(retry):
+        return first, retry
+    second = continuation_poles(model, controller, open_poles[retry])
+    merged = {
+        name: getattr(first, name).copy()
+        for name in ("poles", "residuals", "iterations", "converged")
+    }
+    for name in merged:
+        merged[name][retry] = getattr(second, name)
+    return ExactClosedLoopPoles(**merged), retry
+
+
+# Mode pairing -------------------------------------------------------------------------------
+
+
+def modal_assurance(beam: Beam, modal: ModalModel, count: int) -> np.ndarray:
+    """Mass-weighted MAC between the first ``count`` exact modes and every FE mode.
+
+    The exact mode shapes are taken at the FE nodes (an unmerged exact model) and weighted
+    by the FE consistent mass matrix: MAC = (φₑᵀMφ_f)² / ((φₑᵀMφₑ)(φ_fᵀMφ_f)).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(count, modal.n_modes)`` in [0, 1].
+    """
+    exact = exact_modes(exact_beam(beam, merge=False, damping="none"), count).nodal_shapes
+    fe = modal.fe
+    phi_e = exact[fe.free_dofs]
+    phi_f = modal.mode_shapes
+    m_e = banded_matvec(fe.mass_banded, phi_e)
+    cross = phi_e.T @ (banded_matvec(fe.mass_banded, phi_f))
+    norm_e = np.einsum("dk,dk->k", phi_e, m_e)
+    norm_f = np.einsum("dk,dk->k", phi_f, banded_matvec(fe.mass_banded, phi_f))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mac = cross**2 / (norm_e[:, None] * norm_f[None, :])
+    return np.nan_to_num(mac)
+
+
+def pair_modes(mac: np.ndarray) -> np.ndarray:
+    """For each exact mode, the 0-based FE mode with the same shape, or −1.
+
+    A one-to-one assignment maximizing the total MAC (SciPy's Hungarian solver); a pair
+    with MAC below :data:`MAC_THRESHOLD` is no pair.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    rows, cols = linear_sum_assignment(-mac)
+    pairs = np.full(mac.shape[0], -1)
+    keep = mac[rows, cols] >= MAC_THRESHOLD
+    pairs[rows[keep]] = cols[keep]
+    return pairs
+
+
+# Truncation report --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TruncationReport:
+    """Exact against truncated, mode by mode (see the module docstring).
+
+    Attributes
+    ----------
+    frequencies_hz
+        Exact undamped natural frequencies (Hz) of the first ``count`` modes.
+    fe_frequencies_hz, relative_error
+        FE frequency of the same mode number at the configured mesh (NaN beyond the mesh)
+        and FE/exact − 1.
+    fe_mode, mac
+        The FE mode (1-based, 0 when none) with the same shape as each exact mode, and
+        their MAC.
+    fe_modes_retained
+        Modes of the truncated FE plant.
+    poles_exact, poles_rational, poles_truncated
+        Closed-loop poles (rad/s) per mode for (a), (b), (c); NaN where absent. ``None``
+        without a law.
+    open_loop_damping
+        ζ of each exact mode (Rayleigh).
+    residual_exact, residual_rational
+        |1 + CG|/|CG| at the poles of (a) and (b).
+    """
+
+    beam_name: str
+    frequencies_hz: np.ndarray
+    fe_frequencies_hz: np.ndarray
+    relative_error: np.ndarray
+    fe_mode: np.ndarray
+    mac: np.ndarray
+    fe_modes_retained: int
+    open_loop_damping: np.ndarray
+    law: ControlLaw | None = None
+    poles_exact: np.ndarray | None = None
+    poles_rational: np.ndarray | None = None
+    poles_truncated: np.ndarray | None = None
+    residual_exact: np.ndarray | None = None
+    residual_rational: np.ndarray | None = None
+
+    def closed_loop_rows(self) -> list[dict]:
+        """One JSON-ready dict per mode (empty without a law)."""
+        if self.poles_exact is None:
+            return []
+
+        def hz(p):
+            return float(abs(p) / (2 * np.pi))
+
+        def zeta(p):
+            return float(-p.real / abs(p))
+
+        rows = []
+        for k in range(self.frequencies_hz.size):
+            a, b, c = self.poles_exact[k], self.poles_rational[k], self.poles_truncated[k]
+            rows.append(
+                {
+                    "mode": k + 1,
+                    "frequency_hz": hz(a),
+                    "damping_exact": zeta(a),
+                    "damping_rational": zeta(b),
+                    "damping_truncated": zeta(c),
+                    "frequency_rational_hz": hz(b),
+                    "frequency_truncated_hz": hz(c),
+                    "open_loop_frequency_hz": float(self.frequencies_hz[k]),
+                    "open_loop_damping": float(self.open_loop_damping[k]),
+                    "fe_mode": int(self.fe_mode[k]) or None,
+                    "residual_exact": float(self.residual_exact[k]),
+                    "residual_rational": float(self.residual_rational[k]),
+                }
+            )
+        return rows
+
+
+def truncated_plant(beam: Beam, model: ExactBeam, modal: ModalModel, modes: int):
+    """The FE modal plant with the exact model's Rayleigh ζ at the FE frequencies."""
+    from waveabsorb.plant import modal_plant
+
+    omega = modal.natural_frequencies_rad_s[:modes]
+    return modal_plant(modal, modes, damping_ratios=model.damping_ratios(omega))
+
+
+def truncation_report(
+    beam: Beam,
+    count: int = 8,
+    law: ControlLaw | None = None,
+    *,
+    fe_modes: int | None = None,
+) -> TruncationReport:
+    """Exact vs truncated natural frequencies and, with a law, closed-loop damping per mode.
+
+    Parameters
+    ----------
+    beam
+        The beam (its configured mesh is the truncated model).
+    count
+        Number of elastic exact modes in the report.
+    law
+        A control law from :func:`waveabsorb.controllers.laws.make_law`; its ``ideal`` is
+        case (a), its ``rational`` cases (b) and (c).
+    fe_modes
+        Modes retained in the truncated plant (default: all of the mesh, at most 16).
+
+    Returns
+    -------
+    TruncationReport
+    """
+    from waveabsorb._checks import check_count
+    from waveabsorb.loop import continuous_loop
+    from waveabsorb.pipeline import default_mode_count
+
+    check_count(count, "count", 1, 1000)
+    model = exact_beam(beam)
+    rigid = rigid_body_modes(model)
+    modes = exact_modes(model.with_damping(0.0, 0.0), rigid + count)
+    omega = modes.natural_frequencies_rad_s[rigid:]
+    modal = modal_analysis(assemble(beam))
+    fe_omega = np.full(count, np.nan)
+    fe_elastic = modal.natural_frequencies_rad_s[rigid:]
+    shown = min(count, fe_elastic.size)
+    fe_omega[:shown] = fe_elastic[:shown]
+    mac_all = modal_assurance(beam, modal, rigid + count)[rigid:]
+    pairs = pair_modes(mac_all)
+    mac = np.where(pairs >= 0, mac_all[np.arange(count), np.maximum(pairs, 0)], np.nan)
+    report = dict(
+        beam_name=beam.name,
+        frequencies_hz=omega / (2 * np.pi),
+        fe_frequencies_hz=fe_omega / (2 * np.pi),
+        relative_error=fe_omega / omega - 1.0,
+        fe_mode=np.where(pairs >= 0, pairs - rigid + 1, 0),
+        mac=mac,
+        open_loop_damping=model.damping_ratios(omega),
+    )
+    n_fe = default_mode_count(modal) if fe_modes is None else fe_modes
+    check_count(n_fe, "fe_modes", 1, modal.n_modes)
+    report["fe_modes_retained"] = n_fe
+    if law is None:
+        return TruncationReport(**report)
+    plant = truncated_plant(beam, model, modal, n_fe)
+    analysis = continuous_loop(plant, law.rational)
+    truncated = np.array([m.pole for m in analysis.modes])  # one per retained FE mode
+    poles_truncated = np.full(count, np.nan + 0j)
+    seeds = np.full(count, np.nan + 0j)
+    for k, j in enumerate(pairs):
+        if 0 <= j < n_fe:
+            poles_truncated[k] = truncated[j]
+            # Rescale by ω_exact/ω_FE: removes the FE frequency error from the seed.
+            seeds[k] = truncated[j] * omega[k] / modal.natural_frequencies_rad_s[j]
+    seeds = np.where(seeds.imag > 0, seeds, np.nan)
+    exact_ideal, _ = mode_poles(model, law.ideal, omega, seeds)
+    exact_rational, _ = mode_poles(model, law.rational.evaluate, omega, seeds)
+    return TruncationReport(
+        **report,
+        law=law,
+        poles_exact=exact_ideal.poles,
+        poles_rational=exact_rational.poles,
+        poles_truncated=poles_truncated,
+        residual_exact=exact_ideal.residuals,
+        residual_rational=exact_rational.residuals,
+    )
+
+
+def comparison_responses(
+    beam: Beam,
+    omega_rad_s: np.ndarray,
+    law: ControlLaw | None = None,
+    *,
+    fe_modes: int | None = None,
+) -> list[tuple[str, np.ndarray]]:
+    """Sensor responses θ/M (rad/(N·m)) of the exact and the truncated beam at ω (rad/s).
+
+    Open loop for both; with a law also the closed loops θ/d: exact plant with the ideal
+    law, truncated FE plant with the rational one. Each entry is ``(label, (nfreq,))``.
+    """
+    from waveabsorb._checks import check_count
+    from waveabsorb.loop import closed_loop_response, plant_response
+    from waveabsorb.pipeline import default_mode_count
+
+    omega = np.atleast_1d(np.asarray(omega_rad_s, dtype=float))
+    if omega.ndim != 1 or omega.size == 0 or not np.all(np.isfinite(omega) & (omega > 0)):
+        raise ValueError("omega_rad_s must be a non-empty 1-D array of positive finite values")
+    model = exact_beam(beam)
+    modal = modal_analysis(assemble(beam))
+    n_fe = default_mode_count(modal) if fe_modes is None else fe_modes
+    check_count(n_fe, "fe_modes", 1, modal.n_modes)
+    plant = truncated_plant(beam, model, modal, n_fe)
+    s = 1j * omega
+    curves = [
+        ("exact, open loop", model.evaluate(s)[:, 0, 0]),
+        (f"FE {n_fe} modes, open loop", plant_response(plant, omega)),
+    ]
+    if law is not None:
+        curves += [
+            (f"exact + ideal {law.law}", exact_closed_loop_response(model, law.ideal, s)),
+            (f"FE {n_fe} modes + rational", closed_loop_response(plant, law.rational, omega)),
+        ]
+    return curves
