@@ -1,4 +1,5 @@
-"""Argument checks shared by the public functions; each raises ValueError naming the argument."""
+"""Argument checks shared by the public functions (each raises ValueError naming the
+argument), and small array utilities."""
 
 from __future__ import annotations
 
@@ -28,3 +29,10 @@ def check_count(value: int, name: str, low: int = 1, high: int | None = None) ->
         span = f"{low}..{high}" if high is not None else f">= {low}"
         raise ValueError(f"{name} must be in {span} (got {value})")
     return int(value)
+
+
+def read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Mark arrays read-only, so a cached realization can be shared without copies."""
+    for array in arrays:
+        array.setflags(write=False)
+    return arrays

@@ -11,6 +11,7 @@ warps rather than aliases, the principal branch is kept).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -64,7 +65,15 @@ class ClosedLoop:
 
     @property
     def poles(self) -> np.ndarray:
+        if "eigen" in self.__dict__:  # already decomposed for a simulation
+            return self.eigen[0]
         return np.linalg.eigvals(self.a)
+
+    @cached_property
+    def eigen(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Eigenvalues, eigenvectors and the eigenvector matrix's inverse (computed once)."""
+        values, vectors = np.linalg.eig(self.a)
+        return values, vectors, np.linalg.inv(vectors)
 
 
 def _controller_state_space(controller: Zpk) -> StateSpace:

@@ -21,9 +21,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+from waveabsorb._checks import read_only
 from waveabsorb.beam.fe import FEModel
 from waveabsorb.beam.modal import ModalModel
 
@@ -66,10 +68,14 @@ class ModalPlant:
         return np.where(omega > 0.0, omega, 1.0)
 
     def state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Matrices ``(A, B, C, D)`` of the scaled modal realization.
+        """Matrices ``(A, B, C, D)`` of the scaled modal realization (read-only, cached).
 
         State ordering is ``[ω₁η₁, η̇₁, ω₂η₂, η̇₂, …]``; A is block diagonal.
         """
+        return self._state_space
+
+    @cached_property
+    def _state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         omega = self.natural_frequencies_rad_s
         zeta = self.damping_ratios
         scale = self._scale
@@ -85,7 +91,7 @@ class ModalPlant:
         c[:, idx] = self.modal_output / scale
         c[:, idx + 1] = self.modal_output_rate
         d = np.zeros((c.shape[0], b.shape[1]))
-        return a, b, c, d
+        return read_only(a, b, c, d)
 
     def evaluate(self, s: np.ndarray) -> np.ndarray:
         """Transfer matrix at complex frequencies ``s`` (rad/s), shape ``(len(s), n_out, n_in)``.

@@ -1,10 +1,11 @@
 """Time responses of the sampled loop: the BEAM.M forced response and initial conditions.
 
-Discrete linear systems are simulated in their eigen-coordinates: each eigenvalue is a
-first-order recursion run by ``scipy.signal.lfilter`` (compiled), and initial conditions
-decay as λᵏ exactly. Where the eigenvector matrix is ill-conditioned (cond > 1e8, a
-nearly defective system) the plain state recursion is used instead; both give the same
-samples to rounding (a test checks it).
+Discrete linear systems are simulated in their eigen-coordinates, q⁺ = Λq + βu, one
+complex multiply-add per state and step in a Numba-compiled loop (NumPy has no recursion
+primitive, and ``scipy.signal.lfilter`` would need one call per eigenvalue). Where the
+eigenvector matrix is ill-conditioned (cond > 1e8, a nearly defective system) the plain
+state recursion is used instead; both give the same samples to rounding (a test checks it).
+Numba is imported on first use, not with the package.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import numpy as np
 
 from waveabsorb._checks import check_positive
 from waveabsorb.controllers.zpk import Zpk
-from waveabsorb.loop import close_loop, closed_loop_response, plant_response
+from waveabsorb.loop import ClosedLoop, close_loop, closed_loop_response, plant_response
 from waveabsorb.sampling import DiscreteModalPlant
 
 EIGEN_CONDITION_LIMIT = 1e8
@@ -29,10 +30,12 @@ def simulate_discrete(
     x0: np.ndarray | None = None,
     *,
     method: str = "auto",
+    eigen: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """Outputs ``(n_steps, n_out)`` of x⁺ = Ax + Bu, y = Cx + Du for a single input ``u``.
 
-    ``method`` is ``"eigen"``, ``"recursion"`` or ``"auto"`` (eigen unless ill-conditioned).
+    ``method`` is ``"eigen"``, ``"recursion"`` or ``"auto"`` (eigen unless ill-conditioned);
+    ``eigen`` = (values, vectors, inverse of vectors) of A when already known.
     """
     a, b, c, d = system
     u = np.asarray(u, dtype=float).ravel()
@@ -41,32 +44,41 @@ def simulate_discrete(
     if method not in ("auto", "eigen", "recursion"):
         raise ValueError(f"method must be 'auto', 'eigen' or 'recursion' (got {method!r})")
     if method != "recursion":
-        lam, vec = np.linalg.eig(a)
-        if method == "eigen" or np.linalg.cond(vec) < EIGEN_CONDITION_LIMIT:
-            return _simulate_eigen(lam, vec, b[:, 0], c, d[:, 0], u, x0)
+        if eigen is None:
+            lam, vec = np.linalg.eig(a)
+            inverse = np.linalg.inv(vec)
+        else:
+            lam, vec, inverse = eigen
+        # Frobenius-norm condition number: an upper bound of the 2-norm one, no SVD needed.
+        condition = np.linalg.norm(vec) * np.linalg.norm(inverse)
+        if method == "eigen" or condition < EIGEN_CONDITION_LIMIT:
+            return _simulate_eigen(lam, vec, inverse, b[:, 0], c, d[:, 0], u, x0)
     return _simulate_recursion(a, b[:, 0], c, d[:, 0], u, x0)
 
 
-def _simulate_eigen(lam, vec, b, c, d, u, x0) -> np.ndarray:
-    from scipy.signal import lfilter
-
-    beta = np.linalg.solve(vec, b.astype(complex))
-    q0 = np.linalg.solve(vec, x0.astype(complex))
-    steps = np.arange(u.size)
-    q = np.empty((lam.size, u.size), dtype=complex)
-    for i, (li, bi) in enumerate(zip(lam, beta, strict=True)):
-        # q[k] = λ q[k−1] + β u[k−1]; the free part λᵏ q0 is added exactly.
-        q[i] = lfilter([0.0, bi], [1.0, -li], u) + q0[i] * li**steps
-    return ((c @ vec) @ q).real.T + np.outer(u, d)
+def _simulate_eigen(lam, vec, inverse, b, c, d, u, x0) -> np.ndarray:
+    # LAPACK returns exactly conjugate eigenpairs (and eigenvectors) for a real matrix, and
+    # with real inputs their coordinates stay conjugate: run one of each pair, count it twice.
+    keep = lam.imag >= 0.0
+    weight = np.where(lam.imag > 0.0, 2.0, 1.0)[keep]
+    beta = (inverse @ b.astype(complex))[keep]
+    q0 = (inverse @ x0.astype(complex))[keep]
+    c_modal = (c @ vec)[:, keep] * weight
+    out = np.empty((u.size, c.shape[0]))
+    _kernels().diagonal(lam[keep], beta, q0, c_modal.astype(complex), d.astype(float), u, out)
+    return out
 
 
 def _simulate_recursion(a, b, c, d, u, x0) -> np.ndarray:
-    x = x0.copy()
     out = np.empty((u.size, c.shape[0]))
-    for k, uk in enumerate(u):
-        out[k] = c @ x + d * uk
-        x = a @ x + b * uk
+    _kernels().dense(a, b.astype(float), c, d.astype(float), u, x0.astype(float), out)
     return out
+
+
+def _kernels():
+    from waveabsorb import _simulation_kernels
+
+    return _simulation_kernels
 
 
 @dataclass(frozen=True)
@@ -139,6 +151,7 @@ def forced_response(
     *,
     amplitude_nm: float = BEAM_M_DISTURBANCE_NM,
     duration_s: float | None = None,
+    loop: ClosedLoop | None = None,
 ) -> ForcedResponse:
     """BEAM.M's forced response: d = A sin(2πft) N·m at the plant input, t ∈ [0, 20/f].
 
@@ -152,6 +165,8 @@ def forced_response(
         Disturbance amplitude (N·m).
     duration_s
         Record length (s); BEAM.M's 20/f by default.
+    loop
+        The closed loop of ``plant`` and ``controller`` if already built.
     """
     f = check_positive(frequency_hz, "frequency_hz", "Hz")
     check_positive(amplitude_nm, "amplitude_nm", "N·m")
@@ -163,9 +178,9 @@ def forced_response(
     duration = 20.0 / f if duration_s is None else check_positive(duration_s, "duration_s", "s")
     time = np.arange(0.0, duration + 0.5 * dt, dt)
     d = amplitude_nm * np.sin(2 * np.pi * f * time)
-    open_y = simulate_discrete(plant.state_space(), d)[:, 0]
-    loop = close_loop(plant, controller)
-    closed = simulate_discrete((loop.a, loop.b, loop.c, loop.d), d)
+    open_y = simulate_discrete(plant.state_space(), d, eigen=plant.eigen())[:, 0]
+    loop = close_loop(plant, controller) if loop is None else loop
+    closed = simulate_discrete((loop.a, loop.b, loop.c, loop.d), d, eigen=loop.eigen)
     omega = np.array([2 * np.pi * f])
     steady_open = amplitude_nm * abs(plant_response(plant, omega)[0])
     steady_closed = amplitude_nm * abs(closed_loop_response(plant, controller, omega)[0])
@@ -215,8 +230,8 @@ def initial_condition_response(
     dt = plant.dt
     time = np.arange(0.0, duration + 0.5 * dt, dt)
     zeros = np.zeros(time.size)
-    open_y = simulate_discrete(plant.state_space(), zeros, x0)[:, 0]
+    open_y = simulate_discrete(plant.state_space(), zeros, x0, eigen=plant.eigen())[:, 0]
     loop = close_loop(plant, controller)
     x0_loop = np.concatenate([x0, np.zeros(loop.a.shape[0] - x0.size)])
-    closed = simulate_discrete((loop.a, loop.b, loop.c, loop.d), zeros, x0_loop)
+    closed = simulate_discrete((loop.a, loop.b, loop.c, loop.d), zeros, x0_loop, eigen=loop.eigen)
     return InitialConditionResponse(time, open_y, closed[:, 0], closed[:, -1])

@@ -9,8 +9,11 @@ whose coefficients would lose the clustered roots of a √s approximation.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
+
+from waveabsorb._checks import read_only
 
 _PAIR_TOLERANCE = 1e-9
 
@@ -26,13 +29,11 @@ def _pair_conjugates(roots: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarr
     """Split roots into real ones and one representative (Im > 0) of each conjugate pair."""
     tol = _PAIR_TOLERANCE * np.maximum(1.0, np.abs(roots))
     real = roots[np.abs(roots.imag) <= tol].real
-    upper = roots[roots.imag > tol]
-    lower = roots[roots.imag < -tol]
-    if upper.size != lower.size or not np.allclose(
-        np.sort_complex(upper), np.sort_complex(lower.conj()), rtol=1e-9, atol=0
-    ):
+    upper = np.sort_complex(roots[roots.imag > tol])
+    lower = np.sort_complex(roots[roots.imag < -tol].conj())
+    if upper.size != lower.size or np.any(np.abs(upper - lower) > 1e-9 * np.abs(upper)):
         raise ValueError(f"{name} must come in complex-conjugate pairs")
-    return np.sort(real), np.sort_complex(upper)
+    return np.sort(real), upper
 
 
 @dataclass(frozen=True)
@@ -113,28 +114,36 @@ class Zpk:
     def state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """A real minimal realization ``(A, B, C, D)`` as a cascade of low-order sections.
 
+        Computed once per object (it is immutable); the arrays are read-only.
+
         Each pole is paired with the nearest remaining zero; a real section
         ``(x − z)/(x − p) = 1 + (p − z)/(x − p)`` is realized as ``A = p, B = 1,
         C = p − z, D = 1``; complex pairs as second-order sections in modal (real Jordan)
         form. The same formulas serve continuous and discrete systems.
         """
+        return self._realization
+
+    @cached_property
+    def _realization(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         sections = _sections(self)
-        a = np.zeros((0, 0))
-        b = np.zeros((0, 1))
-        c = np.zeros((1, 0))
-        d = np.array([[self.gain]])
+        n = sum(section[0].shape[0] for section in sections)
+        a = np.zeros((n, n))
+        b = np.zeros((n, 1))
+        c = np.zeros((1, n))
+        d = self.gain
+        offset = 0
         for sa, sb, sc, sd in sections:
-            # series: previous (a, b, c, d) feeds the new section
-            n_prev, n_new = a.shape[0], sa.shape[0]
-            a_new = np.zeros((n_prev + n_new, n_prev + n_new))
-            a_new[:n_prev, :n_prev] = a
-            a_new[n_prev:, :n_prev] = sb @ c
-            a_new[n_prev:, n_prev:] = sa
-            b = np.vstack([b, sb @ d])
-            c = np.hstack([sd @ c, sc])
-            d = sd @ d
-            a = a_new
-        return a, b, c, d
+            # Series: the output so far, c·x + d·u, drives this section.
+            k = sa.shape[0]
+            rows = slice(offset, offset + k)
+            a[rows, :offset] = sb @ c[:, :offset]
+            a[rows, rows] = sa
+            b[rows] = sb * d
+            c[:, :offset] *= sd[0, 0]
+            c[:, rows] = sc
+            d = sd[0, 0] * d
+            offset += k
+        return read_only(a, b, c, np.array([[d]]))
 
 
 def _sections(tf: Zpk) -> list[tuple[np.ndarray, ...]]:
