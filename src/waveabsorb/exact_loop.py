@@ -306,8 +306,7 @@ def continuation_poles(
         guess = np.where(guess.imag > 0.0, guess, current)
         roots, _, _ = _secant(root_model, scaled, guess)
         previous, current = current, roots
-    result = closed_loop_poles(model, controller, current)
-    return result
+    return closed_loop_poles(model, controller, current)
 
 
 def mode_poles(
@@ -347,7 +346,8 @@ def mode_poles(
         if seeds.shape != omega.shape:
             raise ValueError(f"seeds must have one entry per mode ({omega.size}, got {seeds.size})")
         given = np.isfinite(seeds)
-        start[given] = _check_seeds(seeds[given]) if np.any(given) else start[given]
+        if np.any(given):
+            start[given] = _check_seeds(seeds[given])
     first = closed_loop_poles(model, controller, start)
     retry = ~first.converged | ~_distinct(first.poles)
     if not np.any(retry):
@@ -481,11 +481,16 @@ class TruncationReport:
 
 
 def truncated_plant(beam: Beam, model: ExactBeam, modal: ModalModel, modes: int):
-    """The FE modal plant with the exact model's Rayleigh ζ at the FE frequencies."""
+    """The FE modal plant with the exact model's Rayleigh ζ at the FE frequencies.
+
+    Rigid-body modes get ζ = 0: the modal block cannot hold the mass-proportional pole at
+    −α of a rigid mode (and a patch moment pair neither drives nor senses rigid motion).
+    """
     from waveabsorb.plant import modal_plant
 
     omega = modal.natural_frequencies_rad_s[:modes]
-    return modal_plant(modal, modes, damping_ratios=model.damping_ratios(omega))
+    zeta = np.where(omega > 0.0, model.damping_ratios(omega), 0.0)
+    return modal_plant(modal, modes, damping_ratios=zeta)
 
 
 def truncation_report(
