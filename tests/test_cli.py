@@ -50,7 +50,8 @@ def test_every_command_accepts_json(run_cli):
 def test_import_is_light_and_console_script_works():
     code = (
         "import sys, waveabsorb, waveabsorb.cli, waveabsorb.plant, waveabsorb.config;"
-        "heavy = [m for m in ('matplotlib', 'control', 'scipy.signal') if m in sys.modules];"
+        "heavy = [m for m in ('matplotlib', 'control', 'scipy.signal', 'numba')"
+        " if m in sys.modules];"
         "print(heavy)"
     )
     result = subprocess.run(
