@@ -120,17 +120,20 @@ class DiscreteModalPlant:
 
 
 def _continuous_blocks(plant: ModalPlant) -> tuple[np.ndarray, np.ndarray]:
+    """Per-mode 2×2 blocks of A and 2×n_in blocks of B, read off the modal realization."""
     a, b, _, _ = plant.state_space()
     n = plant.n_modes
-    idx = 2 * np.arange(n)
-    blocks = np.stack(
-        [
-            np.stack([a[idx, idx], a[idx, idx + 1]], axis=-1),
-            np.stack([a[idx + 1, idx], a[idx + 1, idx + 1]], axis=-1),
-        ],
-        axis=1,
-    )
+    blocks = a.reshape(n, 2, n, 2)[np.arange(n), :, np.arange(n), :]
     return blocks, b.reshape(n, 2, -1)
+
+
+def _inverse_2x2(m: np.ndarray) -> np.ndarray:
+    """Inverse of a stack of 2×2 matrices in closed form."""
+    det = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
+    inverse = np.empty_like(m)
+    inverse[:, 0, 0], inverse[:, 1, 1] = m[:, 1, 1] / det, m[:, 0, 0] / det
+    inverse[:, 0, 1], inverse[:, 1, 0] = -m[:, 0, 1] / det, -m[:, 1, 0] / det
+    return inverse
 
 
 def zero_order_hold(plant: ModalPlant, dt: float) -> DiscreteModalPlant:
@@ -187,7 +190,7 @@ def tustin(
     blocks_c, inputs_c = _continuous_blocks(plant)
     eye = np.eye(2)
     left = eye - c_factor * blocks_c
-    left_inv = np.linalg.inv(left)
+    left_inv = _inverse_2x2(left)
     phi = left_inv @ (eye + c_factor * blocks_c)
     gamma = 2.0 * c_factor * (left_inv @ inputs_c)
     _, _, c, d = plant.state_space()
