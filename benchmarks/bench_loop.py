@@ -16,6 +16,7 @@ import warnings
 
 import numpy as np
 
+from _timing import best_of
 from waveabsorb.beam.fe import assemble
 from waveabsorb.beam.modal import modal_analysis
 from waveabsorb.config import default_beam
@@ -29,15 +30,6 @@ DT = 0.01
 MODES = 16
 OMEGA = np.logspace(0, np.log10(600), 200)  # BEAM.M's Bode grid (rad/s)
 REPEAT = 20
-
-
-def best(func, repeat=REPEAT):
-    result, times = None, []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = func()
-        times.append(time.perf_counter() - start)
-    return min(times), result
 
 
 def main() -> None:
@@ -92,11 +84,11 @@ def main() -> None:
         response = control.forced_response(closed, time_s, disturbance)
         return np.max(np.abs(closed.poles())), bode, response
 
-    t_ours, ours = best(waveabsorb_chain)
+    t_ours, ours = best_of(waveabsorb_chain, REPEAT)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        t_tf, tf_result = best(control_tf_chain)
-        t_ss, ss_result = best(control_ss_chain)
+        t_tf, tf_result = best_of(control_tf_chain, REPEAT)
+        t_ss, ss_result = best_of(control_ss_chain, REPEAT)
     print(f"python-control {control.__version__}; import control: {import_control_s:.2f} s")
     print(f"{'route':34s} {'time (ms)':>10s} {'max |z|':>10s}")
     print(f"{'waveabsorb (modal state space)':34s} {t_ours * 1e3:10.2f} {ours[0]:10.6f}")

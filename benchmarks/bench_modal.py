@@ -6,12 +6,11 @@ mode 1 against the analytic cantilever value (βL = 1.8751040687…), in one run
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq
 
+from _timing import best_of
 from waveabsorb.beam.description import Beam
 from waveabsorb.beam.fe import assemble
 from waveabsorb.beam.modal import modal_analysis
@@ -20,22 +19,7 @@ MODES = 20
 
 
 def cantilever(elements: int) -> Beam:
-    return Beam(
-        youngs_modulus_pa=1.0,
-        second_moment_m4=1.0,
-        mass_per_length_kg_m=1.0,
-        length_m=1.0,
-        elements=elements,
-    )
-
-
-def best_of(func, repeat: int = 3) -> tuple[float, object]:
-    times, result = [], None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = func()
-        times.append(time.perf_counter() - start)
-    return min(times), result
+    return Beam.uniform(elements)
 
 
 def main() -> None:
@@ -47,7 +31,7 @@ def main() -> None:
     t_dense, eig = best_of(
         lambda: scipy.linalg.eigh(k, m, subset_by_index=[0, MODES - 1], eigvals_only=True), 1
     )
-    t_ours, modal = best_of(lambda: modal_analysis(assemble(cantilever(size)), MODES))
+    t_ours, modal = best_of(lambda: modal_analysis(assemble(cantilever(size)), MODES), 3)
     err_dense = abs(np.sqrt(eig[0]) / exact_1 - 1)
     err_ours = abs(modal.natural_frequencies_rad_s[0] / exact_1 - 1)
     print(f"{size} elements ({fe.n_dof} DOF), {MODES} modes")
@@ -55,7 +39,7 @@ def main() -> None:
     print(f"  waveabsorb              : {t_ours * 1e3:9.1f} ms   mode-1 error {err_ours:.1e}")
     print(f"  ratio dense / waveabsorb: {t_dense / t_ours:9.1f}x")
 
-    t_big, modal = best_of(lambda: modal_analysis(assemble(cantilever(10_000)), MODES))
+    t_big, modal = best_of(lambda: modal_analysis(assemble(cantilever(10_000)), MODES), 3)
     err_big = abs(modal.natural_frequencies_rad_s[0] / exact_1 - 1)
     print(f"10000 elements (20000 DOF), {MODES} modes, assembly included")
     print(f"  waveabsorb              : {t_big * 1e3:9.1f} ms   mode-1 error {err_big:.1e}")

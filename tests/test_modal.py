@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import mpmath
 import numpy as np
 import pytest
 
+from tests.references import cantilever_roots
 from waveabsorb.beam.description import Beam
 from waveabsorb.beam.fe import assemble
 from waveabsorb.beam.modal import modal_analysis
@@ -23,30 +23,8 @@ APPENDIX_B_HZ = 1e3 * np.array(
 )  # fmt: skip
 
 
-def cantilever_roots(count: int) -> np.ndarray:
-    """βL roots of cos βL cosh βL = −1, refined in 30-digit arithmetic.
-
-    Solved in the equivalent bounded form cos x + 1/cosh x = 0, whose residual does not
-    grow like cosh x for the higher roots.
-    """
-    mpmath.mp.dps = 30
-    roots = [
-        mpmath.findroot(lambda x: mpmath.cos(x) + 1 / mpmath.cosh(x), (k + 0.5) * mpmath.pi)
-        for k in range(count)
-    ]
-    return np.array([float(r) for r in roots])
-
-
 def uniform(elements: int, root: str = "clamped", tip: str = "free") -> Beam:
-    return Beam(
-        youngs_modulus_pa=1.0,
-        second_moment_m4=1.0,
-        mass_per_length_kg_m=1.0,
-        length_m=1.0,
-        elements=elements,
-        root=root,
-        tip=tip,
-    )
+    return Beam.uniform(elements, root=root, tip=tip)
 
 
 def test_cantilever_roots_reference_is_the_classical_table():

@@ -156,6 +156,28 @@ class Beam(BaseModel):
             )
         return self
 
+    @classmethod
+    def uniform(
+        cls,
+        elements: int,
+        *,
+        length_m: float = 1.0,
+        youngs_modulus_pa: float = 1.0,
+        second_moment_m4: float = 1.0,
+        mass_per_length_kg_m: float = 1.0,
+        **fields,
+    ) -> Beam:
+        """A uniform beam of equal elements; unit properties by default (EI = ρA = L = 1,
+        so ω = (βL)² rad/s), the usual check case."""
+        return cls(
+            youngs_modulus_pa=youngs_modulus_pa,
+            second_moment_m4=second_moment_m4,
+            mass_per_length_kg_m=mass_per_length_kg_m,
+            length_m=length_m,
+            elements=elements,
+            **fields,
+        )
+
     # Derived quantities -------------------------------------------------------------
     @property
     def flexural_rigidity_n_m2(self) -> float:
