@@ -6,6 +6,7 @@ import mpmath
 import numpy as np
 import pytest
 
+from tests.references import cantilever_roots
 from waveabsorb.beam.description import Beam, LumpedMass, Patch
 from waveabsorb.beam.exact import (
     ExactBeam,
@@ -22,17 +23,7 @@ from waveabsorb.config import default_beam
 
 
 def uniform(elements=1, root="clamped", tip="free", lumped=(), patch=None) -> Beam:
-    return Beam(
-        youngs_modulus_pa=1.0,
-        second_moment_m4=1.0,
-        mass_per_length_kg_m=1.0,
-        length_m=1.0,
-        elements=elements,
-        root=root,
-        tip=tip,
-        lumped_masses=lumped,
-        patch=patch,
-    )
+    return Beam.uniform(elements, root=root, tip=tip, lumped_masses=lumped, patch=patch)
 
 
 def mp_segment_stiffness(q) -> np.ndarray:
@@ -100,19 +91,6 @@ def test_clamped_count_counts_clamped_clamped_roots():
     for k, root in enumerate(roots):
         below, above = clamped_count(np.array([root * (1 - 1e-9), root * (1 + 1e-9)]))
         assert (below, above) == (k, k + 1)
-
-
-def cantilever_roots(count: int) -> np.ndarray:
-    """βL roots of cos βL cosh βL = −1 (the bounded form cos x + 1/cosh x = 0), 30 digits."""
-    mpmath.mp.dps = 30
-    return np.array(
-        [
-            float(
-                mpmath.findroot(lambda x: mpmath.cos(x) + 1 / mpmath.cosh(x), (k + 0.5) * mpmath.pi)
-            )
-            for k in range(count)
-        ]
-    )
 
 
 @pytest.mark.parametrize("elements, merge", [(1, True), (7, False), (30, False)])

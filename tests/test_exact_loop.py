@@ -31,12 +31,8 @@ GAIN_K = 0.2  # C(s) = K√s on the unit cantilever (EI = ρA = L = 1)
 def unit_cantilever_with_full_patch(elements: int = 3) -> Beam:
     # Patch from the clamp to the tip: the actuator is a tip moment (the root one is
     # absorbed by the clamp) and the sensor the tip rotation.
-    return Beam(
-        youngs_modulus_pa=1.0,
-        second_moment_m4=1.0,
-        mass_per_length_kg_m=1.0,
-        length_m=1.0,
-        elements=elements,
+    return Beam.uniform(
+        elements,
         patch=Patch(
             start_node=0, end_node=elements, sensor_gain_rad_per_v=1.0, actuator_gain_nm_per_v=1.0
         ),
