@@ -36,3 +36,15 @@ def read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
     for array in arrays:
         array.setflags(write=False)
     return arrays
+
+
+def bilinear_constant(dt: float, prewarp_rad_s: float | None) -> float:
+    """c in s = (1/c)(z − 1)/(z + 1): T/2, or tan(ω₀T/2)/ω₀ prewarped to match at ω₀."""
+    if prewarp_rad_s is None:
+        return dt / 2.0
+    w0 = float(prewarp_rad_s)
+    if not (np.isfinite(w0) and 0 < w0 < np.pi / dt):
+        raise ValueError(
+            f"prewarp_rad_s must lie in (0, Nyquist = {np.pi / dt:g} rad/s) (got {w0!r})"
+        )
+    return float(np.tan(w0 * dt / 2.0) / w0)

@@ -15,7 +15,7 @@ from typing import Literal
 
 import numpy as np
 
-from waveabsorb._checks import check_dt, read_only
+from waveabsorb._checks import bilinear_constant, check_dt, read_only
 from waveabsorb.plant import ModalPlant
 
 PlantDiscretization = Literal["zoh", "tustin"]
@@ -179,14 +179,7 @@ def tustin(
     ``cont2discrete``, applied to each 2×2 block.
     """
     dt = check_dt(dt)
-    c_factor = dt / 2.0
-    if prewarp_rad_s is not None:
-        w0 = float(prewarp_rad_s)
-        if not (np.isfinite(w0) and 0 < w0 < np.pi / dt):
-            raise ValueError(
-                f"prewarp_rad_s must lie in (0, Nyquist = {np.pi / dt:g} rad/s) (got {w0!r})"
-            )
-        c_factor = np.tan(w0 * dt / 2.0) / w0
+    c_factor = bilinear_constant(dt, prewarp_rad_s)
     blocks_c, inputs_c = _continuous_blocks(plant)
     eye = np.eye(2)
     left = eye - c_factor * blocks_c

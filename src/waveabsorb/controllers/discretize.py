@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from waveabsorb._checks import check_dt
+from waveabsorb._checks import bilinear_constant, check_dt
 from waveabsorb.controllers.zpk import Zpk
 
 _ORIGIN_TOLERANCE = 1e-12
@@ -61,14 +61,7 @@ def tustin(tf: Zpk, dt: float, *, prewarp_rad_s: float | None = None) -> Zpk:
     """
     tf = _continuous(tf)
     dt = check_dt(dt)
-    c = dt / 2.0
-    if prewarp_rad_s is not None:
-        w0 = float(prewarp_rad_s)
-        if not (np.isfinite(w0) and 0 < w0 < np.pi / dt):
-            raise ValueError(
-                f"prewarp_rad_s must lie in (0, Nyquist = {np.pi / dt:g} rad/s) (got {w0!r})"
-            )
-        c = np.tan(w0 * dt / 2.0) / w0
+    c = bilinear_constant(dt, prewarp_rad_s)
     for roots, name in ((tf.zeros, "zeros"), (tf.poles, "poles")):
         if np.any(np.isclose(c * roots, 1.0, rtol=0, atol=1e-14)):
             raise ValueError(f"{name} at s = 1/c cannot be mapped by Tustin at dt={dt}")
