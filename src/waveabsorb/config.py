@@ -14,6 +14,7 @@ from pathlib import Path
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from waveabsorb.beam.description import Beam
+from waveabsorb.experiment.hardware import ExperimentSettings
 
 DEFAULT_PRESET = "fss"
 
@@ -23,11 +24,13 @@ class ConfigError(ValueError):
 
 
 class Study(BaseModel):
-    """Everything a config file describes."""
+    """Everything a config file describes (``[experiment]``: the lab emulator's hardware,
+    wheel and hub, defaulting to the thesis' values)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     beam: Beam
+    experiment: ExperimentSettings = ExperimentSettings()
 
 
 def preset_names() -> list[str]:

@@ -1,0 +1,331 @@
+"""The sampled-data loop of the lab, compiled: plant, sensor, A/D, controller, D/A, amplifier.
+
+Per sample k (period T):
+
+1. plant outputs y_k = C x_k (the first is the sensor angle θ, rad);
+2. sensor volts v = θ / sensor_gain + n_k (seeded band-limited noise);
+3. A/D: clipped to ±range, rounded to the LSB (mid-tread) when quantization is on;
+4. controller on the angle estimate e = v_q · sensor_gain: u = C_c x_c + D_c e, then
+   x_c ← A_c x_c + B_c e; the commanded moment is M_cmd = −u (N·m);
+5. D/A volts M_cmd / (actuator_gain · amplifier_gain), clipped ±D/A range; × amplifier gain,
+   clipped ±amplifier limit; applied moment M = V · actuator_gain;
+6. the plant advances exactly over the sample with M (+ disturbance) held (zero-order hold):
+   x_{k+1} = Φ x_k + Γ (M e₀ + d_k).
+
+The plant's state matrix is block diagonal (one 2×2 block per mode), and the kernel uses
+those blocks directly: 16 modes cost 16 small products per sample, not a 32×32 matvec.
+The loop is a Numba kernel because it is a per-sample recursion with branches
+(saturation, rounding) that no vectorized NumPy or SciPy routine expresses.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from waveabsorb._checks import check_count
+from waveabsorb.controllers.realtime import DiscreteController
+from waveabsorb.experiment.hardware import Hardware
+from waveabsorb.sampling import DiscreteModalPlant
+
+
+@njit(cache=True)
+def _kernel(
+    phi, gamma, cout, ac, bc, cc, dc, x0, xc0, dist, noise, sensor_gain, actuator_gain,
+    amp_gain, adc_range, lsb, quantize, dac_limit, amp_limit, control_from,
+    y_out, v_meas, v_amp, moment, counts,
+):  # fmt: skip
+    n_modes = phi.shape[0]
+    n_in = gamma.shape[2]
+    n_out = cout.shape[0]
+    n_c = ac.shape[0]
+    x = x0.copy()
+    xc = xc0.copy()
+    xc_new = np.empty(n_c)
+    to_volts = 1.0 / (actuator_gain * amp_gain)
+    previous = 0.0
+    max_step = 0.0
+    code_lo = -adc_range / lsb if lsb > 0.0 else 0.0
+    code_hi = adc_range / lsb - 1.0 if lsb > 0.0 else 0.0
+    for k in range(dist.shape[0]):
+        for o in range(n_out):
+            acc = 0.0
+            for i in range(n_modes):
+                acc += cout[o, i, 0] * x[i, 0] + cout[o, i, 1] * x[i, 1]
+            y_out[k, o] = acc
+        v = y_out[k, 0] / sensor_gain + noise[k]
+        if v > adc_range:
+            v = adc_range
+            counts[0] += 1
+        elif v < -adc_range:
+            v = -adc_range
+            counts[0] += 1
+        if quantize:
+            code = math.floor(v / lsb + 0.5)
+            code = min(max(code, code_lo), code_hi)
+            v = code * lsb
+        v_meas[k] = v
+        e = v * sensor_gain
+        u = 0.0
+        if k >= control_from:
+            u = dc * e
+            for i in range(n_c):
+                u += cc[i] * xc[i]
+            for i in range(n_c):
+                acc = bc[i] * e
+                for j in range(n_c):
+                    acc += ac[i, j] * xc[j]
+                xc_new[i] = acc
+            for i in range(n_c):
+                xc[i] = xc_new[i]
+        volts = -u * to_volts
+        if volts > dac_limit:
+            volts = dac_limit
+            counts[1] += 1
+        elif volts < -dac_limit:
+            volts = -dac_limit
+            counts[1] += 1
+        volts *= amp_gain
+        if volts > amp_limit:
+            volts = amp_limit
+            counts[2] += 1
+        elif volts < -amp_limit:
+            volts = -amp_limit
+            counts[2] += 1
+        v_amp[k] = volts
+        if k > 0 and abs(volts - previous) > max_step:
+            max_step = abs(volts - previous)
+        previous = volts
+        m = volts * actuator_gain
+        moment[k] = m
+        for i in range(n_modes):
+            f0 = gamma[i, 0, 0] * m
+            f1 = gamma[i, 1, 0] * m
+            for j in range(n_in):
+                f0 += gamma[i, 0, j] * dist[k, j]
+                f1 += gamma[i, 1, j] * dist[k, j]
+            a0 = phi[i, 0, 0] * x[i, 0] + phi[i, 0, 1] * x[i, 1] + f0
+            a1 = phi[i, 1, 0] * x[i, 0] + phi[i, 1, 1] * x[i, 1] + f1
+            x[i, 0] = a0
+            x[i, 1] = a1
+    return max_step, x, xc
+
+
+@dataclass(frozen=True)
+class EmulatorResult:
+    """One emulated run.
+
+    Attributes
+    ----------
+    time_s
+        Sample times (s), shape ``(n,)``.
+    outputs
+        Plant outputs at the samples ``(n, n_out)`` (first: the true sensor angle θ, rad).
+    output_names
+        Their names.
+    sensor_v
+        The A/D reading (V): sensor volts plus noise, clipped and quantized.
+    actuator_v
+        The amplifier output held over each sample (V).
+    moment_nm
+        The applied actuator moment (N·m).
+    disturbance
+        The disturbance samples per plant input ``(n, n_in)``.
+    adc_clips, dac_saturations, amplifier_saturations
+        Samples at which the A/D range, the D/A range or the amplifier limit clipped.
+    max_voltage_step_v
+        Largest |ΔV| of the amplifier output between consecutive samples (V).
+    final_state, final_controller_state
+        Plant and controller states after the last sample.
+    """
+
+    time_s: np.ndarray
+    outputs: np.ndarray
+    output_names: tuple[str, ...]
+    sensor_v: np.ndarray
+    actuator_v: np.ndarray
+    moment_nm: np.ndarray
+    disturbance: np.ndarray
+    adc_clips: int
+    dac_saturations: int
+    amplifier_saturations: int
+    max_voltage_step_v: float
+    final_state: np.ndarray
+    final_controller_state: np.ndarray
+
+    @property
+    def theta_rad(self) -> np.ndarray:
+        """The true sensor angle θ (rad)."""
+        return self.outputs[:, 0]
+
+    @property
+    def saturation_events(self) -> int:
+        """Samples at which the D/A or the amplifier saturated."""
+        return self.dac_saturations + self.amplifier_saturations
+
+
+def band_limited_noise(
+    count: int, rms_v: float, bandwidth_hz: float, dt: float, rng: np.random.Generator
+) -> np.ndarray:
+    """Gaussian noise samples of RMS ``rms_v`` (V) and bandwidth ``bandwidth_hz`` (Hz).
+
+    White noise through a second-order Butterworth low-pass at the bandwidth (if below
+    Nyquist), scaled by the filter's exact white-noise RMS gain, so the expected RMS is
+    ``rms_v`` whatever the bandwidth. The filter starts in steady state (a warm-up of the
+    same noise is run and discarded).
+    """
+    check_count(count, "count", 0)
+    if rms_v == 0.0 or count == 0:
+        return np.zeros(count)
+    white_count = count
+    nyquist = 0.5 / dt
+    if not math.isfinite(bandwidth_hz) or bandwidth_hz >= nyquist:
+        return rms_v * rng.standard_normal(white_count)
+    from scipy.signal import butter, lfilter
+
+    b, a = butter(2, bandwidth_hz, fs=1.0 / dt)
+    warm = int(np.ceil(20.0 / (bandwidth_hz * dt))) + 10
+    impulse = np.zeros(warm * 10)
+    impulse[0] = 1.0
+    gain = float(np.sqrt(np.sum(lfilter(b, a, impulse) ** 2)))
+    shaped = lfilter(b, a, rng.standard_normal(count + warm))[warm:]
+    return rms_v / gain * shaped
+
+
+def emulate(
+    plant: DiscreteModalPlant,
+    controller: DiscreteController | None,
+    hardware: Hardware,
+    steps: int,
+    *,
+    disturbance: np.ndarray | None = None,
+    initial_state: np.ndarray | None = None,
+    control_from_step: int = 0,
+    rng: np.random.Generator | None = None,
+    sensor_gain_rad_per_v: float | None = None,
+    actuator_gain_nm_per_v: float | None = None,
+) -> EmulatorResult:
+    """Run the lab loop for ``steps`` samples.
+
+    Parameters
+    ----------
+    plant
+        ZOH-discretized modal plant; input 0 is the actuator moment (N·m), output 0 the
+        sensor angle (rad); other inputs (e.g. ``"hub_torque"``) take ``disturbance``.
+    controller
+        The real-time controller (C: rad → N·m, applied as M = −C θ), or ``None`` (open
+        loop). Its state is not changed; the run starts from ``controller.state``.
+    hardware
+        Electronics; its sampling period must equal ``plant.dt``.
+    steps
+        Number of samples.
+    disturbance
+        Per-sample values added to each plant input, shape ``(steps, n_in)`` (N·m); the
+        thesis' BEAM.M disturbance is column 0 (added to the actuator moment).
+    initial_state
+        Plant state ``[ω₁η₁, η̇₁, …]`` at sample 0 (default at rest).
+    control_from_step
+        Sample at which the controller is switched on (before it: zero output, state held).
+    rng
+        Source of the noise (default ``numpy.random.default_rng(0)``).
+    sensor_gain_rad_per_v, actuator_gain_nm_per_v
+        Transducer constants when the hardware leaves them ``None`` (e.g. the beam's patch).
+    """
+    steps = check_count(steps, "steps", 1)
+    check_count(control_from_step, "control_from_step", 0)
+    if not np.isclose(plant.dt, hardware.dt, rtol=1e-12, atol=0):
+        raise ValueError(
+            f"plant dt = {plant.dt:g} s differs from the hardware's 1/sample_rate_hz = "
+            f"{hardware.dt:g} s"
+        )
+    if plant.method != "zoh":
+        raise ValueError(f"the emulator needs the exact ZOH plant (got {plant.method!r})")
+    if np.any(plant.feedthrough != 0.0):
+        raise ValueError("the plant must be strictly proper (no feedthrough)")
+    sensor_gain = _gain(hardware.sensor_gain_rad_per_v, sensor_gain_rad_per_v, "sensor")
+    actuator_gain = _gain(hardware.actuator_gain_nm_per_v, actuator_gain_nm_per_v, "actuator")
+    n_modes = plant.n_modes
+    n_in = plant.input_blocks.shape[2]
+    if disturbance is None:
+        dist = np.zeros((steps, n_in))
+    else:
+        dist = np.asarray(disturbance, dtype=float)
+        if dist.ndim == 1 and n_in == 1:
+            dist = dist[:, None]
+        if dist.shape != (steps, n_in) or not np.all(np.isfinite(dist)):
+            raise ValueError(
+                f"disturbance must be finite, shape ({steps}, {n_in}) (got {dist.shape})"
+            )
+    x0 = np.zeros(2 * n_modes) if initial_state is None else np.asarray(initial_state, float)
+    if x0.shape != (2 * n_modes,) or not np.all(np.isfinite(x0)):
+        raise ValueError(f"initial_state must be {2 * n_modes} finite values (got {x0.shape})")
+    if controller is None:
+        ac, bc, cc, dc = np.zeros((0, 0)), np.zeros(0), np.zeros(0), 0.0
+        xc0 = np.zeros(0)
+    else:
+        if not np.isclose(controller.dt, plant.dt, rtol=1e-12, atol=0):
+            raise ValueError(f"controller dt = {controller.dt} differs from plant dt {plant.dt}")
+        a, b, c, d = controller.matrices()
+        ac, bc, cc, dc = a, b[:, 0].copy(), c[0].copy(), float(d[0, 0])
+        xc0 = controller.state
+    rng = np.random.default_rng(0) if rng is None else rng
+    noise = band_limited_noise(
+        steps, hardware.noise_rms_v, hardware.noise_bandwidth_hz, plant.dt, rng
+    )
+    n_out = plant.output.shape[0]
+    cout = np.ascontiguousarray(plant.output.reshape(n_out, n_modes, 2))
+    y = np.empty((steps, n_out))
+    v_meas = np.empty(steps)
+    v_amp = np.empty(steps)
+    moment = np.empty(steps)
+    counts = np.zeros(3, dtype=np.int64)
+    lsb = hardware.adc_lsb_v
+    max_step, x_end, xc_end = _kernel(
+        np.ascontiguousarray(plant.blocks), np.ascontiguousarray(plant.input_blocks), cout,
+        np.ascontiguousarray(ac), bc, cc, dc, x0.reshape(n_modes, 2).copy(), xc0,
+        np.ascontiguousarray(dist), noise, sensor_gain, actuator_gain,
+        hardware.amplifier_gain, hardware.adc_range_v, lsb,
+        bool(hardware.quantization and lsb > 0.0), hardware.dac_limit_v,
+        hardware.amplifier_limit_v, control_from_step, y, v_meas, v_amp, moment, counts,
+    )  # fmt: skip
+    return EmulatorResult(
+        time_s=np.arange(steps) * plant.dt,
+        outputs=y,
+        output_names=plant.continuous.output_names,
+        sensor_v=v_meas,
+        actuator_v=v_amp,
+        moment_nm=moment,
+        disturbance=dist,
+        adc_clips=int(counts[0]),
+        dac_saturations=int(counts[1]),
+        amplifier_saturations=int(counts[2]),
+        max_voltage_step_v=float(max_step),
+        final_state=x_end.ravel(),
+        final_controller_state=xc_end,
+    )
+
+
+def _gain(configured: float | None, fallback: float | None, which: str) -> float:
+    value = configured if configured is not None else fallback
+    if value is None or not math.isfinite(value) or value == 0.0:
+        raise ValueError(
+            f"{which}_gain is not set: give it in the hardware or pass the beam patch's value"
+        )
+    return float(value)
+
+
+def warm_up() -> None:
+    """Compile (or load the cached) kernel on a one-mode, one-step problem."""
+    from waveabsorb.plant import ModalPlant
+    from waveabsorb.sampling import zero_order_hold
+
+    plant = ModalPlant(
+        np.array([1.0]), np.array([0.0]), np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1)),
+        ("actuator",), ("sensor",),
+    )  # fmt: skip
+    hardware = Hardware(sample_rate_hz=10.0, sensor_gain_rad_per_v=1.0, actuator_gain_nm_per_v=1.0)
+    controller = DiscreteController(np.zeros((1, 1)), [1.0], [1.0], [1.0], 0.1)
+    emulate(zero_order_hold(plant, 0.1), controller, hardware, 2)

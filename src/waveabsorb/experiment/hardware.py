@@ -1,0 +1,183 @@
+"""The lab's hardware, momentum wheel and hub: validated, immutable settings.
+
+These are the ``[experiment]`` table of a config file (``[experiment.hardware]``,
+``[experiment.wheel]``, ``[experiment.hub]``). Defaults are the thesis' values where it
+gives them (Strong 1994, §§II.D, IV.A–B) and documented assumptions where it does not:
+
+=========================  ===========  ==================================================
+setting                    default      source
+=========================  ===========  ==================================================
+sample rate                100 Hz       thesis §IV.B.1 (50, 200, 400 Hz also tried)
+sensor gain                patch value  −1.378e-4 rad/V, eq. 2.72 (from ``beam.patch``)
+actuator gain              patch value  0.01675 N·m/V, eq. 2.79 (from ``beam.patch``)
+D/A range                  ±10 V        thesis §IV.A (AC-100 output)
+amplifier gain, limit      7.5, ±75 V   thesis §IV.A (two Kepco amplifiers in series)
+sensor noise               0.02 V RMS   assumption: the thesis reports "high frequency
+                                        noise" but no level
+noise bandwidth            200 Hz       assumption (wide-band: aliases at 100 Hz)
+A/D                        12 bit ±10 V assumption (not given)
+wheel scale                300 RPM/V    thesis §IV.A
+wheel inertia              0.01 kg·m²   assumption: a small reaction wheel (not given)
+wheel modulation           ±1.5 mV      assumption (not given): with the inertia above,
+                                        the open-loop resonant sensor reading is ~5 V,
+                                        half the A/D range (a deeper modulation clips it)
+hub inertia, radius        10 kg·m²,    assumption: the FSS centre body (~90 kg disc
+                           0.3 m        ~0.95 m across; not given)
+=========================  ===========  ==================================================
+
+Limits may be ``inf`` (no saturation); ``quantization = false`` turns the A/D rounding
+off (its range clipping stays, unless ``adc_range_v = inf``).
+"""
+
+from __future__ import annotations
+
+import math
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+_SETTINGS = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=True)
+
+RPM_TO_RAD_S = 2.0 * math.pi / 60.0
+
+
+def _finite(model: BaseModel, names: tuple[str, ...]) -> None:
+    for name in names:
+        value = getattr(model, name)
+        if value is not None and not math.isfinite(value):
+            raise ValueError(f"{name} must be finite (got {value!r})")
+
+
+class Hardware(BaseModel):
+    """The digital loop's electronics (thesis Fig. 14).
+
+    Attributes
+    ----------
+    sample_rate_hz
+        Controller sampling rate (Hz); the sampling period is its inverse.
+    sensor_gain_rad_per_v, actuator_gain_nm_per_v
+        Transducer constants; ``None`` takes them from the beam's patch.
+    noise_rms_v, noise_bandwidth_hz
+        Additive sensor noise: RMS (V) and the bandwidth (Hz) of the low-pass that shapes
+        white noise (``inf`` or ≥ Nyquist: white at the sample rate).
+    adc_bits, adc_range_v, quantization
+        A/D converter: resolution, input range ±``adc_range_v`` (V, clipped), rounding on.
+    dac_limit_v, amplifier_gain, amplifier_limit_v
+        D/A output range ±V, amplifier gain (V/V) and output limit ±V.
+    sensor_filter_rad_s
+        Optional extra second-order (ζ = 0.707) digital low-pass on the A/D reading
+        before the control law (rad/s); ``None`` for none (the laws carry their own).
+    """
+
+    model_config = _SETTINGS
+
+    sample_rate_hz: float = Field(100.0, gt=0)
+    sensor_gain_rad_per_v: float | None = None
+    actuator_gain_nm_per_v: float | None = None
+    noise_rms_v: float = Field(0.02, ge=0)
+    noise_bandwidth_hz: float = Field(200.0, gt=0)
+    adc_bits: int = Field(12, ge=1, le=32)
+    adc_range_v: float = Field(10.0, gt=0)
+    quantization: bool = True
+    dac_limit_v: float = Field(10.0, gt=0)
+    amplifier_gain: float = Field(7.5, gt=0)
+    amplifier_limit_v: float = Field(75.0, gt=0)
+    sensor_filter_rad_s: float | None = Field(None, gt=0)
+
+    @model_validator(mode="after")
+    def _check(self) -> Hardware:
+        _finite(
+            self,
+            ("sample_rate_hz", "sensor_gain_rad_per_v", "actuator_gain_nm_per_v",
+             "noise_rms_v", "amplifier_gain", "sensor_filter_rad_s"),
+        )  # fmt: skip
+        for name in ("sensor_gain_rad_per_v", "actuator_gain_nm_per_v"):
+            if getattr(self, name) == 0.0:
+                raise ValueError(f"{name} must be nonzero")
+        if self.sensor_filter_rad_s is not None and (
+            self.sensor_filter_rad_s >= math.pi * self.sample_rate_hz
+        ):
+            raise ValueError(
+                f"sensor_filter_rad_s = {self.sensor_filter_rad_s:g} rad/s is not below the "
+                f"Nyquist frequency {math.pi * self.sample_rate_hz:g} rad/s"
+            )
+        return self
+
+    @property
+    def dt(self) -> float:
+        """Sampling period (s)."""
+        return 1.0 / self.sample_rate_hz
+
+    @property
+    def adc_lsb_v(self) -> float:
+        """A/D step (V): full range 2·``adc_range_v`` over 2^bits codes (0 if unbounded)."""
+        if not math.isfinite(self.adc_range_v):
+            return 0.0
+        return 2.0 * self.adc_range_v / 2**self.adc_bits
+
+    def linear(self) -> Hardware:
+        """The same loop with noise, quantization and every saturation switched off."""
+        return self.model_copy(
+            update={
+                "noise_rms_v": 0.0,
+                "quantization": False,
+                "adc_range_v": math.inf,
+                "dac_limit_v": math.inf,
+                "amplifier_limit_v": math.inf,
+            }
+        )
+
+
+class Wheel(BaseModel):
+    """The momentum wheel used as a disturbance source (thesis §IV.A).
+
+    The wheel is spun to ``set_speed_v`` (×``rpm_per_v``) and its speed command is
+    modulated by ±``modulation_v`` at the disturbance frequency f. With an ideal speed
+    loop the reaction torque on the hub is τ = −I_w dΩ/dt, amplitude
+    I_w · ``rpm_per_v`` · 2π/60 · ``modulation_v`` · 2πf.
+    """
+
+    model_config = _SETTINGS
+
+    inertia_kg_m2: float = Field(0.01, gt=0)
+    rpm_per_v: float = Field(300.0, gt=0)
+    set_speed_v: float = Field(5.0, ge=0)
+    modulation_v: float = Field(0.0015, gt=0)
+
+    @model_validator(mode="after")
+    def _check(self) -> Wheel:
+        _finite(self, ("inertia_kg_m2", "rpm_per_v", "set_speed_v", "modulation_v"))
+        if self.set_speed_v + self.modulation_v > 10.0:
+            raise ValueError(
+                f"set_speed_v + modulation_v = {self.set_speed_v + self.modulation_v:g} V "
+                "exceeds the ±10 V D/A range"
+            )
+        return self
+
+    def torque_amplitude_nm(self, frequency_hz: float) -> float:
+        """Amplitude (N·m) of the hub torque when modulated at ``frequency_hz``."""
+        omega = 2.0 * math.pi * frequency_hz
+        return self.inertia_kg_m2 * self.rpm_per_v * RPM_TO_RAD_S * self.modulation_v * omega
+
+
+class Hub(BaseModel):
+    """The simulator's centre body, for the hub variant of a clamped beam."""
+
+    model_config = _SETTINGS
+
+    inertia_kg_m2: float = Field(10.0, gt=0)
+    radius_m: float = Field(0.3, ge=0)
+
+    @model_validator(mode="after")
+    def _check(self) -> Hub:
+        _finite(self, ("inertia_kg_m2", "radius_m"))
+        return self
+
+
+class ExperimentSettings(BaseModel):
+    """The ``[experiment]`` config table."""
+
+    model_config = _SETTINGS
+
+    hardware: Hardware = Hardware()
+    wheel: Wheel = Wheel()
+    hub: Hub = Hub()

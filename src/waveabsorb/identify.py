@@ -1,0 +1,466 @@
+"""Damping and frequency of a mode from a measured free decay (thesis §IV.B.2).
+
+A record of one decaying mode is x(t) ≈ A₀ e^{−σt} cos(ω_d t + φ) with σ = ζω_n and
+ω_d = ω_n √(1 − ζ²). From it:
+
+* :func:`frequency_hz` — ω_d/2π from the spectrum (Hann window, interpolated peak) or from
+  zero crossings;
+* :func:`log_decrement` — eq. 4.2 between two amplitudes, ζ = ln(A₀/A)/(ω_n t), with ω_n
+  from the measured ω_d: ζ = δ/√((ω_d t)² + δ²), δ = ln(A₀/A) (exact for the envelope; the
+  printed ω_n t form assumes ω_n is known);
+* :func:`envelope_fit` — a weighted least-squares line through ln|peak| (or through the
+  log of the Hilbert envelope): σ and hence ζ;
+* :func:`isolate` — a zero-phase FIR high-pass or band-pass (``scipy.signal.firwin`` and
+  ``filtfilt``) to separate a higher mode, as the thesis did with a 14 Hz high-pass for
+  mode 2; a linear filter leaves a mode's decay rate unchanged.
+
+:func:`identify_decay` runs all of it; :func:`read_record` reads ``time,signal`` CSV files.
+Every check raises ``ValueError`` naming the problem.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+MIN_SAMPLES = 32
+"""Shortest record accepted."""
+MIN_CYCLES = 3
+"""Fewest cycles of the mode a record must hold."""
+PEAK_FLOOR = 0.1
+"""The envelope fit stops at the first peak below this fraction of the largest (noise)."""
+
+
+def check_record(time_s, signal) -> tuple[np.ndarray, np.ndarray]:
+    """Validate a record: 1-D, equal lengths, finite, strictly increasing uniform time."""
+    t = np.asarray(time_s, dtype=float)
+    x = np.asarray(signal, dtype=float)
+    if t.ndim != 1 or x.ndim != 1 or t.size != x.size:
+        raise ValueError(f"time and signal must be 1-D of equal length (got {t.shape}, {x.shape})")
+    if t.size < MIN_SAMPLES:
+        raise ValueError(f"record too short: {t.size} samples (need at least {MIN_SAMPLES})")
+    for name, values in (("time", t), ("signal", x)):
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise ValueError(f"{name} has NaN or infinite values (first at row {bad[0]})")
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        row = int(np.flatnonzero(steps <= 0)[0]) + 1
+        raise ValueError(f"time is not strictly increasing (at row {row}: {t[row]!r})")
+    if np.max(np.abs(steps - steps.mean())) > 1e-3 * steps.mean():
+        raise ValueError("time is not uniformly sampled (steps differ by more than 0.1 %)")
+    if np.ptp(x) == 0:
+        raise ValueError("no decay: the signal is constant")
+    return t, x
+
+
+def read_record(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """Read a ``time,signal`` CSV (comma-separated, one header line optional).
+
+    Extra columns are ignored; the first two are time (s) and the signal (any unit).
+    """
+    file = Path(path)
+    if not file.is_file():
+        raise ValueError(f"record file not found: {file}")
+    try:
+        lines = [ln.strip() for ln in file.read_text("utf-8").splitlines() if ln.strip()]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"cannot read {file}: {exc}") from None
+    if not lines:
+        raise ValueError(f"{file}: the file is empty")
+    rows = [ln.split(",") for ln in lines]
+    if _is_header(rows[0]):
+        rows = rows[1:]
+    if not rows:
+        raise ValueError(f"{file}: no data rows after the header")
+    if any(len(r) < 2 for r in rows):
+        row = next(i for i, r in enumerate(rows) if len(r) < 2)
+        raise ValueError(f"{file}: need two columns time,signal (row {row + 1} has one)")
+    try:
+        data = np.array([[float(r[0]), float(r[1])] for r in rows])
+    except ValueError as exc:
+        raise ValueError(f"{file}: not a number: {exc}") from None
+    try:
+        return check_record(data[:, 0], data[:, 1])
+    except ValueError as exc:
+        raise ValueError(f"{file}: {exc}") from None
+
+
+def _is_header(cells: list[str]) -> bool:
+    try:
+        [float(c) for c in cells[:2]]
+    except ValueError:
+        return True
+    return False
+
+
+def frequency_hz(
+    time_s, signal, *, near_hz: float | None = None, method: str = "spectrum"
+) -> float:
+    """Dominant frequency (Hz) of a record: ``"spectrum"`` or ``"zero-crossings"``.
+
+    The spectrum is tapered by a falling half-Hann window (a decay's start kept),
+    zero-padded ×8, and the peak (the largest, or the largest within ±30 % of
+    ``near_hz``) refined by a parabola through the log magnitudes.
+    Zero crossings of the de-meaned record are located by linear interpolation; crossings
+    closer than a quarter of the median spacing (noise) are merged.
+    """
+    t, x = check_record(time_s, signal)
+    dt = (t[-1] - t[0]) / (t.size - 1)
+    x = x - x.mean()
+    if method == "zero-crossings":
+        sign = np.signbit(x)
+        idx = np.flatnonzero(sign[1:] != sign[:-1])
+        if idx.size < 3:
+            raise ValueError("too few zero crossings to measure a frequency")
+        crossings = t[idx] - x[idx] * dt / (x[idx + 1] - x[idx])
+        spacing = np.median(np.diff(crossings))
+        kept = [crossings[0]]
+        for c in crossings[1:]:
+            if c - kept[-1] > 0.25 * spacing:
+                kept.append(c)
+        kept = np.asarray(kept)
+        half_periods = np.arange(kept.size)
+        slope = np.polyfit(half_periods, kept, 1)[0]
+        return float(0.5 / slope)
+    if method != "spectrum":
+        raise ValueError(f"method must be 'spectrum' or 'zero-crossings' (got {method!r})")
+    n_fft = 8 * 2 ** math.ceil(math.log2(x.size))
+    # A falling half-Hann taper: 1 at the start, where a decay is strongest, 0 at the end.
+    taper = 0.5 * (1.0 + np.cos(np.pi * np.arange(x.size) / x.size))
+    spectrum = np.abs(np.fft.rfft(x * taper, n_fft))
+    freqs = np.fft.rfftfreq(n_fft, dt)
+    search = np.ones(freqs.size, dtype=bool)
+    search[0] = False
+    if near_hz is not None:
+        if not (np.isfinite(near_hz) and 0 < near_hz < 0.5 / dt):
+            raise ValueError(f"near_hz must be in (0, Nyquist {0.5 / dt:g} Hz) (got {near_hz!r})")
+        search &= (freqs > 0.7 * near_hz) & (freqs < 1.3 * near_hz)
+    k = int(np.flatnonzero(search)[np.argmax(spectrum[search])])
+    if 0 < k < freqs.size - 1:
+        a, b, c = np.log(spectrum[k - 1 : k + 2] + 1e-300)
+        offset = 0.5 * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) != 0 else 0.0
+        return float(freqs[k] + offset * (freqs[1] - freqs[0]))
+    return float(freqs[k])
+
+
+@dataclass(frozen=True)
+class Peaks:
+    """Extrema of a record: times (s), signed values (signal units) and signs (±1)."""
+
+    time_s: np.ndarray
+    value: np.ndarray
+    sign: np.ndarray
+
+    def amplitude(self, offset: float = 0.0) -> np.ndarray:
+        """|extremum − offset| for maxima and minima alike."""
+        return self.sign * (self.value - offset)
+
+
+def find_peaks(time_s, signal, frequency: float) -> Peaks:
+    """Positive and negative extrema, one per half period, refined by local quadratic fits.
+
+    Each extremum is refined by a least-squares parabola over ±1/8 of a period, which
+    averages the noise of several samples (3 at least).
+    """
+    from scipy.signal import find_peaks as scipy_peaks
+
+    t, x = check_record(time_s, signal)
+    dt = (t[-1] - t[0]) / (t.size - 1)
+    centred = x - np.median(x)
+    per_period = 1.0 / (frequency * dt)
+    if per_period < 4:
+        raise ValueError(
+            f"the mode at {frequency:g} Hz has {per_period:.2g} samples per period (need ≥ 4)"
+        )
+    half = max(1, round(per_period / 8))
+    times, values, signs = [], [], []
+    for sign in (1.0, -1.0):
+        idx, _ = scipy_peaks(sign * centred, distance=max(1, int(0.7 * per_period)))
+        for i in idx:
+            if i - half < 0 or i + half >= x.size:
+                continue
+            window = slice(i - half, i + half + 1)
+            tau = t[window] - t[i]
+            c2, c1, c0 = np.polyfit(tau, sign * x[window], 2)
+            vertex = -c1 / (2 * c2) if c2 < 0 else 0.0
+            if abs(vertex) > half * dt:
+                vertex = 0.0
+            times.append(t[i] + vertex)
+            values.append(sign * (c0 + c1 * vertex + c2 * vertex**2))
+            signs.append(sign)
+    order = np.argsort(times)
+    return Peaks(np.asarray(times)[order], np.asarray(values)[order], np.asarray(signs)[order])
+
+
+def _fit_peaks(
+    peaks: Peaks, floor: float, origin_s: float
+) -> tuple[float, float, float, np.ndarray]:
+    """Weighted line through ln|peak − c| with the offset c estimated alternately.
+
+    For consecutive extrema of opposite sign, x₁ = c + s A and x₂ = c − s r A with
+    r = e^{−σ Δt}, so c = (r x₁ + x₂)/(1 + r); three passes settle c and σ.
+    Returns (σ, ln A at ``origin_s``, c, kept mask).
+    """
+    offset = 0.0
+    sigma, intercept = 0.0, 0.0
+    keep = np.ones(peaks.time_s.size, dtype=bool)
+    for _ in range(4):
+        amplitude = peaks.amplitude(offset)
+        # Peaks up to the first one below the floor: after it the decay is lost in noise.
+        keep = np.logical_and.accumulate(amplitude > floor * np.max(amplitude))
+        keep |= np.arange(keep.size) < np.argmax(amplitude)
+        if keep.sum() < 4:
+            raise ValueError(f"no decay: only {int(keep.sum())} usable peaks in the record")
+        times, amp = peaks.time_s[keep], amplitude[keep]
+        slope, intercept = np.polyfit(times - origin_s, np.log(amp), 1, w=amp)
+        sigma = -float(slope)
+        values, signs = peaks.value[keep], peaks.sign[keep]
+        pairs = signs[1:] != signs[:-1]
+        if not np.any(pairs):
+            break
+        r = np.exp(-sigma * np.diff(times))[pairs]
+        offset = float(np.mean((r * values[:-1][pairs] + values[1:][pairs]) / (1 + r)))
+    return sigma, float(intercept), offset, keep
+
+
+def _zeta(delta: float, duration_s: float, damped_hz: float) -> float:
+    """ζ from the log decrement δ over ``duration_s`` at damped frequency ``damped_hz``."""
+    phase = 2 * math.pi * damped_hz * duration_s
+    return float(delta / math.hypot(phase, delta))
+
+
+def _amplitude_at(t: np.ndarray, x: np.ndarray, when: float, frequency: float) -> float:
+    """Amplitude of a one-period least-squares sinusoid centred on ``when``."""
+    period = 1.0 / frequency
+    inside = np.abs(t - when) <= 0.5 * period
+    tau = t[inside] - when
+    w = 2 * math.pi * frequency
+    basis = np.column_stack([np.cos(w * tau), np.sin(w * tau), np.ones_like(tau)])
+    coef, *_ = np.linalg.lstsq(basis, x[inside], rcond=None)
+    return float(math.hypot(coef[0], coef[1]))
+
+
+def log_decrement(
+    time_s,
+    signal,
+    *,
+    frequency: float | None = None,
+    t0_s: float | None = None,
+    t1_s: float | None = None,
+) -> float:
+    """ζ by eq. 4.2 from the amplitudes at two times (default: one period in from each end).
+
+    Each amplitude is that of a least-squares sinusoid over the period centred on the
+    time (an experimentalist's reading of a peak, averaged over one cycle of noise).
+
+    Raises
+    ------
+    ValueError
+        If the amplitude does not decrease between the two times ("no decay").
+    """
+    t, x = check_record(time_s, signal)
+    f = frequency_hz(t, x) if frequency is None else float(frequency)
+    period = 1.0 / f
+    start = t[0] + period if t0_s is None else float(t0_s)
+    end = t[-1] - period if t1_s is None else float(t1_s)
+    if not (t[0] + 0.5 * period <= start < end <= t[-1] - 0.5 * period):
+        raise ValueError(
+            f"t0_s and t1_s must lie half a period inside the record and t0_s < t1_s "
+            f"(got {start:g}, {end:g} in [{t[0]:g}, {t[-1]:g}] s)"
+        )
+    a0 = _amplitude_at(t, x - np.median(x), start, f)
+    a1 = _amplitude_at(t, x - np.median(x), end, f)
+    if not a1 < a0:
+        raise ValueError(f"no decay: the amplitude grows from {a0:.4g} to {a1:.4g}")
+    return _zeta(math.log(a0 / a1), end - start, f)
+
+
+@dataclass(frozen=True)
+class EnvelopeFit:
+    """ln A(t) = ln A₀ − σ t fitted to a record's envelope.
+
+    ``decay_rate_per_s`` σ is negative for a growing signal; ``damping_ratio`` is
+    σ/ω_n with ω_n from the damped frequency.
+    """
+
+    frequency_hz: float
+    decay_rate_per_s: float
+    initial_amplitude: float
+    damping_ratio: float
+    points: int
+
+
+def envelope_fit(
+    time_s,
+    signal,
+    *,
+    frequency: float | None = None,
+    method: str = "peaks",
+    floor: float = PEAK_FLOOR,
+) -> EnvelopeFit:
+    """Least-squares exponential envelope (``method="peaks"`` or ``"hilbert"``).
+
+    With peaks, the line through ln|peak| is weighted by |peak|² (the noise on ln A is
+    ~σ_noise/A) and peaks below ``floor`` × the largest are dropped; the damped
+    frequency is refined from the peak times (uniformly spaced by half a period for any
+    ζ). With the Hilbert envelope, one period is trimmed at each end (edge effects) and
+    the same weighting is used. A growing record gives a negative σ (no error here).
+    """
+    t, x = check_record(time_s, signal)
+    f = frequency_hz(t, x) if frequency is None else float(frequency)
+    if not (np.isfinite(f) and f > 0):
+        raise ValueError(f"frequency must be a positive number in Hz (got {f!r})")
+    if (t[-1] - t[0]) * f < MIN_CYCLES:
+        raise ValueError(
+            f"record too short: {(t[-1] - t[0]) * f:.3g} cycles of {f:.4g} Hz "
+            f"(need at least {MIN_CYCLES})"
+        )
+    if method == "peaks":
+        peaks = find_peaks(t, x, f)
+        sigma, intercept, _, keep = _fit_peaks(peaks, floor, t[0])
+        times = peaks.time_s[keep]
+        # Peak times are spaced by half a damped period: refine the frequency from them.
+        half_index = np.round((times - times[0]) * 2 * f)
+        if np.unique(half_index).size == half_index.size and half_index[-1] > 0:
+            f = float(0.5 / np.polyfit(half_index, times, 1)[0])
+    elif method == "hilbert":
+        from scipy.signal import hilbert
+
+        envelope = np.abs(hilbert(x - np.mean(x)))
+        inside = (t > t[0] + 1.0 / f) & (t < t[-1] - 1.0 / f)
+        times, amplitude = t[inside], envelope[inside]
+        keep = amplitude > floor * np.max(amplitude)
+        times, amplitude = times[keep], amplitude[keep]
+        if times.size < 4:
+            raise ValueError("no decay: the envelope vanishes")
+        slope, intercept = np.polyfit(times - t[0], np.log(amplitude), 1, w=amplitude)
+        sigma = -float(slope)
+    else:
+        raise ValueError(f"method must be 'peaks' or 'hilbert' (got {method!r})")
+    omega_d = 2 * math.pi * f
+    zeta = sigma / math.hypot(omega_d, sigma)
+    return EnvelopeFit(f, sigma, float(np.exp(intercept)), float(zeta), int(keep.sum()))
+
+
+def isolate(
+    time_s,
+    signal,
+    *,
+    highpass_hz: float | None = None,
+    band_hz: tuple[float, float] | None = None,
+    numtaps: int | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-phase FIR high-pass or band-pass of a record; the filter's edge transients
+    (``numtaps`` samples at each end) are cut off.
+
+    ``numtaps`` defaults to an odd number near 4·f_s/f_low (a transition band of about a
+    quarter of the lowest cutoff); the window is Hamming (~53 dB stop band, squared by
+    ``filtfilt``).
+
+    Returns
+    -------
+    time_s, filtered
+        The trimmed time base and the filtered signal.
+    """
+    from scipy.signal import filtfilt, firwin
+
+    t, x = check_record(time_s, signal)
+    if (highpass_hz is None) == (band_hz is None):
+        raise ValueError("give exactly one of highpass_hz and band_hz")
+    fs = (t.size - 1) / (t[-1] - t[0])
+    low = highpass_hz if band_hz is None else band_hz[0]
+    cutoffs = [low] if band_hz is None else list(band_hz)
+    for value in cutoffs:
+        if not (np.isfinite(value) and 0 < value < 0.5 * fs):
+            raise ValueError(f"cutoff {value!r} Hz must lie in (0, Nyquist {0.5 * fs:g} Hz)")
+    if band_hz is not None and not band_hz[0] < band_hz[1]:
+        raise ValueError(f"band_hz must be (low, high) with low < high (got {band_hz})")
+    taps = numtaps if numtaps is not None else int(4 * fs / low) | 1
+    if taps % 2 == 0 or taps < 3:
+        raise ValueError(f"numtaps must be odd and ≥ 3 for a high-pass FIR (got {taps})")
+    if 3 * taps >= x.size:
+        raise ValueError(
+            f"record too short for the FIR filter: {x.size} samples, need more than {3 * taps}"
+        )
+    b = firwin(taps, cutoffs, pass_zero=False, fs=fs)
+    y = filtfilt(b, [1.0], x)
+    return t[taps:-taps], y[taps:-taps]
+
+
+@dataclass(frozen=True)
+class DecayEstimate:
+    """The result of :func:`identify_decay` (frequencies in Hz)."""
+
+    frequency_hz: float
+    damping_ratio_log_decrement: float
+    damping_ratio_envelope: float
+    decay_rate_per_s: float
+    initial_amplitude: float
+    peaks_used: int
+    samples: int
+    highpass_hz: float | None
+
+    def as_dict(self) -> dict:
+        return {
+            "frequency_hz": self.frequency_hz,
+            "damping_ratio_log_decrement": self.damping_ratio_log_decrement,
+            "damping_ratio_envelope": self.damping_ratio_envelope,
+            "decay_rate_per_s": self.decay_rate_per_s,
+            "initial_amplitude": self.initial_amplitude,
+            "peaks_used": self.peaks_used,
+            "samples": self.samples,
+            "highpass_hz": self.highpass_hz,
+        }
+
+
+def identify_decay(
+    time_s,
+    signal,
+    *,
+    mode_hz: float | None = None,
+    highpass_hz: float | None = None,
+) -> DecayEstimate:
+    """Frequency and damping of a decaying mode: optional FIR high-pass, spectrum peak
+    (near ``mode_hz`` if given), envelope fit and log decrement.
+
+    Raises
+    ------
+    ValueError
+        On a bad record (see :func:`check_record`), too short a record, or no decay.
+    """
+    t, x = check_record(time_s, signal)
+    if highpass_hz is not None:
+        t, x = isolate(t, x, highpass_hz=highpass_hz)
+    rough = frequency_hz(t, x, near_hz=mode_hz)
+    fit = envelope_fit(t, x, frequency=rough)
+    if fit.decay_rate_per_s <= 0:
+        raise ValueError(
+            f"no decay: the envelope grows or stays level (rate {fit.decay_rate_per_s:.3g} 1/s)"
+        )
+    # The log decrement between the first and last usable amplitudes of the same record.
+    peaks = find_peaks(t, x, fit.frequency_hz)
+    _, _, offset, _ = _fit_peaks(peaks, PEAK_FLOOR, t[0])
+    amplitude = peaks.amplitude(offset)
+    period = 1.0 / fit.frequency_hz
+    # Read both amplitudes centred on extrema (same local phase, so the one-period
+    # reading's bias for a fast decay cancels in the ratio), a full window inside.
+    inside = (peaks.time_s >= t[0] + 0.5 * period) & (peaks.time_s <= t[-1] - 0.5 * period)
+    usable = np.flatnonzero(inside & (amplitude > PEAK_FLOOR * np.max(amplitude)))
+    if usable.size < 2:
+        raise ValueError("no decay: fewer than two usable peaks for the log decrement")
+    first, last = float(peaks.time_s[usable[0]]), float(peaks.time_s[usable[-1]])
+    zeta_log = log_decrement(t, x, frequency=fit.frequency_hz, t0_s=first, t1_s=last)
+    return DecayEstimate(
+        frequency_hz=fit.frequency_hz,
+        damping_ratio_log_decrement=zeta_log,
+        damping_ratio_envelope=fit.damping_ratio,
+        decay_rate_per_s=fit.decay_rate_per_s,
+        initial_amplitude=fit.initial_amplitude,
+        peaks_used=fit.points,
+        samples=int(t.size),
+        highpass_hz=highpass_hz,
+    )
