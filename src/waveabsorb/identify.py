@@ -437,9 +437,11 @@ def identify_decay(
         t, x = isolate(t, x, highpass_hz=highpass_hz)
     rough = frequency_hz(t, x, near_hz=mode_hz)
     fit = envelope_fit(t, x, frequency=rough)
-    if fit.decay_rate_per_s <= 0:
+    # A decay must be measurable: at least 1 % amplitude loss over the record.
+    if fit.decay_rate_per_s * (t[-1] - t[0]) < 0.01:
         raise ValueError(
-            f"no decay: the envelope grows or stays level (rate {fit.decay_rate_per_s:.3g} 1/s)"
+            f"no decay: the envelope grows or stays level (rate {fit.decay_rate_per_s:.3g} 1/s "
+            f"over {t[-1] - t[0]:.3g} s)"
         )
     # The log decrement between the first and last usable amplitudes of the same record.
     peaks = find_peaks(t, x, fit.frequency_hz)

@@ -13,6 +13,8 @@ import click
 from waveabsorb.cli.approximation import approximation
 from waveabsorb.cli.design import design
 from waveabsorb.cli.exact import exact
+from waveabsorb.cli.experiment import experiment
+from waveabsorb.cli.identify import identify
 from waveabsorb.cli.loop import loop
 from waveabsorb.cli.modes import modes
 from waveabsorb.cli.preset import preset
@@ -36,6 +38,8 @@ cli.add_command(loop)
 cli.add_command(simulate)
 cli.add_command(approximation)
 cli.add_command(design)
+cli.add_command(experiment)
+cli.add_command(identify)
 
 
 def _fail(message: str) -> int:
