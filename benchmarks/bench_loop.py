@@ -48,7 +48,7 @@ def main() -> None:
         controller = discretize_law(law, DT)
         loop = close_loop(plant, controller)
         bode = closed_loop_response(plant, controller, OMEGA)
-        response = forced_response(plant, controller, 1.0, loop=loop)
+        response = forced_response(plant, controller, 1.0)
         return np.max(np.abs(loop.poles)), bode, response
 
     plant_c = modal_plant(modal, MODES)

@@ -73,3 +73,14 @@ def test_closed_form_block_eigen_diagonalizes_the_plant(plant, method):
     np.testing.assert_allclose(vectors @ np.diag(values) @ inverse, a, atol=1e-13)
     np.testing.assert_allclose(inverse @ vectors, np.eye(a.shape[0]), atol=1e-12)
     np.testing.assert_allclose(np.sort_complex(values), np.sort_complex(np.linalg.eigvals(a)))
+
+
+@pytest.mark.parametrize("method", ["zoh", "tustin"])
+def test_siso_evaluation_matches_state_space(method):
+    siso = modal_plant(modal_analysis(assemble(default_beam())), 16)
+    discrete = discretize_plant(siso, 0.01, method)
+    a, b, c, d = discrete.state_space()
+    z = np.exp(1j * np.array([0.5, 6.0, 111.0, 300.0]) * 0.01)
+    eye = np.eye(a.shape[0])
+    direct = np.array([c @ np.linalg.solve(zi * eye - a, b) + d for zi in z])
+    np.testing.assert_allclose(discrete.evaluate(z), direct, rtol=1e-10)

@@ -14,6 +14,7 @@ from waveabsorb.simulate import (
     initial_condition_response,
     modal_initial_state,
     simulate_discrete,
+    simulate_loop,
 )
 
 
@@ -31,6 +32,22 @@ def test_eigen_simulation_equals_recursion(setup):
     fast = simulate_discrete(system, u, x0, method="eigen")
     plain = simulate_discrete(system, u, x0, method="recursion")
     np.testing.assert_allclose(fast, plain, rtol=1e-9, atol=1e-12 * np.abs(plain).max())
+
+
+@pytest.mark.parametrize("method", ["zoh", "tustin"])
+def test_structured_loop_simulation_equals_the_closed_loop_matrices(method):
+    # Tustin gives the plant a feedthrough, so the algebraic loop is exercised too.
+    setup = build_loop(default_beam(), LoopSettings(dt=0.01, plant_discretization=method))
+    loop = close_loop(setup.plant, setup.controller)
+    rng = np.random.default_rng(3)
+    d = rng.standard_normal(800)
+    x0 = rng.standard_normal(2 * setup.plant.n_modes) * 1e-3
+    theta, moment = simulate_loop(setup.plant, setup.controller, d, x0)
+    x0_loop = np.concatenate([x0, np.zeros(loop.a.shape[0] - x0.size)])
+    reference = simulate_discrete((loop.a, loop.b, loop.c, loop.d), d, x0_loop, method="recursion")
+    scale = np.abs(reference).max(axis=0)
+    np.testing.assert_allclose(theta, reference[:, 0], rtol=0, atol=1e-12 * scale[0])
+    np.testing.assert_allclose(moment, reference[:, -1], rtol=0, atol=1e-12 * scale[-1])
 
 
 def test_forced_response_settles_to_the_frequency_response_amplitude(setup):

@@ -38,4 +38,49 @@ def warm_up() -> None:
     out = np.empty((1, 1))
     diagonal(one + 0j, one + 0j, one + 0j, np.ones((1, 1)) + 0j, one, one, out)
     dense(np.eye(1), one, np.ones((1, 1)), one, one, one, out)
+    modal_loop(
+        np.eye(2)[None], np.ones((1, 2)), np.ones((1, 2)), 0.0, np.eye(1), one, one, 0.5,
+        np.zeros((1, 2)), np.zeros(1), one, np.empty(1), np.empty(1),
+    )  # fmt: skip
     assert np.isfinite(out).all()
+
+
+@njit(cache=True)
+def modal_loop(phi, gamma, c_plant, d_plant, ac, bc, cc, dc, x0, xc0, dist, y_out, u_out):
+    """The sampled loop M = −C θ on a block-diagonal plant, one sample at a time.
+
+    Plant per mode i: x_i⁺ = Φ_i x_i + Γ_i (u + d), θ = Σ c_i·x_i + D_p (u + d); controller
+    x_c⁺ = A_c x_c + B_c θ, u = −(C_c x_c + D_c θ). The algebraic loop through D_c D_p is
+    solved exactly each sample. Writes θ and u per sample.
+    """  # pragma: no cover - compiled
+    n_modes = phi.shape[0]
+    n_c = ac.shape[0]
+    x = x0.copy()
+    xc = xc0.copy()
+    xc_new = np.empty(n_c)
+    loop = 1.0 + dc * d_plant
+    for k in range(dist.shape[0]):
+        theta_free = 0.0
+        for i in range(n_modes):
+            theta_free += c_plant[i, 0] * x[i, 0] + c_plant[i, 1] * x[i, 1]
+        ctrl = 0.0
+        for j in range(n_c):
+            ctrl += cc[j] * xc[j]
+        dk = dist[k]
+        u = -(ctrl + dc * (theta_free + d_plant * dk)) / loop
+        theta = theta_free + d_plant * (u + dk)
+        y_out[k] = theta
+        u_out[k] = u
+        f = u + dk
+        for i in range(n_modes):
+            a0 = phi[i, 0, 0] * x[i, 0] + phi[i, 0, 1] * x[i, 1] + gamma[i, 0] * f
+            a1 = phi[i, 1, 0] * x[i, 0] + phi[i, 1, 1] * x[i, 1] + gamma[i, 1] * f
+            x[i, 0] = a0
+            x[i, 1] = a1
+        for i in range(n_c):
+            acc = bc[i] * theta
+            for j in range(n_c):
+                acc += ac[i, j] * xc[j]
+            xc_new[i] = acc
+        for i in range(n_c):
+            xc[i] = xc_new[i]

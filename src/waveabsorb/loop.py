@@ -123,7 +123,7 @@ def close_loop(plant: ModalPlant | DiscreteModalPlant, controller: Zpk) -> Close
     discrete = isinstance(plant, DiscreteModalPlant)
     if discrete != controller.is_discrete:
         raise ValueError("plant and controller must both be continuous or both discrete")
-    if discrete and not np.isclose(plant.dt, controller.dt, rtol=1e-12, atol=0):
+    if discrete and abs(plant.dt - controller.dt) > 1e-12 * plant.dt:
         raise ValueError(f"plant dt = {plant.dt} differs from controller dt = {controller.dt}")
     names = plant.continuous.output_names if discrete else plant.output_names
     a, b, c, d = feedback(plant.state_space(), _controller_state_space(controller))

@@ -69,7 +69,12 @@ class DiscreteModalPlant:
         """Eigenvalues, eigenvectors and inverse of A from the 2×2 blocks in closed form.
 
         ``None`` when a block is (nearly) defective, e.g. a rigid-body mode's [[1, T], [0, 1]].
+        Computed once (read-only arrays).
         """
+        return self._eigen
+
+    @cached_property
+    def _eigen(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         phi = self.blocks
         p11, p12, p21, p22 = phi[:, 0, 0], phi[:, 0, 1], phi[:, 1, 0], phi[:, 1, 1]
         half_trace = 0.5 * (p11 + p22)
@@ -92,7 +97,7 @@ class DiscreteModalPlant:
         vectors[idx + 1, idx], vectors[idx + 1, idx + 1] = v21, v22
         inverse[idx, idx], inverse[idx, idx + 1] = v22 / det, -v12 / det
         inverse[idx + 1, idx], inverse[idx + 1, idx + 1] = -v21 / det, v11 / det
-        return values, vectors, inverse
+        return read_only(values, vectors, inverse)
 
     def evaluate(self, z) -> np.ndarray:
         """Transfer matrix at complex ``z``, shape ``(len(z), n_out, n_in)``, via 2×2 inverses."""
@@ -102,6 +107,17 @@ class DiscreteModalPlant:
         p11, p12, p21, p22 = phi[:, 0, 0], phi[:, 0, 1], phi[:, 1, 0], phi[:, 1, 1]
         zz = z[:, None]
         det = (zz - p11) * (zz - p22) - p12 * p21
+        if self.output.shape[0] == 1 and self.input_blocks.shape[2] == 1:
+            # SISO: c·adj(zI − Φ)·γ is linear in z, so the sum is over scalars.
+            c = self.output[0].reshape(self.n_modes, 2)
+            g = self.input_blocks[:, :, 0]
+            slope = c[:, 0] * g[:, 0] + c[:, 1] * g[:, 1]
+            offset = (
+                -c[:, 0] * p22 * g[:, 0] + c[:, 0] * p12 * g[:, 1]
+                + c[:, 1] * p21 * g[:, 0] - c[:, 1] * p11 * g[:, 1]
+            )  # fmt: skip
+            siso = ((slope * zz + offset) / det).sum(axis=1) + self.feedthrough[0, 0]
+            return siso[:, None, None]
         inv = np.empty((z.size, self.n_modes, 2, 2), dtype=complex)
         inv[..., 0, 0] = (zz - p22) / det
         inv[..., 0, 1] = p12 / det

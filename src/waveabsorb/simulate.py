@@ -1,11 +1,12 @@
 """Time responses of the sampled loop: the BEAM.M forced response and initial conditions.
 
-Discrete linear systems are simulated in their eigen-coordinates, q⁺ = Λq + βu, one
-complex multiply-add per state and step in a Numba-compiled loop (NumPy has no recursion
-primitive, and ``scipy.signal.lfilter`` would need one call per eigenvalue). Where the
-eigenvector matrix is ill-conditioned (cond > 1e8, a nearly defective system) the plain
-state recursion is used instead; both give the same samples to rounding (a test checks it).
-Numba is imported on first use, not with the package.
+The closed loop is stepped sample by sample on its own structure — the plant's 2×2 mode
+blocks and the controller's cascade realization — in a Numba-compiled loop (NumPy has no
+recursion primitive, and ``scipy.signal.lfilter`` would need one call per mode). General
+discrete systems (:func:`simulate_discrete`) run in eigen-coordinates, q⁺ = Λq + βu, or,
+where the eigenvector matrix is ill-conditioned (cond > 1e8, nearly defective), by the
+plain state recursion; both give the same samples to rounding (tests check it). Numba is
+imported on first use, not with the package.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 
 from waveabsorb._checks import check_positive
 from waveabsorb.controllers.zpk import Zpk
-from waveabsorb.loop import ClosedLoop, close_loop, closed_loop_response, plant_response
+from waveabsorb.loop import plant_response
 from waveabsorb.sampling import DiscreteModalPlant
 
 EIGEN_CONDITION_LIMIT = 1e8
@@ -73,6 +74,50 @@ def _simulate_recursion(a, b, c, d, u, x0) -> np.ndarray:
     out = np.empty((u.size, c.shape[0]))
     _kernels().dense(a, b.astype(float), c, d.astype(float), u, x0.astype(float), out)
     return out
+
+
+def simulate_loop(
+    plant: DiscreteModalPlant,
+    controller: Zpk | None,
+    disturbance_nm: np.ndarray,
+    initial_state: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Sensor angle θ (rad) and control moment u (N·m) of the sampled loop, per sample.
+
+    Steps the plant's 2×2 mode blocks and the controller's realization directly (compiled),
+    with the disturbance moment (N·m) added at the actuator; the controller starts at rest
+    (``None``: open loop). Equal to simulating :func:`waveabsorb.loop.close_loop`'s
+    matrices (a test checks it).
+    """
+    if controller is None:  # open loop: a controller with no state and no gain
+        ac, bc, cc, dc = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.zeros((1, 1))
+    elif not controller.is_discrete or abs(controller.dt - plant.dt) > 1e-12 * plant.dt:
+        raise ValueError("controller must be discrete with the plant's sampling period")
+    else:
+        ac, bc, cc, dc = controller.state_space()
+    if plant.input_blocks.shape[2] != 1:
+        raise ValueError("simulate_loop expects a single-input plant (the actuator)")
+    d = np.ascontiguousarray(disturbance_nm, dtype=float).ravel()
+    n = plant.n_modes
+    x0 = np.zeros(2 * n) if initial_state is None else np.asarray(initial_state, dtype=float)
+    theta = np.empty(d.size)
+    moment = np.empty(d.size)
+    _kernels().modal_loop(
+        np.ascontiguousarray(plant.blocks),
+        np.ascontiguousarray(plant.input_blocks[:, :, 0]),
+        np.ascontiguousarray(plant.output[0].reshape(n, 2)),
+        float(plant.feedthrough[0, 0]),
+        np.ascontiguousarray(ac),
+        np.ascontiguousarray(bc[:, 0]),
+        np.ascontiguousarray(cc[0]),
+        float(dc[0, 0]),
+        x0.reshape(n, 2).copy(),
+        np.zeros(ac.shape[0]),
+        d,
+        theta,
+        moment,
+    )
+    return theta, moment
 
 
 def _kernels():
@@ -151,7 +196,6 @@ def forced_response(
     *,
     amplitude_nm: float = BEAM_M_DISTURBANCE_NM,
     duration_s: float | None = None,
-    loop: ClosedLoop | None = None,
 ) -> ForcedResponse:
     """BEAM.M's forced response: d = A sin(2πft) N·m at the plant input, t ∈ [0, 20/f].
 
@@ -165,8 +209,6 @@ def forced_response(
         Disturbance amplitude (N·m).
     duration_s
         Record length (s); BEAM.M's 20/f by default.
-    loop
-        The closed loop of ``plant`` and ``controller`` if already built.
     """
     f = check_positive(frequency_hz, "frequency_hz", "Hz")
     check_positive(amplitude_nm, "amplitude_nm", "N·m")
@@ -178,23 +220,23 @@ def forced_response(
     duration = 20.0 / f if duration_s is None else check_positive(duration_s, "duration_s", "s")
     time = np.arange(0.0, duration + 0.5 * dt, dt)
     d = amplitude_nm * np.sin(2 * np.pi * f * time)
-    open_y = simulate_discrete(plant.state_space(), d, eigen=plant.eigen())[:, 0]
-    loop = close_loop(plant, controller) if loop is None else loop
-    closed = simulate_discrete((loop.a, loop.b, loop.c, loop.d), d, eigen=loop.eigen)
+    open_y, _ = simulate_loop(plant, None, d)
+    theta, moment = simulate_loop(plant, controller, d)
     omega = np.array([2 * np.pi * f])
-    steady_open = amplitude_nm * abs(plant_response(plant, omega)[0])
-    steady_closed = amplitude_nm * abs(closed_loop_response(plant, controller, omega)[0])
+    g = plant_response(plant, omega)[0]
+    steady_open = amplitude_nm * abs(g)
+    steady_closed = amplitude_nm * abs(g / (1.0 + controller.frequency_response(omega)[0] * g))
     return ForcedResponse(
         frequency_hz=f,
         time_s=time,
         disturbance_nm=d,
         theta_open_rad=open_y,
-        theta_closed_rad=closed[:, 0],
-        moment_closed_nm=closed[:, -1],
+        theta_closed_rad=theta,
+        moment_closed_nm=moment,
         amplitude_open_rad=float(steady_open),
         amplitude_closed_rad=float(steady_closed),
         peak_open_rad=float(np.max(np.abs(open_y))),
-        peak_closed_rad=float(np.max(np.abs(closed[:, 0]))),
+        peak_closed_rad=float(np.max(np.abs(theta))),
     )
 
 
@@ -230,8 +272,6 @@ def initial_condition_response(
     dt = plant.dt
     time = np.arange(0.0, duration + 0.5 * dt, dt)
     zeros = np.zeros(time.size)
-    open_y = simulate_discrete(plant.state_space(), zeros, x0, eigen=plant.eigen())[:, 0]
-    loop = close_loop(plant, controller)
-    x0_loop = np.concatenate([x0, np.zeros(loop.a.shape[0] - x0.size)])
-    closed = simulate_discrete((loop.a, loop.b, loop.c, loop.d), zeros, x0_loop, eigen=loop.eigen)
-    return InitialConditionResponse(time, open_y, closed[:, 0], closed[:, -1])
+    open_y, _ = simulate_loop(plant, None, zeros, x0)
+    theta, moment = simulate_loop(plant, controller, zeros, x0)
+    return InitialConditionResponse(time, open_y, theta, moment)

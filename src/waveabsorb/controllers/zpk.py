@@ -27,6 +27,8 @@ def _as_roots(values, name: str) -> np.ndarray:
 
 def _pair_conjugates(roots: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:
     """Split roots into real ones and one representative (Im > 0) of each conjugate pair."""
+    if not roots.imag.any():  # the common case (√s approximations): all real
+        return np.sort(roots.real), roots[:0]
     tol = _PAIR_TOLERANCE * np.maximum(1.0, np.abs(roots))
     real = roots[np.abs(roots.imag) <= tol].real
     upper = np.sort_complex(roots[roots.imag > tol])
@@ -126,33 +128,37 @@ class Zpk:
     @cached_property
     def _realization(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         sections = _sections(self)
-        n = sum(section[0].shape[0] for section in sections)
+        n = sum(len(section[0]) for section in sections)
         a = np.zeros((n, n))
         b = np.zeros((n, 1))
         c = np.zeros((1, n))
         d = self.gain
         offset = 0
         for sa, sb, sc, sd in sections:
-            # Series: the output so far, c·x + d·u, drives this section.
-            k = sa.shape[0]
+            # Series: the output so far, c·x + d·u, drives this section (B = sb, a column).
+            k = len(sa)
             rows = slice(offset, offset + k)
-            a[rows, :offset] = sb @ c[:, :offset]
+            a[rows, :offset] = np.outer(sb, c[0, :offset])
             a[rows, rows] = sa
-            b[rows] = sb * d
-            c[:, :offset] *= sd[0, 0]
-            c[:, rows] = sc
-            d = sd[0, 0] * d
+            b[rows, 0] = np.multiply(sb, d)
+            c[0, :offset] *= sd
+            c[0, rows] = sc
+            d = sd * d
             offset += k
         return read_only(a, b, c, np.array([[d]]))
 
 
-def _sections(tf: Zpk) -> list[tuple[np.ndarray, ...]]:
+Section = tuple[list, list, list, float]
+"""(A as nested lists, B column, C row, D) of one first- or second-order section."""
+
+
+def _sections(tf: Zpk) -> list[Section]:
     real_poles, complex_poles = _pair_conjugates(tf.poles, "poles")
     real_zeros, complex_zeros = _pair_conjugates(tf.zeros, "zeros")
     # Zeros as a pool of factors: complex pairs first to complex poles, then reals.
-    zero_pairs = list(complex_zeros)
-    real_zero_pool = list(real_zeros)
-    sections = []
+    zero_pairs = [complex(z) for z in complex_zeros]
+    real_zero_pool = [float(z) for z in real_zeros]
+    sections: list[Section] = []
     for pole in complex_poles:
         if zero_pairs:
             zero = zero_pairs.pop(0)
@@ -165,52 +171,37 @@ def _sections(tf: Zpk) -> list[tuple[np.ndarray, ...]]:
             num = (0.0, 1.0, -z1)
         else:
             num = (0.0, 0.0, 1.0)
-        sections.append(_second_order(pole, num))
+        sigma, omega = float(pole.real), float(pole.imag)
+        sections.append(
+            _biproper([[sigma, omega], [-omega, sigma]], num, -2 * sigma, sigma**2 + omega**2)
+        )
     # Leftover complex zero pairs must be absorbed by two real poles.
     leftover_pairs = [(1.0, -2 * z.real, abs(z) ** 2) for z in zero_pairs]
-    poles = list(real_poles)
+    poles = [float(p) for p in real_poles]
     while leftover_pairs:
         num = leftover_pairs.pop(0)
         p1, p2 = poles.pop(0), poles.pop(0)
-        sections.append(_second_order_real(p1, p2, num))
+        sections.append(_biproper([[p1, 0.0], [1.0, p2]], num, -(p1 + p2), p1 * p2))
     for pole in poles:
         if real_zero_pool:
             zero = min(real_zero_pool, key=lambda z, p=pole: abs(z - p))
             real_zero_pool.remove(zero)
-            sections.append(
-                (np.array([[pole]]), np.ones((1, 1)), np.array([[pole - zero]]), np.ones((1, 1)))
-            )
+            # (x − z)/(x − p) = 1 + (p − z)/(x − p)
+            sections.append(([[pole]], [1.0], [pole - zero], 1.0))
         else:
-            sections.append(
-                (np.array([[pole]]), np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1)))
-            )
+            sections.append(([[pole]], [1.0], [1.0], 0.0))
     return sections
 
 
-def _second_order(pole: complex, num: tuple[float, float, float]) -> tuple[np.ndarray, ...]:
-    """(n0 x² + n1 x + n2) / ((x − p)(x − p̄)) in real Jordan form."""
-    sigma, omega = pole.real, pole.imag
-    a = np.array([[sigma, omega], [-omega, sigma]])
-    return _biproper(a, num, -2 * sigma, sigma**2 + omega**2)
+def _biproper(a: list, num: tuple[float, float, float], d1: float, d2: float) -> Section:
+    """Realize (n0x² + n1x + n2)/(x² + d1 x + d2) with the 2×2 A (whose char. poly it is).
 
-
-def _second_order_real(p1: float, p2: float, num) -> tuple[np.ndarray, ...]:
-    a = np.array([[p1, 0.0], [1.0, p2]])
-    return _biproper(a, num, -(p1 + p2), p1 * p2)
-
-
-def _biproper(a: np.ndarray, num, d1: float, d2: float) -> tuple[np.ndarray, ...]:
-    """Realize (n0x² + n1x + n2)/(x² + d1 x + d2) with the given A (whose char. poly it is).
-
-    D = n0; the strictly proper remainder r1 x + r0 is matched by choosing C for B = e₁
-    from the two Markov-like conditions C·B = r1 and C·A·B + d1·C·B = r0.
+    D = n0 and B = e₁; the strictly proper remainder r1 x + r0 fixes C through
+    C·B = r1 and C·(A + d1 I)·B = r0, i.e. c₀ = r1, c₀(a₀₀ + d1) + c₁a₁₀ = r0
+    (a₁₀ ≠ 0 for both forms used: −ω for a complex pair, 1 for two real poles).
     """
     n0, n1, n2 = num
     r1 = n1 - n0 * d1
     r0 = n2 - n0 * d2
-    b = np.array([[1.0], [0.0]])
-    ab = a @ b
-    # Solve [Bᵀ; (AB + d1 B)ᵀ] Cᵀ = [r1, r0].
-    system = np.vstack([b.T, (ab + d1 * b).T])
-    c = np.linalg.solve(system, np.array([r1, r0])).reshape(1, 2)
-    return a, b, c, np.array([[n0]])
+    c1 = (r0 - r1 * (a[0][0] + d1)) / a[1][0]
+    return a, [1.0, 0.0], [r1, c1], n0
