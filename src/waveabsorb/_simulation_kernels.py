@@ -46,6 +46,31 @@ def warm_up() -> None:
 
 
 @njit(cache=True)
+def advance_controller(ac, bc, xc, xc_new, e):  # pragma: no cover - compiled
+    """x_c ← A_c x_c + B_c e (in place; ``xc_new`` is scratch)."""
+    n_c = ac.shape[0]
+    for i in range(n_c):
+        acc = bc[i] * e
+        for j in range(n_c):
+            acc += ac[i, j] * xc[j]
+        xc_new[i] = acc
+    for i in range(n_c):
+        xc[i] = xc_new[i]
+
+
+@njit(cache=True)
+def clip(value, limit, counts, index):  # pragma: no cover - compiled
+    """``value`` limited to ±``limit``; a clip increments ``counts[index]``."""
+    if value > limit:
+        counts[index] += 1
+        return limit
+    if value < -limit:
+        counts[index] += 1
+        return -limit
+    return value
+
+
+@njit(cache=True)
 def modal_loop(phi, gamma, c_plant, d_plant, ac, bc, cc, dc, x0, xc0, dist, y_out, u_out):
     """The sampled loop M = −C θ on a block-diagonal plant, one sample at a time.
 
@@ -77,10 +102,4 @@ def modal_loop(phi, gamma, c_plant, d_plant, ac, bc, cc, dc, x0, xc0, dist, y_ou
             a1 = phi[i, 1, 0] * x[i, 0] + phi[i, 1, 1] * x[i, 1] + gamma[i, 1] * f
             x[i, 0] = a0
             x[i, 1] = a1
-        for i in range(n_c):
-            acc = bc[i] * theta
-            for j in range(n_c):
-                acc += ac[i, j] * xc[j]
-            xc_new[i] = acc
-        for i in range(n_c):
-            xc[i] = xc_new[i]
+        advance_controller(ac, bc, xc, xc_new, theta)

@@ -27,6 +27,7 @@ import numpy as np
 from numba import njit
 
 from waveabsorb._checks import check_count
+from waveabsorb._simulation_kernels import advance_controller, clip
 from waveabsorb.controllers.realtime import DiscreteController
 from waveabsorb.experiment.hardware import Hardware
 from waveabsorb.sampling import DiscreteModalPlant
@@ -57,12 +58,7 @@ def _kernel(
                 acc += cout[o, i, 0] * x[i, 0] + cout[o, i, 1] * x[i, 1]
             y_out[k, o] = acc
         v = y_out[k, 0] / sensor_gain + noise[k]
-        if v > adc_range:
-            v = adc_range
-            counts[0] += 1
-        elif v < -adc_range:
-            v = -adc_range
-            counts[0] += 1
+        v = clip(v, adc_range, counts, 0)
         if quantize:
             code = math.floor(v / lsb + 0.5)
             code = min(max(code, code_lo), code_hi)
@@ -74,27 +70,9 @@ def _kernel(
             u = dc * e
             for i in range(n_c):
                 u += cc[i] * xc[i]
-            for i in range(n_c):
-                acc = bc[i] * e
-                for j in range(n_c):
-                    acc += ac[i, j] * xc[j]
-                xc_new[i] = acc
-            for i in range(n_c):
-                xc[i] = xc_new[i]
-        volts = -u * to_volts
-        if volts > dac_limit:
-            volts = dac_limit
-            counts[1] += 1
-        elif volts < -dac_limit:
-            volts = -dac_limit
-            counts[1] += 1
-        volts *= amp_gain
-        if volts > amp_limit:
-            volts = amp_limit
-            counts[2] += 1
-        elif volts < -amp_limit:
-            volts = -amp_limit
-            counts[2] += 1
+            advance_controller(ac, bc, xc, xc_new, e)
+        volts = clip(-u * to_volts, dac_limit, counts, 1)
+        volts = clip(volts * amp_gain, amp_limit, counts, 2)
         v_amp[k] = volts
         if k > 0 and abs(volts - previous) > max_step:
             max_step = abs(volts - previous)
