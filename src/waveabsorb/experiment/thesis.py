@@ -120,9 +120,27 @@ class Rig:
     def discrete(self, rate_hz: float) -> DiscreteModalPlant:
         return zero_order_hold(self.plant, 1.0 / rate_hz)
 
+    def analysis_plant(self) -> DiscreteModalPlant:
+        """The linear SISO loop plant (actuator → sensor) of the elastic modes, ZOH at the
+        hardware rate: a pole at z = 1 (the hub's rigid mode) would always count as
+        unstable, and the sensor does not see it."""
+        return _elastic_siso(self.plant, self.hardware.dt)
+
     def controller(self, law: str, gain: float) -> DiscreteController:
         """The real-time controller of ``law`` at ``gain`` (waveabsorb convention)."""
         return DiscreteController.from_zpk(_controller_zpk(self, law) * gain)
+
+
+def _elastic_siso(plant: ModalPlant, dt: float) -> DiscreteModalPlant:
+    elastic = elastic_part(plant)
+    return zero_order_hold(
+        ModalPlant(
+            elastic.natural_frequencies_rad_s, elastic.damping_ratios,
+            elastic.modal_input[:, :1], elastic.modal_output[:1], elastic.modal_output_rate[:1],
+            ("actuator",), ("sensor",),
+        ),
+        dt,
+    )  # fmt: skip
 
 
 def build_rig(beam: Beam, settings: ExperimentSettings | None = None) -> Rig:
@@ -146,14 +164,7 @@ def build_rig(beam: Beam, settings: ExperimentSettings | None = None) -> Rig:
         design_beam, hub_beam, modal, plant, settings, sg, ag,
         elastic.natural_frequencies_rad_s / (2 * math.pi),
     )  # fmt: skip
-    analysis_plant = zero_order_hold(
-        ModalPlant(
-            elastic.natural_frequencies_rad_s, elastic.damping_ratios,
-            elastic.modal_input[:, :1], elastic.modal_output[:1], elastic.modal_output_rate[:1],
-            ("actuator",), ("sensor",),
-        ),
-        hardware.dt,
-    )  # fmt: skip
+    analysis_plant = rig.analysis_plant()
     for law in LAWS:
         sweep = gain_sweep(analysis_plant, _controller_zpk(rig, law), np.linspace(0.0, 40.0, 81))
         rig.stability_limits[law] = sweep.max_stable_gain
@@ -177,16 +188,7 @@ def loop_analysis(rig: Rig, law: str, gain: float):
     """Closed-loop poles of the linear sampled hub loop (elastic modes)."""
     from waveabsorb.loop import analyse
 
-    elastic = elastic_part(rig.plant)
-    plant = zero_order_hold(
-        ModalPlant(
-            elastic.natural_frequencies_rad_s, elastic.damping_ratios,
-            elastic.modal_input[:, :1], elastic.modal_output[:1], elastic.modal_output_rate[:1],
-            ("actuator",), ("sensor",),
-        ),
-        rig.hardware.dt,
-    )  # fmt: skip
-    return analyse(plant, _controller_zpk(rig, law) * gain)
+    return analyse(rig.analysis_plant(), _controller_zpk(rig, law) * gain)
 
 
 def tip_deflection_state(rig: Rig, deflection_m: float) -> np.ndarray:
