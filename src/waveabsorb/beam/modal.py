@@ -116,6 +116,8 @@ def _shift_invert_modes(fe: FEModel, count: int) -> tuple[np.ndarray, np.ndarray
     mass_op = LinearOperator((n, n), matvec=lambda x: banded_matvec(fe.mass_banded, x))
     # ARPACK works on OPinv·M; A is only consulted when OPinv is not given.
     subspace = min(count + RITZ_GUARD_MODES, n - 1)
+    # A fixed start vector makes the run (iterations, timing, signs) reproducible.
+    start = np.random.default_rng(0).standard_normal(n)
     eigenvalues, vectors = eigsh(
         _stiffness_operator(fe),
         k=subspace,
@@ -124,6 +126,7 @@ def _shift_invert_modes(fe: FEModel, count: int) -> tuple[np.ndarray, np.ndarray
         which="LM",
         OPinv=op_inv,
         tol=0.0,
+        v0=start,
     )
     # Rayleigh–Ritz on that subspace with K in factored form (exact rigid-body null
     # space): removes the O(eps·|K|) error of the assembled matrix from the low modes.
