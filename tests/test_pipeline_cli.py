@@ -104,3 +104,12 @@ def test_run_main_job(run_cli, tmp_path):
     assert status == 2 and "--force" in err
     status, out, _ = run_cli("run", "--out", str(out_dir), "--force")
     assert status == 0 and "sqrt-filter" in out
+
+
+def test_loop_writes_its_bode_figure(run_cli, tmp_path):
+    status, out, err = run_cli("loop", "--out", str(tmp_path), "--json")
+    assert status == 0, err
+    assert (tmp_path / "bode.png").read_bytes()[:4] == b"\x89PNG"
+    assert json.loads(out)["figures"] == [str(tmp_path / "bode.png")]
+    status, _, err = run_cli("loop", "--out", str(tmp_path))
+    assert status == 2 and "--force" in err

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import config_argument, json_option, parse_range, print_json, print_table
+from waveabsorb.cli.common import (
+    config_argument,
+    json_option,
+    parse_range,
+    print_json,
+    print_table,
+    write_outputs,
+)
 from waveabsorb.cli.loop_options import law_options
 
 
@@ -57,19 +64,53 @@ def loop_report(beam, settings, sweep: tuple[float, float, float] | None = None)
     return report
 
 
+def bode_png(beam, settings) -> bytes:
+    """Open- and closed-loop θ/M up to Nyquist (thesis Fig. 9), as PNG bytes."""
+    import numpy as np
+
+    from waveabsorb.loop import closed_loop_response, plant_response
+    from waveabsorb.pipeline import build_loop
+    from waveabsorb.report.figures import bode_figure
+
+    setup = build_loop(beam, settings)
+    top = np.pi / settings.dt if settings.dt else 10 * setup.modal.natural_frequencies_rad_s[-1]
+    omega = np.logspace(np.log10(top) - 3.5, np.log10(top), 600)
+    responses = [
+        ("open loop", plant_response(setup.plant, omega)),
+        (f"closed, {settings.law} gain {settings.gain:g}",
+         closed_loop_response(setup.plant, setup.controller, omega)),
+    ]  # fmt: skip
+    title = f"θ/M, T = {settings.dt:g} s" if settings.dt else "θ/M, continuous"
+    nyquist = np.pi / settings.dt if settings.dt else None
+    return bode_figure(omega, responses, title=title, nyquist_rad_s=nyquist)
+
+
 @click.command()
 @config_argument
 @law_options
-@click.option("--gain-sweep", default=None, metavar="LO:HI:COUNT",
-              help="Also sweep the gain factor over LO..HI.")  # fmt: skip
-@json_option
-def loop(config: str | None, settings, gain_sweep: str | None, as_json: bool) -> None:
+@click.option(
+    "--gain-sweep",
+    default=None,
+    metavar="LO:HI:COUNT",
+    help="Also sweep the gain factor over LO..HI.",
+)
+@click.option(
+    "--out",
+    "out_dir",
+    default=None,
+    help="Write the open/closed-loop Bode plot (bode.png) into this folder.",
+)
+@click.option("--force", is_flag=True, help="Overwrite an existing bode.png.")
+@json_option  # fmt: skip
+def loop(config, settings, gain_sweep, out_dir, force, as_json) -> None:
     """Close M = −C θ around the beam and report poles, damping and margins."""
     from waveabsorb.config import load_study
 
     beam = load_study(config).beam
     sweep = parse_range(gain_sweep, "--gain-sweep", 3) if gain_sweep else None
     report = loop_report(beam, settings, sweep)
+    if out_dir:
+        report["figures"] = write_outputs(out_dir, {"bode.png": bode_png(beam, settings)}, force)
     if as_json:
         print_json(report)
         return
