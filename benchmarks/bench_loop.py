@@ -21,7 +21,7 @@ from waveabsorb.beam.fe import assemble
 from waveabsorb.beam.modal import modal_analysis
 from waveabsorb.config import default_beam
 from waveabsorb.controllers.laws import discretize_law, make_law
-from waveabsorb.loop import close_loop, closed_loop_response
+from waveabsorb.loop import closed_loop_response
 from waveabsorb.plant import modal_plant
 from waveabsorb.sampling import discretize_plant
 from waveabsorb.simulate import forced_response
@@ -46,10 +46,9 @@ def main() -> None:
     def waveabsorb_chain():
         plant = discretize_plant(modal_plant(modal, MODES), DT, "tustin")
         controller = discretize_law(law, DT)
-        loop = close_loop(plant, controller)
         bode = closed_loop_response(plant, controller, OMEGA)
-        response = forced_response(plant, controller, 1.0)
-        return np.max(np.abs(loop.poles)), bode, response
+        response = forced_response(plant, controller, 1.0)  # closes the loop, checks poles
+        return response.spectral_radius, bode, response
 
     plant_c = modal_plant(modal, MODES)
 

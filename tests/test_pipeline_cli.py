@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -113,3 +114,41 @@ def test_loop_writes_its_bode_figure(run_cli, tmp_path):
     assert json.loads(out)["figures"] == [str(tmp_path / "bode.png")]
     status, _, err = run_cli("loop", "--out", str(tmp_path))
     assert status == 2 and "--force" in err
+
+
+def test_unstable_simulation_has_no_steady_amplitude(run_json):
+    # The rational law C = (s − 1)/(s − 2) has an unstable pole: the loop diverges.
+    payload = run_json("simulate", "--law", "rational", "--zeros", "1", "--poles", "2")
+    assert payload["stable"] is False and payload["spectral_radius"] > 1
+    assert payload["amplitude_closed_rad"] is None and payload["reduction_db"] is None
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["simulate", "--disturbance-hz", "1e-6"], "samples"),
+        (["loop", "--gain", "1e300"], "gain"),
+        (["loop", "--gain-sweep", "0:1:100000000"], "COUNT"),
+        (["run", "--ts", "0"], "--ts"),
+        (["design", "--points", "100000"], "--points"),
+        (["experiment", "--seed", "-1"], "--seed"),
+    ],
+)
+def test_oversized_or_invalid_requests_are_refused_in_one_line(run_cli, args, fragment):
+    status, out, err = run_cli(*args)
+    assert status == 2 and out == "" and err.count("\n") == 1 and fragment in err, err
+
+
+def test_output_paths_are_checked(run_cli, tmp_path):
+    status, _, err = run_cli("simulate", "--csv", str(tmp_path), "--force")
+    assert status == 2 and "is a folder" in err
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    status, _, err = run_cli("run", "--out", str(blocker))
+    assert status == 2 and "not a folder" in err
+    target = tmp_path / "new" / "series.csv"
+    assert run_cli("simulate", "--csv", str(target))[0] == 0
+    umask = os.umask(0)
+    os.umask(umask)
+    # The mode any plain open() would give (mkstemp alone would leave 0600).
+    assert target.stat().st_mode & 0o777 == 0o666 & ~umask

@@ -92,8 +92,10 @@ def load_study(path: str | Path | None = None) -> Study:
         name = path_text.removeprefix("preset:")
         return parse_study(preset_text(name), f"preset {name}")
     file = Path(path)
-    if not file.is_file():
+    if not file.exists():
         raise ConfigError(f"config file not found: {file}")
+    if not file.is_file():
+        raise ConfigError(f"config {file} is not a regular file")
     try:
         text = file.read_text("utf-8")
     except (OSError, UnicodeDecodeError) as exc:

@@ -426,7 +426,7 @@ def gain_sweep(
     else:
         first_bad = int(np.argmin(stable))
         lo, hi = float(gains[first_bad - 1]), float(gains[first_bad])
-        for _ in range(50):
+        for _ in range(200):  # to a relative tolerance, whatever the grid's span
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if at(mid).stable else (lo, mid)
             if hi - lo <= 1e-9 * hi:

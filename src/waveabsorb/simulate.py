@@ -17,10 +17,12 @@ import numpy as np
 
 from waveabsorb._checks import check_positive
 from waveabsorb.controllers.zpk import Zpk
-from waveabsorb.loop import plant_response
+from waveabsorb.loop import close_loop, plant_response
 from waveabsorb.sampling import DiscreteModalPlant
 
 EIGEN_CONDITION_LIMIT = 1e8
+MAX_SAMPLES = 10_000_000
+"""Longest record a time response may ask for (samples)."""
 BEAM_M_DISTURBANCE_NM = 0.05
 """BEAM.M's disturbance amplitude: u = 0.05 sin(2πft) N·m at the plant input."""
 
@@ -141,7 +143,9 @@ class ForcedResponse:
     amplitude_open_rad, amplitude_closed_rad
         Steady-state amplitudes, exact, from the discrete frequency responses at the
         disturbance frequency (the record itself may be too short to settle: at ζ = 0.0036
-        mode 1 needs ~40 s).
+        mode 1 needs ~40 s). An unstable closed loop has no steady state: NaN.
+    stable, spectral_radius
+        The closed loop's verdict and max |z| of its poles.
     peak_open_rad, peak_closed_rad
         Largest |θ| within the simulated record (BEAM.M's plot).
     reduction_db
@@ -158,13 +162,18 @@ class ForcedResponse:
     amplitude_closed_rad: float
     peak_open_rad: float
     peak_closed_rad: float
+    stable: bool
+    spectral_radius: float
 
     @property
     def reduction_db(self) -> float:
+        """20 log10(open/closed steady amplitude) in dB; NaN for an unstable loop."""
         return float(20 * np.log10(self.amplitude_open_rad / self.amplitude_closed_rad))
 
     def summary(self) -> dict:
         return {
+            "stable": self.stable,
+            "spectral_radius": self.spectral_radius,
             "disturbance_hz": self.frequency_hz,
             "amplitude_open_rad": self.amplitude_open_rad,
             "amplitude_closed_rad": self.amplitude_closed_rad,
@@ -218,14 +227,20 @@ def forced_response(
             f"frequency_hz = {f:g} Hz is not below the Nyquist frequency {0.5 / dt:g} Hz"
         )
     duration = 20.0 / f if duration_s is None else check_positive(duration_s, "duration_s", "s")
-    time = np.arange(0.0, duration + 0.5 * dt, dt)
+    time = sample_times(duration, dt)
     d = amplitude_nm * np.sin(2 * np.pi * f * time)
     open_y, _ = simulate_loop(plant, None, d)
     theta, moment = simulate_loop(plant, controller, d)
     omega = np.array([2 * np.pi * f])
     g = plant_response(plant, omega)[0]
     steady_open = amplitude_nm * abs(g)
-    steady_closed = amplitude_nm * abs(g / (1.0 + controller.frequency_response(omega)[0] * g))
+    radius = float(np.max(np.abs(close_loop(plant, controller).poles)))
+    stable = radius < 1.0
+    steady_closed = (
+        amplitude_nm * abs(g / (1.0 + controller.frequency_response(omega)[0] * g))
+        if stable
+        else np.nan
+    )
     return ForcedResponse(
         frequency_hz=f,
         time_s=time,
@@ -237,7 +252,20 @@ def forced_response(
         amplitude_closed_rad=float(steady_closed),
         peak_open_rad=float(np.max(np.abs(open_y))),
         peak_closed_rad=float(np.max(np.abs(theta))),
+        stable=stable,
+        spectral_radius=radius,
     )
+
+
+def sample_times(duration_s: float, dt: float) -> np.ndarray:
+    """0, T, 2T, … up to ``duration_s`` (to the nearest sample); at most :data:`MAX_SAMPLES`."""
+    count = int(np.floor(duration_s / dt + 0.5)) + 1
+    if count > MAX_SAMPLES:
+        raise ValueError(
+            f"a {duration_s:g} s record at dt = {dt:g} s is {count:.3g} samples "
+            f"(more than {MAX_SAMPLES:.0e}); shorten it or raise the frequency"
+        )
+    return np.arange(count) * dt
 
 
 def modal_initial_state(plant_modes: int, amplitudes: np.ndarray, omega: np.ndarray) -> np.ndarray:
@@ -270,7 +298,7 @@ def initial_condition_response(
     if x0.shape != (2 * plant.n_modes,):
         raise ValueError(f"initial_state must have {2 * plant.n_modes} entries (got {x0.shape})")
     dt = plant.dt
-    time = np.arange(0.0, duration + 0.5 * dt, dt)
+    time = sample_times(duration, dt)
     zeros = np.zeros(time.size)
     open_y, _ = simulate_loop(plant, None, zeros, x0)
     theta, moment = simulate_loop(plant, controller, zeros, x0)

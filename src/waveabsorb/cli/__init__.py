@@ -48,9 +48,18 @@ def _fail(message: str) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns (and, as a script, exits with) the status."""
+    """Run the command line; returns (and, as a script, exits with) the status.
+
+    Floating-point warnings are silenced here: every result the commands print is checked
+    (stability verdicts, NaN for undefined quantities), and a user's stderr must hold
+    nothing but the one error line.
+    """
+    import warnings
+
     try:
-        result = cli.main(args=argv, prog_name="waveabsorb", standalone_mode=False)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            result = cli.main(args=argv, prog_name="waveabsorb", standalone_mode=False)
     except click.exceptions.NoArgsIsHelpError as exc:
         click.echo(exc.ctx.get_help() if exc.ctx else "", err=False)
         return 0
@@ -58,8 +67,11 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(exc.format_message())
     except click.exceptions.Abort:
         return _fail("aborted")
-    except (ValueError, FileExistsError, FileNotFoundError) as exc:
+    except ValueError as exc:
         return _fail(str(exc))
+    except OSError as exc:  # missing files, existing outputs, unwritable paths
+        detail = f"{exc.strerror}: {exc.filename}" if exc.filename and exc.strerror else exc
+        return _fail(str(detail))
     return result if isinstance(result, int) else 0
 
 

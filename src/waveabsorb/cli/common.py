@@ -70,6 +70,20 @@ def parse_range(text: str, name: str, parts: int) -> tuple[float, ...]:
     return values
 
 
+def check_outputs(folder: str, names, force: bool) -> None:
+    """Refuse early (before any work) when an output would overwrite a file without --force,
+    or when ``folder`` is not a folder."""
+    from pathlib import Path
+
+    target = Path(folder)
+    if target.exists() and not target.is_dir():
+        raise ValueError(f"--out {target} exists and is not a folder")
+    if not force:
+        existing = [name for name in names if (target / name).exists()]
+        if existing:
+            raise FileExistsError(f"{target / existing[0]} exists; pass --force to overwrite it")
+
+
 def write_outputs(folder: str, files: dict[str, bytes | str], force: bool) -> list[str]:
     """Write several files into ``folder`` atomically; refuse (before writing any) if one
     exists and ``force`` is false."""
@@ -77,9 +91,6 @@ def write_outputs(folder: str, files: dict[str, bytes | str], force: bool) -> li
 
     from waveabsorb.io import write_atomic
 
+    check_outputs(folder, files, force)
     target = Path(folder)
-    if not force:
-        existing = [name for name in files if (target / name).exists()]
-        if existing:
-            raise FileExistsError(f"{target / existing[0]} exists; pass --force to overwrite it")
     return [str(write_atomic(target / name, data, force=True)) for name, data in files.items()]

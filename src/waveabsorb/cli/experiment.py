@@ -47,7 +47,18 @@ def _figures(result: dict) -> dict[str, bytes]:
             title=f"Forced response {f_hz:.3g} Hz, derivative on at {on:g} s (thesis Fig. 20)",
             ylabel="sensor (V)"),
     }  # fmt: skip
+    assert tuple(pngs) == FIGURES
     return pngs
+
+
+FIGURES = (
+    "fig15_free_decay_mode1.png",
+    "fig16_free_decay_mode2.png",
+    "fig17_initial_condition_sqrt.png",
+    "fig18_initial_condition_derivative.png",
+    "fig19_forced_sqrt.png",
+    "fig20_forced_derivative.png",
+)
 
 
 @click.command()
@@ -59,15 +70,19 @@ def _figures(result: dict) -> dict[str, bytes]:
     help="Folder for the figures (PNG, thesis Figs. 15–20) [default: none written].",
 )
 @click.option("--force", is_flag=True, help="Overwrite figures already in --out.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Sensor-noise seed.")
+@click.option(
+    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Sensor-noise seed."
+)
 @json_option  # fmt: skip
 def experiment(config, out_dir, force, seed, as_json) -> None:
     """Free decay, initial-condition and forced responses on the emulated Flexible
     Spacecraft Simulator, next to the thesis' Tables 3, 4 and 5."""
-    from waveabsorb.cli.common import write_outputs
+    from waveabsorb.cli.common import check_outputs, write_outputs
     from waveabsorb.config import load_study
     from waveabsorb.experiment.thesis import PUBLISHED, run_experiment
 
+    if out_dir is not None:
+        check_outputs(out_dir, FIGURES, force)
     study = load_study(config)
     result = run_experiment(study.beam, study.experiment, seed=seed)
     rig = result["rig"]

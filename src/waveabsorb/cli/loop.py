@@ -14,6 +14,8 @@ from waveabsorb.cli.common import (
 )
 from waveabsorb.cli.loop_options import law_options
 
+MAX_SWEEP_POINTS = 10_000
+
 
 def loop_report(beam, settings, sweep: tuple[float, float, float] | None = None) -> dict:
     """The ``loop`` command's result as a JSON-ready dict (also used by ``run``)."""
@@ -50,8 +52,11 @@ def loop_report(beam, settings, sweep: tuple[float, float, float] | None = None)
         report["modes_above_nyquist"] = modes_above_nyquist(setup.modal, n_modes, settings.dt)
     if sweep is not None:
         low, high, count = sweep
-        if count < 2 or int(count) != count or not 0 <= low < high:
-            raise ValueError("--gain-sweep must be LO:HI:COUNT with 0 <= LO < HI, COUNT >= 2")
+        if not (2 <= count <= MAX_SWEEP_POINTS) or int(count) != count or not 0 <= low < high:
+            raise ValueError(
+                f"--gain-sweep must be LO:HI:COUNT with 0 <= LO < HI and 2 <= COUNT <= "
+                f"{MAX_SWEEP_POINTS} (got {low:g}:{high:g}:{count:g})"
+            )
         base = build_loop(beam, settings.with_(gain=1.0))
         result = gain_sweep(base.plant, base.controller, np.linspace(low, high, int(count)))
         report["sweep"] = [

@@ -7,15 +7,17 @@ import click
 from waveabsorb.cli.common import config_argument, json_option, print_json, print_table
 
 SWEEP_GAINS = (0.0, 40.0, 81)
+FIGURES = ("bode.png", "forced_response.png", "gain_sweep.png", "approximation.png")
 DISTURBANCE_HZ = 1.0
 LAWS = ("sqrt-filter", "derivative-filter")
 
 
 def _steps(as_json: bool):
     """A progress display on stderr (silent with --json)."""
+    import sys
     from contextlib import nullcontext
 
-    if as_json:
+    if as_json or not sys.stderr.isatty():
         return nullcontext(None)
     from rich.console import Console
     from rich.progress import Progress, SpinnerColumn, TextColumn
@@ -46,9 +48,10 @@ def run(config, out_dir, ts, cutoff, force, as_json) -> None:
     response and gain trade-off, with figures written to --out."""
     import numpy as np
 
+    from waveabsorb._checks import check_positive
     from waveabsorb.beam.fe import assemble
     from waveabsorb.beam.modal import modal_analysis
-    from waveabsorb.cli.common import write_outputs
+    from waveabsorb.cli.common import check_outputs, write_outputs
     from waveabsorb.config import load_study
     from waveabsorb.controllers import fractional
     from waveabsorb.loop import analyse, closed_loop_response, gain_sweep, plant_response
@@ -57,6 +60,9 @@ def run(config, out_dir, ts, cutoff, force, as_json) -> None:
     from waveabsorb.simulate import forced_response
     from waveabsorb.waves.summary import root_design_summary
 
+    check_positive(ts, "--ts (sampling period)", "s")
+    check_positive(cutoff, "--cutoff", "rad/s")
+    check_outputs(out_dir, FIGURES, force)
     beam = load_study(config).beam
     report: dict = {"beam": beam.name, "ts_s": ts, "cutoff_rad_s": cutoff}
     pngs: dict[str, bytes] = {}

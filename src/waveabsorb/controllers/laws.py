@@ -53,6 +53,8 @@ FILTER_DAMPING = 0.707
 DEFAULT_CUTOFF_RAD_S = 30.0
 """The filter the experiment settled on: 30 rad/s (4.8 Hz)."""
 DEFAULT_BAND_RAD_S = (1e-1, 1e3)
+MAX_GAIN = 1e9
+"""Largest gain factor accepted (far beyond any stable loop; keeps the arithmetic finite)."""
 DEFAULT_ORDER = 6
 
 
@@ -182,8 +184,8 @@ def make_law(
 
     if law not in LAWS:
         raise ValueError(f"law must be one of {LAWS} (got {law!r})")
-    if isinstance(gain, bool) or not np.isfinite(gain) or gain < 0:
-        raise ValueError(f"gain must be a finite number >= 0 (got {gain!r})")
+    if isinstance(gain, bool) or not np.isfinite(gain) or not 0 <= gain <= MAX_GAIN:
+        raise ValueError(f"gain must be a number in [0, {MAX_GAIN:g}] (got {gain!r})")
     kappa = kappa_hinf(beam)
     filtered = law.endswith("-filter")
     cutoff = check_positive(cutoff_rad_s, "cutoff_rad_s", "rad/s") if filtered else None
@@ -232,8 +234,8 @@ def beam_m_law(
     * ``sqrt``: gain·kh·matched(eq. 2.67), the approximation unscaled;
     * ``sqrt-filter``: Tustin(F) · gain·kh·matched(eq. 2.67).
     """
-    if isinstance(gain, bool) or not np.isfinite(gain) or gain < 0:
-        raise ValueError(f"gain must be a finite number >= 0 (got {gain!r})")
+    if isinstance(gain, bool) or not np.isfinite(gain) or not 0 <= gain <= MAX_GAIN:
+        raise ValueError(f"gain must be a number in [0, {MAX_GAIN:g}] (got {gain!r})")
     check_positive(dt, "dt", "s")
     if law.endswith("-filter"):
         check_cutoff_below_nyquist(check_positive(cutoff_rad_s, "cutoff_rad_s", "rad/s"), dt)

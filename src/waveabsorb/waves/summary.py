@@ -14,6 +14,9 @@ from waveabsorb.waves.gain import KH_BEAM_M, kappa_hinf
 from waveabsorb.waves.junction import root_junction
 from waveabsorb.waves.power import absorbed_fraction, power_optimal_gain
 
+MAX_POINTS = 1000
+"""Design frequencies accepted (each is one small optimization)."""
+
 
 def root_design_summary(
     beam: Beam, *, fmin_hz: float = 0.1, fmax_hz: float = 1000.0, points: int = 21
@@ -30,6 +33,8 @@ def root_design_summary(
     """
     if isinstance(points, bool) or not isinstance(points, int) or points < 1:
         raise ValueError(f"--points must be at least 1 (got {points}): the frequency grid is empty")
+    if points > MAX_POINTS:
+        raise ValueError(f"--points must be at most {MAX_POINTS} (got {points})")
     if not (0.0 < fmin_hz <= fmax_hz):
         raise ValueError(f"need 0 < --fmin-hz <= --fmax-hz (got {fmin_hz}, {fmax_hz})")
     medium = WaveMedium.from_beam(beam)
