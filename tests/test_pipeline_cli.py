@@ -152,3 +152,13 @@ def test_output_paths_are_checked(run_cli, tmp_path):
     os.umask(umask)
     # The mode any plain open() would give (mkstemp alone would leave 0600).
     assert target.stat().st_mode & 0o777 == 0o666 & ~umask
+
+
+def test_sampling_too_fast_for_the_controller_and_thesis_options(run_cli):
+    # At 1 GHz the slowest Oustaloup pole (≈ 0.12 rad/s) maps within 1e-10 of z = 1:
+    # rounding, not physics, would decide the verdict.
+    status, _, err = run_cli("loop", "--ts", "1e-9")
+    assert status == 2 and "too short" in err
+    assert run_cli("loop", "--ts", "1e-8", "--json")[0] == 0
+    status, _, err = run_cli("loop", "--convention", "thesis", "--order", "9")
+    assert status == 2 and "do not apply" in err

@@ -18,6 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Literal
 
+import numpy as np
+
 from waveabsorb._checks import check_count, check_positive
 from waveabsorb.beam.description import Beam
 from waveabsorb.beam.fe import assemble
@@ -131,6 +133,7 @@ def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = No
     if settings.convention == "thesis":
         if settings.dt is None:
             raise ValueError("the thesis convention is discrete: give a sampling period")
+        _reject_options_the_thesis_ignores(settings)
         controller = beam_m_law(
             settings.law, settings.gain, settings.dt, cutoff_rad_s=settings.cutoff_rad_s
         )
@@ -155,6 +158,7 @@ def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = No
     if settings.dt is None:
         return LoopSetup(plant, law.rational, law, modal, settings)
     check_cutoff_below_nyquist(law.cutoff_rad_s, settings.dt)
+    _check_resolvable(law.rational, settings.dt)
     return LoopSetup(
         discretize_plant(plant, settings.dt, settings.plant_discretization),
         discretize_law(law, settings.dt),
@@ -162,6 +166,37 @@ def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = No
         modal,
         settings,
     )
+
+
+def _reject_options_the_thesis_ignores(settings: LoopSettings) -> None:
+    defaults = LoopSettings()
+    ignored = [
+        name
+        for name in ("approximation", "order", "band_rad_s", "plant_discretization")
+        if getattr(settings, name) != getattr(defaults, name)
+    ]
+    if settings.law == "rational" or settings.zeros_rad_s or settings.poles_rad_s:
+        ignored.append("rational law")
+    if ignored:
+        raise ValueError(
+            "the thesis convention is BEAM.M literally (eq. 2.67, Tustin plant); "
+            f"{', '.join(ignored)} do not apply to it"
+        )
+
+
+RESOLVABLE_POLE_DT = 1e-9
+"""Smallest |p|·T of a controller pole: closer to z = 1 than this, rounding decides stability."""
+
+
+def _check_resolvable(law: Zpk, dt: float) -> None:
+    radii = np.abs(law.poles[law.poles != 0]) * dt
+    if radii.size and radii.min() < RESOLVABLE_POLE_DT:
+        slowest = float(np.abs(law.poles[law.poles != 0]).min())
+        raise ValueError(
+            f"dt = {dt:g} s is too short for the controller's slowest pole ({slowest:g} rad/s): "
+            f"it maps within {RESOLVABLE_POLE_DT:g} of z = 1, where double precision cannot "
+            "tell stable from unstable; use a longer sampling period or a narrower band"
+        )
 
 
 def modes_above_nyquist(modal: ModalModel, modes: int, dt: float) -> int:
