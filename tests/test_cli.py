@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from tests.test_modal import APPENDIX_B_HZ
 
@@ -23,6 +24,21 @@ def test_modes_shapes(run_json):
     assert first["mode"] == 1
     assert len(first["displacement_m_per_sqrt_kg"]) == len(payload["node_positions_m"]) == 9
     assert first["displacement_m_per_sqrt_kg"][0] == 0.0  # clamped root
+    # Each printed shape is a mass-normalized eigenvector of the FE model: Kφ = ω²Mφ.
+    from waveabsorb.beam.fe import assemble
+    from waveabsorb.config import default_beam
+
+    fe = assemble(default_beam())
+    k, m = fe.stiffness_dense(), fe.mass_dense()
+    for row, f_hz in zip(payload["mode_shapes"], payload["frequencies_hz"], strict=True):
+        full = np.ravel(
+            np.column_stack([row["displacement_m_per_sqrt_kg"], row["rotation_rad_per_sqrt_kg"]])
+        )
+        phi = full[fe.free_dofs]
+        assert phi @ m @ phi == pytest.approx(1.0, rel=1e-10)
+        omega2 = (2 * np.pi * f_hz) ** 2
+        residual = k @ phi - omega2 * (m @ phi)
+        assert np.linalg.norm(residual) < 1e-8 * omega2 * np.linalg.norm(m @ phi)
 
 
 def test_modes_table(run_cli):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import control
 import numpy as np
 import pytest
 
@@ -72,7 +73,6 @@ def test_matched_handles_integrators_and_differentiators():
 
 
 def test_tustin_matches_python_control_and_prewarp():
-    control = pytest.importorskip("control")
     tf = low_pass(30.0) * Zpk([-2.0], [-1.0], 1.0)
     dt = 0.01
     ours = tustin(tf, dt)
@@ -87,6 +87,17 @@ def test_tustin_matches_python_control_and_prewarp():
         tustin(tf, dt, prewarp_rad_s=400.0)
 
 
+def _error_against_power(tf: Zpk, alpha: float, low: float, high: float):
+    """Worst |dB| and |deg| error of tf against s^α on a grid, from the roots directly."""
+    w = np.logspace(np.log10(low), np.log10(high), 400)
+    s = 1j * w
+    value = (
+        tf.gain * np.prod(s[:, None] - tf.zeros, axis=1) / np.prod(s[:, None] - tf.poles, axis=1)
+    )
+    ratio = value / s**alpha
+    return np.max(np.abs(20 * np.log10(np.abs(ratio)))), np.max(np.abs(np.degrees(np.angle(ratio))))
+
+
 def test_oustaloup_accuracy_and_scaling():
     band = (0.1, 1000.0)
     centre = math.sqrt(band[0] * band[1])
@@ -94,26 +105,33 @@ def test_oustaloup_accuracy_and_scaling():
     for order in (3, 6, 10):
         tf = fractional.oustaloup(0.5, band, order)
         assert abs(tf.frequency_response(centre)) == pytest.approx(centre**0.5, rel=1e-12)
-        inner = fractional.approximation_error(tf, 0.5, (1.0, 100.0))
-        errors.append((inner.max_magnitude_error_db, inner.max_phase_error_deg))
+        errors.append(_error_against_power(tf, 0.5, 1.0, 100.0))
+        reported = fractional.approximation_error(tf, 0.5, (1.0, 100.0))
+        assert reported.max_magnitude_error_db == pytest.approx(errors[-1][0], rel=1e-6)
     # Magnitude ripple shrinks with order; n = 6 (one pair per ~0.7 decade) is within
     # 0.1 dB and 3° over the inner two decades (the phase error there is the finite band's
     # edge effect, ~2.5–2.8° whatever the order).
     assert errors[0][0] > errors[1][0] > errors[2][0]
     assert errors[1][0] < 0.1 and errors[1][1] < 3.0
     refined = fractional.oustaloup(0.5, band, 6, refined=True)
-    edge_plain = fractional.approximation_error(fractional.oustaloup(0.5, band, 6), 0.5, band)
-    edge_refined = fractional.approximation_error(refined, 0.5, band)
-    assert edge_refined.max_phase_error_deg < edge_plain.max_phase_error_deg
+    edge_plain = _error_against_power(fractional.oustaloup(0.5, band, 6), 0.5, *band)
+    edge_refined = _error_against_power(refined, 0.5, *band)
+    assert edge_refined[1] < edge_plain[1]
     other_alpha = fractional.oustaloup(0.3, band, 8)
-    assert fractional.approximation_error(other_alpha, 0.3, (1, 100)).max_phase_error_deg < 2
+    assert _error_against_power(other_alpha, 0.3, 1, 100)[1] < 2
 
 
 def test_thesis_form_is_unscaled_and_far_below_sqrt():
     tf = fractional.thesis_sqrt()
-    # |H(j·6.37)| (mode 1) against √6.37: the printed form is an order of magnitude low.
+    # Eq. 2.67 at mode 1 (6.37 rad/s), from the printed factors: (s + a) over (s + b).
     w = 6.37
-    assert abs(tf.frequency_response(w)) < 0.5 * math.sqrt(w)
+    s = 1j * w
+    printed = np.prod([s + a for a in (1e-4, 1e-2, 1.0, 1e2)]) / np.prod(
+        [s + b for b in (1e-3, 1e-1, 1e1, 1e3)]
+    )
+    assert tf.frequency_response(w) == pytest.approx(printed, rel=1e-13)
+    # About 1/46 of √ω there (DESIGN.md: "far below √s"): BEAM.M's gain factor absorbs it.
+    assert abs(printed) / math.sqrt(w) < 0.05
 
 
 @pytest.mark.parametrize("bad", [0.0, 1.0, -0.2, float("nan")])

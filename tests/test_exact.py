@@ -6,7 +6,7 @@ import mpmath
 import numpy as np
 import pytest
 
-from tests.references import cantilever_roots
+from tests.references import cantilever_roots, refined
 from waveabsorb.beam.description import Beam, LumpedMass, Patch
 from waveabsorb.beam.exact import (
     ExactBeam,
@@ -138,20 +138,6 @@ def test_cantilever_with_tip_mass_and_rotary_inertia_matches_frequency_equation(
     assert reference.size == 10
     omega = natural_frequencies(exact_beam(beam, damping="none"), 10)
     np.testing.assert_allclose(np.sqrt(omega), reference, rtol=1e-10)
-
-
-def refined(beam: Beam, split: int) -> Beam:
-    """The same beam with every element split into ``split`` equal parts."""
-    lengths = np.repeat(beam.lengths_m / split, split)
-    data = beam.model_dump()
-    data.update(element_lengths_m=tuple(lengths), length_m=None, elements=None)
-    data["lumped_masses"] = [dict(m, node=m["node"] * split) for m in data["lumped_masses"]]
-    if data["patch"] is not None:
-        data["patch"].update(
-            start_node=data["patch"]["start_node"] * split,
-            end_node=data["patch"]["end_node"] * split,
-        )
-    return Beam.model_validate(data)
 
 
 def test_fss_exact_frequencies_agree_with_refined_fe_and_show_beam_m_error():

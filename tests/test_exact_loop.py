@@ -8,6 +8,7 @@ import mpmath
 import numpy as np
 import pytest
 
+from tests.references import refined
 from waveabsorb.beam.description import Beam, Patch
 from waveabsorb.beam.exact import exact_beam, natural_frequencies
 from waveabsorb.beam.fe import assemble
@@ -103,15 +104,6 @@ def test_poles_satisfy_the_characteristic_equation_on_an_independent_mesh():
     assert np.all(np.abs(near) > 1e4 * np.abs(far))
 
 
-def refined(beam: Beam, k: int) -> Beam:
-    data = beam.model_dump()
-    data["element_lengths_m"] = tuple(np.repeat(np.asarray(beam.lengths_m) / k, k))
-    data["lumped_masses"] = [dict(m, node=m["node"] * k) for m in data["lumped_masses"]]
-    patch = data["patch"]
-    data["patch"] = dict(patch, start_node=patch["start_node"] * k, end_node=patch["end_node"] * k)
-    return Beam(**data)
-
-
 def full_fe_closed_loop_poles(beam: Beam, alpha: float, tau: float, controller) -> np.ndarray:
     """Eigenvalues of the full-order FE loop (no modal truncation), Rayleigh damped."""
     fe = assemble(beam)
@@ -175,13 +167,23 @@ def test_fss_truncation_report():
     for r in rows:
         assert r["damping_exact"] > r["open_loop_damping"]  # the loop adds damping
         assert r["residual_exact"] < 1e-7 and r["residual_rational"] < 1e-7
-    # Modes 1–3 lie inside the approximation band [0.1, 1000] rad/s and on a fine enough
-    # mesh: the three answers agree to a few per cent; mode 6 (1430 rad/s) lies above the
-    # band, where the rational law falls short of √s.
+    # Truncation barely matters: FE and exact plants under the same rational law agree to
+    # 0.2 % for modes 1–3.
     for r in rows[:3]:
         assert abs(r["damping_truncated"] / r["damping_rational"] - 1) < 2e-3
-        assert abs(r["damping_rational"] / r["damping_exact"] - 1) < 0.2
-    assert rows[5]["damping_rational"] < 0.7 * rows[5]["damping_exact"]
+    # The rational √s does matter, increasingly with frequency: the damping it adds, relative
+    # to the ideal √s's, is within 1 % at mode 1 (6.4 rad/s, mid-band) and falls mode by mode
+    # towards the band edge (1000 rad/s) and beyond it (mode 6, 1430 rad/s: below 0.7×).
+    added = np.array(
+        [
+            (r["damping_rational"] - r["open_loop_damping"])
+            / (r["damping_exact"] - r["open_loop_damping"])
+            for r in rows[:7]
+        ]
+    )
+    assert abs(added[0] - 1) < 0.01
+    assert np.all(np.diff(added) < 0)
+    assert added[5] < 0.7
 
 
 def test_comparison_responses_shapes_and_limits():

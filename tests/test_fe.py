@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tests.references import textbook_element
 from waveabsorb.beam.description import Beam, LumpedMass
 from waveabsorb.beam.fe import (
     assemble,
@@ -14,36 +15,6 @@ from waveabsorb.beam.fe import (
     element_stiffness,
     stiffness_factor,
 )
-
-
-def textbook_element(ei: float, rho_a: float, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """Hermite-cubic K and consistent M, typed from the textbook form (e.g. Cook et al.)."""
-    k = (
-        ei
-        / h**3
-        * np.array(
-            [
-                [12, 6 * h, -12, 6 * h],
-                [6 * h, 4 * h * h, -6 * h, 2 * h * h],
-                [-12, -6 * h, 12, -6 * h],
-                [6 * h, 2 * h * h, -6 * h, 4 * h * h],
-            ]
-        )
-    )
-    m = (
-        rho_a
-        * h
-        / 420
-        * np.array(
-            [
-                [156, 22 * h, 54, -13 * h],
-                [22 * h, 4 * h * h, 13 * h, -3 * h * h],
-                [54, 13 * h, 156, -22 * h],
-                [-13 * h, -3 * h * h, -22 * h, 4 * h * h],
-            ]
-        )
-    )
-    return k, m
 
 
 def test_element_matrices_match_textbook_and_physics():

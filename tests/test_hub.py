@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
+from tests.references import textbook_free_free
 from waveabsorb.beam.description import Beam, LumpedMass
 from waveabsorb.beam.fe import assemble, full_dof_vectors, stiffness_factor
 from waveabsorb.beam.modal import modal_analysis
@@ -25,28 +26,9 @@ def hub_variant(beam: Beam, inertia: float, radius: float) -> Beam:
     return Beam.model_validate(data)
 
 
-def textbook_dense(ei: float, rho_a: float, lengths: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Free-free dense K, M from the textbook Hermite element (e.g. Cook et al.)."""
-    n = 2 * (lengths.size + 1)
-    k_full, m_full = np.zeros((n, n)), np.zeros((n, n))
-    for e, h in enumerate(lengths):
-        k = ei / h**3 * np.array(
-            [[12, 6 * h, -12, 6 * h], [6 * h, 4 * h * h, -6 * h, 2 * h * h],
-             [-12, -6 * h, 12, -6 * h], [6 * h, 2 * h * h, -6 * h, 4 * h * h]]
-        )  # fmt: skip
-        m = rho_a * h / 420 * np.array(
-            [[156, 22 * h, 54, -13 * h], [22 * h, 4 * h * h, 13 * h, -3 * h * h],
-             [54, 13 * h, 156, -22 * h], [-13 * h, -3 * h * h, -22 * h, 4 * h * h]]
-        )  # fmt: skip
-        sl = slice(2 * e, 2 * e + 4)
-        k_full[sl, sl] += k
-        m_full[sl, sl] += m
-    return k_full, m_full
-
-
 def test_hub_assembly_matches_hand_constraint_transformation():
     beam = hub_variant(default_beam(), 3.0, 0.25)
-    k_full, m_full = textbook_dense(
+    k_full, m_full = textbook_free_free(
         beam.flexural_rigidity_n_m2, beam.linear_density_kg_m, beam.lengths_m
     )
     for lumped in beam.lumped_masses:

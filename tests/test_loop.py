@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import control
 import numpy as np
 import pytest
 
@@ -47,7 +48,6 @@ def test_polynomial_route_fails_where_state_space_does_not(beam):
     """BEAM.M's route — parallel() of 16 second-order transfer functions, Tustin, matched
     controller, feedback() — run through python-control's transfer functions, against the
     30-digit reference: it loses the poles (spurious |z| > 1); the project keeps them."""
-    control = pytest.importorskip("control")
     dt = 0.01
     setup = build_loop(beam, LoopSettings(dt=dt, modes=16, plant_discretization="tustin"))
     plant = setup.plant.continuous
@@ -77,7 +77,6 @@ def test_polynomial_route_fails_where_state_space_does_not(beam):
 
 
 def test_closed_loop_response_equals_python_control(beam):
-    control = pytest.importorskip("control")
     for dt in (None, 0.01):
         setup = build_loop(beam, LoopSettings(dt=dt, modes=4, order=3))
         a, b, c, d = setup.plant.state_space()
@@ -172,7 +171,6 @@ def test_margins_on_the_fss_loop_against_a_dense_independent_grid(beam):
     """python-control's stability_margins (frd fallback) misses the sharp mode-2 crossing
     here (it reports ~20 dB); a 20,000-point evaluation of the state-space loop through
     python-control's own frequency response, around our crossover, confirms ours."""
-    control = pytest.importorskip("control")
     dt = 0.01
     setup = build_loop(beam, LoopSettings(dt=dt, modes=6, gain=2.0))
     ours = margins(setup.plant, setup.controller)

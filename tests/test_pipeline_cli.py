@@ -38,10 +38,29 @@ def test_loop_sweep(run_json):
 
 
 def test_loop_thesis_convention(run_json):
-    payload = run_json("loop", "--convention", "thesis", "--law", "sqrt", "--gain", "1")
+    """BEAM.M literally, against a 30-digit rebuild: Tustin plant, eq. 2.67 mapped
+    s + a → z − e^{−aT} with the DC gain matched, × kh × gain."""
+    from tests.mp_reference import closed_loop_poles
+    from waveabsorb.beam.fe import assemble
+    from waveabsorb.beam.modal import modal_analysis
+    from waveabsorb.plant import modal_plant
+
+    dt, gain, kh = 0.01, 40.0, 0.182926
+    payload = run_json(
+        "loop", "--convention", "thesis", "--law", "sqrt", "--gain", str(gain), "--modes", "4"
+    )
     assert payload["plant_discretization"] == "tustin"
-    # Unscaled eq. 2.67 × kh: almost no damping at gain 1 (BEAM.M's gain factor absorbs it).
-    assert payload["modes"][0]["damping_ratio"] < 0.004
+    a_zeros, a_poles = np.array([1e-4, 1e-2, 1.0, 1e2]), np.array([1e-3, 1e-1, 1e1, 1e3])
+    zd, pd = np.exp(-a_zeros * dt), np.exp(-a_poles * dt)
+    k = gain * kh * np.prod(a_zeros) / np.prod(a_poles) * np.prod(1 - pd) / np.prod(1 - zd)
+    plant = modal_plant(modal_analysis(assemble(default_beam())), 4)
+    poles = closed_loop_poles(plant, (list(zd), list(pd), k), dt, method="tustin")
+    s = np.log(poles[poles.imag > 1e-9]) / dt
+    mode1 = s[np.argmin(np.abs(np.abs(s) - 2 * np.pi * 1.0133))]
+    expected = -mode1.real / abs(mode1)
+    assert payload["modes"][0]["damping_ratio"] == pytest.approx(expected, rel=1e-8)
+    # The loop adds damping to mode 1 (open loop 0.0036).
+    assert expected > 0.0036
 
 
 def test_unstable_loop_is_reported_not_garbage(run_json):
@@ -90,6 +109,25 @@ def test_approximation_command(run_json, tmp_path):
     names = [row["approximation"] for row in payload["approximations"]]
     assert names == ["oustaloup", "refined-oustaloup", "thesis-eq-2.67-scaled"]
     assert (tmp_path / "approximation.png").read_bytes()[:4] == b"\x89PNG"
+
+    # Eq. 2.67 scaled to √ω at the centre of its own band [1e-4, 1e3] rad/s, against √s
+    # over the default band [0.1, 1000] rad/s, computed here from the printed factors.
+    def eq_2_67(s):
+        return np.prod([s + a for a in (1e-4, 1e-2, 1.0, 1e2)], axis=0) / np.prod(
+            [s + b for b in (1e-3, 1e-1, 1e1, 1e3)], axis=0
+        )
+
+    centre = np.sqrt(1e-4 * 1e3)
+    scale = np.sqrt(centre) / abs(eq_2_67(1j * centre))
+    w = np.logspace(-1, 3, 400)
+    ratio = scale * eq_2_67(1j * w) / np.sqrt(1j * w)
+    thesis = payload["approximations"][2]
+    assert thesis["max_magnitude_error_db"] == pytest.approx(
+        np.max(np.abs(20 * np.log10(np.abs(ratio)))), rel=1e-9
+    )
+    assert thesis["max_phase_error_deg"] == pytest.approx(
+        np.max(np.abs(np.degrees(np.angle(ratio)))), rel=1e-9
+    )
 
 
 def test_run_main_job(run_cli, tmp_path):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import control
 import numpy as np
 import pytest
 
@@ -65,7 +66,6 @@ def test_patch_away_from_root_is_a_moment_pair():
 
 
 def test_to_control_matches(fss_modal):
-    control = pytest.importorskip("control")
     plant = modal_plant(fss_modal, 5)
     omega = np.logspace(0, 3, 50)
     sys = plant.to_control()

@@ -26,26 +26,24 @@ def test_zoh_equals_matrix_exponential(plant, dt):
         np.testing.assert_allclose(mine, ref, rtol=1e-9, atol=1e-13 * np.abs(ref).max())
 
 
-@pytest.mark.parametrize("prewarp", [None, 50.0])
-def test_tustin_equals_bilinear(plant, prewarp):
+def test_tustin_equals_bilinear(plant):
     dt = 0.01
-    ours = discretize_plant(plant, dt, "tustin", prewarp_rad_s=prewarp)
-    theirs = (
-        cont2discrete(
-            plant.state_space(), dt, method="bilinear" if prewarp is None else "gbt", alpha=0.5
-        )[:4]
-        if prewarp is None
-        else None
+    ours = discretize_plant(plant, dt, "tustin")
+    theirs = cont2discrete(plant.state_space(), dt, method="bilinear")[:4]
+    for mine, ref in zip(ours.state_space(), theirs, strict=True):
+        np.testing.assert_allclose(mine, ref, rtol=1e-10, atol=1e-14)
+
+
+def test_prewarped_tustin_matches_at_the_warp_frequency(plant):
+    # Prewarping makes the discrete response equal the continuous one exactly at ω₀, and
+    # only there (away from it the usual Tustin warping remains).
+    dt, w0 = 0.01, 50.0
+    ours = discretize_plant(plant, dt, "tustin", prewarp_rad_s=w0)
+    np.testing.assert_allclose(
+        ours.frequency_response([w0]), plant.frequency_response([w0]), rtol=1e-10
     )
-    if theirs is not None:
-        for mine, ref in zip(ours.state_space(), theirs, strict=True):
-            np.testing.assert_allclose(mine, ref, rtol=1e-10, atol=1e-14)
-    else:
-        # Prewarped: the discrete response equals the continuous one at the warp frequency.
-        w = np.array([prewarp])
-        np.testing.assert_allclose(
-            ours.frequency_response(w), plant.frequency_response(w), rtol=1e-10
-        )
+    plain = discretize_plant(plant, dt, "tustin")
+    assert not np.allclose(plain.frequency_response([w0]), plant.frequency_response([w0]))
 
 
 def test_discrete_evaluation_matches_state_space(plant):

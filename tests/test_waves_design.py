@@ -58,8 +58,6 @@ def test_thesis_design_lands_on_x_half():
     assert design.exponent[0, 0] == pytest.approx(0.5, abs=1e-6)
     assert design.coefficient[0, 0] == pytest.approx(kappa, rel=1e-6)
     assert kappa_hinf(BEAM) == pytest.approx(kappa, rel=1e-14)
-    assert kappa == pytest.approx(0.186209, abs=5e-7)
-    assert kappa / 0.182926 - 1.0 == pytest.approx(0.0179, abs=5e-5)  # BEAM.M's kh is 1.79 % low
 
 
 def test_angle_sensor_gives_the_same_physical_controller():

@@ -47,7 +47,7 @@ from waveabsorb.beam.exact import ExactBeam, check_s, exact_beam, exact_modes
 from waveabsorb.beam.exact_core import block_pivots, blocks_to_dense
 from waveabsorb.beam.exact_modes import rigid_body_modes, subdivided
 from waveabsorb.beam.fe import assemble, banded_matvec
-from waveabsorb.beam.modal import ModalModel, modal_analysis
+from waveabsorb.beam.modal import ModalModel, default_mode_count, modal_analysis
 from waveabsorb.controllers.laws import ControlLaw
 
 Controller = Callable[[np.ndarray], np.ndarray]
@@ -520,7 +520,6 @@ def truncation_report(
     """
     from waveabsorb._checks import check_count
     from waveabsorb.loop import continuous_loop
-    from waveabsorb.pipeline import default_mode_count
 
     check_count(count, "count", 1, 1000)
     model = exact_beam(beam)
@@ -544,7 +543,7 @@ def truncation_report(
         mac=mac,
         open_loop_damping=model.damping_ratios(omega),
     )
-    n_fe = default_mode_count(modal) if fe_modes is None else fe_modes
+    n_fe = default_mode_count(modal.n_modes) if fe_modes is None else fe_modes
     check_count(n_fe, "fe_modes", 1, modal.n_modes)
     report["fe_modes_retained"] = n_fe
     if law is None:
@@ -587,14 +586,13 @@ def comparison_responses(
     """
     from waveabsorb._checks import check_count
     from waveabsorb.loop import closed_loop_response, plant_response
-    from waveabsorb.pipeline import default_mode_count
 
     omega = np.atleast_1d(np.asarray(omega_rad_s, dtype=float))
     if omega.ndim != 1 or omega.size == 0 or not np.all(np.isfinite(omega) & (omega > 0)):
         raise ValueError("omega_rad_s must be a non-empty 1-D array of positive finite values")
     model = exact_beam(beam)
     modal = modal_analysis(assemble(beam))
-    n_fe = default_mode_count(modal) if fe_modes is None else fe_modes
+    n_fe = default_mode_count(modal.n_modes) if fe_modes is None else fe_modes
     check_count(n_fe, "fe_modes", 1, modal.n_modes)
     plant = truncated_plant(beam, model, modal, n_fe)
     s = 1j * omega

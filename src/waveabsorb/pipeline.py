@@ -23,7 +23,7 @@ import numpy as np
 from waveabsorb._checks import check_count, check_positive
 from waveabsorb.beam.description import Beam
 from waveabsorb.beam.fe import assemble
-from waveabsorb.beam.modal import ModalModel, modal_analysis
+from waveabsorb.beam.modal import ModalModel, default_mode_count, modal_analysis
 from waveabsorb.controllers.laws import (
     DEFAULT_BAND_RAD_S,
     DEFAULT_CUTOFF_RAD_S,
@@ -113,10 +113,6 @@ class LoopSetup:
         return self.plant
 
 
-def default_mode_count(modal: ModalModel) -> int:
-    return min(16, modal.n_modes)
-
-
 def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = None) -> LoopSetup:
     """Build plant and controller for ``settings`` (computing the modal model if not given)."""
     if settings.convention not in ("waveabsorb", "thesis"):
@@ -127,7 +123,7 @@ def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = No
         check_positive(settings.dt, "dt (sampling period)", "s")
     if modal is None:
         modal = modal_analysis(assemble(beam))
-    modes = default_mode_count(modal) if settings.modes is None else settings.modes
+    modes = default_mode_count(modal.n_modes) if settings.modes is None else settings.modes
     check_count(modes, "modes", 1, modal.n_modes)
     plant = modal_plant(modal, modes, outputs=settings.outputs)
     if settings.convention == "thesis":

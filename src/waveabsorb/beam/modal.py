@@ -24,6 +24,15 @@ from waveabsorb.beam.fe import FEModel, banded_matvec, full_dof_vectors, stiffne
 DENSE_LIMIT = 400
 """Models with at most this many DOFs are solved densely."""
 
+DEFAULT_MODE_COUNT = 16
+"""Modes shown and retained when none is asked for: BEAM.M's 16 (all of the FSS model)."""
+
+
+def default_mode_count(available: int) -> int:
+    """min(:data:`DEFAULT_MODE_COUNT`, available)."""
+    return min(DEFAULT_MODE_COUNT, int(available))
+
+
 RITZ_GUARD_MODES = 20
 """Extra modes computed by shift-invert to form the Rayleigh–Ritz refinement subspace."""
 

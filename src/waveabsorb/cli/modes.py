@@ -15,13 +15,13 @@ from waveabsorb.cli.common import config_argument, json_option, print_json, prin
 def modes(config: str | None, count: int | None, shapes: bool, as_json: bool) -> None:
     """Natural frequencies of the beam in CONFIG (default: the built-in FSS beam)."""
     from waveabsorb.beam.fe import assemble
-    from waveabsorb.beam.modal import modal_analysis
+    from waveabsorb.beam.modal import default_mode_count, modal_analysis
     from waveabsorb.config import load_study
 
     beam = load_study(config).beam
     fe = assemble(beam)
     if count is None:
-        count = min(16, fe.n_dof)
+        count = default_mode_count(fe.n_dof)
     modal = modal_analysis(fe, count)
     payload: dict = {"beam": beam.name, "frequencies_hz": modal.frequencies_hz}
     if shapes:

@@ -50,7 +50,7 @@ def run(config, out_dir, ts, cutoff, force, as_json) -> None:
 
     from waveabsorb._checks import check_positive
     from waveabsorb.beam.fe import assemble
-    from waveabsorb.beam.modal import modal_analysis
+    from waveabsorb.beam.modal import default_mode_count, modal_analysis
     from waveabsorb.cli.common import check_outputs, write_outputs
     from waveabsorb.config import load_study
     from waveabsorb.controllers import fractional
@@ -74,7 +74,7 @@ def run(config, out_dir, ts, cutoff, force, as_json) -> None:
 
         step("modal analysis")
         modal = modal_analysis(assemble(beam))
-        n_modes = min(16, modal.n_modes)
+        n_modes = default_mode_count(modal.n_modes)
         report["frequencies_hz"] = modal.frequencies_hz[:n_modes]
         report["modes_above_nyquist"] = modes_above_nyquist(modal, n_modes, ts)
 
