@@ -28,6 +28,16 @@ def _png(fig) -> bytes:
     return buffer.getvalue()
 
 
+def _finish(fig, axis, xlabel: str, ylabel: str, title: str) -> bytes:
+    """Labels, grid and legend of a single-axis figure, rendered."""
+    axis.set_xlabel(xlabel)
+    axis.set_ylabel(ylabel)
+    axis.set_title(title)
+    axis.grid(True, alpha=0.3)
+    axis.legend(loc="best", fontsize="small")
+    return _png(fig)
+
+
 def bode_figure(
     omega_rad_s: np.ndarray,
     responses: Sequence[tuple[str, np.ndarray]],
@@ -66,12 +76,7 @@ def time_response_figure(
     fig, axis = plt.subplots(figsize=(7.5, 4))
     for label, values in series:
         axis.plot(time_s, values, label=label, linewidth=0.9)
-    axis.set_xlabel("time (s)")
-    axis.set_ylabel(ylabel)
-    axis.set_title(title)
-    axis.grid(True, alpha=0.3)
-    axis.legend(loc="best", fontsize="small")
-    return _png(fig)
+    return _finish(fig, axis, "time (s)", ylabel, title)
 
 
 def approximation_figure(
@@ -98,9 +103,7 @@ def sweep_figure(
     for label, damping, stable in curves:
         line = axis.plot(gains, damping, label=label)[0]
         axis.plot(gains[~stable], damping[~stable], "o", mfc="none", color=line.get_color())
-    axis.set_xlabel("gain factor (1 = κ√s design)")
-    axis.set_ylabel("mode-1 damping ratio")
-    axis.set_title(title + " (hollow: unstable)")
-    axis.grid(True, alpha=0.3)
-    axis.legend(loc="best", fontsize="small")
-    return _png(fig)
+    return _finish(
+        fig, axis, "gain factor (1 = κ√s design)", "mode-1 damping ratio",
+        title + " (hollow: unstable)",
+    )  # fmt: skip
