@@ -44,6 +44,7 @@ def test_poles_match_extended_precision_16_modes_400_hz(beam):
     assert _max_relative_distance(np.log(ours) / dt, np.log(reference) / dt) < 1e-8
 
 
+@pytest.mark.filterwarnings("ignore::scipy.linalg.LinAlgWarning")
 def test_polynomial_route_fails_where_state_space_does_not(beam):
     """BEAM.M's route — parallel() of 16 second-order transfer functions, Tustin, matched
     controller, feedback() — run through python-control's transfer functions, against the
