@@ -200,3 +200,24 @@ def test_margins_on_the_fss_loop_against_a_dense_independent_grid(beam):
 def test_bad_settings(beam, settings, match):
     with pytest.raises(ValueError, match=match):
         build_loop(beam, settings)
+
+
+def test_free_hub_rigid_mode_is_reported_and_left_out_of_the_verdict(beam):
+    """On a free hub the patch's internal moment pair neither moves nor sees the rigid
+    rotation: its two poles stay at z = 1. The verdict is on the rest of the loop."""
+    hub = beam.model_copy(update={"root": "hub", "hub_inertia_kg_m2": 10.0, "hub_radius_m": 0.3})
+    setup = build_loop(hub, LoopSettings(dt=0.01))
+    analysis = analyse(setup.plant, setup.controller)
+    assert analysis.rigid_modes == (1,)
+    assert analysis.modes[0].frequency_hz == 0.0
+    assert analysis.stable and analysis.spectral_radius < 1.0
+    # Independent check: the full closed-loop matrix has the elastic loop's poles plus a
+    # double pole at z = 1 (a Jordan block, so computed only to ~sqrt(eps)).
+    full = np.linalg.eigvals(close_loop(setup.plant, setup.controller).a)
+    near_one = np.abs(full - 1.0) < 1e-6
+    assert near_one.sum() == 2
+    np.testing.assert_allclose(
+        np.sort_complex(full[~near_one]), np.sort_complex(analysis.poles), rtol=1e-9, atol=1e-12
+    )
+    elastic = [m.frequency_hz for m in analysis.modes[1:4]]
+    assert elastic[0] == pytest.approx(1.03, abs=0.02) and elastic[1] > 17

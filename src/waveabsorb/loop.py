@@ -10,7 +10,7 @@ warps rather than aliases, the principal branch is kept).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
@@ -215,12 +215,64 @@ class LoopAnalysis:
     unstable: tuple[str, ...]
     spectral_radius: float
     dt: float | None
+    rigid_modes: tuple[int, ...] = ()
+
+
+def _uncoupled_rigid_modes(plant: ModalPlant | DiscreteModalPlant) -> np.ndarray:
+    """Rigid-body modes (ω = 0) that the loop's sensor does not see and its actuator does not
+    move — e.g. a free hub's rotation under a patch's internal moment pair."""
+    modal = plant.continuous if isinstance(plant, DiscreteModalPlant) else plant
+    b = np.abs(modal.modal_input[:, 0])
+    c = np.abs(modal.modal_output[0]) + np.abs(modal.modal_output_rate[0])
+    tiny_b = b <= 1e-12 * max(float(b.max()), 1e-300)
+    tiny_c = c <= 1e-12 * max(float(c.max()), 1e-300)
+    return (modal.natural_frequencies_rad_s == 0.0) & tiny_b & tiny_c
+
+
+def _keep_modes(plant: ModalPlant | DiscreteModalPlant, keep: np.ndarray):
+    if isinstance(plant, DiscreteModalPlant):
+        n_out = plant.output.shape[0]
+        output = plant.output.reshape(n_out, plant.n_modes, 2)[:, keep].reshape(n_out, -1)
+        return replace(
+            plant,
+            continuous=_keep_modes(plant.continuous, keep),
+            blocks=plant.blocks[keep],
+            input_blocks=plant.input_blocks[keep],
+            output=output,
+        )
+    return replace(
+        plant,
+        natural_frequencies_rad_s=plant.natural_frequencies_rad_s[keep],
+        damping_ratios=plant.damping_ratios[keep],
+        modal_input=plant.modal_input[keep],
+        modal_output=plant.modal_output[:, keep],
+        modal_output_rate=plant.modal_output_rate[:, keep],
+    )
 
 
 def analyse(
     plant: ModalPlant | DiscreteModalPlant, controller: Zpk, loop: ClosedLoop | None = None
 ) -> LoopAnalysis:
-    """Close the loop (unless ``loop`` is given) and describe its poles mode by mode."""
+    """Close the loop (unless ``loop`` is given) and describe its poles mode by mode.
+
+    Rigid-body modes that the loop neither sees nor moves keep their poles at z = 1 (s = 0)
+    whatever the controller does: they are reported with zero frequency and damping, listed
+    in ``rigid_modes`` and left out of the stability verdict.
+    """
+    rigid = _uncoupled_rigid_modes(plant)
+    if loop is None and rigid.any() and not rigid.all():
+        inner = analyse(_keep_modes(plant, ~rigid), controller)
+        elastic = iter(inner.modes)
+        modes = []
+        for i, is_rigid in enumerate(rigid):
+            if is_rigid:
+                pole = 1.0 + 0j if inner.dt is not None else 0j
+                modes.append(ModeDamping(i + 1, 0.0, 0.0, 0.0, 0.0, pole))
+            else:
+                modes.append(replace(next(elastic), mode=i + 1))
+        unstable = tuple(_renumber(label, rigid) for label in inner.unstable)
+        rigid_modes = tuple(int(k) + 1 for k in np.flatnonzero(rigid))
+        return replace(inner, modes=tuple(modes), unstable=unstable, rigid_modes=rigid_modes)
     loop = close_loop(plant, controller) if loop is None else loop
     poles = loop.poles
     open_poles, s_reference = _open_loop_poles(plant)
@@ -229,10 +281,8 @@ def analyse(
     candidates_idx = np.flatnonzero(upper)
     assignment = _match(open_poles, poles[candidates_idx])
     modes = []
-    matched_idx = set()
     for i, j in enumerate(assignment):
         pole = poles[candidates_idx[j]]
-        matched_idx.add(int(candidates_idx[j]))
         if discrete:
             s = np.log(pole) / loop.dt
             if isinstance(plant, DiscreteModalPlant) and plant.method == "zoh":
@@ -276,6 +326,14 @@ def analyse(
         spectral_radius=radius,
         dt=loop.dt,
     )
+
+
+def _renumber(label: str, rigid: np.ndarray) -> str:
+    """Map "mode k" of the elastic-only loop back to the full mode numbering."""
+    if not label.startswith("mode "):
+        return label
+    elastic = np.flatnonzero(~rigid)
+    return f"mode {int(elastic[int(label.split()[1]) - 1]) + 1}"
 
 
 # Frequency domain -------------------------------------------------------------------------

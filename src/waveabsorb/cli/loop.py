@@ -40,6 +40,7 @@ def loop_report(beam, settings, sweep: tuple[float, float, float] | None = None)
         "controller_order": setup.controller.order,
         "stable": analysis.stable,
         "unstable": list(analysis.unstable),
+        "rigid_modes": list(analysis.rigid_modes),
         "spectral_radius": analysis.spectral_radius,
         "modes": [m.as_dict() for m in analysis.modes],
         "gain_margin_db": margin.gain_margin_db,
