@@ -200,3 +200,24 @@ def test_sampling_too_fast_for_the_controller_and_thesis_options(run_cli):
     assert run_cli("loop", "--ts", "1e-8", "--json")[0] == 0
     status, _, err = run_cli("loop", "--convention", "thesis", "--order", "9")
     assert status == 2 and "do not apply" in err
+
+
+def test_run_on_a_hub_beam_reports_the_first_elastic_mode(run_json, tmp_path):
+    status_text = run_json("preset", "fss")  # JSON of the preset, edited into a hub beam
+    beam = status_text["beam"] | {"root": "hub", "hub_inertia_kg_m2": 10.0, "hub_radius_m": 0.3}
+    lines = [f"{k} = {json.dumps(v)}" for k, v in beam.items() if not isinstance(v, dict | list)]
+    lines.append(f"element_lengths_m = {json.dumps(beam['element_lengths_m'])}")
+    patch = "\n".join(f"{k} = {json.dumps(v)}" for k, v in beam["patch"].items())
+    masses = "\n".join(
+        "[[beam.lumped_masses]]\n" + "\n".join(f"{k} = {json.dumps(v)}" for k, v in m.items())
+        for m in beam["lumped_masses"]
+    )
+    config = tmp_path / "hub.toml"
+    config.write_text("[beam]\n" + "\n".join(lines) + f"\n{masses}\n[beam.patch]\n{patch}\n")
+    payload = run_json("run", str(config), "--out", str(tmp_path / "out"))
+    sqrt = payload["sqrt-filter"]
+    assert sqrt["rigid_modes"] == [1] and sqrt["stable"] is True
+    first = sqrt["modes"][0]
+    assert 1.0 < first["open_loop_frequency_hz"] < 1.1  # not the 0-Hz rigid rotation
+    assert first["damping_ratio"] > first["open_loop_damping_ratio"]
+    assert sqrt["max_stable_mode1_damping"] > first["open_loop_damping_ratio"]

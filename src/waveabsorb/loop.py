@@ -217,6 +217,11 @@ class LoopAnalysis:
     dt: float | None
     rigid_modes: tuple[int, ...] = ()
 
+    @property
+    def first_elastic_mode(self) -> int:
+        """Number of the first mode that is not an uncoupled rigid-body mode."""
+        return next(m.mode for m in self.modes if m.mode not in self.rigid_modes)
+
 
 def _uncoupled_rigid_modes(plant: ModalPlant | DiscreteModalPlant) -> np.ndarray:
     """Rigid-body modes (ω = 0) that the loop's sensor does not see and its actuator does not
@@ -450,8 +455,11 @@ class SweepResult:
         Largest gain with every pole stable (bisection-refined between the last stable and
         first unstable grid gains; the top of the grid if all are stable; 0 if none).
     max_stable_mode1_damping
-        Largest mode-1 damping ratio over the stable gains of the grid (and at
-        ``max_stable_gain``).
+        Largest damping ratio of the first elastic mode ("mode 1" of a clamped beam; the
+        mode after the rigid rotation of a free hub) over the stable gains of the grid (and
+        at ``max_stable_gain``).
+    first_elastic_mode
+        Its mode number.
     """
 
     gains: np.ndarray
@@ -460,6 +468,7 @@ class SweepResult:
     max_stable_gain: float
     max_stable_mode1_damping: float
     all_stable: bool
+    first_elastic_mode: int = 1
 
 
 def gain_sweep(
@@ -490,13 +499,14 @@ def gain_sweep(
             if hi - lo <= 1e-9 * hi:
                 break
         max_gain = lo
-    stable_damping = damping[stable, 0] if stable.any() else np.array([np.nan])
+    first = results[0].first_elastic_mode - 1
+    stable_damping = damping[stable, first] if stable.any() else np.array([np.nan])
     best = float(np.nanmax(stable_damping))
     if 0 < max_gain and not stable.all():
         edge = at(max_gain)
         if edge.stable:
-            best = max(best, edge.modes[0].damping_ratio)
-    return SweepResult(gains, damping, stable, max_gain, best, bool(stable.all()))
+            best = max(best, edge.modes[first].damping_ratio)
+    return SweepResult(gains, damping, stable, max_gain, best, bool(stable.all()), first + 1)
 
 
 def continuous_loop(plant: ModalPlant, controller: Zpk) -> LoopAnalysis:

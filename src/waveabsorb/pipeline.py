@@ -147,9 +147,7 @@ def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = No
         zeros_rad_s=settings.zeros_rad_s,
         poles_rad_s=settings.poles_rad_s,
         rational_gain=settings.rational_gain,
-        reference_rad_s=float(modal.natural_frequencies_rad_s[0])
-        if modal.natural_frequencies_rad_s[0] > 0
-        else None,
+        reference_rad_s=modal.first_elastic_frequency_rad_s,
     )
     if settings.dt is None:
         return LoopSetup(plant, law.rational, law, modal, settings)

@@ -65,6 +65,19 @@ class ModalModel:
         """Natural frequencies (Hz)."""
         return self.natural_frequencies_rad_s / (2.0 * np.pi)
 
+    @property
+    def first_elastic_frequency_rad_s(self) -> float:
+        """ω of the first mode that is not a rigid-body mode (rad/s).
+
+        Rigid-body modes come out of the solver as ω ≈ 0 (rounding); anything below 1e-6 of
+        the highest computed frequency counts as rigid.
+        """
+        omega = self.natural_frequencies_rad_s
+        elastic = omega[omega > 1e-6 * omega.max()] if omega.max() > 0 else omega[:0]
+        if elastic.size == 0:
+            raise ValueError("the model has no elastic mode among the computed ones")
+        return float(elastic[0])
+
     def participation(self, load: np.ndarray) -> np.ndarray:
         """Modal participation Φᵀf of a nodal load vector, shape ``(n_modes, ...)``."""
         return self.mode_shapes.T @ load

@@ -91,10 +91,13 @@ def run(config, out_dir, ts, cutoff, force, as_json) -> None:
             setup = build_loop(beam, settings, modal)
             analysis = analyse(setup.plant, setup.controller)
             loops[law] = setup
+            first = analysis.first_elastic_mode - 1
             report[law] = {
                 "stable": analysis.stable,
                 "unstable": list(analysis.unstable),
-                "modes": [m.as_dict() for m in analysis.modes[:3]],
+                "rigid_modes": list(analysis.rigid_modes),
+                # The first two elastic modes ("modes 1 and 2" of the thesis).
+                "modes": [m.as_dict() for m in analysis.modes[first : first + 2]],
             }
         first = loops[LAWS[0]]
         responses = [("open loop", plant_response(first.plant, omega))]
@@ -127,7 +130,9 @@ def run(config, out_dir, ts, cutoff, force, as_json) -> None:
             sweep = gain_sweep(setup.plant, setup.controller, gains)
             report[law]["max_stable_gain"] = sweep.max_stable_gain
             report[law]["max_stable_mode1_damping"] = sweep.max_stable_mode1_damping
-            curves.append((law, sweep.damping_ratios[:, 0], sweep.stable))
+            curves.append(
+                (law, sweep.damping_ratios[:, sweep.first_elastic_mode - 1], sweep.stable)
+            )
         pngs["gain_sweep.png"] = figures.sweep_figure(
             gains, curves, title=f"Mode-1 damping vs gain, T = {ts:g} s"
         )
@@ -158,13 +163,14 @@ def run(config, out_dir, ts, cutoff, force, as_json) -> None:
                 mode1["open_loop_damping_ratio"],
                 mode1["damping_ratio"],
                 entry["modes"][1]["damping_ratio"],
-                entry["forced"]["reduction_db"],
+                entry["forced"]["reduction_db"] if entry["forced"]["stable"] else "unstable",
                 entry["max_stable_gain"],
                 entry["max_stable_mode1_damping"],
             )
         )
     click.echo(
-        f"{beam.name}: mode 1 at {report['frequencies_hz'][0]:.4g} Hz, "
+        f"{beam.name}: first elastic mode at "
+        f"{report[LAWS[0]]['modes'][0]['open_loop_frequency_hz']:.4g} Hz, "
         f"{report['modes_above_nyquist']} of {n_modes} modes above Nyquist at T = {ts:g} s"
     )
     click.echo(

@@ -140,11 +140,12 @@ class ControlLaw:
 
 
 def first_natural_frequency_rad_s(beam: Beam) -> float:
-    """ω₁ (rad/s) of the beam's finite-element model."""
+    """ω₁ (rad/s) of the beam's finite-element model, rigid-body modes skipped."""
     from waveabsorb.beam.fe import assemble
     from waveabsorb.beam.modal import modal_analysis
 
-    return float(modal_analysis(assemble(beam), 1).natural_frequencies_rad_s[0])
+    fe = assemble(beam)
+    return modal_analysis(fe, min(4, fe.n_dof)).first_elastic_frequency_rad_s
 
 
 def make_law(
@@ -176,7 +177,8 @@ def make_law(
     approximation, order, band_rad_s
         The √s approximation (``sqrt`` laws).
     reference_rad_s
-        ω_r (rad/s) for ``derivative*`` and ``integral``; default ω₁ of the beam.
+        ω_r (rad/s) for ``derivative*`` and ``integral``; default the beam's first elastic
+        natural frequency.
     zeros_rad_s, poles_rad_s, rational_gain
         The ``rational`` law's zeros, poles (rad/s) and leading gain.
     """

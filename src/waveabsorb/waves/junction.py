@@ -229,8 +229,11 @@ def root_junction(root: str) -> Junction:
     A clamped or pinned root with the moment actuator is the thesis junction (the actuator
     takes over the rotation); a free root is :func:`free_moment_junction`; a guided root holds
     the rotation, so its moment actuator is given no row and :func:`four_block` rejects it.
+    A beam clamped to a rigid hub is designed as clamped: the hub's inertia makes its rim a
+    clamp for the travelling waves above the hub's own rigid-body frequency (zero for a free
+    hub), which is every frequency the design concerns.
     """
-    if root in ("clamped", "pinned"):
+    if root in ("clamped", "pinned", "hub"):
         return thesis_junction()
     if root == "free":
         return free_moment_junction()
@@ -241,7 +244,7 @@ def root_junction(root: str) -> Junction:
             ["moment"],
             ["angular_velocity"],
         )
-    raise ValueError(f"root {root!r} is not one of clamped, pinned, free, guided")
+    raise ValueError(f"root {root!r} is not one of clamped, pinned, hub, free, guided")
 
 
 # Four-block form ------------------------------------------------------------------------------

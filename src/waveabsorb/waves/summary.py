@@ -52,7 +52,7 @@ def root_design_summary(
 
     fraction_hinf = absorbed_fraction(junction, medium, omega, lambda z: kappa * family(z))
     power = power_optimal_gain(junction, medium, omega, family)
-    closed_form = kappa_hinf(beam) if beam.root in ("clamped", "pinned") else None
+    closed_form = kappa_hinf(beam) if beam.root in ("clamped", "pinned", "hub") else None
     payload = {
         "beam": beam.name,
         "junction": junction.name,
