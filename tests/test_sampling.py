@@ -64,16 +64,6 @@ def test_bad_sampling(plant):
 
 
 @pytest.mark.parametrize("method", ["zoh", "tustin"])
-def test_closed_form_block_eigen_diagonalizes_the_plant(plant, method):
-    discrete = discretize_plant(plant, 0.01, method)
-    values, vectors, inverse = discrete.eigen()
-    a = discrete.state_space()[0]
-    np.testing.assert_allclose(vectors @ np.diag(values) @ inverse, a, atol=1e-13)
-    np.testing.assert_allclose(inverse @ vectors, np.eye(a.shape[0]), atol=1e-12)
-    np.testing.assert_allclose(np.sort_complex(values), np.sort_complex(np.linalg.eigvals(a)))
-
-
-@pytest.mark.parametrize("method", ["zoh", "tustin"])
 def test_siso_evaluation_matches_state_space(method):
     siso = modal_plant(modal_analysis(assemble(default_beam())), 16)
     discrete = discretize_plant(siso, 0.01, method)

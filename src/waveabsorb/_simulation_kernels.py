@@ -32,19 +32,6 @@ def dense(a, b, c, d, u, x0, out):  # pragma: no cover - compiled
         x = a @ x + b * uk
 
 
-def warm_up() -> None:
-    """Compile both kernels (or load them from Numba's cache)."""
-    one = np.ones(1)
-    out = np.empty((1, 1))
-    diagonal(one + 0j, one + 0j, one + 0j, np.ones((1, 1)) + 0j, one, one, out)
-    dense(np.eye(1), one, np.ones((1, 1)), one, one, one, out)
-    modal_loop(
-        np.eye(2)[None], np.ones((1, 2)), np.ones((1, 2)), 0.0, np.eye(1), one, one, 0.5,
-        np.zeros((1, 2)), np.zeros(1), one, np.empty(1), np.empty(1),
-    )  # fmt: skip
-    assert np.isfinite(out).all()
-
-
 @njit(cache=True)
 def advance_controller(ac, bc, xc, xc_new, e):  # pragma: no cover - compiled
     """x_c ← A_c x_c + B_c e (in place; ``xc_new`` is scratch)."""

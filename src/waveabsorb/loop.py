@@ -11,10 +11,10 @@ warps rather than aliases, the principal branch is kept).
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from functools import cached_property
 
 import numpy as np
 
+from waveabsorb.beam.modal import rigid_modes
 from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.plant import ModalPlant
 from waveabsorb.sampling import DiscreteModalPlant
@@ -65,19 +65,7 @@ class ClosedLoop:
 
     @property
     def poles(self) -> np.ndarray:
-        if "eigen" in self.__dict__:  # already decomposed for a simulation
-            return self.eigen[0]
         return np.linalg.eigvals(self.a)
-
-    @cached_property
-    def eigen(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Eigenvalues, eigenvectors and the eigenvector matrix's inverse (computed once)."""
-        values, vectors = np.linalg.eig(self.a)
-        return values, vectors, np.linalg.inv(vectors)
-
-
-def _controller_state_space(controller: Zpk) -> StateSpace:
-    return controller.state_space()
 
 
 def feedback(plant: StateSpace, controller: StateSpace) -> StateSpace:
@@ -126,7 +114,7 @@ def close_loop(plant: ModalPlant | DiscreteModalPlant, controller: Zpk) -> Close
     if discrete and abs(plant.dt - controller.dt) > 1e-12 * plant.dt:
         raise ValueError(f"plant dt = {plant.dt} differs from controller dt = {controller.dt}")
     names = plant.continuous.output_names if discrete else plant.output_names
-    a, b, c, d = feedback(plant.state_space(), _controller_state_space(controller))
+    a, b, c, d = feedback(plant.state_space(), controller.state_space())
     return ClosedLoop(
         a,
         b,
@@ -231,7 +219,7 @@ def _uncoupled_rigid_modes(plant: ModalPlant | DiscreteModalPlant) -> np.ndarray
     c = np.abs(modal.modal_output[0]) + np.abs(modal.modal_output_rate[0])
     tiny_b = b <= 1e-12 * max(float(b.max()), 1e-300)
     tiny_c = c <= 1e-12 * max(float(c.max()), 1e-300)
-    return (modal.natural_frequencies_rad_s == 0.0) & tiny_b & tiny_c
+    return rigid_modes(modal.natural_frequencies_rad_s) & tiny_b & tiny_c
 
 
 def _keep_modes(plant: ModalPlant | DiscreteModalPlant, keep: np.ndarray):

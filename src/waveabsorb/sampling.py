@@ -65,40 +65,6 @@ class DiscreteModalPlant:
         b = self.input_blocks.reshape(2 * n, -1).copy()
         return read_only(a, b, self.output.copy(), self.feedthrough.copy())
 
-    def eigen(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """Eigenvalues, eigenvectors and inverse of A from the 2×2 blocks in closed form.
-
-        ``None`` when a block is (nearly) defective, e.g. a rigid-body mode's [[1, T], [0, 1]].
-        Computed once (read-only arrays).
-        """
-        return self._eigen
-
-    @cached_property
-    def _eigen(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        phi = self.blocks
-        p11, p12, p21, p22 = phi[:, 0, 0], phi[:, 0, 1], phi[:, 1, 0], phi[:, 1, 1]
-        half_trace = 0.5 * (p11 + p22)
-        root = np.sqrt((0.25 * (p11 - p22) ** 2 + p12 * p21).astype(complex))
-        scale = np.abs(half_trace) + np.abs(root)
-        if np.any(np.abs(root) <= 1e-6 * scale) or np.any(p12 == 0.0):
-            return None
-        upper, lower = half_trace + root, half_trace - root
-        n = self.n_modes
-        values = np.empty(2 * n, dtype=complex)
-        values[0::2], values[1::2] = upper, lower
-        vectors = np.zeros((2 * n, 2 * n), dtype=complex)
-        inverse = np.zeros_like(vectors)
-        idx = 2 * np.arange(n)
-        # Eigenvector of λ: [p12, λ − p11]; the 2×2 inverse in closed form.
-        v11, v12 = p12, p12
-        v21, v22 = upper - p11, lower - p11
-        det = v11 * v22 - v12 * v21
-        vectors[idx, idx], vectors[idx, idx + 1] = v11, v12
-        vectors[idx + 1, idx], vectors[idx + 1, idx + 1] = v21, v22
-        inverse[idx, idx], inverse[idx, idx + 1] = v22 / det, -v12 / det
-        inverse[idx + 1, idx], inverse[idx + 1, idx + 1] = -v21 / det, v11 / det
-        return read_only(values, vectors, inverse)
-
     def evaluate(self, z) -> np.ndarray:
         """Transfer matrix at complex ``z``, shape ``(len(z), n_out, n_in)``, via 2×2 inverses."""
         z = np.atleast_1d(np.asarray(z, dtype=complex))

@@ -33,12 +33,10 @@ def simulate_discrete(
     x0: np.ndarray | None = None,
     *,
     method: str = "auto",
-    eigen: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """Outputs ``(n_steps, n_out)`` of x⁺ = Ax + Bu, y = Cx + Du for a single input ``u``.
 
-    ``method`` is ``"eigen"``, ``"recursion"`` or ``"auto"`` (eigen unless ill-conditioned);
-    ``eigen`` = (values, vectors, inverse of vectors) of A when already known.
+    ``method`` is ``"eigen"``, ``"recursion"`` or ``"auto"`` (eigen unless ill-conditioned).
     """
     a, b, c, d = system
     u = np.asarray(u, dtype=float).ravel()
@@ -47,11 +45,8 @@ def simulate_discrete(
     if method not in ("auto", "eigen", "recursion"):
         raise ValueError(f"method must be 'auto', 'eigen' or 'recursion' (got {method!r})")
     if method != "recursion":
-        if eigen is None:
-            lam, vec = np.linalg.eig(a)
-            inverse = np.linalg.inv(vec)
-        else:
-            lam, vec, inverse = eigen
+        lam, vec = np.linalg.eig(a)
+        inverse = np.linalg.inv(vec)
         # Frobenius-norm condition number: an upper bound of the 2-norm one, no SVD needed.
         condition = np.linalg.norm(vec) * np.linalg.norm(inverse)
         if method == "eigen" or condition < EIGEN_CONDITION_LIMIT:

@@ -33,6 +33,17 @@ def default_mode_count(available: int) -> int:
     return min(DEFAULT_MODE_COUNT, int(available))
 
 
+RIGID_FREQUENCY_FRACTION = 1e-6
+"""Rigid-body modes come out of the solver as ω ≈ 0 (rounding): a mode below this fraction
+of the highest frequency considered counts as rigid."""
+
+
+def rigid_modes(natural_frequencies_rad_s: np.ndarray) -> np.ndarray:
+    """Boolean mask of the rigid-body modes among ω (rad/s)."""
+    omega = np.asarray(natural_frequencies_rad_s, dtype=float)
+    return omega <= RIGID_FREQUENCY_FRACTION * (omega.max() if omega.size else 0.0)
+
+
 RITZ_GUARD_MODES = 20
 """Extra modes computed by shift-invert to form the Rayleigh–Ritz refinement subspace."""
 
@@ -67,13 +78,9 @@ class ModalModel:
 
     @property
     def first_elastic_frequency_rad_s(self) -> float:
-        """ω of the first mode that is not a rigid-body mode (rad/s).
-
-        Rigid-body modes come out of the solver as ω ≈ 0 (rounding); anything below 1e-6 of
-        the highest computed frequency counts as rigid.
-        """
+        """ω of the first mode that is not a rigid-body mode (:func:`rigid_modes`), rad/s."""
         omega = self.natural_frequencies_rad_s
-        elastic = omega[omega > 1e-6 * omega.max()] if omega.max() > 0 else omega[:0]
+        elastic = omega[~rigid_modes(omega)]
         if elastic.size == 0:
             raise ValueError("the model has no elastic mode among the computed ones")
         return float(elastic[0])

@@ -27,7 +27,7 @@ import numpy as np
 
 from waveabsorb.beam.description import Beam
 from waveabsorb.beam.fe import assemble
-from waveabsorb.beam.modal import ModalModel, modal_analysis
+from waveabsorb.beam.modal import ModalModel, modal_analysis, rigid_modes
 from waveabsorb.controllers.discretize import tustin
 from waveabsorb.controllers.laws import DEFAULT_CUTOFF_RAD_S, discretize_law, low_pass, make_law
 from waveabsorb.controllers.realtime import DiscreteController
@@ -90,7 +90,7 @@ def hub_variant(beam: Beam, settings: ExperimentSettings) -> Beam:
 
 def elastic_part(plant: ModalPlant) -> ModalPlant:
     """The plant without its rigid-body modes (the patch neither sees nor drives them)."""
-    keep = plant.natural_frequencies_rad_s > 1e-6 * plant.natural_frequencies_rad_s.max()
+    keep = ~rigid_modes(plant.natural_frequencies_rad_s)
     return ModalPlant(
         plant.natural_frequencies_rad_s[keep], plant.damping_ratios[keep],
         plant.modal_input[keep], plant.modal_output[:, keep], plant.modal_output_rate[:, keep],
@@ -121,26 +121,19 @@ class Rig:
         return zero_order_hold(self.plant, 1.0 / rate_hz)
 
     def analysis_plant(self) -> DiscreteModalPlant:
-        """The linear SISO loop plant (actuator → sensor) of the elastic modes, ZOH at the
-        hardware rate: a pole at z = 1 (the hub's rigid mode) would always count as
-        unstable, and the sensor does not see it."""
-        return _elastic_siso(self.plant, self.hardware.dt)
+        """The linear SISO loop plant (actuator → sensor), ZOH at the hardware rate. The
+        hub's rigid rotation, which the patch neither sees nor drives, is kept: the loop
+        analysis reports it apart and leaves it out of the stability verdict."""
+        p = self.plant
+        siso = ModalPlant(
+            p.natural_frequencies_rad_s, p.damping_ratios, p.modal_input[:, :1],
+            p.modal_output[:1], p.modal_output_rate[:1], ("actuator",), ("sensor",),
+        )  # fmt: skip
+        return zero_order_hold(siso, self.hardware.dt)
 
     def controller(self, law: str, gain: float) -> DiscreteController:
         """The real-time controller of ``law`` at ``gain`` (waveabsorb convention)."""
         return DiscreteController.from_zpk(_controller_zpk(self, law) * gain)
-
-
-def _elastic_siso(plant: ModalPlant, dt: float) -> DiscreteModalPlant:
-    elastic = elastic_part(plant)
-    return zero_order_hold(
-        ModalPlant(
-            elastic.natural_frequencies_rad_s, elastic.damping_ratios,
-            elastic.modal_input[:, :1], elastic.modal_output[:1], elastic.modal_output_rate[:1],
-            ("actuator",), ("sensor",),
-        ),
-        dt,
-    )  # fmt: skip
 
 
 def build_rig(beam: Beam, settings: ExperimentSettings | None = None) -> Rig:
@@ -185,7 +178,7 @@ def _controller_zpk(rig: Rig, law: str):
 
 
 def loop_analysis(rig: Rig, law: str, gain: float):
-    """Closed-loop poles of the linear sampled hub loop (elastic modes)."""
+    """Closed-loop poles of the linear sampled hub loop (the rigid rotation reported apart)."""
     from waveabsorb.loop import analyse
 
     return analyse(rig.analysis_plant(), _controller_zpk(rig, law) * gain)
@@ -323,10 +316,11 @@ def initial_condition(rig: Rig, rng: np.random.Generator) -> tuple[list[dict], d
         })  # fmt: skip
         if law != "none":
             analysis = loop_analysis(rig, law, gain)
+            first = analysis.first_elastic_mode - 1  # after the hub's rigid rotation
             linear[law] = {
                 "stable": analysis.stable,
-                "mode1_damping_ratio": analysis.modes[0].damping_ratio,
-                "mode2_damping_ratio": analysis.modes[1].damping_ratio,
+                "mode1_damping_ratio": analysis.modes[first].damping_ratio,
+                "mode2_damping_ratio": analysis.modes[first + 1].damping_ratio,
                 "saturation_events": result.saturation_events,
                 "max_voltage_step_v": result.max_voltage_step_v,
             }
