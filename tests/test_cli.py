@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from tests.test_modal import APPENDIX_B_HZ
+from tests.references.published import APPENDIX_B_HZ
 
 
 def test_modes_json_reproduces_appendix_b(run_json):

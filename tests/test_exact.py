@@ -6,7 +6,7 @@ import mpmath
 import numpy as np
 import pytest
 
-from tests.references import cantilever_roots, refined
+from tests.references.beams import cantilever_roots, refined
 from waveabsorb.beam.description import Beam, LumpedMass, Patch
 from waveabsorb.beam.exact import (
     ExactBeam,

@@ -8,7 +8,7 @@ import mpmath
 import numpy as np
 import pytest
 
-from tests.references import refined
+from tests.references.beams import refined
 from waveabsorb.beam.description import Beam, Patch
 from waveabsorb.beam.exact import exact_beam, natural_frequencies
 from waveabsorb.beam.fe import assemble

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.references import textbook_element
+from tests.references.beams import textbook_element
 from waveabsorb.beam.description import Beam, LumpedMass
 from waveabsorb.beam.fe import (
     assemble,

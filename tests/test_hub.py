@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from tests.references import textbook_free_free
+from tests.references.beams import textbook_free_free
 from waveabsorb.beam.description import Beam, LumpedMass
 from waveabsorb.beam.fe import assemble, full_dof_vectors, stiffness_factor
 from waveabsorb.beam.modal import modal_analysis

@@ -6,7 +6,7 @@ import control
 import numpy as np
 import pytest
 
-from tests.mp_reference import closed_loop_poles, matched_controller
+from tests.references.mp_loop import closed_loop_poles, matched_controller
 from waveabsorb.config import default_beam
 from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.loop import (

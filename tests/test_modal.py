@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.references import cantilever_roots
+from tests.references.beams import cantilever_roots
+from tests.references.published import APPENDIX_B_HZ
 from waveabsorb.beam.description import Beam
 from waveabsorb.beam.fe import assemble
 from waveabsorb.beam.modal import modal_analysis
@@ -13,14 +14,6 @@ from waveabsorb.config import default_beam
 
 # Strong (1994), Appendix B, "Finite Element Model, Natural Frequencies", printed as
 # 1.0e+003 * [...] Hz: the output of BEAM.M's 8-element model.
-APPENDIX_B_HZ = 1e3 * np.array(
-    [
-        0.00101324976094, 0.01775301423174, 0.04638342775662, 0.07923661265561,
-        0.11935988578432, 0.22849778748830, 0.37813429140721, 0.56949274733975,
-        0.61770877977266, 0.79596117358377, 1.16976439767046, 1.54850209877084,
-        2.04634262642825, 2.68166333705337, 3.45392614581641, 4.22726231062265,
-    ]
-)  # fmt: skip
 
 
 def uniform(elements: int, root: str = "clamped", tip: str = "free") -> Beam:

@@ -40,7 +40,7 @@ def test_loop_sweep(run_json):
 def test_loop_thesis_convention(run_json):
     """BEAM.M literally, against a 30-digit rebuild: Tustin plant, eq. 2.67 mapped
     s + a → z − e^{−aT} with the DC gain matched, × kh × gain."""
-    from tests.mp_reference import closed_loop_poles
+    from tests.references.mp_loop import closed_loop_poles
     from waveabsorb.beam.fe import assemble
     from waveabsorb.beam.modal import modal_analysis
     from waveabsorb.plant import modal_plant
