@@ -15,7 +15,7 @@ from waveabsorb.config import default_beam
 from waveabsorb.controllers.realtime import DiscreteController
 from waveabsorb.experiment.emulator import band_limited_noise, emulate, warm_up
 from waveabsorb.experiment.hardware import Hardware
-from waveabsorb.pipeline import LoopSettings, build_loop
+from waveabsorb.loop.setup import LoopSettings, build_loop
 
 SG, AG = -1.378e-4, 0.01675
 

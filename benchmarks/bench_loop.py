@@ -21,10 +21,10 @@ from waveabsorb.beam.fe import assemble
 from waveabsorb.beam.modal import modal_analysis
 from waveabsorb.config import default_beam
 from waveabsorb.controllers.laws import discretize_law, make_law
-from waveabsorb.loop import closed_loop_response
-from waveabsorb.plant import modal_plant
-from waveabsorb.sampling import discretize_plant
-from waveabsorb.simulate import forced_response
+from waveabsorb.loop.frequency import closed_loop_response
+from waveabsorb.plant.modal import modal_plant
+from waveabsorb.plant.sampled import discretize_plant
+from waveabsorb.simulate.responses import forced_response
 
 DT = 0.01
 MODES = 16

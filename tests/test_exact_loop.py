@@ -14,17 +14,16 @@ from waveabsorb.beam.exact import exact_beam, natural_frequencies
 from waveabsorb.beam.fe import assemble
 from waveabsorb.config import default_beam
 from waveabsorb.controllers.laws import make_law
-from waveabsorb.exact_loop import (
+from waveabsorb.loop.exact import (
     closed_loop_poles,
-    comparison_responses,
     continuation_poles,
     exact_closed_loop_response,
     loop_residual,
     mode_poles,
     open_loop_poles,
-    truncation_report,
 )
-from waveabsorb.plant import input_vector
+from waveabsorb.loop.truncation import comparison_responses, truncation_report
+from waveabsorb.plant.modal import input_vector
 
 GAIN_K = 0.2  # C(s) = K√s on the unit cantilever (EI = ρA = L = 1)
 

@@ -17,9 +17,9 @@ from pydantic import ValidationError
 from waveabsorb.config import default_beam, parse_study
 from waveabsorb.controllers.realtime import DiscreteController
 from waveabsorb.experiment.hardware import Hardware, Wheel
-from waveabsorb.loop import close_loop
-from waveabsorb.pipeline import LoopSettings, build_loop
-from waveabsorb.simulate import simulate_discrete
+from waveabsorb.loop.assembly import close_loop
+from waveabsorb.loop.setup import LoopSettings, build_loop
+from waveabsorb.simulate.responses import simulate_discrete
 
 SG, AG = -1.378e-4, 0.01675
 
@@ -159,7 +159,7 @@ def test_hardware_and_config_validation(emulator, loop_setup):
 
 @pytest.fixture(scope="module")
 def thesis_run(emulator):
-    from waveabsorb.experiment.thesis import run_experiment
+    from waveabsorb.experiment.runs import run_experiment
 
     return run_experiment(default_beam())
 

@@ -17,7 +17,7 @@ from waveabsorb.beam.description import Beam, LumpedMass
 from waveabsorb.beam.fe import assemble, full_dof_vectors, stiffness_factor
 from waveabsorb.beam.modal import modal_analysis
 from waveabsorb.config import default_beam
-from waveabsorb.plant import input_vector, modal_plant
+from waveabsorb.plant.modal import input_vector, modal_plant
 
 
 def hub_variant(beam: Beam, inertia: float, radius: float) -> Beam:

@@ -8,7 +8,7 @@ import itertools
 import numpy as np
 import pytest
 
-from waveabsorb.identify import (
+from waveabsorb.experiment.identify import (
     envelope_fit,
     frequency_hz,
     identify_decay,

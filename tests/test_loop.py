@@ -9,16 +9,12 @@ import pytest
 from tests.references.mp_loop import closed_loop_poles, matched_controller
 from waveabsorb.config import default_beam
 from waveabsorb.controllers.zpk import Zpk
-from waveabsorb.loop import (
-    analyse,
-    close_loop,
-    closed_loop_response,
-    continuous_loop,
-    gain_sweep,
-    margins,
-)
-from waveabsorb.pipeline import LoopSettings, build_loop
-from waveabsorb.plant import ModalPlant
+from waveabsorb.loop.assembly import close_loop
+from waveabsorb.loop.frequency import closed_loop_response, margins
+from waveabsorb.loop.poles import analyse, continuous_loop
+from waveabsorb.loop.setup import LoopSettings, build_loop
+from waveabsorb.loop.sweep import gain_sweep
+from waveabsorb.plant.modal import ModalPlant
 
 
 @pytest.fixture(scope="module")

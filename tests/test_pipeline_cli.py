@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from waveabsorb.config import default_beam
-from waveabsorb.loop import analyse
-from waveabsorb.pipeline import LoopSettings, build_loop
+from waveabsorb.loop.poles import analyse
+from waveabsorb.loop.setup import LoopSettings, build_loop
 
 
 def test_loop_json_keys_and_values(run_json):
@@ -43,7 +43,7 @@ def test_loop_thesis_convention(run_json):
     from tests.references.mp_loop import closed_loop_poles
     from waveabsorb.beam.fe import assemble
     from waveabsorb.beam.modal import modal_analysis
-    from waveabsorb.plant import modal_plant
+    from waveabsorb.plant.modal import modal_plant
 
     dt, gain, kh = 0.01, 40.0, 0.182926
     payload = run_json(

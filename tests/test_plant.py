@@ -10,7 +10,7 @@ from waveabsorb.beam.description import Beam, Patch
 from waveabsorb.beam.fe import assemble
 from waveabsorb.beam.modal import modal_analysis
 from waveabsorb.config import default_beam
-from waveabsorb.plant import modal_plant
+from waveabsorb.plant.modal import modal_plant
 
 
 @pytest.fixture(scope="module")

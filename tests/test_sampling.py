@@ -9,8 +9,8 @@ from scipy.signal import cont2discrete
 from waveabsorb.beam.fe import assemble
 from waveabsorb.beam.modal import modal_analysis
 from waveabsorb.config import default_beam
-from waveabsorb.plant import modal_plant
-from waveabsorb.sampling import discretize_plant
+from waveabsorb.plant.modal import modal_plant
+from waveabsorb.plant.sampled import discretize_plant
 
 
 @pytest.fixture(scope="module")

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from waveabsorb.config import default_beam
-from waveabsorb.loop import close_loop
-from waveabsorb.pipeline import LoopSettings, build_loop
-from waveabsorb.simulate import (
+from waveabsorb.loop.assembly import close_loop
+from waveabsorb.loop.setup import LoopSettings, build_loop
+from waveabsorb.simulate.responses import (
     forced_response,
     initial_condition_response,
     modal_initial_state,

@@ -89,7 +89,7 @@ def write_outputs(folder: str, files: dict[str, bytes | str], force: bool) -> li
     exists and ``force`` is false."""
     from pathlib import Path
 
-    from waveabsorb.io import write_atomic
+    from waveabsorb.report.files import write_atomic
 
     check_outputs(folder, files, force)
     target = Path(folder)

@@ -86,7 +86,7 @@ def exact(
     Both use the same Rayleigh damping (fitted to the beam's ζ at modes 1 and 6).
     """
     from waveabsorb.config import load_study
-    from waveabsorb.exact_loop import truncation_report
+    from waveabsorb.loop.truncation import truncation_report
 
     if count < 1:
         raise ValueError(f"--count must be a positive integer (got {count})")
@@ -136,7 +136,7 @@ def _bode_png(beam, report, control) -> bytes:
     """The exact vs truncated Bode figure as PNG bytes."""
     import numpy as np
 
-    from waveabsorb.exact_loop import comparison_responses
+    from waveabsorb.loop.truncation import comparison_responses
     from waveabsorb.report.figures import bode_figure
 
     omega_n = 2 * np.pi * report.frequencies_hz

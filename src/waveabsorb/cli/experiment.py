@@ -14,7 +14,7 @@ def _figures(result: dict) -> dict[str, bytes]:
     free = result["free_decay_extra"]["records"]
     ic = result["initial_condition_extra"]["records"]
     forced = result["forced_extra"]["records"]
-    from waveabsorb.identify import isolate
+    from waveabsorb.experiment.identify import isolate
 
     two = free["mode2"]
     t2, v2 = isolate(two.time_s, two.sensor_v, highpass_hz=14.0)
@@ -79,7 +79,8 @@ def experiment(config, out_dir, force, seed, as_json) -> None:
     Spacecraft Simulator, next to the thesis' Tables 3, 4 and 5."""
     from waveabsorb.cli.common import check_outputs, write_outputs
     from waveabsorb.config import load_study
-    from waveabsorb.experiment.thesis import PUBLISHED, run_experiment
+    from waveabsorb.experiment.published import PUBLISHED
+    from waveabsorb.experiment.runs import run_experiment
 
     if out_dir is not None:
         check_outputs(out_dir, FIGURES, force)

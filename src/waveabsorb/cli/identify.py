@@ -25,7 +25,7 @@ from waveabsorb.cli.common import json_option, print_json, print_table
 def identify(record, mode_hz, highpass_hz, as_json) -> None:
     """Damping ratio of a decaying record (CSV ``time,signal``, header optional) by
     envelope fit and logarithmic decrement (thesis eq. 4.2)."""
-    from waveabsorb.identify import identify_decay, read_record
+    from waveabsorb.experiment.identify import identify_decay, read_record
 
     time_s, signal = read_record(record)
     estimate = identify_decay(time_s, signal, mode_hz=mode_hz, highpass_hz=highpass_hz)

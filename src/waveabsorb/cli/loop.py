@@ -21,8 +21,10 @@ def loop_report(beam, settings, sweep: tuple[float, float, float] | None = None)
     """The ``loop`` command's result as a JSON-ready dict (also used by ``run``)."""
     import numpy as np
 
-    from waveabsorb.loop import analyse, gain_sweep, margins
-    from waveabsorb.pipeline import build_loop, modes_above_nyquist
+    from waveabsorb.loop.frequency import margins
+    from waveabsorb.loop.poles import analyse
+    from waveabsorb.loop.setup import build_loop, modes_above_nyquist
+    from waveabsorb.loop.sweep import gain_sweep
 
     setup = build_loop(beam, settings)
     analysis = analyse(setup.plant, setup.controller)
@@ -74,8 +76,8 @@ def bode_png(beam, settings) -> bytes:
     """Open- and closed-loop θ/M up to Nyquist (thesis Fig. 9), as PNG bytes."""
     import numpy as np
 
-    from waveabsorb.loop import closed_loop_response, plant_response
-    from waveabsorb.pipeline import build_loop
+    from waveabsorb.loop.frequency import closed_loop_response, plant_response
+    from waveabsorb.loop.setup import build_loop
     from waveabsorb.report.figures import bode_figure
 
     setup = build_loop(beam, settings)

@@ -63,7 +63,7 @@ def _complex_list(text: str, name: str) -> tuple[complex, ...]:
 
 
 def settings_from_options(kwargs: dict):
-    from waveabsorb.pipeline import LoopSettings
+    from waveabsorb.loop.setup import LoopSettings
 
     band = parse_range(kwargs.pop("band"), "--band", 2)
     continuous = kwargs.pop("continuous")

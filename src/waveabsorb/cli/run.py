@@ -54,10 +54,12 @@ def run(config, out_dir, ts, cutoff, force, as_json) -> None:
     from waveabsorb.cli.common import check_outputs, write_outputs
     from waveabsorb.config import load_study
     from waveabsorb.controllers import fractional
-    from waveabsorb.loop import analyse, closed_loop_response, gain_sweep, plant_response
-    from waveabsorb.pipeline import LoopSettings, build_loop, modes_above_nyquist
+    from waveabsorb.loop.frequency import closed_loop_response, plant_response
+    from waveabsorb.loop.poles import analyse
+    from waveabsorb.loop.setup import LoopSettings, build_loop, modes_above_nyquist
+    from waveabsorb.loop.sweep import gain_sweep
     from waveabsorb.report import figures
-    from waveabsorb.simulate import forced_response
+    from waveabsorb.simulate.responses import forced_response
     from waveabsorb.waves.summary import root_design_summary
 
     check_positive(ts, "--ts (sampling period)", "s")

@@ -31,9 +31,9 @@ from waveabsorb.cli.loop_options import law_options
 def simulate(config, settings, disturbance_hz, amplitude_nm, csv_path, force, as_json) -> None:
     """Response of θ to d = A sin(2πft) N·m at the actuator, without and with control."""
     from waveabsorb.config import load_study
-    from waveabsorb.io import write_atomic
-    from waveabsorb.pipeline import build_loop
-    from waveabsorb.simulate import forced_response
+    from waveabsorb.loop.setup import build_loop
+    from waveabsorb.report.files import write_atomic
+    from waveabsorb.simulate.responses import forced_response
 
     if settings.dt is None:
         raise click.UsageError("simulate needs a sampled loop (drop --continuous)")

@@ -27,10 +27,10 @@ import numpy as np
 from numba import njit
 
 from waveabsorb._checks import check_count
-from waveabsorb._simulation_kernels import advance_controller, clip
 from waveabsorb.controllers.realtime import DiscreteController
 from waveabsorb.experiment.hardware import Hardware
-from waveabsorb.sampling import DiscreteModalPlant
+from waveabsorb.experiment.kernels import advance_controller, clip
+from waveabsorb.plant.sampled import DiscreteModalPlant
 
 
 @njit(cache=True)
@@ -297,8 +297,8 @@ def _gain(configured: float | None, fallback: float | None, which: str) -> float
 
 def warm_up() -> None:
     """Compile (or load the cached) kernel on a one-mode, one-step problem."""
-    from waveabsorb.plant import ModalPlant
-    from waveabsorb.sampling import zero_order_hold
+    from waveabsorb.plant.modal import ModalPlant
+    from waveabsorb.plant.sampled import zero_order_hold
 
     plant = ModalPlant(
         np.array([1.0]), np.array([0.0]), np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1)),

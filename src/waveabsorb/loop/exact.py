@@ -1,4 +1,4 @@
-"""The exact closed loop — the non-truncated beam under M = −C(s)·θ — and the truncation report.
+"""The exact closed loop: the non-truncated beam under M = −C(s)·θ, its poles by root finding.
 
 Closed-loop poles
 -----------------
@@ -23,16 +23,6 @@ Seeds are the truncated model's closed-loop poles, matched to the exact modes by
 and rescaled by the exact/FE frequency ratio; a mode whose seeded search fails (no
 convergence, a poor residual, or a root claimed by another mode) is found instead by
 continuation in the gain from its exact open-loop pole.
-
-Truncation report
------------------
-:func:`truncation_report` compares, mode by mode, the exact natural frequency with the
-configured finite-element mesh and — for a control law — the closed-loop damping of
-(a) the exact plant with the ideal law (κ√s, irrational), (b) the exact plant with the
-law's rational approximation and (c) the truncated FE plant with the rational
-approximation. The FE plant gets the Rayleigh damping of the exact model at its own
-frequencies, so that (b) − (c) is the effect of truncation alone and (a) − (b) that of the
-approximation alone.
 """
 
 from __future__ import annotations
@@ -42,39 +32,45 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from waveabsorb.beam.description import Beam
-from waveabsorb.beam.exact import ExactBeam, check_s, exact_beam, exact_modes
+from waveabsorb.beam.exact import ExactBeam, check_s
 from waveabsorb.beam.exact_core import block_pivots, blocks_to_dense
-from waveabsorb.beam.exact_modes import rigid_body_modes, subdivided
-from waveabsorb.beam.fe import assemble, banded_matvec
-from waveabsorb.beam.modal import ModalModel, default_mode_count, modal_analysis
-from waveabsorb.controllers.laws import ControlLaw
+from waveabsorb.beam.exact_modes import subdivided
 
 Controller = Callable[[np.ndarray], np.ndarray]
 """C(s) (N·m/rad) at an array of complex s (rad/s), e.g. ``law.ideal`` or ``zpk.evaluate``."""
 
+
 ROOT_FINDING_WAVE_NUMBER_FACTOR = 4.0
 """Segments are subdivided for βh ≤ 6 at this multiple of the largest |s| (βh ≤ 3 at |s|)."""
+
+
 DETERMINANT_DENSE_LIMIT = 240
 """Dense LU determinant up to this many DOFs, block elimination above."""
+
+
 RELATIVE_STEP_LIMIT = 0.05
 """A secant step is capped at this fraction of |s| (keeps an iterate near its seed)."""
+
+
 RESIDUAL_LIMIT = 1e-6
 """A root is accepted only when |1 + CG| / |CG| is below this at it (a guard against a
 converged step at a pole of F). The residual is the relative gain change that would make s
 an exact root; a barely controllable mode, whose closed-loop pole sits ~1e-6·ω from its
 open-loop pole, shows ~1e-8 even when s is correct to 1e-15."""
+
+
 CONTINUATION_STEPS = 16
 """Gain steps of the fallback continuation from the open-loop pole."""
-MAC_THRESHOLD = 0.5
-"""An exact and an FE mode are the same mode when their modal assurance criterion exceeds this."""
+
+
 STALL_TOLERANCE = 1e-10
 """Relative step below which a root counts as converged once the steps stop shrinking."""
+
+
 _TOLERANCE = 1e-15
+
+
 _MAX_ITERATIONS = 100
-
-
-# Characteristic function -------------------------------------------------------------------
 
 
 def _log_characteristic(model: ExactBeam, controller: Controller, s: np.ndarray) -> np.ndarray:
@@ -137,9 +133,6 @@ def exact_closed_loop_response(
     c = np.asarray(controller(s), dtype=complex)
     g = model.evaluate(s)[:, 0, 0]
     return g / (1.0 + c * g)
-
-
-# Root finding ------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -360,249 +353,3 @@ def mode_poles(
     for name in merged:
         merged[name][retry] = getattr(second, name)
     return ExactClosedLoopPoles(**merged), retry
-
-
-# Mode pairing -------------------------------------------------------------------------------
-
-
-def modal_assurance(beam: Beam, modal: ModalModel, count: int) -> np.ndarray:
-    """Mass-weighted MAC between the first ``count`` exact modes and every FE mode.
-
-    The exact mode shapes are taken at the FE nodes (an unmerged exact model) and weighted
-    by the FE consistent mass matrix: MAC = (φₑᵀMφ_f)² / ((φₑᵀMφₑ)(φ_fᵀMφ_f)).
-
-    Returns
-    -------
-    numpy.ndarray
-        ``(count, modal.n_modes)`` in [0, 1].
-    """
-    exact = exact_modes(exact_beam(beam, merge=False, damping="none"), count).nodal_shapes
-    fe = modal.fe
-    phi_e = exact[fe.free_dofs]
-    phi_f = modal.mode_shapes
-    m_e = banded_matvec(fe.mass_banded, phi_e)
-    cross = phi_e.T @ (banded_matvec(fe.mass_banded, phi_f))
-    norm_e = np.einsum("dk,dk->k", phi_e, m_e)
-    norm_f = np.einsum("dk,dk->k", phi_f, banded_matvec(fe.mass_banded, phi_f))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mac = cross**2 / (norm_e[:, None] * norm_f[None, :])
-    return np.nan_to_num(mac)
-
-
-def pair_modes(mac: np.ndarray) -> np.ndarray:
-    """For each exact mode, the 0-based FE mode with the same shape, or −1.
-
-    A one-to-one assignment maximizing the total MAC (SciPy's Hungarian solver); a pair
-    with MAC below :data:`MAC_THRESHOLD` is no pair.
-    """
-    from scipy.optimize import linear_sum_assignment
-
-    rows, cols = linear_sum_assignment(-mac)
-    pairs = np.full(mac.shape[0], -1)
-    keep = mac[rows, cols] >= MAC_THRESHOLD
-    pairs[rows[keep]] = cols[keep]
-    return pairs
-
-
-# Truncation report --------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class TruncationReport:
-    """Exact against truncated, mode by mode (see the module docstring).
-
-    Attributes
-    ----------
-    frequencies_hz
-        Exact undamped natural frequencies (Hz) of the first ``count`` modes.
-    fe_frequencies_hz, relative_error
-        FE frequency of the same mode number at the configured mesh (NaN beyond the mesh)
-        and FE/exact − 1.
-    fe_mode, mac
-        The FE mode (1-based, 0 when none) with the same shape as each exact mode, and
-        their MAC.
-    fe_modes_retained
-        Modes of the truncated FE plant.
-    poles_exact, poles_rational, poles_truncated
-        Closed-loop poles (rad/s) per mode for (a), (b), (c); NaN where absent. ``None``
-        without a law.
-    open_loop_damping
-        ζ of each exact mode (Rayleigh).
-    residual_exact, residual_rational
-        |1 + CG|/|CG| at the poles of (a) and (b).
-    """
-
-    beam_name: str
-    frequencies_hz: np.ndarray
-    fe_frequencies_hz: np.ndarray
-    relative_error: np.ndarray
-    fe_mode: np.ndarray
-    mac: np.ndarray
-    fe_modes_retained: int
-    open_loop_damping: np.ndarray
-    law: ControlLaw | None = None
-    poles_exact: np.ndarray | None = None
-    poles_rational: np.ndarray | None = None
-    poles_truncated: np.ndarray | None = None
-    residual_exact: np.ndarray | None = None
-    residual_rational: np.ndarray | None = None
-
-    def closed_loop_rows(self) -> list[dict]:
-        """One JSON-ready dict per mode (empty without a law)."""
-        if self.poles_exact is None:
-            return []
-
-        def hz(p):
-            return float(abs(p) / (2 * np.pi))
-
-        def zeta(p):
-            return float(-p.real / abs(p))
-
-        rows = []
-        for k in range(self.frequencies_hz.size):
-            a, b, c = self.poles_exact[k], self.poles_rational[k], self.poles_truncated[k]
-            rows.append(
-                {
-                    "mode": k + 1,
-                    "frequency_hz": hz(a),
-                    "damping_exact": zeta(a),
-                    "damping_rational": zeta(b),
-                    "damping_truncated": zeta(c),
-                    "frequency_rational_hz": hz(b),
-                    "frequency_truncated_hz": hz(c),
-                    "open_loop_frequency_hz": float(self.frequencies_hz[k]),
-                    "open_loop_damping": float(self.open_loop_damping[k]),
-                    "fe_mode": int(self.fe_mode[k]) or None,
-                    "residual_exact": float(self.residual_exact[k]),
-                    "residual_rational": float(self.residual_rational[k]),
-                }
-            )
-        return rows
-
-
-def truncated_plant(beam: Beam, model: ExactBeam, modal: ModalModel, modes: int):
-    """The FE modal plant with the exact model's Rayleigh ζ at the FE frequencies.
-
-    Rigid-body modes get ζ = 0: the modal block cannot hold the mass-proportional pole at
-    −α of a rigid mode (and a patch moment pair neither drives nor senses rigid motion).
-    """
-    from waveabsorb.plant import modal_plant
-
-    omega = modal.natural_frequencies_rad_s[:modes]
-    zeta = np.where(omega > 0.0, model.damping_ratios(omega), 0.0)
-    return modal_plant(modal, modes, damping_ratios=zeta)
-
-
-def truncation_report(
-    beam: Beam,
-    count: int = 8,
-    law: ControlLaw | None = None,
-    *,
-    fe_modes: int | None = None,
-) -> TruncationReport:
-    """Exact vs truncated natural frequencies and, with a law, closed-loop damping per mode.
-
-    Parameters
-    ----------
-    beam
-        The beam (its configured mesh is the truncated model).
-    count
-        Number of elastic exact modes in the report.
-    law
-        A control law from :func:`waveabsorb.controllers.laws.make_law`; its ``ideal`` is
-        case (a), its ``rational`` cases (b) and (c).
-    fe_modes
-        Modes retained in the truncated plant (default: all of the mesh, at most 16).
-
-    Returns
-    -------
-    TruncationReport
-    """
-    from waveabsorb._checks import check_count
-    from waveabsorb.loop import continuous_loop
-
-    check_count(count, "count", 1, 1000)
-    model = exact_beam(beam)
-    rigid = rigid_body_modes(model)
-    modes = exact_modes(model.with_damping(0.0, 0.0), rigid + count)
-    omega = modes.natural_frequencies_rad_s[rigid:]
-    modal = modal_analysis(assemble(beam))
-    fe_omega = np.full(count, np.nan)
-    fe_elastic = modal.natural_frequencies_rad_s[rigid:]
-    shown = min(count, fe_elastic.size)
-    fe_omega[:shown] = fe_elastic[:shown]
-    mac_all = modal_assurance(beam, modal, rigid + count)[rigid:]
-    pairs = pair_modes(mac_all)
-    mac = np.where(pairs >= 0, mac_all[np.arange(count), np.maximum(pairs, 0)], np.nan)
-    report = dict(
-        beam_name=beam.name,
-        frequencies_hz=omega / (2 * np.pi),
-        fe_frequencies_hz=fe_omega / (2 * np.pi),
-        relative_error=fe_omega / omega - 1.0,
-        fe_mode=np.where(pairs >= 0, pairs - rigid + 1, 0),
-        mac=mac,
-        open_loop_damping=model.damping_ratios(omega),
-    )
-    n_fe = default_mode_count(modal.n_modes) if fe_modes is None else fe_modes
-    check_count(n_fe, "fe_modes", 1, modal.n_modes)
-    report["fe_modes_retained"] = n_fe
-    if law is None:
-        return TruncationReport(**report)
-    plant = truncated_plant(beam, model, modal, n_fe)
-    analysis = continuous_loop(plant, law.rational)
-    truncated = np.array([m.pole for m in analysis.modes])  # one per retained FE mode
-    poles_truncated = np.full(count, np.nan + 0j)
-    seeds = np.full(count, np.nan + 0j)
-    for k, j in enumerate(pairs):
-        if 0 <= j < n_fe:
-            poles_truncated[k] = truncated[j]
-            # Rescale by ω_exact/ω_FE: removes the FE frequency error from the seed.
-            seeds[k] = truncated[j] * omega[k] / modal.natural_frequencies_rad_s[j]
-    seeds = np.where(seeds.imag > 0, seeds, np.nan)
-    exact_ideal, _ = mode_poles(model, law.ideal, omega, seeds)
-    exact_rational, _ = mode_poles(model, law.rational.evaluate, omega, seeds)
-    return TruncationReport(
-        **report,
-        law=law,
-        poles_exact=exact_ideal.poles,
-        poles_rational=exact_rational.poles,
-        poles_truncated=poles_truncated,
-        residual_exact=exact_ideal.residuals,
-        residual_rational=exact_rational.residuals,
-    )
-
-
-def comparison_responses(
-    beam: Beam,
-    omega_rad_s: np.ndarray,
-    law: ControlLaw | None = None,
-    *,
-    fe_modes: int | None = None,
-) -> list[tuple[str, np.ndarray]]:
-    """Sensor responses θ/M (rad/(N·m)) of the exact and the truncated beam at ω (rad/s).
-
-    Open loop for both; with a law also the closed loops θ/d: exact plant with the ideal
-    law, truncated FE plant with the rational one. Each entry is ``(label, (nfreq,))``.
-    """
-    from waveabsorb._checks import check_count
-    from waveabsorb.loop import closed_loop_response, plant_response
-
-    omega = np.atleast_1d(np.asarray(omega_rad_s, dtype=float))
-    if omega.ndim != 1 or omega.size == 0 or not np.all(np.isfinite(omega) & (omega > 0)):
-        raise ValueError("omega_rad_s must be a non-empty 1-D array of positive finite values")
-    model = exact_beam(beam)
-    modal = modal_analysis(assemble(beam))
-    n_fe = default_mode_count(modal.n_modes) if fe_modes is None else fe_modes
-    check_count(n_fe, "fe_modes", 1, modal.n_modes)
-    plant = truncated_plant(beam, model, modal, n_fe)
-    s = 1j * omega
-    curves = [
-        ("exact, open loop", model.evaluate(s)[:, 0, 0]),
-        (f"FE {n_fe} modes, open loop", plant_response(plant, omega)),
-    ]
-    if law is not None:
-        curves += [
-            (f"exact + ideal {law.law}", exact_closed_loop_response(model, law.ideal, s)),
-            (f"FE {n_fe} modes + rational", closed_loop_response(plant, law.rational, omega)),
-        ]
-    return curves

@@ -17,8 +17,9 @@ import numpy as np
 
 from waveabsorb._checks import check_positive
 from waveabsorb.controllers.zpk import Zpk
-from waveabsorb.loop import close_loop, plant_response
-from waveabsorb.sampling import DiscreteModalPlant
+from waveabsorb.loop.assembly import close_loop
+from waveabsorb.loop.frequency import plant_response
+from waveabsorb.plant.sampled import DiscreteModalPlant
 
 EIGEN_CONDITION_LIMIT = 1e8
 MAX_SAMPLES = 10_000_000
@@ -118,9 +119,9 @@ def simulate_loop(
 
 
 def _kernels():
-    from waveabsorb import _simulation_kernels
+    from waveabsorb.experiment import kernels
 
-    return _simulation_kernels
+    return kernels
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from typing import Literal
 import numpy as np
 
 from waveabsorb._checks import bilinear_constant, check_dt, read_only
-from waveabsorb.plant import ModalPlant
+from waveabsorb.plant.modal import ModalPlant
 
 PlantDiscretization = Literal["zoh", "tustin"]
 

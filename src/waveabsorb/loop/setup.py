@@ -35,8 +35,8 @@ from waveabsorb.controllers.laws import (
     make_law,
 )
 from waveabsorb.controllers.zpk import Zpk
-from waveabsorb.plant import ModalPlant, modal_plant
-from waveabsorb.sampling import DiscreteModalPlant, discretize_plant
+from waveabsorb.plant.modal import ModalPlant, modal_plant
+from waveabsorb.plant.sampled import DiscreteModalPlant, discretize_plant
 
 Convention = Literal["waveabsorb", "thesis"]
 

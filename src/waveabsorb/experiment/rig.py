@@ -1,0 +1,199 @@
+"""The emulated Flexible Spacecraft Simulator: the beam on its hub, plants, controllers, gains.
+
+The plant is the hub variant of the beam (the wheel torques the centre body) with every
+mode the model has, the rigid rotation included; the controllers are designed on the
+clamped beam, as BEAM.M did. Gains follow one rule for both laws: the largest gain with a
+6 dB gain margin on the sampled hub loop (half the stability limit). The thesis instead
+raised the √s gain until the amplifier's ±75 V was used; with the thesis' transducer
+constants the emulated loop needs millivolts at every stable gain, so that rule cannot
+bind here (see ``docs/experiment.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from waveabsorb.beam.description import Beam
+from waveabsorb.beam.fe import assemble
+from waveabsorb.beam.modal import ModalModel, modal_analysis, rigid_modes
+from waveabsorb.controllers.discretize import tustin
+from waveabsorb.controllers.laws import DEFAULT_CUTOFF_RAD_S, discretize_law, low_pass, make_law
+from waveabsorb.controllers.realtime import DiscreteController
+from waveabsorb.experiment.hardware import ExperimentSettings, Hardware
+from waveabsorb.plant.modal import ModalPlant, modal_plant
+from waveabsorb.plant.sampled import DiscreteModalPlant, zero_order_hold
+
+LAWS = ("sqrt-filter", "derivative-filter")
+
+
+GAIN_MARGIN = 0.5
+"""Gains are this fraction of the stability limit (a 6 dB gain margin)."""
+
+
+TIP_DEFLECTION_M = 0.0015
+"""Initial tip deflection (m) of the free-decay and initial-condition runs: chosen so that
+the sensor starts near 6 V, inside the ±10 V A/D range (the thesis does not give it)."""
+
+
+def hub_variant(beam: Beam, settings: ExperimentSettings) -> Beam:
+    """The beam on the simulator's hub (unchanged if its root already is a hub)."""
+    if beam.root == "hub":
+        return beam
+    if beam.root != "clamped":
+        raise ValueError(f"the experiment needs a clamped or hub root (got {beam.root!r})")
+    data = beam.model_dump(exclude_none=True)
+    data.update(
+        root="hub",
+        hub_inertia_kg_m2=settings.hub.inertia_kg_m2,
+        hub_radius_m=settings.hub.radius_m,
+    )
+    return Beam.model_validate(data)
+
+
+def elastic_part(plant: ModalPlant) -> ModalPlant:
+    """The plant without its rigid-body modes (the patch neither sees nor drives them)."""
+    keep = ~rigid_modes(plant.natural_frequencies_rad_s)
+    return ModalPlant(
+        plant.natural_frequencies_rad_s[keep], plant.damping_ratios[keep],
+        plant.modal_input[keep], plant.modal_output[:, keep], plant.modal_output_rate[:, keep],
+        plant.input_names, plant.output_names,
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Rig:
+    """Everything the runs share: hub beam, modal model, plants, the laws' controllers."""
+
+    beam: Beam
+    hub_beam: Beam
+    modal: ModalModel
+    plant: ModalPlant
+    settings: ExperimentSettings
+    sensor_gain_rad_per_v: float
+    actuator_gain_nm_per_v: float
+    elastic_frequencies_hz: np.ndarray
+    gains: dict[str, float] = field(default_factory=dict)
+    stability_limits: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def hardware(self) -> Hardware:
+        return self.settings.hardware
+
+    def discrete(self, rate_hz: float) -> DiscreteModalPlant:
+        return zero_order_hold(self.plant, 1.0 / rate_hz)
+
+    def analysis_plant(self) -> DiscreteModalPlant:
+        """The linear SISO loop plant (actuator → sensor), ZOH at the hardware rate. The
+        hub's rigid rotation, which the patch neither sees nor drives, is kept: the loop
+        analysis reports it apart and leaves it out of the stability verdict."""
+        p = self.plant
+        siso = ModalPlant(
+            p.natural_frequencies_rad_s, p.damping_ratios, p.modal_input[:, :1],
+            p.modal_output[:1], p.modal_output_rate[:1], ("actuator",), ("sensor",),
+        )  # fmt: skip
+        return zero_order_hold(siso, self.hardware.dt)
+
+    def controller(self, law: str, gain: float) -> DiscreteController:
+        """The real-time controller of ``law`` at ``gain`` (waveabsorb convention)."""
+        return DiscreteController.from_zpk(_controller_zpk(self, law) * gain)
+
+
+def build_rig(beam: Beam, settings: ExperimentSettings | None = None) -> Rig:
+    """Hub beam, all its modes, inputs (actuator, hub torque), outputs (sensor, tip, ψ)."""
+    from waveabsorb.loop.sweep import gain_sweep
+
+    settings = ExperimentSettings() if settings is None else settings
+    if beam.patch is None:
+        raise ValueError("the experiment needs a beam with a patch (sensor/actuator pair)")
+    hub_beam = hub_variant(beam, settings)
+    modal = modal_analysis(assemble(hub_beam))
+    plant = modal_plant(
+        modal, inputs=("actuator", "hub_torque"), outputs=("sensor", "tip", "theta:0")
+    )
+    elastic = elastic_part(plant)
+    hardware = settings.hardware
+    sg = hardware.sensor_gain_rad_per_v or beam.patch.sensor_gain_rad_per_v
+    ag = hardware.actuator_gain_nm_per_v or beam.patch.actuator_gain_nm_per_v
+    design_beam = beam if beam.root != "hub" else hub_beam
+    rig = Rig(
+        design_beam, hub_beam, modal, plant, settings, sg, ag,
+        elastic.natural_frequencies_rad_s / (2 * math.pi),
+    )  # fmt: skip
+    analysis_plant = rig.analysis_plant()
+    for law in LAWS:
+        sweep = gain_sweep(analysis_plant, _controller_zpk(rig, law), np.linspace(0.0, 40.0, 81))
+        rig.stability_limits[law] = sweep.max_stable_gain
+        rig.gains[law] = GAIN_MARGIN * sweep.max_stable_gain
+    return rig
+
+
+def _controller_zpk(rig: Rig, law: str):
+    dt = rig.hardware.dt
+    design = make_law(
+        rig.beam, law, 1.0, cutoff_rad_s=DEFAULT_CUTOFF_RAD_S,
+        reference_rad_s=2 * math.pi * float(rig.elastic_frequencies_hz[0]),
+    )  # fmt: skip
+    zpk = discretize_law(design, dt)
+    if rig.hardware.sensor_filter_rad_s is not None:
+        zpk = tustin(low_pass(rig.hardware.sensor_filter_rad_s), dt) * zpk
+    return zpk
+
+
+def loop_analysis(rig: Rig, law: str, gain: float):
+    """Closed-loop poles of the linear sampled hub loop (the rigid rotation reported apart)."""
+    from waveabsorb.loop.poles import analyse
+
+    return analyse(rig.analysis_plant(), _controller_zpk(rig, law) * gain)
+
+
+def tip_deflection_state(rig: Rig, deflection_m: float) -> np.ndarray:
+    """Plant state at rest in the static shape of a tip load, scaled to ``deflection_m``.
+
+    The shape is the elastic modes' static sum Σ φᵢ φᵢᵀ f / ωᵢ² (relative to the hub;
+    the rigid rotation is not excited), over the plant's modes.
+    """
+    fe = rig.modal.fe
+    force = fe.load_vector({(rig.hub_beam.n_elements, "w"): 1.0})
+    omega = rig.plant.natural_frequencies_rad_s
+    elastic = omega > 1e-6 * omega.max()
+    eta = np.zeros(omega.size)
+    eta[elastic] = (rig.modal.mode_shapes[:, elastic].T @ force) / omega[elastic] ** 2
+    tip = rig.plant.modal_output[1] @ eta
+    eta *= deflection_m / tip
+    state = np.zeros(2 * omega.size)
+    state[0::2] = np.where(elastic, omega, 1.0) * eta
+    return state
+
+
+def modal_state(rig: Rig, amplitudes: dict[int, float]) -> np.ndarray:
+    """Plant state at rest with elastic mode k (1 = first elastic) at tip amplitude (m)."""
+    omega = rig.plant.natural_frequencies_rad_s
+    elastic = np.flatnonzero(omega > 1e-6 * omega.max())
+    state = np.zeros(2 * omega.size)
+    for mode, tip_m in amplitudes.items():
+        i = elastic[mode - 1]
+        eta = tip_m / rig.plant.modal_output[1, i]
+        state[2 * i] = omega[i] * eta
+    return state
+
+
+def steady_state(plant: DiscreteModalPlant, input_index: int, amplitude: complex, omega: float):
+    """Exact periodic state of x⁺ = Φx + Γu for u_k = Re(amplitude e^{jωkT}), at k = 0."""
+    z = np.exp(1j * omega * plant.dt)
+    x = np.empty(2 * plant.n_modes)
+    for i in range(plant.n_modes):
+        block = z * np.eye(2) - plant.blocks[i]
+        sol = np.linalg.solve(block, plant.input_blocks[i, :, input_index] * amplitude)
+        x[2 * i : 2 * i + 2] = sol.real
+    return x
+
+
+def sinusoid_amplitude(time_s: np.ndarray, signal: np.ndarray, frequency_hz: float) -> float:
+    """Least-squares amplitude of a sinusoid of known frequency (plus offset)."""
+    w = 2 * math.pi * frequency_hz
+    basis = np.column_stack([np.cos(w * time_s), np.sin(w * time_s), np.ones_like(time_s)])
+    coef, *_ = np.linalg.lstsq(basis, signal, rcond=None)
+    return float(math.hypot(coef[0], coef[1]))

@@ -1,0 +1,94 @@
+"""Closed-loop assembly in state space: M = −C θ around the modal plant, with a disturbance
+moment at the actuator. Works identically for continuous and discrete realizations."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from waveabsorb.controllers.zpk import Zpk
+from waveabsorb.plant.modal import ModalPlant
+from waveabsorb.plant.sampled import DiscreteModalPlant
+
+StateSpace = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """A closed loop in state space with its disturbance input and outputs.
+
+    Input: a moment disturbance d (N·m) added to the actuator moment. Outputs: the plant
+    outputs (first: the sensor θ, rad), then the control moment M = −C θ (N·m).
+    State: plant states, then controller states.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: np.ndarray
+    dt: float | None
+    n_plant_states: int
+    output_names: tuple[str, ...] = field(default=())
+
+    @property
+    def poles(self) -> np.ndarray:
+        return np.linalg.eigvals(self.a)
+
+
+def feedback(plant: StateSpace, controller: StateSpace) -> StateSpace:
+    """Negative feedback u = −K(y₀) around a single-input plant, disturbance at the input.
+
+    Works identically for continuous and discrete realizations. The algebraic loop of
+    two direct feedthroughs is solved exactly: u = −(1 + D_c D_p)⁻¹(…).
+
+    Returns
+    -------
+    A, B, C, D
+        Input: disturbance; outputs: plant outputs then the control moment u.
+    """
+    ap, bp, cp, dp = plant
+    ac, bc, cc, dc = controller
+    if bp.shape[1] != 1:
+        raise ValueError("feedback expects a single-input plant (the actuator)")
+    cp0, dp0 = cp[:1], dp[:1]
+    loop = 1.0 + float(dc[0, 0] * dp0[0, 0])
+    if abs(loop) < 1e-12:
+        raise ValueError("the loop is ill-posed: 1 + D_c·D_p = 0")
+    # u = kx·x + kc·xc + kd·d
+    kx = -(dc @ cp0) / loop
+    kc = -cc / loop
+    kd = -(dc @ dp0) / loop
+    n, m = ap.shape[0], ac.shape[0]
+    a = np.zeros((n + m, n + m))
+    a[:n, :n] = ap + bp @ kx
+    a[:n, n:] = bp @ kc
+    y_x = cp0 + dp0 @ kx
+    y_c = dp0 @ kc
+    a[n:, :n] = bc @ y_x
+    a[n:, n:] = ac + bc @ y_c
+    u_d = kd + 1.0  # total plant input per unit disturbance
+    b = np.vstack([bp @ u_d, bc @ (dp0 @ u_d)])
+    c = np.vstack([np.hstack([cp + dp @ kx, dp @ kc]), np.hstack([kx, kc])])
+    d = np.vstack([dp @ u_d, kd])
+    return a, b, c, d
+
+
+def close_loop(plant: ModalPlant | DiscreteModalPlant, controller: Zpk) -> ClosedLoop:
+    """Close M = −C θ around a continuous or discrete plant (first output = sensor)."""
+    discrete = isinstance(plant, DiscreteModalPlant)
+    if discrete != controller.is_discrete:
+        raise ValueError("plant and controller must both be continuous or both discrete")
+    if discrete and abs(plant.dt - controller.dt) > 1e-12 * plant.dt:
+        raise ValueError(f"plant dt = {plant.dt} differs from controller dt = {controller.dt}")
+    names = plant.continuous.output_names if discrete else plant.output_names
+    a, b, c, d = feedback(plant.state_space(), controller.state_space())
+    return ClosedLoop(
+        a,
+        b,
+        c,
+        d,
+        plant.dt if discrete else None,
+        2 * plant.n_modes,
+        (*names, "moment"),
+    )

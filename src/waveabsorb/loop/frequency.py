@@ -1,0 +1,104 @@
+"""Frequency-domain analysis of the loop: plant, loop-gain and closed-loop responses, and the
+classical stability margins."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from waveabsorb.controllers.zpk import Zpk
+from waveabsorb.plant.modal import ModalPlant
+from waveabsorb.plant.sampled import DiscreteModalPlant
+
+
+def plant_response(plant: ModalPlant | DiscreteModalPlant, omega_rad_s: np.ndarray) -> np.ndarray:
+    """Sensor response θ/M at ω (first output, the actuator input), complex ``(nfreq,)``."""
+    return plant.frequency_response(omega_rad_s)[:, 0, 0]
+
+
+def loop_gain(
+    plant: ModalPlant | DiscreteModalPlant, controller: Zpk, omega_rad_s: np.ndarray
+) -> np.ndarray:
+    """L(jω) = C·G (negative feedback), complex ``(nfreq,)``."""
+    return controller.frequency_response(omega_rad_s) * plant_response(plant, omega_rad_s)
+
+
+def closed_loop_response(
+    plant: ModalPlant | DiscreteModalPlant, controller: Zpk, omega_rad_s: np.ndarray
+) -> np.ndarray:
+    """θ/d from a disturbance moment at the actuator: G/(1 + CG), complex ``(nfreq,)``."""
+    g = plant_response(plant, omega_rad_s)
+    return g / (1.0 + controller.frequency_response(omega_rad_s) * g)
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Classical stability margins of L = C·G over (0, Nyquist) or (0, ω_max).
+
+    ``gain_margin_db`` is the smallest −20 log10|L| where L crosses the negative real axis
+    (``inf`` if it never does); ``phase_margin_deg`` the smallest 180° − |∠L| (∠L in
+    (−180°, 180°]) where |L| = 1 (``inf`` if |L| never crosses 1). Frequencies in rad/s,
+    NaN when absent. Stability itself is decided from the poles, not from these.
+    """
+
+    gain_margin_db: float
+    phase_margin_deg: float
+    phase_crossover_rad_s: float
+    gain_crossover_rad_s: float
+
+
+def _refine(f, lo: np.ndarray, hi: np.ndarray, iterations: int = 60) -> np.ndarray:
+    """Vectorized bisection on brackets with a sign change of the real function f."""
+    f_lo = f(lo)
+    for _ in range(iterations):
+        mid = np.sqrt(lo * hi)
+        f_mid = f(mid)
+        left = np.sign(f_mid) == np.sign(f_lo)
+        lo = np.where(left, mid, lo)
+        f_lo = np.where(left, f_mid, f_lo)
+        hi = np.where(left, hi, mid)
+    return np.sqrt(lo * hi)
+
+
+def margins(
+    plant: ModalPlant | DiscreteModalPlant,
+    controller: Zpk,
+    *,
+    omega_max_rad_s: float | None = None,
+    points: int = 6000,
+) -> Margins:
+    """Gain and phase margins, crossings located on a log grid and refined by bisection."""
+    discrete = isinstance(plant, DiscreteModalPlant)
+    if discrete:
+        top = np.pi / plant.dt * (1 - 1e-9)
+    else:
+        omega_n = plant.natural_frequencies_rad_s
+        top = omega_max_rad_s or 10.0 * float(omega_n.max())
+    bottom = top * 1e-6
+    grid = np.logspace(np.log10(bottom), np.log10(top), points)
+
+    def gain(w):
+        return loop_gain(plant, controller, w)
+
+    values = gain(grid)
+    imag, mag = values.imag, np.abs(values) - 1.0
+    gm, wgm = np.inf, np.nan
+    brackets = np.flatnonzero(np.sign(imag[:-1]) != np.sign(imag[1:]))
+    if brackets.size:
+        w = _refine(lambda x: gain(x).imag, grid[brackets], grid[brackets + 1])
+        at = gain(w)
+        negative = at.real < 0
+        if np.any(negative):
+            magnitudes = np.abs(at[negative])
+            k = int(np.argmax(magnitudes))
+            gm, wgm = float(-20 * np.log10(magnitudes[k])), float(w[negative][k])
+    pm, wpm = np.inf, np.nan
+    brackets = np.flatnonzero(np.sign(mag[:-1]) != np.sign(mag[1:]))
+    if brackets.size:
+        w = _refine(lambda x: np.abs(gain(x)) - 1.0, grid[brackets], grid[brackets + 1])
+        # Distance of the phase (in (−180°, 180°]) from ±180°, the nearest instability.
+        candidate = 180.0 - np.abs(np.degrees(np.angle(gain(w))))
+        k = int(np.argmin(candidate))
+        pm, wpm = float(candidate[k]), float(w[k])
+    return Margins(gm, pm, wgm, wpm)
