@@ -150,7 +150,7 @@ def test_gain_one_is_the_wave_absorbing_design():
     beam = default_beam()
     ei, rho_a = 71e9 * 8.46825e-12, 0.112014
     kappa = math.sqrt(2) / 3 * ei**0.75 * rho_a**0.25  # eq. 2.66
-    law = make_law(beam, "sqrt", 1.0)
+    law = make_law(beam, "sqrt")
     assert law.kappa_nm_s05_per_rad == pytest.approx(kappa, rel=1e-12)
     centre = math.sqrt(0.1 * 1000.0)
     assert abs(law.rational.frequency_response(centre)) == pytest.approx(
@@ -162,10 +162,12 @@ def test_gain_one_is_the_wave_absorbing_design():
     # Non-√s laws match |κ√(jω₁)| at the first natural frequency.
     w1 = 2 * math.pi * 1.01324976094
     for name in ("derivative-filter", "integral"):
-        other = make_law(beam, name, 1.0, cutoff_rad_s=1e6)
+        other = make_law(beam, name, cutoff_rad_s=1e6, reference_rad_s=w1)
         assert abs(other.rational.frequency_response(w1)) == pytest.approx(
             kappa * math.sqrt(w1), rel=1e-6
         )
+        with pytest.raises(ValueError, match="reference_rad_s"):
+            make_law(beam, name)
 
 
 def test_beam_m_convention_is_the_literal_program():
@@ -177,18 +179,18 @@ def test_beam_m_convention_is_the_literal_program():
     dc_continuous = np.prod(a_zeros) / np.prod(a_poles)
     k = dc_continuous * np.prod(1 - pd) / np.prod(1 - zd)
     gain = 3.0
-    ours = beam_m_law("sqrt", gain, dt)
+    ours = beam_m_law("sqrt", dt) * gain
     np.testing.assert_allclose(np.sort(ours.zeros.real), np.sort(zd), rtol=1e-15)
     np.testing.assert_allclose(np.sort(ours.poles.real), np.sort(pd), rtol=1e-15)
     assert ours.gain == pytest.approx(gain * BEAM_M_KH * k, rel=1e-10)
     # Derivative & filter: (z − 1)/(Tz) × Tustin(wc²/(s² + 1.414 wc s + wc²)).
     wc = 30.0
-    d = beam_m_law("derivative-filter", 1.0, dt, cutoff_rad_s=wc)
+    d = beam_m_law("derivative-filter", dt, cutoff_rad_s=wc)
     z = np.exp(1j * 2.0 * dt)
     s_t = 2 / dt * (z - 1) / (z + 1)
     expected = (z - 1) / (dt * z) * wc**2 / (s_t**2 + 2 * 0.707 * wc * s_t + wc**2)
     assert d.evaluate(z) == pytest.approx(expected, rel=1e-12)
-    integral = beam_m_law("integral", 2.0, dt)
+    integral = beam_m_law("integral", dt) * 2.0
     assert integral.evaluate(z) == pytest.approx(2.0 * dt * z / (z - 1), rel=1e-12)
     with pytest.raises(ValueError, match="Nyquist"):
-        beam_m_law("sqrt-filter", 1.0, dt, cutoff_rad_s=400.0)
+        beam_m_law("sqrt-filter", dt, cutoff_rad_s=400.0)

@@ -24,6 +24,7 @@ from waveabsorb.loop.exact import (
 )
 from waveabsorb.loop.truncation import comparison_responses, truncation_report
 from waveabsorb.plant.modal import input_vector
+from waveabsorb.report.serialize import exact_document
 
 GAIN_K = 0.2  # C(s) = K√s on the unit cantilever (EI = ρA = L = 1)
 
@@ -86,20 +87,24 @@ def test_rational_poles_converge_to_the_ideal_poles_as_order_and_band_grow():
 
 def test_poles_satisfy_the_characteristic_equation_on_an_independent_mesh():
     beam = default_beam()
-    law = make_law(beam, "sqrt", 5.0)
+    law = make_law(beam, "sqrt")
+
+    def ideal(s):  # gain factor 5
+        return 5.0 * law.ideal(s)
+
     model = exact_beam(beam)
     omega = natural_frequencies(model, 8)
-    poles, _ = mode_poles(model, law.ideal, omega)
+    poles, _ = mode_poles(model, ideal, omega)
     # Residual through another model of the same beam: every element a segment.
     unmerged = exact_beam(beam, merge=False)
-    residual = loop_residual(unmerged, law.ideal, poles.poles)
+    residual = loop_residual(unmerged, ideal, poles.poles)
     assert np.all(residual < 1e-7)
     assert np.all(residual[[0, 1, 2, 4, 5]] < 1e-10)  # the well-controllable modes
     # ... and not at a nearby point: the check can fail.
-    assert np.all(loop_residual(unmerged, law.ideal, poles.poles * (1 + 1e-6)) > 1e-5)
+    assert np.all(loop_residual(unmerged, ideal, poles.poles * (1 + 1e-6)) > 1e-5)
     # 1 + CG = 0 means the closed-loop response blows up there.
-    near = exact_closed_loop_response(model, law.ideal, poles.poles * (1 + 1e-9))
-    far = exact_closed_loop_response(model, law.ideal, poles.poles * (1 + 1e-3))
+    near = exact_closed_loop_response(model, ideal, poles.poles * (1 + 1e-9))
+    far = exact_closed_loop_response(model, ideal, poles.poles * (1 + 1e-3))
     assert np.all(np.abs(near) > 1e4 * np.abs(far))
 
 
@@ -123,7 +128,7 @@ def full_fe_closed_loop_poles(beam: Beam, alpha: float, tau: float, controller) 
 
 def test_exact_plant_with_rational_law_is_the_limit_of_refined_fe_loops():
     beam = default_beam()
-    law = make_law(beam, "sqrt", 1.0)
+    law = make_law(beam, "sqrt")
     model = exact_beam(beam)
     ours, _ = mode_poles(model, law.rational.evaluate, natural_frequencies(model, 6))
     errors = []
@@ -139,7 +144,7 @@ def test_exact_plant_with_rational_law_is_the_limit_of_refined_fe_loops():
 
 def test_bad_seeds_fall_back_to_gain_continuation():
     beam = default_beam()
-    law = make_law(beam, "sqrt", 1.0)
+    law = make_law(beam, "sqrt")
     model = exact_beam(beam)
     omega = natural_frequencies(model, 5)
     good, _ = mode_poles(model, law.ideal, omega)
@@ -155,14 +160,15 @@ def test_bad_seeds_fall_back_to_gain_continuation():
 
 def test_fss_truncation_report():
     beam = default_beam()
-    report = truncation_report(beam, 9, make_law(beam, "sqrt", 1.0))
+    report = truncation_report(beam, 9, make_law(beam, "sqrt"))
     # The 8-element mesh has no counterpart of exact mode 8 (391.6 Hz); its mode 8 is the
     # exact mode 9 (shapes agree, MAC > 0.99).
     np.testing.assert_array_equal(report.fe_mode, [1, 2, 3, 4, 5, 6, 7, 0, 8])
     assert np.all(report.mac[~np.isnan(report.mac)] > 0.99)
-    rows = report.closed_loop_rows()
+    rows = exact_document(report)["closed_loop"]
     assert [r["mode"] for r in rows] == list(range(1, 10))
-    assert rows[7]["damping_truncated"] != rows[7]["damping_truncated"]  # NaN: no FE mode
+    assert np.isnan(rows[7]["damping_truncated"])  # no FE mode to pair with exact mode 8
+    assert rows[7]["fe_mode"] is None and np.isfinite(rows[6]["damping_truncated"])
     for r in rows:
         assert r["damping_exact"] > r["open_loop_damping"]  # the loop adds damping
         assert r["residual_exact"] < 1e-7 and r["residual_rational"] < 1e-7
@@ -188,7 +194,7 @@ def test_fss_truncation_report():
 def test_comparison_responses_shapes_and_limits():
     beam = default_beam()
     omega = np.logspace(0, 3, 50)
-    curves = comparison_responses(beam, omega, make_law(beam, "sqrt", 1.0))
+    curves = comparison_responses(beam, omega, make_law(beam, "sqrt"))
     assert len(curves) == 4 and all(c.shape == (50,) for _, c in curves)
     exact_open, fe_open = curves[0][1], curves[1][1]
     # Far below mode 1 both tend to the static h₁/EI.
@@ -200,7 +206,7 @@ def test_comparison_responses_shapes_and_limits():
 
 def test_bad_input_raises_clear_errors():
     beam = default_beam()
-    law = make_law(beam, "sqrt", 1.0)
+    law = make_law(beam, "sqrt")
     model = exact_beam(beam)
     with pytest.raises(ValueError, match="branch cut"):
         exact_closed_loop_response(model, law.ideal, [-3.0 + 0j])

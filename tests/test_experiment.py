@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
+from tests.references.recursion import plain_recursion
 from waveabsorb.config import default_beam, parse_study
 from waveabsorb.controllers.realtime import DiscreteController
 from waveabsorb.experiment.hardware import Hardware, Wheel
 from waveabsorb.loop.assembly import close_loop
 from waveabsorb.loop.setup import LoopSettings, build_loop
-from waveabsorb.simulate.responses import simulate_discrete
 
 SG, AG = -1.378e-4, 0.01675
 
@@ -51,7 +51,7 @@ def test_linear_emulator_equals_the_discrete_closed_loop(emulator, loop_setup):
     )  # fmt: skip
     loop = close_loop(plant, zpk)
     x0_loop = np.concatenate([x0, np.zeros(loop.a.shape[0] - 32)])
-    ref = simulate_discrete((loop.a, loop.b, loop.c, loop.d), d, x0_loop, method="recursion")
+    ref = plain_recursion((loop.a, loop.b, loop.c, loop.d), d, x0_loop)
     scale = np.max(np.abs(ref[:, 0]))
     assert np.max(np.abs(result.theta_rad - ref[:, 0])) < 1e-12 * scale
     assert np.max(np.abs(result.moment_nm - ref[:, -1])) < 1e-12 * np.max(np.abs(ref[:, -1]))
@@ -165,26 +165,26 @@ def thesis_run(emulator):
 
 
 def test_experiment_reproduces_the_thesis_qualitatively(thesis_run):
-    rig = thesis_run["rig"]
-    free = thesis_run["free_decay"]
+    rig = thesis_run.rig
+    free = thesis_run.free_decay.rows
     # Identified from noisy, quantized records; the model's modal damping is 0.0036.
     for row, f_model in zip(free, rig.elastic_frequencies_hz[:2], strict=True):
-        assert row["damping_ratio"] == pytest.approx(0.0036, rel=0.03)
-        assert row["frequency_hz"] == pytest.approx(f_model, rel=1e-3)
-    rows = {r["law"]: r for r in thesis_run["initial_condition"]}
+        assert row.damping_ratio == pytest.approx(0.0036, rel=0.03)
+        assert row.frequency_hz == pytest.approx(f_model, rel=1e-3)
+    rows = {r.law: r for r in thesis_run.initial_condition.rows}
     # √s adds damping (here ~4.9×, the thesis ~9.5×) without exciting mode 2 ...
-    assert rows["sqrt-filter"]["damping_ratio"] > 4 * rows["none"]["damping_ratio"]
-    assert not rows["sqrt-filter"]["mode2_growing"]
-    linear = thesis_run["initial_condition_extra"]["linear"]
-    assert rows["sqrt-filter"]["damping_ratio"] == pytest.approx(
-        linear["sqrt-filter"]["mode1_damping_ratio"], rel=0.05
+    assert rows["sqrt-filter"].damping_ratio > 4 * rows["none"].damping_ratio
+    assert not rows["sqrt-filter"].mode2_growing
+    linear = {check.law: check for check in thesis_run.initial_condition.linear}
+    assert rows["sqrt-filter"].damping_ratio == pytest.approx(
+        linear["sqrt-filter"].mode1_damping_ratio, rel=0.05
     )
     # ... while derivative control at the same gain drives mode 2 unstable.
-    assert rows["derivative-filter"]["mode2_growing"]
-    assert not linear["derivative-filter"]["stable"]
-    forced = {r["law"]: r for r in thesis_run["forced"]}
-    assert forced["sqrt-filter"]["reduction_db"] > 10.0
-    assert forced["sqrt-filter"]["reduction_db"] > forced["derivative-filter"]["reduction_db"]
+    assert rows["derivative-filter"].mode2_growing
+    assert not linear["derivative-filter"].stable
+    forced = {r.law: r for r in thesis_run.forced.rows}
+    assert forced["sqrt-filter"].reduction_db > 10.0
+    assert forced["sqrt-filter"].reduction_db > forced["derivative-filter"].reduction_db
 
 
 def test_experiment_command_json_and_figures(run_cli, tmp_path, emulator):
@@ -199,7 +199,10 @@ def test_experiment_command_json_and_figures(run_cli, tmp_path, emulator):
     assert set(payload["forced"][0]) == {
         "law", "reduction_db", "saturation_events", "max_voltage_step_v"
     }  # fmt: skip
-    assert payload["thesis"]["forced"][0]["reduction_db"] == 14.0
+    # The published Table 5 travels with the emulated one (typed at the source).
+    assert payload["thesis"]["forced"][0] == {
+        "law": "sqrt-filter", "amplitude_ratio": 5.0, "reduction_db": 14.0
+    }  # fmt: skip
     assert len(list(out.glob("fig*.png"))) == 6
     status, _, err = run_cli("experiment", "--json", "--out", str(out))
     assert status == 2 and "exists" in err

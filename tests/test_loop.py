@@ -185,17 +185,25 @@ def test_margins_on_the_fss_loop_against_a_dense_independent_grid(beam):
 @pytest.mark.parametrize(
     ("settings", "match"),
     [
-        (LoopSettings(dt=0.0), "dt"),
-        (LoopSettings(dt=-0.01), "dt"),
-        (LoopSettings(dt=0.01, cutoff_rad_s=400.0), "Nyquist"),
-        (LoopSettings(modes=17), "modes"),
-        (LoopSettings(convention="matlab"), "convention"),
-        (LoopSettings(law="pid"), "law"),
+        ({"dt": 0.0}, "dt"),
+        ({"dt": -0.01}, "dt"),
+        ({"dt": 0.01, "cutoff_rad_s": 400.0}, "Nyquist"),
+        ({"convention": "matlab"}, "convention"),
+        ({"law": "pid"}, "law"),
+        ({"gain": True}, "gain"),
+        ({"law": "sqrt", "zeros_rad_s": (-1.0,)}, "rational"),
+        ({"convention": "thesis", "law": "derivative"}, "thesis"),
+        ({"convention": "thesis", "dt": None}, "discrete"),
     ],
 )
-def test_bad_settings(beam, settings, match):
+def test_bad_settings_are_refused_when_built(settings, match):
     with pytest.raises(ValueError, match=match):
-        build_loop(beam, settings)
+        LoopSettings(**settings)
+
+
+def test_more_modes_than_the_model_has_are_refused(beam):
+    with pytest.raises(ValueError, match="modes"):
+        build_loop(beam, LoopSettings(modes=17))
 
 
 def test_free_hub_rigid_mode_is_reported_and_left_out_of_the_verdict(beam):

@@ -72,8 +72,8 @@ def test_unstable_loop_is_reported_not_garbage(run_json):
 @pytest.mark.parametrize(
     ("args", "fragment"),
     [
-        (["loop", "--ts", "0"], "dt"),
-        (["loop", "--ts", "-0.01"], "dt"),
+        (["loop", "--ts", "0"], "--ts"),
+        (["loop", "--ts", "-0.01"], "--ts"),
         (["loop", "--cutoff", "400"], "Nyquist"),
         (["loop", "--modes", "17"], "modes"),
         (["loop", "--band", "10:10"], "band"),

@@ -11,7 +11,7 @@ def check_positive(value: float, name: str, unit: str = "") -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise ValueError(f"{name} must be a number (got {value!r})")
     if not (np.isfinite(value) and value > 0):
-        suffix = f" {unit}" if unit else ""
+        suffix = f" ({unit.removeprefix('in ')})" if unit else ""
         raise ValueError(f"{name} must be a finite positive number{suffix} (got {value!r})")
     return float(value)
 

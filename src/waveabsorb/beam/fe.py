@@ -15,10 +15,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from waveabsorb.beam.description import Beam
+if TYPE_CHECKING:
+    from waveabsorb.beam.description import Beam
+
 
 HALF_BANDWIDTH = 3
 DOF_KINDS = ("w", "theta")

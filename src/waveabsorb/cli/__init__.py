@@ -6,6 +6,7 @@ line on stderr and exit with status 2; there are no tracebacks for user mistakes
 
 from __future__ import annotations
 
+import re
 import sys
 
 import click
@@ -42,6 +43,40 @@ cli.add_command(experiment)
 cli.add_command(identify)
 
 
+#: Library argument names and the option that sets each, one spelling for every command.
+#: Library messages name their argument first ("dt must be ..."); the command line names
+#: the option the user typed instead.
+OPTION_OF_ARGUMENT = {
+    "dt": "--ts",
+    "cutoff_rad_s": "--cutoff",
+    "gain": "--gain",
+    "gains": "--gain-sweep",
+    "modes": "--modes",
+    "order": "--order",
+    "band_rad_s": "--band",
+    "zeros_rad_s": "--zeros",
+    "poles_rad_s": "--poles",
+    "points": "--points",
+    "fmin_hz": "--fmin-hz",
+    "fmax_hz": "--fmax-hz",
+    "count": "--count",
+    "alpha": "--alpha",
+    "frequency_hz": "--disturbance-hz",
+    "amplitude_nm": "--amplitude-nm",
+    "mode_hz": "--mode-hz",
+    "highpass_hz": "--highpass-hz",
+}
+_LEADING_NAME = re.compile(r"^(\w+)\b")
+
+
+def option_message(message: str) -> str:
+    """A library message with its leading argument name spelled as the command-line option."""
+    match = _LEADING_NAME.match(message)
+    if match and match.group(1) in OPTION_OF_ARGUMENT:
+        return OPTION_OF_ARGUMENT[match.group(1)] + message[match.end() :]
+    return message
+
+
 def _fail(message: str) -> int:
     sys.stderr.write(f"waveabsorb: error: {message.splitlines()[0] if message else 'failed'}\n")
     return EXIT_USAGE
@@ -68,7 +103,9 @@ def main(argv: list[str] | None = None) -> int:
     except click.exceptions.Abort:
         return _fail("aborted")
     except ValueError as exc:
-        return _fail(str(exc))
+        return _fail(option_message(str(exc)))
+    except FileExistsError as exc:
+        return _fail(f"{exc.filename} exists; pass --force to overwrite it")
     except OSError as exc:  # missing files, existing outputs, unwritable paths
         detail = f"{exc.strerror}: {exc.filename}" if exc.filename and exc.strerror else exc
         return _fail(str(detail))

@@ -4,19 +4,21 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import (
-    config_argument,
-    json_option,
-    parse_range,
-    print_json,
-    print_table,
-    write_outputs,
-)
+from waveabsorb.cli.common import config_argument, json_option, parse_range, print_json, print_table
+from waveabsorb.controllers.fractional import DEFAULT_BAND_RAD_S, DEFAULT_ORDER
+from waveabsorb.controllers.laws import APPROXIMATIONS, DEFAULT_CUTOFF_RAD_S, SQRT_LAWS
 
-FIGURE = "exact_bode.png"
+_KEYS_HELP = """\b
+JSON keys: beam, frequencies_hz (exact), fe_frequencies_hz, relative_error, fe_mode (the FE
+mode of the same shape, by MAC), fe_modes_retained; with --gain also law, gain,
+kappa_nm_s05_per_rad, cutoff_rad_s, approximation, controller_order and closed_loop rows
+(mode, frequency_hz, damping_exact, damping_rational, damping_truncated,
+frequency_rational_hz, frequency_truncated_hz, open_loop_frequency_hz, open_loop_damping,
+fe_mode, residual_exact, residual_rational); with --out also figures.
+"""
 
 
-@click.command()
+@click.command(epilog=_KEYS_HELP)
 @config_argument
 @click.option("--count", type=int, default=8, show_default=True, help="Number of modes.")
 @click.option(
@@ -27,7 +29,7 @@ FIGURE = "exact_bode.png"
 )
 @click.option(
     "--law",
-    type=click.Choice(["sqrt", "sqrt-filter"]),
+    type=click.Choice(SQRT_LAWS),
     default="sqrt",
     show_default=True,
     help="Control law of the closed loop.",
@@ -35,13 +37,13 @@ FIGURE = "exact_bode.png"
 @click.option(
     "--cutoff",
     type=float,
-    default=30.0,
+    default=DEFAULT_CUTOFF_RAD_S,
     show_default=True,
     help="Low-pass cutoff (rad/s) of sqrt-filter.",
 )
 @click.option(
     "--approximation",
-    type=click.Choice(["oustaloup", "refined-oustaloup", "thesis"]),
+    type=click.Choice(APPROXIMATIONS),
     default="oustaloup",
     show_default=True,
     help="Rational √s approximation.",
@@ -49,34 +51,25 @@ FIGURE = "exact_bode.png"
 @click.option(
     "--order",
     type=int,
-    default=6,
+    default=DEFAULT_ORDER,
     show_default=True,
     help="Zero/pole pairs of the Oustaloup approximation.",
 )
 @click.option(
-    "--band", default="0.1:1000", show_default=True, help="Approximation band LO:HI (rad/s)."
+    "--band",
+    default=f"{DEFAULT_BAND_RAD_S[0]:g}:{DEFAULT_BAND_RAD_S[1]:g}",
+    show_default=True,
+    help="Approximation band LO:HI (rad/s).",
 )
 @click.option(
     "--out",
     "out_dir",
     default=None,
-    help=f"Write {FIGURE} (exact vs truncated Bode) into this folder.",
+    help="Write exact_bode.png (exact vs truncated Bode) into this folder.",
 )
 @click.option("--force", is_flag=True, help="Overwrite an existing figure.")
 @json_option
-def exact(
-    config: str | None,
-    count: int,
-    gain: float | None,
-    law: str,
-    cutoff: float,
-    approximation: str,
-    order: int,
-    band: str,
-    out_dir: str | None,
-    force: bool,
-    as_json: bool,
-) -> None:
+def exact(config, count, gain, law, cutoff, approximation, order, band, out_dir, force, as_json):
     """Exact natural frequencies of the beam in CONFIG, the error of its FE mesh, and with
     --gain the closed-loop damping of each mode: exact plant + ideal law, exact plant +
     rational approximation, truncated FE plant + rational approximation.
@@ -87,9 +80,13 @@ def exact(
     """
     from waveabsorb.config import load_study
     from waveabsorb.loop.truncation import truncation_report
+    from waveabsorb.report.files import check_outputs, write_outputs
+    from waveabsorb.report.serialize import exact_document
+    from waveabsorb.report.study_figures import EXACT_BODE, exact_bode_png
 
-    if count < 1:
-        raise ValueError(f"--count must be a positive integer (got {count})")
+    band_rad_s = parse_range(band, "--band", 2)
+    if out_dir is not None:
+        check_outputs(out_dir, (EXACT_BODE,), force)
     beam = load_study(config).beam
     control = None
     if gain is not None:
@@ -98,62 +95,29 @@ def exact(
         control = make_law(
             beam,
             law,
-            gain,
             cutoff_rad_s=cutoff,
             approximation=approximation,
             order=order,
-            band_rad_s=parse_range(band, "--band", 2),
+            band_rad_s=band_rad_s,
         )
-    report = truncation_report(beam, count, control)
-    payload = {
-        "beam": beam.name,
-        "frequencies_hz": report.frequencies_hz,
-        "fe_frequencies_hz": report.fe_frequencies_hz,
-        "relative_error": report.relative_error,
-        "fe_mode": [int(k) or None for k in report.fe_mode],
-        "fe_modes_retained": report.fe_modes_retained,
-    }
-    if control is not None:
-        payload |= {
-            "law": law,
-            "gain": gain,
-            "kappa_nm_s05_per_rad": control.kappa_nm_s05_per_rad,
-            "cutoff_rad_s": control.cutoff_rad_s,
-            "approximation": approximation,
-            "controller_order": control.rational.order,
-            "closed_loop": report.closed_loop_rows(),
-        }
+    report = truncation_report(beam, count, control, 1.0 if gain is None else gain)
+    document = exact_document(report)
     if out_dir is not None:
-        png = _bode_png(beam, report, control)
-        payload["figures"] = write_outputs(out_dir, {FIGURE: png}, force)
+        document["figures"] = write_outputs(
+            out_dir, {EXACT_BODE: exact_bode_png(beam, report)}, force
+        )
     if as_json:
-        print_json(payload)
+        print_json(document)
         return
-    _print(beam.name, payload, report)
+    _print(beam.name, document)
 
 
-def _bode_png(beam, report, control) -> bytes:
-    """The exact vs truncated Bode figure as PNG bytes."""
-    import numpy as np
-
-    from waveabsorb.loop.truncation import comparison_responses
-    from waveabsorb.report.figures import bode_figure
-
-    omega_n = 2 * np.pi * report.frequencies_hz
-    omega = np.logspace(np.log10(omega_n[0] / 5), np.log10(omega_n[-1] * 2), 4000)
-    curves = comparison_responses(beam, omega, control, fe_modes=report.fe_modes_retained)
-    title = f"{beam.name}: exact vs truncated (θ per N·m)"
-    if control is not None:
-        title += f", {control.law} gain {control.gain:g}"
-    return bode_figure(omega, curves, title=title)
-
-
-def _print(name: str, payload: dict, report) -> None:
+def _print(name: str, document: dict) -> None:
     rows = [
         (k + 1, f, g, e)
         for k, (f, g, e) in enumerate(
-            zip(payload["frequencies_hz"], payload["fe_frequencies_hz"], report.relative_error,
-                strict=True)
+            zip(document["frequencies_hz"], document["fe_frequencies_hz"],
+                document["relative_error"], strict=True)
         )
     ]  # fmt: skip
     print_table(
@@ -161,17 +125,17 @@ def _print(name: str, payload: dict, report) -> None:
         ["mode", "frequency_hz", "fe_frequency_hz", "relative_error"],
         rows,
     )
-    if "closed_loop" in payload:
+    if "closed_loop" in document:
         rows = [
             (r["mode"], r["frequency_hz"], r["damping_exact"], r["damping_rational"],
              r["damping_truncated"], r["fe_mode"] or "-")
-            for r in payload["closed_loop"]
+            for r in document["closed_loop"]
         ]  # fmt: skip
         print_table(
-            f"Closed-loop damping, {payload['law']} gain {payload['gain']:g}",
+            f"Closed-loop damping, {document['law']} gain {document['gain']:g}",
             ["mode", "frequency_hz", "damping_exact", "damping_rational", "damping_truncated",
              "fe_mode"],
             rows,
         )  # fmt: skip
-    if "figures" in payload:
-        click.echo("figures: " + ", ".join(payload["figures"]))
+    if "figures" in document:
+        click.echo("figures: " + ", ".join(document["figures"]))

@@ -26,12 +26,12 @@ def identify(record, mode_hz, highpass_hz, as_json) -> None:
     """Damping ratio of a decaying record (CSV ``time,signal``, header optional) by
     envelope fit and logarithmic decrement (thesis eq. 4.2)."""
     from waveabsorb.experiment.identify import identify_decay, read_record
+    from waveabsorb.report.serialize import identify_document
 
     time_s, signal = read_record(record)
     estimate = identify_decay(time_s, signal, mode_hz=mode_hz, highpass_hz=highpass_hz)
-    payload = {"file": record, **estimate.as_dict()}
     if as_json:
-        print_json(payload)
+        print_json(identify_document(record, estimate))
         return
     print_table(
         f"Free decay of {record}",

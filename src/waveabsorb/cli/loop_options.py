@@ -1,4 +1,7 @@
-"""The control-law options shared by ``loop``, ``simulate`` and ``run``."""
+"""The control-law options shared by ``loop`` and ``simulate``.
+
+Every default and every list of choices is read from the library, where it lives once.
+"""
 
 from __future__ import annotations
 
@@ -7,38 +10,48 @@ import functools
 import click
 
 from waveabsorb.cli.common import parse_range
+from waveabsorb.controllers.laws import (
+    APPROXIMATIONS,
+    DEFAULT_BAND_RAD_S,
+    DEFAULT_CUTOFF_RAD_S,
+    DEFAULT_ORDER,
+    LAWS,
+)
+from waveabsorb.loop.setup import CONVENTIONS, DEFAULT_DT_S
+from waveabsorb.plant.sampled import PLANT_DISCRETIZATIONS
 
-LAW_CHOICES = ["sqrt", "sqrt-filter", "derivative-filter", "integral", "rational"]
-APPROXIMATION_CHOICES = ["oustaloup", "refined-oustaloup", "thesis"]
+BAND_TEXT = f"{DEFAULT_BAND_RAD_S[0]:g}:{DEFAULT_BAND_RAD_S[1]:g}"
 
 
 def law_options(func):
     """Decorate a command with the law/sampling options; it receives ``settings``."""
     options = [
-        click.option("--law", type=click.Choice(LAW_CHOICES), default="sqrt-filter",
+        click.option("--law", type=click.Choice(LAWS), default="sqrt-filter",
                      show_default=True, help="Control law."),
         click.option("--gain", type=float, default=1.0, show_default=True,
                      help="Gain factor (waveabsorb: 1 = κ√s; thesis: BEAM.M factor)."),
-        click.option("--cutoff", type=float, default=30.0, show_default=True,
+        click.option("--cutoff", type=float, default=DEFAULT_CUTOFF_RAD_S, show_default=True,
                      help="Low-pass filter cutoff (rad/s) of the *-filter laws."),
         click.option("--modes", type=int, default=None,
                      help="Retained modes N [default: all, at most 16]."),
-        click.option("--ts", type=float, default=0.01, show_default=True,
+        click.option("--ts", type=float, default=DEFAULT_DT_S, show_default=True,
                      help="Sampling period T (s)."),
         click.option("--continuous", is_flag=True, help="Analyse the continuous-time loop."),
-        click.option("--approximation", type=click.Choice(APPROXIMATION_CHOICES),
+        click.option("--approximation", type=click.Choice(APPROXIMATIONS),
                      default="oustaloup", show_default=True, help="√s approximation."),
-        click.option("--order", type=int, default=6, show_default=True,
+        click.option("--order", type=int, default=DEFAULT_ORDER, show_default=True,
                      help="Zero/pole pairs of the Oustaloup approximation."),
-        click.option("--band", default="0.1:1000", show_default=True,
+        click.option("--band", default=BAND_TEXT, show_default=True,
                      help="Approximation band LO:HI (rad/s)."),
-        click.option("--plant-discretization", type=click.Choice(["zoh", "tustin"]),
+        click.option("--plant-discretization", type=click.Choice(PLANT_DISCRETIZATIONS),
                      default="zoh", show_default=True, help="Plant discretization."),
-        click.option("--convention", type=click.Choice(["waveabsorb", "thesis"]),
+        click.option("--convention", type=click.Choice(CONVENTIONS),
                      default="waveabsorb", show_default=True,
                      help="Gain convention; 'thesis' = BEAM.M literally."),
-        click.option("--zeros", default="", help="Rational law: zeros (rad/s), comma-separated."),
-        click.option("--poles", default="", help="Rational law: poles (rad/s), comma-separated."),
+        click.option("--zeros", default="",
+                     help="Rational law: zeros (rad/s), comma-separated, e.g. -1,-2+3j."),
+        click.option("--poles", default="",
+                     help="Rational law: poles (rad/s), comma-separated."),
     ]  # fmt: skip
 
     @functools.wraps(func)
@@ -63,6 +76,7 @@ def _complex_list(text: str, name: str) -> tuple[complex, ...]:
 
 
 def settings_from_options(kwargs: dict):
+    """The validated :class:`~waveabsorb.loop.setup.LoopSettings` of the options."""
     from waveabsorb.loop.setup import LoopSettings
 
     band = parse_range(kwargs.pop("band"), "--band", 2)

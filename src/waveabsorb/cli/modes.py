@@ -17,26 +17,15 @@ def modes(config: str | None, count: int | None, shapes: bool, as_json: bool) ->
     from waveabsorb.beam.fe import assemble
     from waveabsorb.beam.modal import default_mode_count, modal_analysis
     from waveabsorb.config import load_study
+    from waveabsorb.report.serialize import modes_document
 
     beam = load_study(config).beam
     fe = assemble(beam)
     if count is None:
         count = default_mode_count(fe.n_dof)
     modal = modal_analysis(fe, count)
-    payload: dict = {"beam": beam.name, "frequencies_hz": modal.frequencies_hz}
-    if shapes:
-        displacement, rotation = modal.node_shapes()
-        payload["node_positions_m"] = beam.node_positions_m
-        payload["mode_shapes"] = [
-            {
-                "mode": i + 1,
-                "displacement_m_per_sqrt_kg": displacement[:, i],
-                "rotation_rad_per_sqrt_kg": rotation[:, i],
-            }
-            for i in range(modal.n_modes)
-        ]
     if as_json:
-        print_json(payload)
+        print_json(modes_document(beam, modal, shapes))
         return
     rows = [
         (i + 1, f, w)

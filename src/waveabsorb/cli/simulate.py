@@ -6,22 +6,29 @@ import click
 
 from waveabsorb.cli.common import config_argument, json_option, print_json, print_table
 from waveabsorb.cli.loop_options import law_options
+from waveabsorb.simulate.responses import BEAM_M_DISTURBANCE_HZ, BEAM_M_DISTURBANCE_NM
+
+_KEYS_HELP = """\b
+JSON keys: law, gain, ts_s, stable, spectral_radius, disturbance_hz, amplitude_open_rad,
+amplitude_closed_rad (steady state; null when unstable), reduction_db, peak_open_rad,
+peak_closed_rad, peak_moment_nm (within the 20/f record); with --csv also csv.
+"""
 
 
-@click.command()
+@click.command(epilog=_KEYS_HELP)
 @config_argument
 @law_options
 @click.option(
     "--disturbance-hz",
     type=float,
-    default=1.0,
+    default=BEAM_M_DISTURBANCE_HZ,
     show_default=True,
     help="Disturbance frequency f (Hz); record length 20/f.",
 )
 @click.option(
     "--amplitude-nm",
     type=float,
-    default=0.05,
+    default=BEAM_M_DISTURBANCE_NM,
     show_default=True,
     help="Disturbance moment amplitude (N·m).",
 )
@@ -32,25 +39,27 @@ def simulate(config, settings, disturbance_hz, amplitude_nm, csv_path, force, as
     """Response of θ to d = A sin(2πft) N·m at the actuator, without and with control."""
     from waveabsorb.config import load_study
     from waveabsorb.loop.setup import build_loop
-    from waveabsorb.report.files import write_atomic
+    from waveabsorb.report.files import check_outputs, write_atomic
+    from waveabsorb.report.serialize import forced_csv, simulate_document
     from waveabsorb.simulate.responses import forced_response
 
     if settings.dt is None:
         raise click.UsageError("simulate needs a sampled loop (drop --continuous)")
+    if csv_path:
+        check_outputs(".", (csv_path,), force)
     beam = load_study(config).beam
     setup = build_loop(beam, settings)
     response = forced_response(
         setup.plant, setup.controller, disturbance_hz, amplitude_nm=amplitude_nm
     )
-    summary = {"law": settings.law, "gain": settings.gain, "ts_s": settings.dt}
-    summary |= response.summary()
+    document = simulate_document(settings, response)
     if csv_path:
-        summary["csv"] = str(write_atomic(csv_path, response.csv_text(), force=force))
+        document["csv"] = str(write_atomic(csv_path, forced_csv(response), force=force))
     if as_json:
-        print_json(summary)
+        print_json(document)
         return
     print_table(
         f"Forced response at {disturbance_hz:g} Hz ({settings.law}, gain {settings.gain:g})",
         ["quantity", "value"],
-        [(k, v) for k, v in summary.items()],
+        list(document.items()),
     )

@@ -23,6 +23,10 @@ from waveabsorb.controllers.zpk import Zpk
 THESIS_ZEROS_RAD_S = np.array([-1e-4, -1e-2, -1e0, -1e2])
 THESIS_POLES_RAD_S = np.array([-1e-3, -1e-1, -1e1, -1e3])
 THESIS_BAND_RAD_S = (1e-4, 1e3)
+DEFAULT_BAND_RAD_S = (1e-1, 1e3)
+"""The default approximation band (rad/s): four decades around the FSS modes 1–2."""
+DEFAULT_ORDER = 6
+"""Zero/pole pairs of the Oustaloup √s approximation by default."""
 
 
 def check_alpha(alpha: float) -> float:
@@ -48,8 +52,8 @@ def thesis_sqrt() -> Zpk:
 
 def oustaloup(
     alpha: float = 0.5,
-    band_rad_s: tuple[float, float] = (1e-1, 1e3),
-    order: int = 6,
+    band_rad_s: tuple[float, float] = DEFAULT_BAND_RAD_S,
+    order: int = DEFAULT_ORDER,
     *,
     refined: bool = False,
 ) -> Zpk:
@@ -121,7 +125,7 @@ class ApproximationError:
 def approximation_error(
     approximation: Zpk,
     alpha: float = 0.5,
-    band_rad_s: tuple[float, float] = (1e-1, 1e3),
+    band_rad_s: tuple[float, float] = DEFAULT_BAND_RAD_S,
     points: int = 400,
 ) -> ApproximationError:
     """Magnitude (dB) and phase (deg) error of ``approximation`` against s^α across a band."""
@@ -133,4 +137,58 @@ def approximation_error(
         omega_rad_s=omega,
         magnitude_error_db=20 * np.log10(np.abs(ratio)),
         phase_error_deg=np.degrees(np.angle(ratio)),
+    )
+
+
+@dataclass(frozen=True)
+class ApproximationComparison:
+    """One candidate of :func:`compare_approximations`: its name, the rational function and
+    its error against s^α over the band."""
+
+    name: str
+    approximation: Zpk
+    error: ApproximationError
+
+    @property
+    def order(self) -> int:
+        return self.approximation.order
+
+
+def compare_approximations(
+    alpha: float = 0.5,
+    band_rad_s: tuple[float, float] = DEFAULT_BAND_RAD_S,
+    order: int = DEFAULT_ORDER,
+) -> tuple[ApproximationComparison, ...]:
+    """Oustaloup, refined Oustaloup and (for α = ½) eq. 2.67 scaled, against s^α.
+
+    Parameters
+    ----------
+    alpha
+        The exponent α in (0, 1).
+    band_rad_s
+        The approximation band (rad/s).
+    order
+        Zero/pole pairs of the Oustaloup filters.
+
+    Returns
+    -------
+    tuple of ApproximationComparison
+
+    Examples
+    --------
+    >>> from waveabsorb.controllers.fractional import compare_approximations
+    >>> [row.name for row in compare_approximations()]
+    ['oustaloup', 'refined-oustaloup', 'thesis-eq-2.67-scaled']
+    """
+    candidates = [
+        ("oustaloup", oustaloup(alpha, band_rad_s, order)),
+        ("refined-oustaloup", oustaloup(alpha, band_rad_s, order, refined=True)),
+    ]
+    if alpha == 0.5:
+        candidates.append(
+            ("thesis-eq-2.67-scaled", scale_to_centre(thesis_sqrt(), 0.5, THESIS_BAND_RAD_S))
+        )
+    return tuple(
+        ApproximationComparison(name, tf, approximation_error(tf, alpha, band_rad_s))
+        for name, tf in candidates
     )

@@ -25,16 +25,20 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from waveabsorb._checks import check_count, check_positive
-from waveabsorb.beam.description import Beam
 from waveabsorb.controllers import fractional
 from waveabsorb.controllers.discretize import matched, tustin
+from waveabsorb.controllers.fractional import DEFAULT_BAND_RAD_S, DEFAULT_ORDER
 from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.waves.gain import KH_BEAM_M as BEAM_M_KH
+from waveabsorb.waves.gain import kappa_hinf
+
+if TYPE_CHECKING:
+    from waveabsorb.beam.description import Beam
 
 LawName = Literal["sqrt", "sqrt-filter", "derivative", "derivative-filter", "integral", "rational"]
 LAWS: tuple[str, ...] = (
@@ -45,6 +49,10 @@ LAWS: tuple[str, ...] = (
     "integral",
     "rational",
 )
+SQRT_LAWS: tuple[str, ...] = ("sqrt", "sqrt-filter")
+"""The laws built on √s: their ideal form is irrational, the rational one approximates it."""
+THESIS_LAWS: tuple[str, ...] = ("integral", "derivative-filter", "sqrt", "sqrt-filter")
+"""The laws BEAM.M offers (the ``thesis`` convention)."""
 ApproximationName = Literal["oustaloup", "refined-oustaloup", "thesis"]
 APPROXIMATIONS: tuple[str, ...] = ("oustaloup", "refined-oustaloup", "thesis")
 
@@ -52,10 +60,19 @@ FILTER_DAMPING = 0.707
 """Damping ratio of the second-order sensor filter (thesis §IV.B.1)."""
 DEFAULT_CUTOFF_RAD_S = 30.0
 """The filter the experiment settled on: 30 rad/s (4.8 Hz)."""
-DEFAULT_BAND_RAD_S = (1e-1, 1e3)
 MAX_GAIN = 1e9
 """Largest gain factor accepted (far beyond any stable loop; keeps the arithmetic finite)."""
-DEFAULT_ORDER = 6
+MAX_ORDER = 64
+"""Most zero/pole pairs accepted (far beyond what double precision can place usefully)."""
+
+
+def check_gain(gain: float) -> float:
+    """A gain factor: a number in [0, :data:`MAX_GAIN`] (0 is the open loop)."""
+    if isinstance(gain, bool) or not isinstance(gain, int | float | np.integer | np.floating):
+        raise ValueError(f"gain must be a number (got {gain!r})")
+    if not (np.isfinite(gain) and 0 <= gain <= MAX_GAIN):
+        raise ValueError(f"gain must be a number in [0, {MAX_GAIN:g}] (got {gain!r})")
+    return float(gain)
 
 
 def low_pass(cutoff_rad_s: float, damping: float = FILTER_DAMPING) -> Zpk:
@@ -83,7 +100,7 @@ def sqrt_approximation(
             fractional.thesis_sqrt(), 0.5, fractional.THESIS_BAND_RAD_S
         )
     if approximation in ("oustaloup", "refined-oustaloup"):
-        check_count(order, "order", 1, 64)
+        check_count(order, "order", 1, MAX_ORDER)
         return fractional.oustaloup(
             0.5, band_rad_s, order, refined=approximation == "refined-oustaloup"
         )
@@ -94,25 +111,30 @@ def sqrt_approximation(
 class ControlLaw:
     """A continuous control law C(s) = M/θ (N·m/rad) with its ideal (irrational) form.
 
+    The law is designed at gain factor 1 (the wave-absorbing design κ√s); the gain of a loop
+    is applied where the loop is set up (:attr:`waveabsorb.loop.setup.LoopSetup.controller`).
+
     Attributes
     ----------
-    law, gain
-        Law name and gain factor (1 = wave-absorbing design).
+    law
+        Law name, one of :data:`LAWS`.
     kappa_nm_s05_per_rad
         κ of the beam (N·m·s^½/rad).
     reference_rad_s
         ω_r used to scale non-√s laws (rad/s), or ``None``.
     cutoff_rad_s
         Filter cutoff (rad/s), or ``None`` for unfiltered laws.
+    approximation
+        The rational √s approximation of the ``sqrt`` laws, or ``None``.
     rational
-        The implementable rational controller.
+        The implementable rational controller at gain 1.
     """
 
     law: str
-    gain: float
     kappa_nm_s05_per_rad: float
     reference_rad_s: float | None
     cutoff_rad_s: float | None
+    approximation: str | None
     rational: Zpk
 
     def ideal(self, s) -> np.ndarray:
@@ -126,32 +148,22 @@ class ControlLaw:
         s = np.asarray(s, dtype=complex)
         if not np.all(np.isfinite(s)):
             raise ValueError("s must be finite")
-        if self.law in ("sqrt", "sqrt-filter"):
+        if self.law in SQRT_LAWS:
             on_cut = (s.imag == 0) & (s.real < 0)
             if np.any(on_cut):
                 raise ValueError(
                     f"s = {s[on_cut].ravel()[0]} lies on the branch cut of √s (negative real axis)"
                 )
-            value = self.gain * self.kappa_nm_s05_per_rad * np.sqrt(s)
+            value = self.kappa_nm_s05_per_rad * np.sqrt(s)
             if self.cutoff_rad_s is not None:
                 value = value * low_pass(self.cutoff_rad_s).evaluate(s)
             return value
         return self.rational.evaluate(s)
 
 
-def first_natural_frequency_rad_s(beam: Beam) -> float:
-    """ω₁ (rad/s) of the beam's finite-element model, rigid-body modes skipped."""
-    from waveabsorb.beam.fe import assemble
-    from waveabsorb.beam.modal import modal_analysis
-
-    fe = assemble(beam)
-    return modal_analysis(fe, min(4, fe.n_dof)).first_elastic_frequency_rad_s
-
-
 def make_law(
     beam: Beam,
     law: LawName = "sqrt-filter",
-    gain: float = 1.0,
     *,
     cutoff_rad_s: float = DEFAULT_CUTOFF_RAD_S,
     approximation: ApproximationName = "oustaloup",
@@ -162,43 +174,49 @@ def make_law(
     poles_rad_s: Sequence[complex] = (),
     rational_gain: float = 1.0,
 ) -> ControlLaw:
-    """Build a control law in the waveabsorb gain convention (see the module docstring).
+    """Build a control law at gain factor 1 in the waveabsorb convention (module docstring).
 
     Parameters
     ----------
     beam
-        Supplies κ (and ω₁ for ``reference_rad_s`` when not given).
+        Supplies κ = (√2/3)(EI)^¾(ρA)^¼.
     law
         One of :data:`LAWS`.
-    gain
-        Gain factor g; may be 0 (open loop) but not negative or non-finite.
     cutoff_rad_s
         Cutoff ω_c (rad/s) of the filter of the ``*-filter`` laws.
     approximation, order, band_rad_s
         The √s approximation (``sqrt`` laws).
     reference_rad_s
-        ω_r (rad/s) for ``derivative*`` and ``integral``; default the beam's first elastic
-        natural frequency.
+        ω_r (rad/s) for ``derivative*`` and ``integral`` (required by them): the beam's first
+        elastic natural frequency in the waveabsorb convention.
     zeros_rad_s, poles_rad_s, rational_gain
         The ``rational`` law's zeros, poles (rad/s) and leading gain.
-    """
-    from waveabsorb.waves import kappa_hinf
 
+    Returns
+    -------
+    ControlLaw
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> law = wa.make_law(wa.fss(), "sqrt")
+    >>> law.rational.order, round(law.kappa_nm_s05_per_rad, 6)
+    (6, 0.186209)
+    """
     if law not in LAWS:
         raise ValueError(f"law must be one of {LAWS} (got {law!r})")
-    if isinstance(gain, bool) or not np.isfinite(gain) or not 0 <= gain <= MAX_GAIN:
-        raise ValueError(f"gain must be a number in [0, {MAX_GAIN:g}] (got {gain!r})")
     kappa = kappa_hinf(beam)
     filtered = law.endswith("-filter")
     cutoff = check_positive(cutoff_rad_s, "cutoff_rad_s", "rad/s") if filtered else None
     reference = None
     if law in ("derivative", "derivative-filter", "integral"):
-        reference = (
-            first_natural_frequency_rad_s(beam)
-            if reference_rad_s is None
-            else check_positive(reference_rad_s, "reference_rad_s", "rad/s")
-        )
-    if law in ("sqrt", "sqrt-filter"):
+        if reference_rad_s is None:
+            raise ValueError(
+                f"law {law!r} needs reference_rad_s: the frequency (rad/s) where it matches "
+                "κ√s, e.g. the first elastic mode's (ModalModel.first_elastic_frequency_rad_s)"
+            )
+        reference = check_positive(reference_rad_s, "reference_rad_s", "rad/s")
+    if law in SQRT_LAWS:
         core = sqrt_approximation(approximation, order=order, band_rad_s=band_rad_s) * kappa
     elif law in ("derivative", "derivative-filter"):
         core = (kappa / np.sqrt(reference), [0.0], [])
@@ -217,43 +235,47 @@ def make_law(
         core = Zpk(zeros, poles, k, name=law)
     elif filtered:
         core = core * low_pass(cutoff)
-    return ControlLaw(law, float(gain), kappa, reference, cutoff, core * float(gain))
+    approximated = approximation if law in SQRT_LAWS else None
+    return ControlLaw(law, kappa, reference, cutoff, approximated, core)
 
 
 def beam_m_law(
     law: LawName,
-    gain: float,
     dt: float,
     *,
     cutoff_rad_s: float = DEFAULT_CUTOFF_RAD_S,
     kh: float = BEAM_M_KH,
 ) -> Zpk:
-    """The discrete controller exactly as BEAM.M builds it (thesis Appendix A).
+    """The discrete controller exactly as BEAM.M builds it (thesis Appendix A), at gain
+    factor 1 (BEAM.M's gain factor multiplies it).
 
-    * ``integral``: gain·T z/(z − 1);
-    * ``derivative-filter``: gain·(z − 1)/(T z) · Tustin(F) (BEAM.M ignores the gain
-      factor here; it is applied, so gain = 1 reproduces BEAM.M);
-    * ``sqrt``: gain·kh·matched(eq. 2.67), the approximation unscaled;
-    * ``sqrt-filter``: Tustin(F) · gain·kh·matched(eq. 2.67).
+    * ``integral``: T z/(z − 1);
+    * ``derivative-filter``: (z − 1)/(T z) · Tustin(F) (BEAM.M ignores its gain factor
+      here; the loop applies it, so gain 1 reproduces BEAM.M);
+    * ``sqrt``: kh·matched(eq. 2.67), the approximation unscaled;
+    * ``sqrt-filter``: Tustin(F) · kh·matched(eq. 2.67).
     """
-    if isinstance(gain, bool) or not np.isfinite(gain) or not 0 <= gain <= MAX_GAIN:
-        raise ValueError(f"gain must be a number in [0, {MAX_GAIN:g}] (got {gain!r})")
     check_positive(dt, "dt", "s")
     if law.endswith("-filter"):
         check_cutoff_below_nyquist(check_positive(cutoff_rad_s, "cutoff_rad_s", "rad/s"), dt)
+    if law not in THESIS_LAWS:
+        raise ValueError(f"the thesis convention offers {THESIS_LAWS} (got {law!r})")
+    return _beam_m_law(law, dt, cutoff_rad_s, kh)
+
+
+def _beam_m_law(law: str, dt: float, cutoff_rad_s: float, kh: float = BEAM_M_KH) -> Zpk:
+    """:func:`beam_m_law` on checked arguments."""
     if law == "integral":
-        return Zpk([0.0], [1.0], gain * dt, dt, name="BEAM.M integral")
+        return Zpk([0.0], [1.0], dt, dt, name="BEAM.M integral")
     if law == "derivative-filter":
-        derivative = Zpk([1.0], [0.0], gain / dt, dt, name="BEAM.M derivative")
+        derivative = Zpk([1.0], [0.0], 1.0 / dt, dt, name="BEAM.M derivative")
         return derivative * tustin(low_pass(cutoff_rad_s), dt)
-    if law in ("sqrt", "sqrt-filter"):
-        core = matched(fractional.thesis_sqrt(), dt) * (gain * kh)
+    if law in SQRT_LAWS:
+        core = matched(fractional.thesis_sqrt(), dt) * kh
         if law == "sqrt-filter":
             core = tustin(low_pass(cutoff_rad_s), dt) * core
         return core
-    raise ValueError(
-        f"the thesis convention offers integral, derivative-filter, sqrt, sqrt-filter (got {law!r})"
-    )
+    raise AssertionError(law)
 
 
 def check_cutoff_below_nyquist(cutoff_rad_s: float | None, dt: float) -> None:

@@ -233,15 +233,31 @@ def _zeta(delta: float, duration_s: float, damped_hz: float) -> float:
     return float(delta / math.hypot(phase, delta))
 
 
+def sinusoid_amplitude(time_s: np.ndarray, signal: np.ndarray, frequency_hz: float) -> float:
+    """Least-squares amplitude of a sinusoid of known frequency (Hz), with an offset.
+
+    Parameters
+    ----------
+    time_s, signal
+        Samples ``(n,)``; times in s.
+    frequency_hz
+        The sinusoid's frequency (Hz).
+
+    Returns
+    -------
+    float
+        The amplitude, in the signal's unit.
+    """
+    w = 2 * math.pi * frequency_hz
+    basis = np.column_stack([np.cos(w * time_s), np.sin(w * time_s), np.ones_like(time_s)])
+    coef, *_ = np.linalg.lstsq(basis, signal, rcond=None)
+    return float(math.hypot(coef[0], coef[1]))
+
+
 def _amplitude_at(t: np.ndarray, x: np.ndarray, when: float, frequency: float) -> float:
     """Amplitude of a one-period least-squares sinusoid centred on ``when``."""
-    period = 1.0 / frequency
-    inside = np.abs(t - when) <= 0.5 * period
-    tau = t[inside] - when
-    w = 2 * math.pi * frequency
-    basis = np.column_stack([np.cos(w * tau), np.sin(w * tau), np.ones_like(tau)])
-    coef, *_ = np.linalg.lstsq(basis, x[inside], rcond=None)
-    return float(math.hypot(coef[0], coef[1]))
+    inside = np.abs(t - when) <= 0.5 / frequency
+    return sinusoid_amplitude(t[inside] - when, x[inside], frequency)
 
 
 def log_decrement(
@@ -403,18 +419,6 @@ class DecayEstimate:
     peaks_used: int
     samples: int
     highpass_hz: float | None
-
-    def as_dict(self) -> dict:
-        return {
-            "frequency_hz": self.frequency_hz,
-            "damping_ratio_log_decrement": self.damping_ratio_log_decrement,
-            "damping_ratio_envelope": self.damping_ratio_envelope,
-            "decay_rate_per_s": self.decay_rate_per_s,
-            "initial_amplitude": self.initial_amplitude,
-            "peaks_used": self.peaks_used,
-            "samples": self.samples,
-            "highpass_hz": self.highpass_hz,
-        }
 
 
 def identify_decay(

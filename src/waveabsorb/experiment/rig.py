@@ -133,7 +133,7 @@ def build_rig(beam: Beam, settings: ExperimentSettings | None = None) -> Rig:
 def _controller_zpk(rig: Rig, law: str):
     dt = rig.hardware.dt
     design = make_law(
-        rig.beam, law, 1.0, cutoff_rad_s=DEFAULT_CUTOFF_RAD_S,
+        rig.beam, law, cutoff_rad_s=DEFAULT_CUTOFF_RAD_S,
         reference_rad_s=2 * math.pi * float(rig.elastic_frequencies_hz[0]),
     )  # fmt: skip
     zpk = discretize_law(design, dt)
@@ -189,11 +189,3 @@ def steady_state(plant: DiscreteModalPlant, input_index: int, amplitude: complex
         sol = np.linalg.solve(block, plant.input_blocks[i, :, input_index] * amplitude)
         x[2 * i : 2 * i + 2] = sol.real
     return x
-
-
-def sinusoid_amplitude(time_s: np.ndarray, signal: np.ndarray, frequency_hz: float) -> float:
-    """Least-squares amplitude of a sinusoid of known frequency (plus offset)."""
-    w = 2 * math.pi * frequency_hz
-    basis = np.column_stack([np.cos(w * time_s), np.sin(w * time_s), np.ones_like(time_s)])
-    coef, *_ = np.linalg.lstsq(basis, signal, rcond=None)
-    return float(math.hypot(coef[0], coef[1]))

@@ -13,11 +13,14 @@ Runs, as in the lab:
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from waveabsorb.beam.description import Beam
 from waveabsorb.experiment.hardware import ExperimentSettings
+from waveabsorb.experiment.published import PUBLISHED, Published
 from waveabsorb.experiment.rig import (
     LAWS,
     TIP_DEFLECTION_M,
@@ -25,33 +28,122 @@ from waveabsorb.experiment.rig import (
     build_rig,
     loop_analysis,
     modal_state,
-    sinusoid_amplitude,
     steady_state,
     tip_deflection_state,
 )
 
+if TYPE_CHECKING:
+    from waveabsorb.experiment.emulator import EmulatorResult
+
 MODE2_HIGHPASS_HZ = 14.0
-
-
+"""High-pass cutoff (Hz) of the FIR that isolates mode 2 (thesis §IV.B.2)."""
 MODE2_RATE_HZ = 500.0
-
-
+"""Sampling rate (Hz) of the mode-2 free decay (thesis §IV.B.2)."""
 FREE_DECAY_S = 60.0
-
-
 MODE2_DECAY_S = 10.0
-
-
 CONTROLLED_S = 60.0
-
-
 FORCED_OPEN_S = 20.0
-
-
 FORCED_CLOSED_S = 100.0
-
-
 AMPLITUDE_WINDOW_S = 20.0
+"""Record lengths (s): free decays, controlled decays, forced open/closed, fit windows."""
+
+
+@dataclass(frozen=True)
+class FreeDecayRow:
+    """One mode's free decay (thesis Table 3): frequency (Hz) and ζ by envelope fit."""
+
+    mode: int
+    frequency_hz: float
+    damping_ratio: float
+
+
+@dataclass(frozen=True)
+class ControlledDecayRow:
+    """One law's initial-condition response (thesis Table 4)."""
+
+    law: str
+    frequency_hz: float
+    damping_ratio: float
+    mode2_growing: bool
+
+
+@dataclass(frozen=True)
+class LinearCheck:
+    """The linear sampled loop of a law at the run's gain, beside the emulated run."""
+
+    law: str
+    stable: bool
+    mode1_damping_ratio: float
+    mode2_damping_ratio: float
+    saturation_events: int
+    max_voltage_step_v: float
+
+
+@dataclass(frozen=True)
+class ForcedRow:
+    """One law's forced response (thesis Table 5)."""
+
+    law: str
+    reduction_db: float
+    saturation_events: int
+    max_voltage_step_v: float
+
+
+@dataclass(frozen=True)
+class ForcedAmplitude:
+    """Sensor amplitudes (V) before control and at the end of the forced run."""
+
+    law: str
+    gain: float
+    initial_amplitude_v: float
+    final_amplitude_v: float
+    amplitude_ratio: float
+
+
+@dataclass(frozen=True)
+class FreeDecay:
+    """Table 3: the rows, the log-decrement estimates, the model's ζ and the records."""
+
+    rows: tuple[FreeDecayRow, ...]
+    log_decrement: tuple[float, float]
+    model_damping_ratio: tuple[float, float]
+    records: dict[str, EmulatorResult]
+
+
+@dataclass(frozen=True)
+class InitialCondition:
+    """Table 4: both laws at the √s gain, the derivative also at its own gain."""
+
+    rows: tuple[ControlledDecayRow, ...]
+    gain: float
+    own_gain: float
+    own_gain_row: ControlledDecayRow
+    linear: tuple[LinearCheck, ...]
+    records: dict[str, EmulatorResult]
+
+
+@dataclass(frozen=True)
+class Forced:
+    """Table 5 at one wheel frequency."""
+
+    frequency_hz: float
+    rows: tuple[ForcedRow, ...]
+    amplitudes: tuple[ForcedAmplitude, ...]
+    torque_amplitude_nm: float
+    switch_on_s: float
+    records: dict[str, EmulatorResult]
+
+
+@dataclass(frozen=True)
+class ExperimentResult:
+    """Every run of :func:`run_experiment`, the rig and the published values."""
+
+    rig: Rig
+    free_decay: FreeDecay
+    initial_condition: InitialCondition
+    forced: Forced
+    forced_1hz: Forced
+    published: Published
 
 
 def _emulate(rig: Rig, rate_hz: float, steps: int, controller=None, **kwargs):
@@ -67,7 +159,7 @@ def _emulate(rig: Rig, rate_hz: float, steps: int, controller=None, **kwargs):
     )  # fmt: skip
 
 
-def free_decay(rig: Rig, rng: np.random.Generator) -> tuple[list[dict], dict]:
+def free_decay(rig: Rig, rng: np.random.Generator) -> FreeDecay:
     """Table 3: open-loop decays of modes 1 and 2, identified from the A/D record."""
     from waveabsorb.experiment.identify import identify_decay
 
@@ -83,17 +175,16 @@ def free_decay(rig: Rig, rng: np.random.Generator) -> tuple[list[dict], dict]:
     second = _emulate(rig, MODE2_RATE_HZ, steps2, initial_state=state, rng=rng)
     f2 = float(rig.elastic_frequencies_hz[1])
     two = identify_decay(second.time_s, second.sensor_v, mode_hz=f2, highpass_hz=MODE2_HIGHPASS_HZ)
-    rows = [
-        {"mode": 1, "frequency_hz": one.frequency_hz, "damping_ratio": one.damping_ratio_envelope},
-        {"mode": 2, "frequency_hz": two.frequency_hz, "damping_ratio": two.damping_ratio_envelope},
-    ]
-    extra = {
-        "log_decrement": [one.damping_ratio_log_decrement, two.damping_ratio_log_decrement],
-        "model_damping_ratio": [float(rig.plant.damping_ratios[1]),
-                                float(rig.plant.damping_ratios[2])],
-        "records": {"mode1": first, "mode2": second},
-    }  # fmt: skip
-    return rows, extra
+    return FreeDecay(
+        rows=(
+            FreeDecayRow(1, one.frequency_hz, one.damping_ratio_envelope),
+            FreeDecayRow(2, two.frequency_hz, two.damping_ratio_envelope),
+        ),
+        log_decrement=(one.damping_ratio_log_decrement, two.damping_ratio_log_decrement),
+        model_damping_ratio=(float(rig.plant.damping_ratios[1]),
+                             float(rig.plant.damping_ratios[2])),
+        records={"mode1": first, "mode2": second},
+    )  # fmt: skip
 
 
 def _mode2_growing(time_s: np.ndarray, signal: np.ndarray) -> bool:
@@ -107,59 +198,66 @@ def _mode2_growing(time_s: np.ndarray, signal: np.ndarray) -> bool:
     return bool(late > early)
 
 
-def initial_condition(rig: Rig, rng: np.random.Generator) -> tuple[list[dict], dict]:
-    """Table 4: release from a tip deflection with no control, √s+filter and
-    derivative+filter (both at the √s gain: the thesis' claim is about the same effort)."""
+def _decay_row(law: str, result, f1: float) -> ControlledDecayRow:
+    """Frequency and ζ identified from a controlled decay (NaN where no decay is found)."""
     from waveabsorb.experiment.identify import identify_decay
 
+    try:
+        estimate = identify_decay(result.time_s, result.sensor_v, mode_hz=f1)
+        frequency, zeta = estimate.frequency_hz, estimate.damping_ratio_envelope
+    except ValueError:
+        frequency, zeta = float("nan"), float("nan")
+    return ControlledDecayRow(law, frequency, zeta, _mode2_growing(result.time_s, result.sensor_v))
+
+
+def initial_condition(rig: Rig, rng: np.random.Generator) -> InitialCondition:
+    """Table 4: release from a tip deflection with no control, √s+filter and
+    derivative+filter (both at the √s gain: the thesis' claim is about the same effort)."""
     rate = rig.hardware.sample_rate_hz
     steps = round(CONTROLLED_S * rate)
     x0 = tip_deflection_state(rig, TIP_DEFLECTION_M)
     f1 = float(rig.elastic_frequencies_hz[0])
     gain = rig.gains["sqrt-filter"]
-    rows, records, linear = [], {}, {}
+    rows, records, linear = [], {}, []
     for law in ("none", *LAWS):
         controller = None if law == "none" else rig.controller(law, gain)
         result = _emulate(rig, rate, steps, controller, initial_state=x0, rng=rng)
         records[law] = result
-        try:
-            estimate = identify_decay(result.time_s, result.sensor_v, mode_hz=f1)
-            frequency, zeta = estimate.frequency_hz, estimate.damping_ratio_envelope
-        except ValueError:
-            frequency, zeta = float("nan"), float("nan")
-        rows.append({
-            "law": law, "frequency_hz": frequency, "damping_ratio": zeta,
-            "mode2_growing": _mode2_growing(result.time_s, result.sensor_v),
-        })  # fmt: skip
+        rows.append(_decay_row(law, result, f1))
         if law != "none":
             analysis = loop_analysis(rig, law, gain)
             first = analysis.first_elastic_mode - 1  # after the hub's rigid rotation
-            linear[law] = {
-                "stable": analysis.stable,
-                "mode1_damping_ratio": analysis.modes[first].damping_ratio,
-                "mode2_damping_ratio": analysis.modes[first + 1].damping_ratio,
-                "saturation_events": result.saturation_events,
-                "max_voltage_step_v": result.max_voltage_step_v,
-            }
+            linear.append(
+                LinearCheck(
+                    law,
+                    analysis.stable,
+                    analysis.modes[first].damping_ratio,
+                    analysis.modes[first + 1].damping_ratio,
+                    result.saturation_events,
+                    result.max_voltage_step_v,
+                )
+            )
     # Derivative at its own (6 dB margin) gain, for the mode-1 damping it can give stably.
     own = rig.gains["derivative-filter"]
     result = _emulate(rig, rate, steps, rig.controller("derivative-filter", own),
                       initial_state=x0, rng=rng)  # fmt: skip
-    estimate = identify_decay(result.time_s, result.sensor_v, mode_hz=f1)
-    own_row = {
-        "law": "derivative-filter", "frequency_hz": estimate.frequency_hz,
-        "damping_ratio": estimate.damping_ratio_envelope,
-        "mode2_growing": _mode2_growing(result.time_s, result.sensor_v),
-    }  # fmt: skip
     records["derivative-filter (own gain)"] = result
-    return rows, {"gain": gain, "linear": linear, "records": records,
-                  "derivative_own_gain": {"gain": own, **own_row}}  # fmt: skip
+    return InitialCondition(
+        rows=tuple(rows),
+        gain=gain,
+        own_gain=own,
+        own_gain_row=_decay_row("derivative-filter", result, f1),
+        linear=tuple(linear),
+        records=records,
+    )
 
 
-def forced(rig: Rig, frequency_hz: float, rng: np.random.Generator) -> tuple[list[dict], dict]:
+def forced(rig: Rig, frequency_hz: float, rng: np.random.Generator) -> Forced:
     """Table 5: the wheel modulated at ``frequency_hz``; open loop in steady state, control
     on after ``FORCED_OPEN_S``; amplitudes by least-squares sinusoid over 20 s windows of
     the A/D record (before the switch, and at the end)."""
+    from waveabsorb.experiment.identify import sinusoid_amplitude
+
     hardware = rig.hardware
     rate = hardware.sample_rate_hz
     plant = rig.discrete(rate)
@@ -185,39 +283,45 @@ def forced(rig: Rig, frequency_hz: float, rng: np.random.Generator) -> tuple[lis
         before = sinusoid_amplitude(t[on - window : on], v[on - window : on], frequency_hz)
         after = sinusoid_amplitude(t[-window:], v[-window:], frequency_hz)
         records[law] = result
-        rows.append({
-            "law": law, "reduction_db": 20 * math.log10(before / after),
-            "saturation_events": result.saturation_events,
-            "max_voltage_step_v": result.max_voltage_step_v,
-        })  # fmt: skip
-        amplitudes.append({
-            "law": law, "gain": gain, "initial_amplitude_v": before,
-            "final_amplitude_v": after, "amplitude_ratio": before / after,
-        })  # fmt: skip
-    return rows, {"torque_amplitude_nm": torque, "records": records, "switch_on_s": on / rate,
-                  "amplitudes": amplitudes, "frequency_hz": frequency_hz}  # fmt: skip
+        rows.append(
+            ForcedRow(
+                law, 20 * math.log10(before / after), result.saturation_events,
+                result.max_voltage_step_v,
+            )
+        )  # fmt: skip
+        amplitudes.append(ForcedAmplitude(law, gain, before, after, before / after))
+    return Forced(
+        frequency_hz=frequency_hz,
+        rows=tuple(rows),
+        amplitudes=tuple(amplitudes),
+        torque_amplitude_nm=torque,
+        switch_on_s=on / rate,
+        records=records,
+    )
 
 
 def run_experiment(
     beam: Beam, settings: ExperimentSettings | None = None, *, seed: int = 0
-) -> dict:
-    """All runs; returns plain results (rows as in the CLI JSON) plus the records."""
+) -> ExperimentResult:
+    """Every run of the thesis' experiment on the emulated rig.
+
+    Parameters
+    ----------
+    beam
+        The beam (clamped, or already on a hub), with a patch.
+    settings
+        The lab's hardware, wheel and hub (default: the thesis').
+    seed
+        Seed of the sensor noise.
+
+    Returns
+    -------
+    ExperimentResult
+    """
     rig = build_rig(beam, settings)
     rng = np.random.default_rng(seed)
-    free_rows, free_extra = free_decay(rig, rng)
-    ic_rows, ic_extra = initial_condition(rig, rng)
-    f1 = float(rig.elastic_frequencies_hz[0])
-    forced_rows, forced_extra = forced(rig, f1, rng)
-    literal_rows, literal_extra = forced(rig, 1.0, rng)
-    return {
-        "rig": rig,
-        "free_decay": free_rows,
-        "free_decay_extra": free_extra,
-        "initial_condition": ic_rows,
-        "initial_condition_extra": ic_extra,
-        "forced": forced_rows,
-        "forced_extra": forced_extra,
-        "forced_1hz": literal_rows,
-        "forced_1hz_extra": literal_extra,
-        "forced_frequency_hz": f1,
-    }
+    decay = free_decay(rig, rng)
+    released = initial_condition(rig, rng)
+    at_mode1 = forced(rig, float(rig.elastic_frequencies_hz[0]), rng)
+    at_1hz = forced(rig, 1.0, rng)
+    return ExperimentResult(rig, decay, released, at_mode1, at_1hz, PUBLISHED)

@@ -74,15 +74,24 @@ def feedback(plant: StateSpace, controller: StateSpace) -> StateSpace:
     return a, b, c, d
 
 
-def close_loop(plant: ModalPlant | DiscreteModalPlant, controller: Zpk) -> ClosedLoop:
-    """Close M = −C θ around a continuous or discrete plant (first output = sensor)."""
+def close_loop(
+    plant: ModalPlant | DiscreteModalPlant, controller: Zpk, gain: float = 1.0
+) -> ClosedLoop:
+    """Close M = −g·C θ around a continuous or discrete plant (first output = sensor).
+
+    ``gain`` scales the output of the controller's (cached) realization, so a gain sweep
+    reuses one realization instead of realizing g·C anew at every gain.
+    """
     discrete = isinstance(plant, DiscreteModalPlant)
     if discrete != controller.is_discrete:
         raise ValueError("plant and controller must both be continuous or both discrete")
     if discrete and abs(plant.dt - controller.dt) > 1e-12 * plant.dt:
         raise ValueError(f"plant dt = {plant.dt} differs from controller dt = {controller.dt}")
     names = plant.continuous.output_names if discrete else plant.output_names
-    a, b, c, d = feedback(plant.state_space(), controller.state_space())
+    ac, bc, cc, dc = controller.state_space()
+    if gain != 1.0:
+        cc, dc = gain * cc, gain * dc
+    a, b, c, d = feedback(plant.state_space(), (ac, bc, cc, dc))
     return ClosedLoop(
         a,
         b,

@@ -14,7 +14,7 @@ import numpy as np
 
 from waveabsorb.beam.modal import rigid_modes
 from waveabsorb.controllers.zpk import Zpk
-from waveabsorb.loop.assembly import ClosedLoop, close_loop
+from waveabsorb.loop.assembly import close_loop
 from waveabsorb.plant.modal import ModalPlant
 from waveabsorb.plant.sampled import DiscreteModalPlant
 
@@ -32,15 +32,6 @@ class ModeDamping:
     open_loop_frequency_hz: float
     open_loop_damping_ratio: float
     pole: complex
-
-    def as_dict(self) -> dict:
-        return {
-            "mode": self.mode,
-            "frequency_hz": self.frequency_hz,
-            "damping_ratio": self.damping_ratio,
-            "open_loop_frequency_hz": self.open_loop_frequency_hz,
-            "open_loop_damping_ratio": self.open_loop_damping_ratio,
-        }
 
 
 def _open_loop_poles(plant: ModalPlant | DiscreteModalPlant) -> tuple[np.ndarray, np.ndarray]:
@@ -158,17 +149,40 @@ def _keep_modes(plant: ModalPlant | DiscreteModalPlant, keep: np.ndarray):
 
 
 def analyse(
-    plant: ModalPlant | DiscreteModalPlant, controller: Zpk, loop: ClosedLoop | None = None
+    plant: ModalPlant | DiscreteModalPlant, controller: Zpk, gain: float = 1.0
 ) -> LoopAnalysis:
-    """Close the loop (unless ``loop`` is given) and describe its poles mode by mode.
+    """Close M = −g·C θ and describe the loop's poles mode by mode.
 
+    Parameters
+    ----------
+    plant
+        Continuous or discrete modal plant (first output: the sensor).
+    controller
+        The controller C in the plant's domain (N·m/rad).
+    gain
+        Factor g on the controller (see :func:`waveabsorb.loop.assembly.close_loop`).
+
+    Returns
+    -------
+    LoopAnalysis
+
+    Notes
+    -----
     Rigid-body modes that the loop neither sees nor moves keep their poles at z = 1 (s = 0)
     whatever the controller does: they are reported with zero frequency and damping, listed
     in ``rigid_modes`` and left out of the stability verdict.
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> setup = wa.build_loop(wa.fss(), wa.LoopSettings())
+    >>> result = wa.analyse(setup.plant, setup.controller)
+    >>> result.stable, round(result.modes[0].damping_ratio, 4)
+    (True, 0.0071)
     """
     rigid = _uncoupled_rigid_modes(plant)
-    if loop is None and rigid.any() and not rigid.all():
-        inner = analyse(_keep_modes(plant, ~rigid), controller)
+    if rigid.any() and not rigid.all():
+        inner = analyse(_keep_modes(plant, ~rigid), controller, gain)
         elastic = iter(inner.modes)
         modes = []
         for i, is_rigid in enumerate(rigid):
@@ -180,7 +194,7 @@ def analyse(
         unstable = tuple(_renumber(label, rigid) for label in inner.unstable)
         rigid_modes = tuple(int(k) + 1 for k in np.flatnonzero(rigid))
         return replace(inner, modes=tuple(modes), unstable=unstable, rigid_modes=rigid_modes)
-    loop = close_loop(plant, controller) if loop is None else loop
+    loop = close_loop(plant, controller, gain)
     poles = loop.poles
     open_poles, s_reference = _open_loop_poles(plant)
     discrete = loop.dt is not None

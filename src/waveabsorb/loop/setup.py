@@ -1,73 +1,115 @@
 """The BEAM.M pipeline as one function: beam → truncated plant → controller → sampled loop.
 
-:class:`LoopSettings` holds every choice BEAM.M offers (and the ones it should have);
-:func:`build_loop` turns a beam and settings into the plant and controller that the
-analysis (:mod:`waveabsorb.loop`) and simulation (:mod:`waveabsorb.simulate`) take.
+:class:`LoopSettings` holds every choice BEAM.M offers (and the ones it should have) and
+checks itself when it is built: a settings object that exists is valid, and nothing below
+checks it again. :func:`build_loop` turns a beam and settings into the plant and controller
+that the analysis (:mod:`waveabsorb.loop.poles`, :mod:`waveabsorb.loop.frequency`) and the
+simulation (:mod:`waveabsorb.simulate`) take.
 
 Conventions:
 
 * ``"waveabsorb"`` (default): gain 1 = κ√s; the √s approximation is scaled to √ω at its
   band centre; controller by matched pole–zero; plant by zero-order hold (exact for a
   sampled loop) unless asked otherwise.
-* ``"thesis"``: BEAM.M literally — Tustin plant, eq. 2.67 unscaled × kh × gain by matched
+* ``"thesis"``: BEAM.M literally — Tustin plant, eq. 2.67 unscaled × kh by matched
   pole–zero, derivative (z − 1)/(Tz) × Tustin filter; gains are BEAM.M gain factors.
+
+The sampling period is ``dt`` (s) throughout the code (``--ts`` on the command line). It is
+checked once, here; the Nyquist check of the filter cutoff is made once, here.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import Literal
+from dataclasses import dataclass, fields, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from waveabsorb._checks import check_count, check_positive
-from waveabsorb.beam.description import Beam
-from waveabsorb.beam.fe import assemble
 from waveabsorb.beam.modal import ModalModel, default_mode_count, modal_analysis
+from waveabsorb.controllers.discretize import matched
+from waveabsorb.controllers.fractional import check_band
 from waveabsorb.controllers.laws import (
+    APPROXIMATIONS,
     DEFAULT_BAND_RAD_S,
     DEFAULT_CUTOFF_RAD_S,
     DEFAULT_ORDER,
+    LAWS,
+    MAX_ORDER,
+    THESIS_LAWS,
     ControlLaw,
-    beam_m_law,
-    check_cutoff_below_nyquist,
-    discretize_law,
+    _beam_m_law,
+    check_gain,
     make_law,
 )
 from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.plant.modal import ModalPlant, modal_plant
-from waveabsorb.plant.sampled import DiscreteModalPlant, discretize_plant
+from waveabsorb.plant.sampled import PLANT_DISCRETIZATIONS, DiscreteModalPlant, discretize_plant
 
-Convention = Literal["waveabsorb", "thesis"]
+if TYPE_CHECKING:
+    from waveabsorb.beam.description import Beam
+
+CONVENTIONS: tuple[str, ...] = ("waveabsorb", "thesis")
+DEFAULT_DT_S = 0.01
+"""The thesis' sampling period: 100 Hz on the AC-100."""
+
+
+def _number(value, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ValueError(f"{name} must be a number (got {value!r})")
+    return float(value)
+
+
+def _roots(values, name: str) -> tuple[complex, ...]:
+    roots = tuple(complex(v) for v in values)
+    if not all(np.isfinite(r) for r in roots):
+        raise ValueError(f"{name} must be finite (got {values!r})")
+    return roots
 
 
 @dataclass(frozen=True)
 class LoopSettings:
-    """Every setting of a closed-loop study.
+    """Every setting of a closed-loop study, validated when built.
 
     Attributes
     ----------
-    law, gain, cutoff_rad_s, approximation, order, band_rad_s
-        The control law (see :func:`waveabsorb.controllers.laws.make_law`).
+    law
+        The control law, one of :data:`waveabsorb.controllers.laws.LAWS`.
+    gain
+        Gain factor in [0, 1e9]: 1 = κ√s (waveabsorb) or BEAM.M's factor (thesis).
+    cutoff_rad_s
+        Cutoff ω_c (rad/s) of the sensor filter of the ``*-filter`` laws; below Nyquist.
     modes
         Retained modes N (``None``: all the model has, at most 16).
     dt
         Sampling period T (s); ``None`` for a continuous-time loop.
+    approximation, order, band_rad_s
+        The rational √s approximation (see :func:`waveabsorb.controllers.laws.make_law`).
     plant_discretization
         ``"zoh"`` or ``"tustin"`` (the thesis convention forces Tustin).
     convention
         ``"waveabsorb"`` or ``"thesis"`` (module docstring).
     zeros_rad_s, poles_rad_s, rational_gain
-        The user's rational controller for ``law="rational"``.
+        The user's rational controller for ``law="rational"`` (rad/s).
     outputs
         Plant outputs; the first must be the sensor the controller reads.
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> wa.LoopSettings(law="sqrt", gain=2.0).gain
+    2.0
+    >>> wa.LoopSettings(dt=0.01, cutoff_rad_s=400.0)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: cutoff_rad_s = 400 rad/s is not below the Nyquist frequency 314.159 rad/s ...
     """
 
     law: str = "sqrt-filter"
     gain: float = 1.0
     cutoff_rad_s: float = DEFAULT_CUTOFF_RAD_S
     modes: int | None = None
-    dt: float | None = 0.01
+    dt: float | None = DEFAULT_DT_S
     approximation: str = "oustaloup"
     order: int = DEFAULT_ORDER
     band_rad_s: tuple[float, float] = DEFAULT_BAND_RAD_S
@@ -78,7 +120,60 @@ class LoopSettings:
     rational_gain: float = 1.0
     outputs: tuple[str, ...] = ("sensor",)
 
+    def __post_init__(self) -> None:
+        def choose(name: str, options: tuple[str, ...]) -> None:
+            if getattr(self, name) not in options:
+                raise ValueError(f"{name} must be one of {options} (got {getattr(self, name)!r})")
+
+        choose("law", LAWS)
+        choose("approximation", APPROXIMATIONS)
+        choose("plant_discretization", PLANT_DISCRETIZATIONS)
+        choose("convention", CONVENTIONS)
+        object.__setattr__(self, "gain", check_gain(self.gain))
+        cutoff = check_positive(self.cutoff_rad_s, "cutoff_rad_s", "rad/s")
+        object.__setattr__(self, "cutoff_rad_s", cutoff)
+        if self.modes is not None:
+            object.__setattr__(self, "modes", check_count(self.modes, "modes", 1))
+        check_count(self.order, "order", 1, MAX_ORDER)
+        object.__setattr__(self, "band_rad_s", check_band(tuple(self.band_rad_s)))
+        object.__setattr__(self, "zeros_rad_s", _roots(self.zeros_rad_s, "zeros_rad_s"))
+        object.__setattr__(self, "poles_rad_s", _roots(self.poles_rad_s, "poles_rad_s"))
+        object.__setattr__(self, "rational_gain", _number(self.rational_gain, "rational_gain"))
+        object.__setattr__(self, "outputs", tuple(self.outputs))
+        if self.dt is not None:
+            dt = check_positive(self.dt, "dt (sampling period)", "s")
+            object.__setattr__(self, "dt", dt)
+            if self.law.endswith("-filter") and cutoff >= np.pi / dt:
+                raise ValueError(
+                    f"cutoff_rad_s = {cutoff:g} rad/s is not below the Nyquist frequency "
+                    f"{np.pi / dt:g} rad/s of dt = {dt:g} s"
+                )
+        if self.law != "rational" and (self.zeros_rad_s or self.poles_rad_s):
+            raise ValueError(
+                f"zeros_rad_s and poles_rad_s belong to law 'rational' (the law is {self.law!r})"
+            )
+        if self.convention == "thesis":
+            self._check_thesis()
+
+    def _check_thesis(self) -> None:
+        if self.dt is None:
+            raise ValueError("the thesis convention is discrete: give a sampling period dt")
+        if self.law not in THESIS_LAWS:
+            raise ValueError(f"the thesis convention offers {THESIS_LAWS} (got {self.law!r})")
+        defaults = {f.name: f.default for f in fields(LoopSettings)}
+        ignored = [
+            name
+            for name in ("approximation", "order", "band_rad_s", "plant_discretization")
+            if getattr(self, name) != defaults[name]
+        ]
+        if ignored:
+            raise ValueError(
+                "the thesis convention is BEAM.M literally (eq. 2.67, Tustin plant); "
+                f"{', '.join(ignored)} do not apply to it"
+            )
+
     def with_(self, **changes) -> LoopSettings:
+        """A copy with some settings changed (validated again)."""
         return replace(self, **changes)
 
 
@@ -90,10 +185,10 @@ class LoopSetup:
     ----------
     plant
         Continuous or discrete modal plant (first output: sensor θ, rad).
-    controller
-        The controller C (N·m/rad) in the same domain, gain included.
+    unit_controller
+        The controller at gain factor 1 (N·m/rad), in the plant's domain.
     law
-        The continuous law (waveabsorb convention), or ``None`` in the thesis convention.
+        The continuous law at gain 1 (waveabsorb convention), or ``None`` (thesis).
     modal
         The modal model the plant was truncated from.
     settings
@@ -101,45 +196,70 @@ class LoopSetup:
     """
 
     plant: ModalPlant | DiscreteModalPlant
-    controller: Zpk
+    unit_controller: Zpk
     law: ControlLaw | None
     modal: ModalModel
     settings: LoopSettings
 
     @property
+    def controller(self) -> Zpk:
+        """The loop's controller C = gain × :attr:`unit_controller`: the one place where a
+        loop's gain is applied."""
+        return self.unit_controller * self.settings.gain
+
+    @property
     def continuous_plant(self) -> ModalPlant:
+        """The continuous plant (the sampled plant's origin for a discrete loop)."""
         if isinstance(self.plant, DiscreteModalPlant):
             return self.plant.continuous
         return self.plant
 
+    @property
+    def modes_above_nyquist(self) -> int | None:
+        """How many retained natural frequencies lie above π/T (``None``: continuous)."""
+        if self.settings.dt is None:
+            return None
+        omega = self.continuous_plant.natural_frequencies_rad_s
+        return int((omega > np.pi / self.settings.dt).sum())
+
 
 def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = None) -> LoopSetup:
-    """Build plant and controller for ``settings`` (computing the modal model if not given)."""
-    if settings.convention not in ("waveabsorb", "thesis"):
-        raise ValueError(
-            f"convention must be 'waveabsorb' or 'thesis' (got {settings.convention!r})"
-        )
-    if settings.dt is not None:
-        check_positive(settings.dt, "dt (sampling period)", "s")
+    """Build plant and controller for ``settings``.
+
+    Parameters
+    ----------
+    beam
+        The beam (supplies κ and, unless ``modal`` is given, the modal model).
+    settings
+        A validated :class:`LoopSettings`.
+    modal
+        The beam's modal model, when the caller has it already.
+
+    Returns
+    -------
+    LoopSetup
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> setup = wa.build_loop(wa.fss(), wa.LoopSettings(law="sqrt-filter", gain=1.0))
+    >>> setup.plant.n_modes, setup.unit_controller.order, setup.modes_above_nyquist
+    (16, 14, 13)
+    """
     if modal is None:
+        from waveabsorb.beam.fe import assemble
+
         modal = modal_analysis(assemble(beam))
     modes = default_mode_count(modal.n_modes) if settings.modes is None else settings.modes
     check_count(modes, "modes", 1, modal.n_modes)
     plant = modal_plant(modal, modes, outputs=settings.outputs)
+    dt = settings.dt
     if settings.convention == "thesis":
-        if settings.dt is None:
-            raise ValueError("the thesis convention is discrete: give a sampling period")
-        _reject_options_the_thesis_ignores(settings)
-        controller = beam_m_law(
-            settings.law, settings.gain, settings.dt, cutoff_rad_s=settings.cutoff_rad_s
-        )
-        return LoopSetup(
-            discretize_plant(plant, settings.dt, "tustin"), controller, None, modal, settings
-        )
+        controller = _beam_m_law(settings.law, dt, settings.cutoff_rad_s)
+        return LoopSetup(discretize_plant(plant, dt, "tustin"), controller, None, modal, settings)
     law = make_law(
         beam,
         settings.law,
-        settings.gain,
         cutoff_rad_s=settings.cutoff_rad_s,
         approximation=settings.approximation,
         order=settings.order,
@@ -149,33 +269,11 @@ def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = No
         rational_gain=settings.rational_gain,
         reference_rad_s=modal.first_elastic_frequency_rad_s,
     )
-    if settings.dt is None:
+    if dt is None:
         return LoopSetup(plant, law.rational, law, modal, settings)
-    check_cutoff_below_nyquist(law.cutoff_rad_s, settings.dt)
-    _check_resolvable(law.rational, settings.dt)
-    return LoopSetup(
-        discretize_plant(plant, settings.dt, settings.plant_discretization),
-        discretize_law(law, settings.dt),
-        law,
-        modal,
-        settings,
-    )
-
-
-def _reject_options_the_thesis_ignores(settings: LoopSettings) -> None:
-    defaults = LoopSettings()
-    ignored = [
-        name
-        for name in ("approximation", "order", "band_rad_s", "plant_discretization")
-        if getattr(settings, name) != getattr(defaults, name)
-    ]
-    if settings.law == "rational" or settings.zeros_rad_s or settings.poles_rad_s:
-        ignored.append("rational law")
-    if ignored:
-        raise ValueError(
-            "the thesis convention is BEAM.M literally (eq. 2.67, Tustin plant); "
-            f"{', '.join(ignored)} do not apply to it"
-        )
+    _check_resolvable(law.rational, dt)
+    discrete_plant = discretize_plant(plant, dt, settings.plant_discretization)
+    return LoopSetup(discrete_plant, matched(law.rational, dt), law, modal, settings)
 
 
 RESOLVABLE_POLE_DT = 1e-9
@@ -191,8 +289,3 @@ def _check_resolvable(law: Zpk, dt: float) -> None:
             f"it maps within {RESOLVABLE_POLE_DT:g} of z = 1, where double precision cannot "
             "tell stable from unstable; use a longer sampling period or a narrower band"
         )
-
-
-def modes_above_nyquist(modal: ModalModel, modes: int, dt: float) -> int:
-    """How many of the first ``modes`` natural frequencies lie above π/T."""
-    return int((modal.natural_frequencies_rad_s[:modes] > 3.141592653589793 / dt).sum())

@@ -47,14 +47,34 @@ class SweepResult:
 def gain_sweep(
     plant: ModalPlant | DiscreteModalPlant, controller: Zpk, gains: np.ndarray
 ) -> SweepResult:
-    """Scale the controller by each gain factor and analyse the loop (gain 1 = ``controller``)."""
+    """Analyse the loop at each gain factor g (closed by g·``controller``).
+
+    Parameters
+    ----------
+    plant, controller
+        The loop at gain factor 1 (e.g. ``setup.plant`` and ``setup.unit_controller``).
+    gains
+        Gain factors ``(n_gains,)``, finite and ≥ 0 (sorted here).
+
+    Returns
+    -------
+    SweepResult
+
+    Examples
+    --------
+    >>> import numpy as np, waveabsorb as wa
+    >>> setup = wa.build_loop(wa.fss(), wa.LoopSettings())
+    >>> sweep = wa.gain_sweep(setup.plant, setup.unit_controller, np.linspace(0, 20, 5))
+    >>> round(sweep.max_stable_gain, 2)
+    10.88
+    """
     gains = np.asarray(gains, dtype=float)
     if gains.ndim != 1 or gains.size == 0 or np.any(~np.isfinite(gains)) or np.any(gains < 0):
         raise ValueError(f"gains must be a non-empty list of finite values >= 0 (got {gains})")
     gains = np.sort(gains)
 
     def at(g: float) -> LoopAnalysis:
-        return analyse(plant, controller * g)
+        return analyse(plant, controller, g)  # one realization of C, scaled
 
     results = [at(g) for g in gains]
     damping = np.array([[m.damping_ratio for m in r.modes] for r in results])

@@ -21,7 +21,7 @@ from waveabsorb.beam.exact_modes import rigid_body_modes
 from waveabsorb.beam.fe import assemble
 from waveabsorb.beam.modal import ModalModel, default_mode_count, modal_analysis
 from waveabsorb.beam.pairing import modal_assurance, pair_modes
-from waveabsorb.controllers.laws import ControlLaw
+from waveabsorb.controllers.laws import ControlLaw, check_gain
 from waveabsorb.loop.exact import exact_closed_loop_response, mode_poles
 
 
@@ -46,6 +46,8 @@ class TruncationReport:
         without a law.
     open_loop_damping
         ζ of each exact mode (Rayleigh).
+    law, gain
+        The law (at gain 1) and the gain factor the loops were closed with.
     residual_exact, residual_rational
         |1 + CG|/|CG| at the poles of (a) and (b).
     """
@@ -59,43 +61,12 @@ class TruncationReport:
     fe_modes_retained: int
     open_loop_damping: np.ndarray
     law: ControlLaw | None = None
+    gain: float = 1.0
     poles_exact: np.ndarray | None = None
     poles_rational: np.ndarray | None = None
     poles_truncated: np.ndarray | None = None
     residual_exact: np.ndarray | None = None
     residual_rational: np.ndarray | None = None
-
-    def closed_loop_rows(self) -> list[dict]:
-        """One JSON-ready dict per mode (empty without a law)."""
-        if self.poles_exact is None:
-            return []
-
-        def hz(p):
-            return float(abs(p) / (2 * np.pi))
-
-        def zeta(p):
-            return float(-p.real / abs(p))
-
-        rows = []
-        for k in range(self.frequencies_hz.size):
-            a, b, c = self.poles_exact[k], self.poles_rational[k], self.poles_truncated[k]
-            rows.append(
-                {
-                    "mode": k + 1,
-                    "frequency_hz": hz(a),
-                    "damping_exact": zeta(a),
-                    "damping_rational": zeta(b),
-                    "damping_truncated": zeta(c),
-                    "frequency_rational_hz": hz(b),
-                    "frequency_truncated_hz": hz(c),
-                    "open_loop_frequency_hz": float(self.frequencies_hz[k]),
-                    "open_loop_damping": float(self.open_loop_damping[k]),
-                    "fe_mode": int(self.fe_mode[k]) or None,
-                    "residual_exact": float(self.residual_exact[k]),
-                    "residual_rational": float(self.residual_rational[k]),
-                }
-            )
-        return rows
 
 
 def truncated_plant(beam: Beam, model: ExactBeam, modal: ModalModel, modes: int):
@@ -115,6 +86,7 @@ def truncation_report(
     beam: Beam,
     count: int = 8,
     law: ControlLaw | None = None,
+    gain: float = 1.0,
     *,
     fe_modes: int | None = None,
 ) -> TruncationReport:
@@ -129,6 +101,8 @@ def truncation_report(
     law
         A control law from :func:`waveabsorb.controllers.laws.make_law`; its ``ideal`` is
         case (a), its ``rational`` cases (b) and (c).
+    gain
+        Gain factor the loops are closed with (1 = the law as designed).
     fe_modes
         Modes retained in the truncated plant (default: all of the mesh, at most 16).
 
@@ -140,6 +114,7 @@ def truncation_report(
     from waveabsorb.loop.poles import continuous_loop
 
     check_count(count, "count", 1, 1000)
+    gain = check_gain(gain)
     model = exact_beam(beam)
     rigid = rigid_body_modes(model)
     modes = exact_modes(model.with_damping(0.0, 0.0), rigid + count)
@@ -167,7 +142,8 @@ def truncation_report(
     if law is None:
         return TruncationReport(**report)
     plant = truncated_plant(beam, model, modal, n_fe)
-    analysis = continuous_loop(plant, law.rational)
+    rational = law.rational * gain
+    analysis = continuous_loop(plant, rational)
     truncated = np.array([m.pole for m in analysis.modes])  # one per retained FE mode
     poles_truncated = np.full(count, np.nan + 0j)
     seeds = np.full(count, np.nan + 0j)
@@ -177,11 +153,12 @@ def truncation_report(
             # Rescale by ω_exact/ω_FE: removes the FE frequency error from the seed.
             seeds[k] = truncated[j] * omega[k] / modal.natural_frequencies_rad_s[j]
     seeds = np.where(seeds.imag > 0, seeds, np.nan)
-    exact_ideal, _ = mode_poles(model, law.ideal, omega, seeds)
-    exact_rational, _ = mode_poles(model, law.rational.evaluate, omega, seeds)
+    exact_ideal, _ = mode_poles(model, _scaled(law.ideal, gain), omega, seeds)
+    exact_rational, _ = mode_poles(model, rational.evaluate, omega, seeds)
     return TruncationReport(
         **report,
         law=law,
+        gain=gain,
         poles_exact=exact_ideal.poles,
         poles_rational=exact_rational.poles,
         poles_truncated=poles_truncated,
@@ -190,10 +167,16 @@ def truncation_report(
     )
 
 
+def _scaled(controller, gain: float):
+    """g·C(s) for a controller function C."""
+    return lambda s: gain * np.asarray(controller(s), dtype=complex)
+
+
 def comparison_responses(
     beam: Beam,
     omega_rad_s: np.ndarray,
     law: ControlLaw | None = None,
+    gain: float = 1.0,
     *,
     fe_modes: int | None = None,
 ) -> list[tuple[str, np.ndarray]]:
@@ -220,7 +203,13 @@ def comparison_responses(
     ]
     if law is not None:
         curves += [
-            (f"exact + ideal {law.law}", exact_closed_loop_response(model, law.ideal, s)),
-            (f"FE {n_fe} modes + rational", closed_loop_response(plant, law.rational, omega)),
+            (
+                f"exact + ideal {law.law}",
+                exact_closed_loop_response(model, _scaled(law.ideal, gain), s),
+            ),
+            (
+                f"FE {n_fe} modes + rational",
+                closed_loop_response(plant, law.rational * gain, omega),
+            ),
         ]
     return curves

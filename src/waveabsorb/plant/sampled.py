@@ -19,6 +19,7 @@ from waveabsorb._checks import bilinear_constant, check_dt, read_only
 from waveabsorb.plant.modal import ModalPlant
 
 PlantDiscretization = Literal["zoh", "tustin"]
+PLANT_DISCRETIZATIONS: tuple[str, ...] = ("zoh", "tustin")
 
 
 @dataclass(frozen=True)

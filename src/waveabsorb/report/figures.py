@@ -12,19 +12,21 @@ from collections.abc import Sequence
 import numpy as np
 
 
-def _pyplot():
-    import matplotlib
+def _figure(rows: int = 1, *, figsize: tuple[float, float], sharex: bool = False):
+    """A figure on matplotlib's Agg canvas and its axes, without pyplot: no global figure
+    registry to clean up, no backend selection, and about 0.2 s less to import."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(rows, 1, sharex=sharex)
+    return fig, axes
 
 
 def _png(fig) -> bytes:
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
-    _pyplot().close(fig)
     return buffer.getvalue()
 
 
@@ -46,8 +48,7 @@ def bode_figure(
     nyquist_rad_s: float | None = None,
 ) -> bytes:
     """Magnitude (dB) and phase (deg) of several complex responses against ω (thesis Fig. 9)."""
-    plt = _pyplot()
-    fig, (ax_mag, ax_phase) = plt.subplots(2, 1, sharex=True, figsize=(7.5, 6))
+    fig, (ax_mag, ax_phase) = _figure(2, sharex=True, figsize=(7.5, 6))
     for label, response in responses:
         ax_mag.semilogx(omega_rad_s, 20 * np.log10(np.abs(response)), label=label)
         ax_phase.semilogx(omega_rad_s, np.degrees(np.unwrap(np.angle(response))), label=label)
@@ -72,8 +73,7 @@ def time_response_figure(
     ylabel: str,
 ) -> bytes:
     """Signals against time (thesis Fig. 10 style)."""
-    plt = _pyplot()
-    fig, axis = plt.subplots(figsize=(7.5, 4))
+    fig, axis = _figure(figsize=(7.5, 4))
     for label, values in series:
         axis.plot(time_s, values, label=label, linewidth=0.9)
     return _finish(fig, axis, "time (s)", ylabel, title)
@@ -98,8 +98,7 @@ def sweep_figure(
     title: str,
 ) -> bytes:
     """Mode-1 damping ratio against gain factor; unstable gains drawn hollow."""
-    plt = _pyplot()
-    fig, axis = plt.subplots(figsize=(7.5, 4))
+    fig, axis = _figure(figsize=(7.5, 4))
     for label, damping, stable in curves:
         line = axis.plot(gains, damping, label=label)[0]
         axis.plot(gains[~stable], damping[~stable], "o", mfc="none", color=line.get_color())

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from pathlib import Path
@@ -27,7 +28,7 @@ def write_atomic(path: str | Path, data: str | bytes, *, force: bool = False) ->
     if target.is_dir():
         raise ValueError(f"{target} is a folder, not a file name")
     if target.exists() and not force:
-        raise FileExistsError(f"{target} exists; pass --force to overwrite it")
+        raise FileExistsError(errno.EEXIST, "exists", str(target))
     target.parent.mkdir(parents=True, exist_ok=True)
     payload = data.encode("utf-8") if isinstance(data, str) else data
     handle, temporary = tempfile.mkstemp(
@@ -45,3 +46,31 @@ def write_atomic(path: str | Path, data: str | bytes, *, force: bool = False) ->
         Path(temporary).unlink(missing_ok=True)
         raise
     return target
+
+
+def check_outputs(folder: str | Path, names, force: bool) -> None:
+    """Refuse early (before any work) when an output would replace a file without ``force``,
+    or when ``folder`` exists and is not a folder.
+
+    Raises
+    ------
+    FileExistsError
+        A file named in ``names`` exists in ``folder`` and ``force`` is false.
+    ValueError
+        ``folder`` is not a folder.
+    """
+    target = Path(folder)
+    if target.exists() and not target.is_dir():
+        raise ValueError(f"{target} exists and is not a folder")
+    if not force:
+        existing = [name for name in names if (target / name).exists()]
+        if existing:
+            raise FileExistsError(errno.EEXIST, "exists", str(target / existing[0]))
+
+
+def write_outputs(folder: str | Path, files: dict[str, bytes | str], force: bool) -> list[str]:
+    """Write several files into ``folder``, each atomically; refuse (before writing any) if
+    one exists and ``force`` is false. Returns the paths written."""
+    check_outputs(folder, files, force)
+    target = Path(folder)
+    return [str(write_atomic(target / name, data, force=True)) for name, data in files.items()]

@@ -1,12 +1,8 @@
 """Time responses of the sampled loop: the BEAM.M forced response and initial conditions.
 
-The closed loop is stepped sample by sample on its own structure — the plant's 2×2 mode
-blocks and the controller's cascade realization — in a Numba-compiled loop (NumPy has no
-recursion primitive, and ``scipy.signal.lfilter`` would need one call per mode). General
-discrete systems (:func:`simulate_discrete`) run in eigen-coordinates, q⁺ = Λq + βu, or,
-where the eigenvector matrix is ill-conditioned (cond > 1e8, nearly defective), by the
-plain state recursion; both give the same samples to rounding (tests check it). Numba is
-imported on first use, not with the package.
+The closed loop is assembled once in state space (:func:`waveabsorb.loop.assembly.close_loop`)
+and stepped exactly by the lifted recursion of :mod:`waveabsorb.simulate.lifted`, in NumPy:
+no compiled code, so a forced response costs milliseconds from a cold start.
 """
 
 from __future__ import annotations
@@ -20,58 +16,24 @@ from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.loop.assembly import close_loop
 from waveabsorb.loop.frequency import plant_response
 from waveabsorb.plant.sampled import DiscreteModalPlant
+from waveabsorb.simulate.lifted import lifted_response
 
-EIGEN_CONDITION_LIMIT = 1e8
 MAX_SAMPLES = 10_000_000
 """Longest record a time response may ask for (samples)."""
 BEAM_M_DISTURBANCE_NM = 0.05
 """BEAM.M's disturbance amplitude: u = 0.05 sin(2πft) N·m at the plant input."""
+BEAM_M_DISTURBANCE_HZ = 1.0
+"""BEAM.M's disturbance frequency f (Hz)."""
 
 
 def simulate_discrete(
     system: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     u: np.ndarray,
     x0: np.ndarray | None = None,
-    *,
-    method: str = "auto",
 ) -> np.ndarray:
-    """Outputs ``(n_steps, n_out)`` of x⁺ = Ax + Bu, y = Cx + Du for a single input ``u``.
-
-    ``method`` is ``"eigen"``, ``"recursion"`` or ``"auto"`` (eigen unless ill-conditioned).
-    """
-    a, b, c, d = system
-    u = np.asarray(u, dtype=float).ravel()
-    n = a.shape[0]
-    x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float)
-    if method not in ("auto", "eigen", "recursion"):
-        raise ValueError(f"method must be 'auto', 'eigen' or 'recursion' (got {method!r})")
-    if method != "recursion":
-        lam, vec = np.linalg.eig(a)
-        inverse = np.linalg.inv(vec)
-        # Frobenius-norm condition number: an upper bound of the 2-norm one, no SVD needed.
-        condition = np.linalg.norm(vec) * np.linalg.norm(inverse)
-        if method == "eigen" or condition < EIGEN_CONDITION_LIMIT:
-            return _simulate_eigen(lam, vec, inverse, b[:, 0], c, d[:, 0], u, x0)
-    return _simulate_recursion(a, b[:, 0], c, d[:, 0], u, x0)
-
-
-def _simulate_eigen(lam, vec, inverse, b, c, d, u, x0) -> np.ndarray:
-    # LAPACK returns exactly conjugate eigenpairs (and eigenvectors) for a real matrix, and
-    # with real inputs their coordinates stay conjugate: run one of each pair, count it twice.
-    keep = lam.imag >= 0.0
-    weight = np.where(lam.imag > 0.0, 2.0, 1.0)[keep]
-    beta = (inverse @ b.astype(complex))[keep]
-    q0 = (inverse @ x0.astype(complex))[keep]
-    c_modal = (c @ vec)[:, keep] * weight
-    out = np.empty((u.size, c.shape[0]))
-    _kernels().diagonal(lam[keep], beta, q0, c_modal.astype(complex), d.astype(float), u, out)
-    return out
-
-
-def _simulate_recursion(a, b, c, d, u, x0) -> np.ndarray:
-    out = np.empty((u.size, c.shape[0]))
-    _kernels().dense(a, b.astype(float), c, d.astype(float), u, x0.astype(float), out)
-    return out
+    """Outputs ``(n_steps, n_out)`` of x⁺ = Ax + Bu, y = Cx + Du for an input ``u``
+    ``(n_steps,)`` or ``(n_steps, n_in)``, from ``x0`` (default zero); exact (lifted)."""
+    return lifted_response(system, u, x0)
 
 
 def simulate_loop(
@@ -82,46 +44,24 @@ def simulate_loop(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Sensor angle θ (rad) and control moment u (N·m) of the sampled loop, per sample.
 
-    Steps the plant's 2×2 mode blocks and the controller's realization directly (compiled),
-    with the disturbance moment (N·m) added at the actuator; the controller starts at rest
-    (``None``: open loop). Equal to simulating :func:`waveabsorb.loop.close_loop`'s
-    matrices (a test checks it).
+    The disturbance moment (N·m) is added at the actuator; the plant starts from
+    ``initial_state`` (``(2 n_modes,)``, default rest) and the controller at rest
+    (``None``: open loop, u = 0).
     """
-    if controller is None:  # open loop: a controller with no state and no gain
-        ac, bc, cc, dc = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.zeros((1, 1))
-    elif not controller.is_discrete or abs(controller.dt - plant.dt) > 1e-12 * plant.dt:
-        raise ValueError("controller must be discrete with the plant's sampling period")
-    else:
-        ac, bc, cc, dc = controller.state_space()
     if plant.input_blocks.shape[2] != 1:
         raise ValueError("simulate_loop expects a single-input plant (the actuator)")
-    d = np.ascontiguousarray(disturbance_nm, dtype=float).ravel()
-    n = plant.n_modes
-    x0 = np.zeros(2 * n) if initial_state is None else np.asarray(initial_state, dtype=float)
-    theta = np.empty(d.size)
-    moment = np.empty(d.size)
-    _kernels().modal_loop(
-        np.ascontiguousarray(plant.blocks),
-        np.ascontiguousarray(plant.input_blocks[:, :, 0]),
-        np.ascontiguousarray(plant.output[0].reshape(n, 2)),
-        float(plant.feedthrough[0, 0]),
-        np.ascontiguousarray(ac),
-        np.ascontiguousarray(bc[:, 0]),
-        np.ascontiguousarray(cc[0]),
-        float(dc[0, 0]),
-        x0.reshape(n, 2).copy(),
-        np.zeros(ac.shape[0]),
-        d,
-        theta,
-        moment,
-    )
-    return theta, moment
-
-
-def _kernels():
-    from waveabsorb.experiment import kernels
-
-    return kernels
+    d = np.asarray(disturbance_nm, dtype=float).ravel()
+    n = 2 * plant.n_modes
+    x0 = np.zeros(n) if initial_state is None else np.asarray(initial_state, dtype=float)
+    if controller is None:
+        y = lifted_response(plant.state_space(), d, x0)
+        return y[:, 0], np.zeros(d.size)
+    if not controller.is_discrete or abs(controller.dt - plant.dt) > 1e-12 * plant.dt:
+        raise ValueError("controller must be discrete with the plant's sampling period")
+    loop = close_loop(plant, controller)
+    state = np.concatenate([x0, np.zeros(loop.a.shape[0] - n)])
+    y = lifted_response((loop.a, loop.b, loop.c, loop.d), d, state)
+    return y[:, 0], y[:, -1]
 
 
 @dataclass(frozen=True)
@@ -166,32 +106,10 @@ class ForcedResponse:
         """20 log10(open/closed steady amplitude) in dB; NaN for an unstable loop."""
         return float(20 * np.log10(self.amplitude_open_rad / self.amplitude_closed_rad))
 
-    def summary(self) -> dict:
-        return {
-            "stable": self.stable,
-            "spectral_radius": self.spectral_radius,
-            "disturbance_hz": self.frequency_hz,
-            "amplitude_open_rad": self.amplitude_open_rad,
-            "amplitude_closed_rad": self.amplitude_closed_rad,
-            "reduction_db": self.reduction_db,
-            "peak_open_rad": self.peak_open_rad,
-            "peak_closed_rad": self.peak_closed_rad,
-            "peak_moment_nm": float(np.max(np.abs(self.moment_closed_nm))),
-        }
-
-    def csv_text(self) -> str:
-        header = "time_s,disturbance_nm,theta_open_rad,theta_closed_rad,moment_closed_nm"
-        columns = np.column_stack(
-            [
-                self.time_s,
-                self.disturbance_nm,
-                self.theta_open_rad,
-                self.theta_closed_rad,
-                self.moment_closed_nm,
-            ]
-        )
-        lines = [header] + [",".join(f"{v:.12g}" for v in row) for row in columns]
-        return "\n".join(lines) + "\n"
+    @property
+    def peak_moment_nm(self) -> float:
+        """Largest |M| of the control moment within the record (N·m)."""
+        return float(np.max(np.abs(self.moment_closed_nm)))
 
 
 def forced_response(

@@ -7,64 +7,44 @@
 * :mod:`~waveabsorb.waves.gain`: the closed-form gain of eq. (2.66).
 """
 
-from waveabsorb.waves.basis import (
-    WaveMedium,
-    eigen_decomposition,
-    propagation_matrix,
-    segment_scattering,
-    state_matrix,
-    wave_basis,
-    wave_generator,
-)
-from waveabsorb.waves.design import HinfDesign, closed_loop_scattering, hinf_design
-from waveabsorb.waves.gain import kappa_hinf
-from waveabsorb.waves.junction import (
-    FourBlock,
-    Junction,
-    end_junction,
-    four_block,
-    free_moment_junction,
-    free_two_input_junction,
-    guided_force_junction,
-    passive_end,
-    root_junction,
-    thesis_junction,
-)
-from waveabsorb.waves.power import (
-    PowerOptimum,
-    absorbed_fraction,
-    half_differentiator,
-    power_optimal_gain,
-    power_waves,
-    reflection_coefficient,
-)
+from __future__ import annotations
 
-__all__ = [
-    "FourBlock",
-    "HinfDesign",
-    "Junction",
-    "PowerOptimum",
-    "WaveMedium",
-    "absorbed_fraction",
-    "closed_loop_scattering",
-    "eigen_decomposition",
-    "end_junction",
-    "four_block",
-    "free_moment_junction",
-    "free_two_input_junction",
-    "guided_force_junction",
-    "half_differentiator",
-    "hinf_design",
-    "kappa_hinf",
-    "passive_end",
-    "power_optimal_gain",
-    "power_waves",
-    "propagation_matrix",
-    "reflection_coefficient",
-    "root_junction",
-    "segment_scattering",
-    "state_matrix",
-    "thesis_junction",
-    "wave_basis",
-    "wave_generator",
-]
+import importlib
+
+_HOME = {
+    "FourBlock": "junction",
+    "HinfDesign": "design",
+    "Junction": "junction",
+    "PowerOptimum": "power",
+    "WaveMedium": "basis",
+    "absorbed_fraction": "power",
+    "closed_loop_scattering": "design",
+    "eigen_decomposition": "basis",
+    "end_junction": "junction",
+    "four_block": "junction",
+    "free_moment_junction": "junction",
+    "free_two_input_junction": "junction",
+    "guided_force_junction": "junction",
+    "half_differentiator": "power",
+    "hinf_design": "design",
+    "kappa_hinf": "gain",
+    "passive_end": "junction",
+    "power_optimal_gain": "power",
+    "power_waves": "power",
+    "propagation_matrix": "basis",
+    "reflection_coefficient": "power",
+    "root_junction": "junction",
+    "segment_scattering": "basis",
+    "state_matrix": "basis",
+    "thesis_junction": "junction",
+    "wave_basis": "basis",
+    "wave_generator": "basis",
+}
+__all__ = sorted(_HOME)
+
+
+def __getattr__(name: str):
+    # Lazy: importing one module of the layer (e.g. waves.gain) does not load the others.
+    if name in _HOME:
+        return getattr(importlib.import_module(f"waveabsorb.waves.{_HOME[name]}"), name)
+    raise AttributeError(f"module 'waveabsorb.waves' has no attribute {name!r}")

@@ -24,10 +24,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from waveabsorb.beam.description import Beam
+if TYPE_CHECKING:
+    from waveabsorb.beam.description import Beam
+
 
 #: The four λ of eq. (2.22), ordered as the wave amplitudes (a1, a2 | b1, b2) use them.
 LAMBDAS = np.array([1 + 1j, 1 - 1j, -1 + 1j, -1 - 1j])

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-from waveabsorb.beam.description import Beam
+if TYPE_CHECKING:
+    from waveabsorb.beam.description import Beam
 
 KH_BEAM_M = 0.182926
 """BEAM.M's hard-coded "H infinity gain (due to beam properties)", N·m·s^½/rad (Appendix A)."""

@@ -1,0 +1,82 @@
+"""A closed-loop study in one call: set up, poles per mode, margins, and a gain sweep.
+
+This is what ``waveabsorb loop`` prints; :mod:`waveabsorb.report.serialize` writes it as
+JSON.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from waveabsorb.loop.frequency import Margins, margins
+from waveabsorb.loop.poles import LoopAnalysis, analyse
+from waveabsorb.loop.setup import LoopSettings, LoopSetup, build_loop
+from waveabsorb.loop.sweep import SweepResult, gain_sweep
+
+if TYPE_CHECKING:
+    from waveabsorb.beam.description import Beam
+    from waveabsorb.beam.modal import ModalModel
+
+MAX_SWEEP_POINTS = 10_000
+"""Most gains a sweep may ask for (each is one eigenvalue problem)."""
+
+
+@dataclass(frozen=True)
+class LoopStudy:
+    """A loop, its analysis at the set gain, its margins and optionally a gain sweep."""
+
+    setup: LoopSetup
+    analysis: LoopAnalysis
+    margins: Margins
+    sweep: SweepResult | None = None
+
+    @property
+    def settings(self) -> LoopSettings:
+        return self.setup.settings
+
+
+def sweep_gains(low: float, high: float, count: int) -> np.ndarray:
+    """``count`` equally spaced gain factors from ``low`` to ``high``, checked."""
+    if not (
+        np.isfinite(low)
+        and np.isfinite(high)
+        and 0 <= low < high
+        and float(count).is_integer()
+        and 2 <= count <= MAX_SWEEP_POINTS
+    ):
+        raise ValueError(
+            "gains LO:HI:COUNT need 0 <= LO < HI and 2 <= COUNT <= "
+            f"{MAX_SWEEP_POINTS} (got {low:g}:{high:g}:{count:g})"
+        )
+    return np.linspace(low, high, int(count))
+
+
+def loop_study(
+    beam: Beam,
+    settings: LoopSettings,
+    *,
+    gains: np.ndarray | None = None,
+    modal: ModalModel | None = None,
+) -> LoopStudy:
+    """Build the loop, analyse it, compute its margins and sweep ``gains`` (if given).
+
+    Parameters
+    ----------
+    beam, settings, modal
+        As for :func:`waveabsorb.loop.setup.build_loop`.
+    gains
+        Gain factors to sweep (see :func:`sweep_gains`); the loop is built once and its
+        unit-gain controller scaled.
+
+    Returns
+    -------
+    LoopStudy
+    """
+    setup = build_loop(beam, settings, modal)
+    analysis = analyse(setup.plant, setup.unit_controller, settings.gain)
+    margin = margins(setup.plant, setup.controller)
+    sweep = None if gains is None else gain_sweep(setup.plant, setup.unit_controller, gains)
+    return LoopStudy(setup, analysis, margin, sweep)

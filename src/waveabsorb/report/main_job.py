@@ -1,0 +1,161 @@
+"""The main job (``waveabsorb run``): the whole pipeline on one beam, with its figures.
+
+Modes, the wave design, the √s+filter and derivative+filter loops at the sampling period,
+their Bode plot (thesis Fig. 9), the 1-Hz forced response (Fig. 10), the gain trade-off and
+the √s approximations (Fig. 4).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from waveabsorb.controllers.laws import DEFAULT_CUTOFF_RAD_S
+from waveabsorb.loop.setup import DEFAULT_DT_S
+from waveabsorb.simulate.responses import BEAM_M_DISTURBANCE_HZ as DISTURBANCE_HZ
+
+if TYPE_CHECKING:
+    from waveabsorb.beam.description import Beam
+    from waveabsorb.loop.poles import LoopAnalysis
+    from waveabsorb.loop.setup import LoopSetup
+    from waveabsorb.loop.sweep import SweepResult
+    from waveabsorb.simulate.responses import ForcedResponse
+    from waveabsorb.waves.summary import RootDesign
+
+LAWS = ("sqrt-filter", "derivative-filter")
+"""The two laws the thesis compares."""
+SWEEP_GAINS = (0.0, 40.0, 81)
+"""Gain factors of the trade-off: from, to, count."""
+DESIGN_POINTS = 11
+"""Frequencies of the design grid (the closed form is evaluated there)."""
+FIGURES = ("bode.png", "forced_response.png", "gain_sweep.png", "approximation.png")
+
+
+@dataclass(frozen=True)
+class LawResult:
+    """One law of the main job: its loop, analysis, forced response and gain sweep."""
+
+    law: str
+    setup: LoopSetup
+    analysis: LoopAnalysis
+    forced: ForcedResponse
+    sweep: SweepResult
+
+
+@dataclass(frozen=True)
+class MainJob:
+    """Everything ``waveabsorb run`` reports, and its figures (PNG bytes by file name)."""
+
+    beam_name: str
+    dt: float
+    cutoff_rad_s: float
+    frequencies_hz: np.ndarray
+    modes_above_nyquist: int
+    design: RootDesign
+    laws: tuple[LawResult, ...]
+    figures: dict[str, bytes]
+
+
+def main_job(
+    beam: Beam,
+    dt: float = DEFAULT_DT_S,
+    cutoff_rad_s: float = DEFAULT_CUTOFF_RAD_S,
+    *,
+    progress: Callable[[str], None] | None = None,
+) -> MainJob:
+    """Run the whole pipeline on ``beam``.
+
+    Parameters
+    ----------
+    beam
+        The beam (with a patch).
+    dt
+        Sampling period T (s).
+    cutoff_rad_s
+        Sensor filter cutoff ω_c (rad/s), below π/T.
+    progress
+        Called with the name of each step as it starts (e.g. to draw a spinner).
+
+    Returns
+    -------
+    MainJob
+    """
+    from waveabsorb.beam.fe import assemble
+    from waveabsorb.beam.modal import default_mode_count, modal_analysis
+    from waveabsorb.controllers import fractional
+    from waveabsorb.loop.frequency import closed_loop_response, plant_response
+    from waveabsorb.loop.poles import analyse
+    from waveabsorb.loop.setup import LoopSettings, build_loop
+    from waveabsorb.loop.sweep import gain_sweep
+    from waveabsorb.report import figures
+    from waveabsorb.simulate.responses import forced_response
+    from waveabsorb.waves.summary import root_design
+
+    def step(text: str) -> None:
+        if progress is not None:
+            progress(text)
+
+    # Settings first: a bad sampling period or cutoff fails before any work.
+    settings = [LoopSettings(law=law, cutoff_rad_s=cutoff_rad_s, dt=dt) for law in LAWS]
+    step("modal analysis")
+    modal = modal_analysis(assemble(beam))
+    n_modes = default_mode_count(modal.n_modes)
+    step("wave-scattering design")
+    design = root_design(beam, points=DESIGN_POINTS)
+    step("closed loops")
+    setups = [build_loop(beam, s.with_(modes=n_modes), modal) for s in settings]
+    analyses = [analyse(s.plant, s.controller) for s in setups]
+    step(f"{DISTURBANCE_HZ:g}-Hz forced response")
+    forced = [forced_response(s.plant, s.controller, DISTURBANCE_HZ) for s in setups]
+    step("gain trade-off")
+    gains = np.linspace(*SWEEP_GAINS[:2], SWEEP_GAINS[2])
+    sweeps = [gain_sweep(s.plant, s.unit_controller, gains) for s in setups]
+    step("figures")
+    omega = np.logspace(0, np.log10(np.pi / dt), 400)
+    responses = [("open loop", plant_response(setups[0].plant, omega))]
+    responses += [
+        (f"closed, {law}", closed_loop_response(s.plant, s.controller, omega))
+        for law, s in zip(LAWS, setups, strict=True)
+    ]
+    series = [("open loop", forced[0].theta_open_rad)]
+    series += [(f"closed, {law}", f.theta_closed_rad) for law, f in zip(LAWS, forced, strict=True)]
+    curves = [
+        (law, sweep.damping_ratios[:, sweep.first_elastic_mode - 1], sweep.stable)
+        for law, sweep in zip(LAWS, sweeps, strict=True)
+    ]
+    w = np.logspace(-4, 5, 600)
+    candidates = [
+        ("Oustaloup n=6, 0.1–1000 rad/s", fractional.oustaloup(0.5, (0.1, 1e3), 6)),
+        ("thesis eq. 2.67 (unscaled)", fractional.thesis_sqrt()),
+    ]
+    pngs = {
+        "bode.png": figures.bode_figure(
+            omega, responses, title=f"θ/M, T = {dt:g} s (thesis Fig. 9)", nyquist_rad_s=np.pi / dt
+        ),
+        "forced_response.png": figures.time_response_figure(
+            forced[0].time_s, series, ylabel="θ (rad)",
+            title=f"Response to 0.05 sin(2π·{DISTURBANCE_HZ:g}t) N·m (thesis Fig. 10)",
+        ),
+        "gain_sweep.png": figures.sweep_figure(
+            gains, curves, title=f"Mode-1 damping vs gain, T = {dt:g} s"
+        ),
+        "approximation.png": figures.approximation_figure(
+            w, [(n, tf.frequency_response(w)) for n, tf in candidates], 0.5,
+            title="Rational estimates of √s (thesis Fig. 4)",
+        ),
+    }  # fmt: skip
+    return MainJob(
+        beam_name=beam.name,
+        dt=dt,
+        cutoff_rad_s=cutoff_rad_s,
+        frequencies_hz=modal.frequencies_hz[:n_modes],
+        modes_above_nyquist=setups[0].modes_above_nyquist,
+        design=design,
+        laws=tuple(
+            LawResult(*parts) for parts in zip(LAWS, setups, analyses, forced, sweeps, strict=True)
+        ),
+        figures=pngs,
+    )
