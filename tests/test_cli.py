@@ -53,14 +53,39 @@ def test_usage_errors_are_one_line(run_cli):
         assert err.count("\n") == 1 and err.startswith("waveabsorb: error:"), err
 
 
-def test_every_command_accepts_json(run_cli):
+def test_every_command_documents_json_and_its_options_in_plain_text(run_cli):
     from waveabsorb.cli import cli
 
-    for name in cli.commands:
-        status, _, err = run_cli(name, "--help")
+    for name, command in cli.commands.items():
+        status, out, err = run_cli(name, "--help")
         assert status == 0, err
-        status, out, _ = run_cli(name, "--help")
         assert "--json" in out, name
+        assert "``" not in out and ":func:" not in out, f"{name}: RST markup in help"
+        if name != "preset":
+            assert "JSON keys" in out, f"{name}: its help lists no JSON keys"
+        for param in command.params:
+            for option in param.opts:
+                if option.startswith("--"):
+                    assert option in out, f"{name} --help does not show {option}"
+
+
+def test_readme_documents_every_option_of_every_command():
+    import re
+    from pathlib import Path
+
+    from waveabsorb.cli import cli
+
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    rows = {
+        m.group(1): m.group(0)
+        for m in re.finditer(r"^\| `waveabsorb (\w+)[^|]*\|[^\n]*$", readme, re.M)
+    }
+    assert set(rows) == set(cli.commands), sorted(set(cli.commands) ^ set(rows))
+    for name, command in cli.commands.items():
+        for param in command.params:
+            long = [o for o in param.opts if o.startswith("--")]
+            if long and param.name != "help":
+                assert any(o in rows[name] for o in long), f"README: {name} {long[0]}"
 
 
 def test_import_is_light_and_console_script_works():

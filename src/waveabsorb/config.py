@@ -83,7 +83,27 @@ def parse_study(text: str, source: str = "<config>") -> Study:
 def load_study(path: str | Path | None = None) -> Study:
     """Load a config file, or the default preset when ``path`` is ``None``.
 
-    A ``path`` of the form ``preset:NAME`` loads a built-in preset.
+    Parameters
+    ----------
+    path
+        A TOML file, ``preset:NAME`` for a built-in preset, or ``None`` for ``fss``.
+
+    Returns
+    -------
+    Study
+        The beam and the experiment settings.
+
+    Raises
+    ------
+    ConfigError
+        A file that cannot be read or a value that fails validation (one line naming the
+        file and the key).
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> wa.load_study("preset:fss").experiment.hardware.sample_rate_hz
+    100.0
     """
     if path is None:
         return parse_study(preset_text(DEFAULT_PRESET), f"preset {DEFAULT_PRESET}")
@@ -103,6 +123,40 @@ def load_study(path: str | Path | None = None) -> Study:
     return parse_study(text, str(file))
 
 
+def load_beam(path: str | Path | None = None) -> Beam:
+    """The beam of a config file (see :func:`load_study`; ``None``: the FSS beam).
+
+    Parameters
+    ----------
+    path
+        A TOML file with a ``[beam]`` table, ``preset:NAME``, or ``None``.
+
+    Returns
+    -------
+    Beam
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> beam = wa.load_beam("preset:fss")
+    >>> beam.n_elements, beam.root, beam.tip
+    (8, 'clamped', 'free')
+    """
+    return load_study(path).beam
+
+
 def default_beam() -> Beam:
-    """The built-in FSS beam."""
+    """The built-in FSS beam: the thesis' Flexible Spacecraft Simulator beam as BEAM.M
+    builds it (8 elements, clamped root, tip mass, piezo patch on element 1).
+
+    Returns
+    -------
+    Beam
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> round(wa.fss().flexural_rigidity_n_m2, 6)  # EI = 71 GPa × 8.46825e-12 m⁴
+    0.601246
+    """
     return load_study().beam

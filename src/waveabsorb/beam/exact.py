@@ -111,6 +111,13 @@ def exact_beam(
     Returns
     -------
     ExactBeam
+
+    Examples
+    --------
+    >>> import numpy as np, waveabsorb as wa
+    >>> model = wa.exact_beam(wa.fss())
+    >>> model.evaluate(1j * np.array([1.0, 10.0])).shape  # θ/M at s = jω: (nfreq, out, in)
+    (2, 1, 1)
     """
     for end in ("root", "tip"):
         condition = getattr(beam, end)

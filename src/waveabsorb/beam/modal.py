@@ -15,11 +15,20 @@ gives the lowest modes to ~1e-9.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from waveabsorb.beam.fe import FEModel, banded_matvec, full_dof_vectors, stiffness_factor
+from waveabsorb.beam.fe import (
+    FEModel,
+    assemble,
+    banded_matvec,
+    full_dof_vectors,
+    stiffness_factor,
+)
+
+if TYPE_CHECKING:
+    from waveabsorb.beam.description import Beam
 
 DENSE_LIMIT = 400
 """Models with at most this many DOFs are solved densely."""
@@ -69,6 +78,7 @@ class ModalModel:
 
     @property
     def n_modes(self) -> int:
+        """Number of modes computed."""
         return int(self.natural_frequencies_rad_s.size)
 
     @property
@@ -176,7 +186,7 @@ def _stiffness_operator(fe: FEModel):
 
 
 def modal_analysis(
-    fe: FEModel,
+    fe: FEModel | Beam,
     count: int | None = None,
     *,
     method: Literal["auto", "dense", "shift-invert"] = "auto",
@@ -186,7 +196,7 @@ def modal_analysis(
     Parameters
     ----------
     fe
-        Assembled model (:func:`waveabsorb.beam.fe.assemble`).
+        Assembled model (:func:`waveabsorb.beam.fe.assemble`), or a beam to assemble.
     count
         Number of modes, 1 ≤ count ≤ ``fe.n_dof``; all of them when ``None``.
     method
@@ -197,7 +207,16 @@ def modal_analysis(
     Returns
     -------
     ModalModel
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> modal = wa.modal_analysis(wa.fss())
+    >>> modal.n_modes, round(float(modal.frequencies_hz[0]), 4)  # BEAM.M, thesis Appendix B
+    (16, 1.0132)
     """
+    if not isinstance(fe, FEModel):
+        fe = assemble(fe)
     count = _check_count(fe, count)
     if method not in ("auto", "dense", "shift-invert"):
         raise ValueError(f"method must be 'auto', 'dense' or 'shift-invert' (got {method!r})")

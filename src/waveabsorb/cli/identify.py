@@ -6,8 +6,14 @@ import click
 
 from waveabsorb.cli.common import json_option, print_json, print_table
 
+_KEYS_HELP = """\b
+JSON keys: file, frequency_hz, damping_ratio_log_decrement, damping_ratio_envelope,
+decay_rate_per_s (1/s), initial_amplitude (the signal's unit), peaks_used, samples,
+highpass_hz.
+"""
 
-@click.command()
+
+@click.command(epilog=_KEYS_HELP)
 @click.argument("record", type=click.Path(dir_okay=False, path_type=str), metavar="FILE.csv")
 @click.option(
     "--mode-hz",
@@ -23,8 +29,8 @@ from waveabsorb.cli.common import json_option, print_json, print_table
 )
 @json_option  # fmt: skip
 def identify(record, mode_hz, highpass_hz, as_json) -> None:
-    """Damping ratio of a decaying record (CSV ``time,signal``, header optional) by
-    envelope fit and logarithmic decrement (thesis eq. 4.2)."""
+    """Damping ratio of a decaying record (CSV time,signal; header optional) by envelope
+    fit and logarithmic decrement (thesis eq. 4.2)."""
     from waveabsorb.experiment.identify import identify_decay, read_record
     from waveabsorb.report.serialize import identify_document
 

@@ -6,8 +6,13 @@ import click
 
 from waveabsorb.cli.common import config_argument, json_option, print_json, print_table
 
+_KEYS_HELP = """\b
+JSON keys: beam, frequencies_hz; with --shapes also node_positions_m and mode_shapes
+(mode, displacement_m_per_sqrt_kg, rotation_rad_per_sqrt_kg).
+"""
 
-@click.command()
+
+@click.command(epilog=_KEYS_HELP)
 @config_argument
 @click.option("--count", type=int, default=None, help="Number of modes [default: all, at most 16].")
 @click.option("--shapes", is_flag=True, help="Include mass-normalized mode shapes.")

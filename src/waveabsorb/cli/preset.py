@@ -14,7 +14,8 @@ from waveabsorb.cli.common import json_option, print_json
 @click.option("--list", "list_names", is_flag=True, help="List the available presets.")
 @json_option
 def preset(name: str | None, list_names: bool, as_json: bool) -> None:
-    """Print preset NAME as TOML (e.g. `waveabsorb preset fss > mybeam.toml`)."""
+    """Print preset NAME as TOML (e.g. waveabsorb preset fss > mybeam.toml); with no
+    NAME, or --list, the names of the presets (JSON: presets)."""
     from waveabsorb.config import parse_study, preset_names, preset_text
 
     if list_names or name is None:

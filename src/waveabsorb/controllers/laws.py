@@ -279,6 +279,7 @@ def _beam_m_law(law: str, dt: float, cutoff_rad_s: float, kh: float = BEAM_M_KH)
 
 
 def check_cutoff_below_nyquist(cutoff_rad_s: float | None, dt: float) -> None:
+    """Refuse a filter cutoff (rad/s) at or above the Nyquist frequency π/dt."""
     nyquist = np.pi / dt
     if cutoff_rad_s is not None and cutoff_rad_s >= nyquist:
         raise ValueError(

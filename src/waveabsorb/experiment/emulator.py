@@ -211,6 +211,25 @@ def emulate(
         Source of the noise (default ``numpy.random.default_rng(0)``).
     sensor_gain_rad_per_v, actuator_gain_nm_per_v
         Transducer constants when the hardware leaves them ``None`` (e.g. the beam's patch).
+
+    Returns
+    -------
+    EmulatorResult
+        The records (sensor volts, amplifier volts, applied moment, outputs) and the
+        saturation counts.
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> from waveabsorb.controllers.realtime import DiscreteController
+    >>> from waveabsorb.experiment.hardware import Hardware
+    >>> beam = wa.fss()
+    >>> setup = wa.build_loop(beam, wa.LoopSettings(gain=3.0))
+    >>> run = wa.emulate(setup.plant, DiscreteController.from_zpk(setup.controller),
+    ...                  Hardware(), 500, sensor_gain_rad_per_v=beam.patch.sensor_gain_rad_per_v,
+    ...                  actuator_gain_nm_per_v=beam.patch.actuator_gain_nm_per_v)
+    >>> run.sensor_v.shape, run.saturation_events
+    ((500,), 0)
     """
     steps = check_count(steps, "steps", 1)
     check_count(control_from_step, "control_from_step", 0)

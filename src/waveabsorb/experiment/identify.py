@@ -429,12 +429,34 @@ def identify_decay(
     highpass_hz: float | None = None,
 ) -> DecayEstimate:
     """Frequency and damping of a decaying mode: optional FIR high-pass, spectrum peak
-    (near ``mode_hz`` if given), envelope fit and log decrement.
+    (near ``mode_hz`` if given), envelope fit and log decrement (thesis eq. 4.2).
+
+    Parameters
+    ----------
+    time_s, signal
+        The record ``(n,)``: increasing, evenly sampled times (s) and the measured signal.
+    mode_hz
+        Look for the mode near this frequency (Hz); default the largest spectral peak.
+    highpass_hz
+        Zero-phase high-pass cutoff (Hz) applied first, e.g. 14 for the FSS mode 2.
+
+    Returns
+    -------
+    DecayEstimate
 
     Raises
     ------
     ValueError
         On a bad record (see :func:`check_record`), too short a record, or no decay.
+
+    Examples
+    --------
+    >>> import numpy as np, waveabsorb as wa
+    >>> t = np.arange(0.0, 30.0, 0.01)
+    >>> x = np.exp(-0.004 * 2 * np.pi * t) * np.cos(2 * np.pi * t)
+    >>> estimate = wa.identify_decay(t, x)
+    >>> round(estimate.frequency_hz, 4), round(estimate.damping_ratio_envelope, 5)
+    (1.0, 0.004)
     """
     t, x = check_record(time_s, signal)
     if highpass_hz is not None:

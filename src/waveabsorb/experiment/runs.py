@@ -317,6 +317,15 @@ def run_experiment(
     Returns
     -------
     ExperimentResult
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> result = wa.run_experiment(wa.fss())
+    >>> [row.law for row in result.initial_condition.rows]
+    ['none', 'sqrt-filter', 'derivative-filter']
+    >>> result.initial_condition.rows[2].mode2_growing  # derivative control, thesis Table 4
+    True
     """
     rig = build_rig(beam, settings)
     rng = np.random.default_rng(seed)

@@ -68,7 +68,30 @@ def margins(
     omega_max_rad_s: float | None = None,
     points: int = 6000,
 ) -> Margins:
-    """Gain and phase margins, crossings located on a log grid and refined by bisection."""
+    """Gain and phase margins, crossings located on a log grid and refined by bisection.
+
+    Parameters
+    ----------
+    plant, controller
+        The loop L = C·G (negative feedback), both continuous or both discrete.
+    omega_max_rad_s
+        Top of the search for a continuous loop (default 10× the highest mode); a discrete
+        loop is searched up to its Nyquist frequency π/T.
+    points
+        Grid points (log-spaced over six decades below the top).
+
+    Returns
+    -------
+    Margins
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> setup = wa.build_loop(wa.fss(), wa.LoopSettings())
+    >>> m = wa.margins(setup.plant, setup.controller)
+    >>> round(m.gain_margin_db, 1), round(m.phase_margin_deg, 1)
+    (20.7, 48.8)
+    """
     discrete = isinstance(plant, DiscreteModalPlant)
     if discrete:
         top = np.pi / plant.dt * (1 - 1e-9)

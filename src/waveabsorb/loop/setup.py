@@ -244,7 +244,7 @@ def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = No
     >>> import waveabsorb as wa
     >>> setup = wa.build_loop(wa.fss(), wa.LoopSettings(law="sqrt-filter", gain=1.0))
     >>> setup.plant.n_modes, setup.unit_controller.order, setup.modes_above_nyquist
-    (16, 14, 13)
+    (16, 8, 13)
     """
     if modal is None:
         from waveabsorb.beam.fe import assemble

@@ -35,6 +35,7 @@ class LoopStudy:
 
     @property
     def settings(self) -> LoopSettings:
+        """The settings of the loop."""
         return self.setup.settings
 
 
@@ -74,6 +75,13 @@ def loop_study(
     Returns
     -------
     LoopStudy
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> study = wa.loop_study(wa.fss(), wa.LoopSettings(law="derivative-filter"))
+    >>> study.analysis.stable, study.analysis.unstable  # derivative control excites mode 2
+    (False, ('mode 2',))
     """
     setup = build_loop(beam, settings, modal)
     analysis = analyse(setup.plant, setup.unit_controller, settings.gain)

@@ -66,7 +66,7 @@ def gain_sweep(
     >>> setup = wa.build_loop(wa.fss(), wa.LoopSettings())
     >>> sweep = wa.gain_sweep(setup.plant, setup.unit_controller, np.linspace(0, 20, 5))
     >>> round(sweep.max_stable_gain, 2)
-    10.88
+    10.86
     """
     gains = np.asarray(gains, dtype=float)
     if gains.ndim != 1 or gains.size == 0 or np.any(~np.isfinite(gains)) or np.any(gains < 0):

@@ -109,6 +109,13 @@ def truncation_report(
     Returns
     -------
     TruncationReport
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> report = wa.truncation_report(wa.fss(), 3)  # the 8-element mesh against exact
+    >>> [f"{e:.1e}" for e in report.relative_error]
+    ['1.2e-07', '1.5e-04', '6.3e-04']
     """
     from waveabsorb._checks import check_count
     from waveabsorb.loop.poles import continuous_loop

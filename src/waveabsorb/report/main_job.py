@@ -82,6 +82,15 @@ def main_job(
     Returns
     -------
     MainJob
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> job = wa.main_job(wa.fss())
+    >>> [(law.law, law.analysis.stable) for law in job.laws]
+    [('sqrt-filter', True), ('derivative-filter', False)]
+    >>> sorted(job.figures)
+    ['approximation.png', 'bode.png', 'forced_response.png', 'gain_sweep.png']
     """
     from waveabsorb.beam.fe import assemble
     from waveabsorb.beam.modal import default_mode_count, modal_analysis

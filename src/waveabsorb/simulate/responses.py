@@ -132,6 +132,18 @@ def forced_response(
         Disturbance amplitude (N·m).
     duration_s
         Record length (s); BEAM.M's 20/f by default.
+
+    Returns
+    -------
+    ForcedResponse
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> setup = wa.build_loop(wa.fss(), wa.LoopSettings())
+    >>> response = wa.forced_response(setup.plant, setup.controller, 1.0)
+    >>> float(response.time_s[-1]), round(response.reduction_db, 2)  # BEAM.M's 20/f record
+    (20.0, 4.61)
     """
     f = check_positive(frequency_hz, "frequency_hz", "Hz")
     check_positive(amplitude_nm, "amplitude_nm", "N·m")

@@ -15,6 +15,23 @@ KH_BEAM_M = 0.182926
 def kappa_hinf(beam: Beam) -> float:
     """κ = (√2/3)(EI)^¾(ρA)^¼ (N·m·s^½/rad) of the half-differentiator ``M = −κ√s θ``.
 
+    Parameters
+    ----------
+    beam
+        The beam: its EI (N·m²) and ρA (kg/m).
+
+    Returns
+    -------
+    float
+        κ in N·m·s^½/rad.
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> round(wa.kappa_hinf(wa.fss()), 6)
+    0.186209
+
+
     This is the analytic optimum of the junction design (X = ½, σ̄ = 1/√2); the numerical
     design in :mod:`waveabsorb.waves` reproduces it. For the FSS beam κ = 0.186209, 1.79 % above
     BEAM.M's hard-coded ``kh = 0.182926``.
