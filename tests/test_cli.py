@@ -81,6 +81,10 @@ def test_readme_documents_every_option_of_every_command():
         for m in re.finditer(r"^\| `waveabsorb (\w+)[^|]*\|[^\n]*$", readme, re.M)
     }
     assert set(rows) == set(cli.commands), sorted(set(cli.commands) ^ set(rows))
+    # "[law options as for loop]" stands for the shared law options of the loop row.
+    rows = {
+        n: r + (rows["loop"] if "law options as for loop" in r else "") for n, r in rows.items()
+    }
     for name, command in cli.commands.items():
         for param in command.params:
             long = [o for o in param.opts if o.startswith("--")]

@@ -31,3 +31,18 @@ def test_docs_build_strict(tmp_path: Path) -> None:
     assert "modal_analysis" in beam_api
     waves_api = (site / "api" / "waves" / "index.html").read_text(encoding="utf-8")
     assert "hinf_design" in waves_api
+
+
+def test_tutorial_python_block_prints_what_it_says(tmp_path: Path, monkeypatch, capsys) -> None:
+    """Section 8 of the tutorial, run on its own beam file: each print matches its comment."""
+    import re
+
+    text = (REPO_ROOT / "docs" / "tutorial.md").read_text(encoding="utf-8")
+    toml = next(b for b in re.findall(r"```toml\n(.*?)```", text, re.S) if "[beam]" in b)
+    code = re.findall(r"```python\n(.*?)```", text.split("## 8. From Python")[1], re.S)[0]
+    (tmp_path / "mybeam.toml").write_text(toml, encoding="utf-8")
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "tutorial.md", "exec"), {})
+    printed = capsys.readouterr().out.splitlines()
+    promised = [line.split("#", 1)[1].strip() for line in code.splitlines() if "print(" in line]
+    assert printed == promised

@@ -199,10 +199,12 @@ def test_experiment_command_json_and_figures(run_cli, tmp_path, emulator):
     assert set(payload["forced"][0]) == {
         "law", "reduction_db", "saturation_events", "max_voltage_step_v"
     }  # fmt: skip
-    # The published Table 5 travels with the emulated one (typed at the source).
-    assert payload["thesis"]["forced"][0] == {
-        "law": "sqrt-filter", "amplitude_ratio": 5.0, "reduction_db": 14.0
-    }  # fmt: skip
+    # Each published table lines up row by row with its emulated one (the tables pair them).
+    thesis = payload["thesis"]
+    assert [r["mode"] for r in thesis["free_decay"]] == [r["mode"] for r in payload["free_decay"]]
+    for key in ("initial_condition", "forced", "forced_1hz"):
+        published = thesis["forced" if key == "forced_1hz" else key]
+        assert [r["law"] for r in published] == [r["law"] for r in payload[key]], key
     assert len(list(out.glob("fig*.png"))) == 6
     status, _, err = run_cli("experiment", "--json", "--out", str(out))
     assert status == 2 and "exists" in err

@@ -14,8 +14,8 @@ from waveabsorb.experiment.identify import (
     identify_decay,
     isolate,
     log_decrement,
-    read_record,
 )
+from waveabsorb.experiment.records import read_record
 
 
 def decay(t, amplitude, f_hz, zeta, phase=0.3):

@@ -31,7 +31,8 @@ highpass_hz.
 def identify(record, mode_hz, highpass_hz, as_json) -> None:
     """Damping ratio of a decaying record (CSV time,signal; header optional) by envelope
     fit and logarithmic decrement (thesis eq. 4.2)."""
-    from waveabsorb.experiment.identify import identify_decay, read_record
+    from waveabsorb.experiment.identify import identify_decay
+    from waveabsorb.experiment.records import read_record
     from waveabsorb.report.serialize import identify_document
 
     time_s, signal = read_record(record)
