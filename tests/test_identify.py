@@ -8,11 +8,11 @@ import itertools
 import numpy as np
 import pytest
 
+from waveabsorb.experiment.filters import isolate, zero_phase
 from waveabsorb.experiment.identify import (
     envelope_fit,
     frequency_hz,
     identify_decay,
-    isolate,
     log_decrement,
 )
 from waveabsorb.experiment.records import read_record
@@ -109,3 +109,16 @@ def test_bad_records_raise_clear_errors(tmp_path):
     with_header = tmp_path / "header.csv"
     with_header.write_text("time_s,theta\n" + good.read_text())
     np.testing.assert_array_equal(read_record(with_header)[1], xx)
+
+
+def test_fft_zero_phase_filter_equals_filtfilt_away_from_the_ends():
+    from scipy.signal import filtfilt, firwin
+
+    rng = np.random.default_rng(5)
+    x = rng.standard_normal(4000)
+    b = firwin(141, 14.0, pass_zero=False, fs=500.0)
+    ours = zero_phase(x, b)
+    theirs = filtfilt(b, [1.0], x)  # SciPy's forward-backward filter, padded at the ends
+    inner = slice(141, -141)
+    np.testing.assert_allclose(ours[inner], theirs[inner], rtol=0, atol=1e-12)
+    assert np.max(np.abs(ours[:20] - theirs[:20])) > 1e-6  # the ends differ: the check can fail

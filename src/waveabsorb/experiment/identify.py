@@ -10,9 +10,9 @@ A record of one decaying mode is x(t) ≈ A₀ e^{−σt} cos(ω_d t + φ) with 
   printed ω_n t form assumes ω_n is known);
 * :func:`envelope_fit` — a weighted least-squares line through ln|peak| (or through the
   log of the Hilbert envelope): σ and hence ζ;
-* :func:`isolate` — a zero-phase FIR high-pass or band-pass (``scipy.signal.firwin`` and
-  ``filtfilt``) to separate a higher mode, as the thesis did with a 14 Hz high-pass for
-  mode 2; a linear filter leaves a mode's decay rate unchanged.
+* :func:`~waveabsorb.experiment.filters.isolate` — a zero-phase FIR high-pass or
+  band-pass to separate a higher mode, as the thesis did with a 14 Hz high-pass for mode 2;
+  a linear filter leaves a mode's decay rate unchanged.
 
 :func:`identify_decay` runs all of it; :mod:`waveabsorb.experiment.records` reads and checks
 ``time,signal`` records.
@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from waveabsorb.experiment.filters import isolate
 from waveabsorb.experiment.records import check_record
 
 MIN_CYCLES = 3
@@ -299,51 +300,6 @@ def envelope_fit(
     omega_d = 2 * math.pi * f
     zeta = sigma / math.hypot(omega_d, sigma)
     return EnvelopeFit(f, sigma, float(np.exp(intercept)), float(zeta), int(keep.sum()))
-
-
-def isolate(
-    time_s,
-    signal,
-    *,
-    highpass_hz: float | None = None,
-    band_hz: tuple[float, float] | None = None,
-    numtaps: int | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Zero-phase FIR high-pass or band-pass of a record; the filter's edge transients
-    (``numtaps`` samples at each end) are cut off.
-
-    ``numtaps`` defaults to an odd number near 4·f_s/f_low (a transition band of about a
-    quarter of the lowest cutoff); the window is Hamming (~53 dB stop band, squared by
-    ``filtfilt``).
-
-    Returns
-    -------
-    time_s, filtered
-        The trimmed time base and the filtered signal.
-    """
-    from scipy.signal import filtfilt, firwin
-
-    t, x = check_record(time_s, signal)
-    if (highpass_hz is None) == (band_hz is None):
-        raise ValueError("give exactly one of highpass_hz and band_hz")
-    fs = (t.size - 1) / (t[-1] - t[0])
-    low = highpass_hz if band_hz is None else band_hz[0]
-    cutoffs = [low] if band_hz is None else list(band_hz)
-    for value in cutoffs:
-        if not (np.isfinite(value) and 0 < value < 0.5 * fs):
-            raise ValueError(f"cutoff {value!r} Hz must lie in (0, Nyquist {0.5 * fs:g} Hz)")
-    if band_hz is not None and not band_hz[0] < band_hz[1]:
-        raise ValueError(f"band_hz must be (low, high) with low < high (got {band_hz})")
-    taps = numtaps if numtaps is not None else int(4 * fs / low) | 1
-    if taps % 2 == 0 or taps < 3:
-        raise ValueError(f"numtaps must be odd and ≥ 3 for a high-pass FIR (got {taps})")
-    if 3 * taps >= x.size:
-        raise ValueError(
-            f"record too short for the FIR filter: {x.size} samples, need more than {3 * taps}"
-        )
-    b = firwin(taps, cutoffs, pass_zero=False, fs=fs)
-    y = filtfilt(b, [1.0], x)
-    return t[taps:-taps], y[taps:-taps]
 
 
 @dataclass(frozen=True)

@@ -190,7 +190,7 @@ def free_decay(rig: Rig, rng: np.random.Generator) -> FreeDecay:
 def _mode2_growing(time_s: np.ndarray, signal: np.ndarray) -> bool:
     """Mode 2 grows if the 14 Hz high-passed RMS over the last quarter of the record exceeds
     that over its first 2 s (the released initial condition's own mode-2 content)."""
-    from waveabsorb.experiment.identify import isolate
+    from waveabsorb.experiment.filters import isolate
 
     t, x = isolate(time_s, signal, highpass_hz=MODE2_HIGHPASS_HZ)
     early = np.sqrt(np.mean(x[t < t[0] + 2.0] ** 2))

@@ -79,7 +79,7 @@ def exact_bode_png(beam: Beam, report: TruncationReport) -> bytes:
 
 def experiment_pngs(result: ExperimentResult) -> dict[str, bytes]:
     """Sensor volts against time in the style of thesis Figs. 15–20."""
-    from waveabsorb.experiment.identify import isolate
+    from waveabsorb.experiment.filters import isolate
     from waveabsorb.experiment.runs import MODE2_HIGHPASS_HZ
 
     free = result.free_decay.records
