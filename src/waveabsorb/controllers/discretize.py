@@ -3,7 +3,8 @@
 Both map roots one by one, never polynomials. python-control's ``sample_system(...,
 'matched')`` works on transfer-function coefficients and fails for poles at s = 0, and
 SciPy's ``cont2discrete`` costs a 1.3 s import of ``scipy.signal``; mapping roots is a few
-lines and exact, so it is done here.
+lines and exact, so it is done here. The public functions check their arguments; the
+private cores (``_matched``, ``_tustin``) trust them, for callers that checked already.
 """
 
 from __future__ import annotations
@@ -28,6 +29,12 @@ def _split_origin(roots: np.ndarray) -> tuple[int, np.ndarray]:
 
 
 def matched(tf: Zpk, dt: float) -> Zpk:
+    """Matched pole–zero discretization of a continuous ``tf`` at sampling period ``dt`` (s);
+    see :func:`_matched` (the core, on checked arguments)."""
+    return _matched(_continuous(tf), check_dt(dt))
+
+
+def _matched(tf: Zpk, dt: float) -> Zpk:
     """Matched pole–zero discretization (thesis §III.B, eq. 3.18 with corrected signs).
 
     Each root r maps to e^{rT} (so a factor s + a becomes z − e^{−aT}); zeros at infinity
@@ -36,8 +43,6 @@ def matched(tf: Zpk, dt: float) -> Zpk:
     ``A·s^{−m}`` (m = poles minus zeros at the origin) against ``A·((z − 1)/T)^{−m}``,
     so integrators and differentiators are matched too.
     """
-    tf = _continuous(tf)
-    dt = check_dt(dt)
     m_poles, poles = _split_origin(tf.poles)
     m_zeros, zeros = _split_origin(tf.zeros)
     excess = tf.poles.size - tf.zeros.size
@@ -53,14 +58,18 @@ def matched(tf: Zpk, dt: float) -> Zpk:
 
 
 def tustin(tf: Zpk, dt: float, *, prewarp_rad_s: float | None = None) -> Zpk:
+    """Tustin discretization of a continuous ``tf`` at ``dt`` (s), optionally prewarped; see
+    :func:`_tustin` (the core, on checked arguments)."""
+    return _tustin(_continuous(tf), check_dt(dt), prewarp_rad_s=prewarp_rad_s)
+
+
+def _tustin(tf: Zpk, dt: float, *, prewarp_rad_s: float | None = None) -> Zpk:
     """Tustin (bilinear) discretization, optionally prewarped to match at ``prewarp_rad_s``.
 
     With c = T/2 (or tan(ω₀T/2)/ω₀ when prewarped), s = (1/c)(z − 1)/(z + 1), so each factor
     s − r becomes ((1 − cr)/c)·(z − z_r)/(z + 1) with z_r = (1 + cr)/(1 − cr); zeros at
     infinity land at z = −1. Exact, root by root.
     """
-    tf = _continuous(tf)
-    dt = check_dt(dt)
     c = bilinear_constant(dt, prewarp_rad_s)
     for roots, name in ((tf.zeros, "zeros"), (tf.poles, "poles")):
         if np.any(np.isclose(c * roots, 1.0, rtol=0, atol=1e-14)):
@@ -70,22 +79,3 @@ def tustin(tf: Zpk, dt: float, *, prewarp_rad_s: float | None = None) -> Zpk:
     z_poles = (1 + c * tf.poles) / (1 - c * tf.poles)
     gain = tf.gain * np.prod((1 - c * tf.zeros) / c) / np.prod((1 - c * tf.poles) / c)
     return Zpk(z_zeros, z_poles, float(np.real(gain)), dt, name=f"tustin {tf.name}".strip())
-
-
-def zero_order_hold(tf: Zpk, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Zero-order-hold equivalent of a controller, as a discrete state space ``(A, B, C, D)``.
-
-    Uses the matrix exponential of the augmented matrix [[A, B], [0, 0]]·T (Van Loan),
-    SciPy's ``expm`` imported here.
-    """
-    from scipy.linalg import expm
-
-    tf = _continuous(tf)
-    dt = check_dt(dt)
-    a, b, c, d = tf.state_space()
-    n, m = a.shape[0], b.shape[1]
-    augmented = np.zeros((n + m, n + m))
-    augmented[:n, :n] = a
-    augmented[:n, n:] = b
-    exponential = expm(augmented * dt)
-    return exponential[:n, :n], exponential[:n, n:], c, d

@@ -31,7 +31,7 @@ import numpy as np
 
 from waveabsorb._checks import check_count, check_positive
 from waveabsorb.controllers import fractional
-from waveabsorb.controllers.discretize import matched, tustin
+from waveabsorb.controllers.discretize import _matched, _tustin, matched, tustin
 from waveabsorb.controllers.fractional import DEFAULT_BAND_RAD_S, DEFAULT_ORDER
 from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.waves.gain import KH_BEAM_M as BEAM_M_KH
@@ -269,11 +269,11 @@ def _beam_m_law(law: str, dt: float, cutoff_rad_s: float, kh: float = BEAM_M_KH)
         return Zpk([0.0], [1.0], dt, dt, name="BEAM.M integral")
     if law == "derivative-filter":
         derivative = Zpk([1.0], [0.0], 1.0 / dt, dt, name="BEAM.M derivative")
-        return derivative * tustin(low_pass(cutoff_rad_s), dt)
+        return derivative * _tustin(low_pass(cutoff_rad_s), dt)
     if law in SQRT_LAWS:
-        core = matched(fractional.thesis_sqrt(), dt) * kh
+        core = _matched(fractional.thesis_sqrt(), dt) * kh
         if law == "sqrt-filter":
-            core = tustin(low_pass(cutoff_rad_s), dt) * core
+            core = _tustin(low_pass(cutoff_rad_s), dt) * core
         return core
     raise AssertionError(law)
 

@@ -317,7 +317,7 @@ def _gain(configured: float | None, fallback: float | None, which: str) -> float
 def warm_up() -> None:
     """Compile (or load the cached) kernel on a one-mode, one-step problem."""
     from waveabsorb.plant.modal import ModalPlant
-    from waveabsorb.plant.sampled import zero_order_hold
+    from waveabsorb.plant.sampled import discretize_plant
 
     plant = ModalPlant(
         np.array([1.0]), np.array([0.0]), np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1)),
@@ -325,4 +325,4 @@ def warm_up() -> None:
     )  # fmt: skip
     hardware = Hardware(sample_rate_hz=10.0, sensor_gain_rad_per_v=1.0, actuator_gain_nm_per_v=1.0)
     controller = DiscreteController(np.zeros((1, 1)), [1.0], [1.0], [1.0], 0.1)
-    emulate(zero_order_hold(plant, 0.1), controller, hardware, 2)
+    emulate(discretize_plant(plant, 0.1), controller, hardware, 2)

@@ -24,7 +24,7 @@ from waveabsorb.controllers.laws import DEFAULT_CUTOFF_RAD_S, discretize_law, lo
 from waveabsorb.controllers.realtime import DiscreteController
 from waveabsorb.experiment.hardware import ExperimentSettings, Hardware
 from waveabsorb.plant.modal import ModalPlant, modal_plant
-from waveabsorb.plant.sampled import DiscreteModalPlant, zero_order_hold
+from waveabsorb.plant.sampled import DiscreteModalPlant, discretize_plant
 
 LAWS = ("sqrt-filter", "derivative-filter")
 
@@ -83,7 +83,7 @@ class Rig:
         return self.settings.hardware
 
     def discrete(self, rate_hz: float) -> DiscreteModalPlant:
-        return zero_order_hold(self.plant, 1.0 / rate_hz)
+        return discretize_plant(self.plant, 1.0 / rate_hz)
 
     def analysis_plant(self) -> DiscreteModalPlant:
         """The linear SISO loop plant (actuator → sensor), ZOH at the hardware rate. The
@@ -94,7 +94,7 @@ class Rig:
             p.natural_frequencies_rad_s, p.damping_ratios, p.modal_input[:, :1],
             p.modal_output[:1], p.modal_output_rate[:1], ("actuator",), ("sensor",),
         )  # fmt: skip
-        return zero_order_hold(siso, self.hardware.dt)
+        return discretize_plant(siso, self.hardware.dt)
 
     def controller(self, law: str, gain: float) -> DiscreteController:
         """The real-time controller of ``law`` at ``gain`` (waveabsorb convention)."""

@@ -27,7 +27,7 @@ import numpy as np
 
 from waveabsorb._checks import check_count, check_positive
 from waveabsorb.beam.modal import ModalModel, default_mode_count, modal_analysis
-from waveabsorb.controllers.discretize import matched
+from waveabsorb.controllers.discretize import _matched
 from waveabsorb.controllers.fractional import check_band
 from waveabsorb.controllers.laws import (
     APPROXIMATIONS,
@@ -44,7 +44,7 @@ from waveabsorb.controllers.laws import (
 )
 from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.plant.modal import ModalPlant, modal_plant
-from waveabsorb.plant.sampled import PLANT_DISCRETIZATIONS, DiscreteModalPlant, discretize_plant
+from waveabsorb.plant.sampled import PLANT_DISCRETIZATIONS, DiscreteModalPlant, _discretize
 
 if TYPE_CHECKING:
     from waveabsorb.beam.description import Beam
@@ -256,7 +256,7 @@ def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = No
     dt = settings.dt
     if settings.convention == "thesis":
         controller = _beam_m_law(settings.law, dt, settings.cutoff_rad_s)
-        return LoopSetup(discretize_plant(plant, dt, "tustin"), controller, None, modal, settings)
+        return LoopSetup(_discretize(plant, dt, "tustin"), controller, None, modal, settings)
     law = make_law(
         beam,
         settings.law,
@@ -272,8 +272,9 @@ def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = No
     if dt is None:
         return LoopSetup(plant, law.rational, law, modal, settings)
     _check_resolvable(law.rational, dt)
-    discrete_plant = discretize_plant(plant, dt, settings.plant_discretization)
-    return LoopSetup(discrete_plant, matched(law.rational, dt), law, modal, settings)
+    # Settings are checked: the private cores take dt as it is.
+    discrete_plant = _discretize(plant, dt, settings.plant_discretization)
+    return LoopSetup(discrete_plant, _matched(law.rational, dt), law, modal, settings)
 
 
 RESOLVABLE_POLE_DT = 1e-9

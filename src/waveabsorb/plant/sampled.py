@@ -119,7 +119,7 @@ def _inverse_2x2(m: np.ndarray) -> np.ndarray:
     return inverse
 
 
-def zero_order_hold(plant: ModalPlant, dt: float) -> DiscreteModalPlant:
+def _zoh(plant: ModalPlant, dt: float) -> DiscreteModalPlant:
     """Exact ZOH discretization, mode by mode in closed form.
 
     For a block A with eigenvalues λ = −ζω ± jω_d:
@@ -128,7 +128,6 @@ def zero_order_hold(plant: ModalPlant, dt: float) -> DiscreteModalPlant:
     ``expm1`` (no cancellation at small ωT). Rigid-body modes (ω = 0) use the double
     integrator's exact formulas.
     """
-    dt = check_dt(dt)
     blocks_c, inputs_c = _continuous_blocks(plant)
     omega = plant.natural_frequencies_rad_s
     zeta = plant.damping_ratios
@@ -152,7 +151,7 @@ def zero_order_hold(plant: ModalPlant, dt: float) -> DiscreteModalPlant:
     return DiscreteModalPlant(plant, dt, "zoh", phi, gamma, c, d)
 
 
-def tustin(
+def _tustin(
     plant: ModalPlant, dt: float, *, prewarp_rad_s: float | None = None
 ) -> DiscreteModalPlant:
     """Tustin (bilinear) discretization per mode, optionally prewarped.
@@ -161,7 +160,6 @@ def tustin(
     C_d = C (I − cA)⁻¹, D_d = D + c C (I − cA)⁻¹ B — the same map as SciPy's bilinear
     ``cont2discrete``, applied to each 2×2 block.
     """
-    dt = check_dt(dt)
     c_factor = bilinear_constant(dt, prewarp_rad_s)
     blocks_c, inputs_c = _continuous_blocks(plant)
     eye = np.eye(2)
@@ -184,11 +182,35 @@ def discretize_plant(
     *,
     prewarp_rad_s: float | None = None,
 ) -> DiscreteModalPlant:
-    """Discretize the plant by ``"zoh"`` (default, exact for a sampled loop) or ``"tustin"``."""
+    """Discretize the plant by ``"zoh"`` (default, exact for a sampled loop) or ``"tustin"``.
+
+    Parameters
+    ----------
+    plant
+        The continuous modal plant.
+    dt
+        Sampling period T (s).
+    method
+        ``"zoh"`` (:func:`_zoh`) or ``"tustin"`` (:func:`_tustin`).
+    prewarp_rad_s
+        Tustin only: match the continuous response at this frequency (rad/s).
+
+    Returns
+    -------
+    DiscreteModalPlant
+    """
+    dt = check_dt(dt)
+    if method not in PLANT_DISCRETIZATIONS:
+        raise ValueError(f"method must be one of {PLANT_DISCRETIZATIONS} (got {method!r})")
+    if method == "zoh" and prewarp_rad_s is not None:
+        raise ValueError("prewarp_rad_s applies to Tustin only")
+    return _discretize(plant, dt, method, prewarp_rad_s)
+
+
+def _discretize(
+    plant: ModalPlant, dt: float, method: str, prewarp_rad_s: float | None = None
+) -> DiscreteModalPlant:
+    """:func:`discretize_plant` on checked arguments."""
     if method == "zoh":
-        if prewarp_rad_s is not None:
-            raise ValueError("prewarp_rad_s applies to Tustin only")
-        return zero_order_hold(plant, dt)
-    if method == "tustin":
-        return tustin(plant, dt, prewarp_rad_s=prewarp_rad_s)
-    raise ValueError(f"plant discretization must be 'zoh' or 'tustin' (got {method!r})")
+        return _zoh(plant, dt)
+    return _tustin(plant, dt, prewarp_rad_s=prewarp_rad_s)
