@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 
 @dataclass(frozen=True)
-class PublishedFreeDecay:
-    """A measured free decay: mode, frequency (Hz) and damping ratio."""
+class FreeDecayRow:
+    """A free decay (thesis Table 3), measured or emulated: mode, frequency (Hz) and ζ."""
 
     mode: int
     frequency_hz: float
@@ -45,7 +45,7 @@ class PublishedSources:
 class Published:
     """The thesis' Tables 3 (free decay), 4 (initial condition) and 5 (forced)."""
 
-    free_decay: tuple[PublishedFreeDecay, ...]
+    free_decay: tuple[FreeDecayRow, ...]
     initial_condition: tuple[PublishedControlledDecay, ...]
     forced: tuple[PublishedForced, ...]
     sources: PublishedSources
@@ -53,8 +53,8 @@ class Published:
 
 PUBLISHED = Published(
     free_decay=(
-        PublishedFreeDecay(1, 0.95, 3.7e-3),
-        PublishedFreeDecay(2, 17.0, 3.9e-3),
+        FreeDecayRow(1, 0.95, 3.7e-3),
+        FreeDecayRow(2, 17.0, 3.9e-3),
     ),
     initial_condition=(
         PublishedControlledDecay("none", 0.95, 3.9e-3),

@@ -20,7 +20,7 @@ import numpy as np
 
 from waveabsorb.beam.description import Beam
 from waveabsorb.experiment.hardware import ExperimentSettings
-from waveabsorb.experiment.published import PUBLISHED, Published
+from waveabsorb.experiment.published import PUBLISHED, FreeDecayRow, Published
 from waveabsorb.experiment.rig import (
     LAWS,
     TIP_DEFLECTION_M,
@@ -46,15 +46,6 @@ FORCED_OPEN_S = 20.0
 FORCED_CLOSED_S = 100.0
 AMPLITUDE_WINDOW_S = 20.0
 """Record lengths (s): free decays, controlled decays, forced open/closed, fit windows."""
-
-
-@dataclass(frozen=True)
-class FreeDecayRow:
-    """One mode's free decay (thesis Table 3): frequency (Hz) and ζ by envelope fit."""
-
-    mode: int
-    frequency_hz: float
-    damping_ratio: float
 
 
 @dataclass(frozen=True)

@@ -180,9 +180,7 @@ def root_design(
         )
         power = (power_kappa, float(np.min(power_fraction)))
 
-    def family(z: np.ndarray) -> np.ndarray:
-        return np.asarray(z, dtype=complex) ** exponent
-
+    family = _power_family(exponent)
     fraction_hinf = absorbed_fraction(junction, medium, omega, lambda z: kappa * family(z))
     return RootDesign(
         beam=beam.name,
@@ -205,6 +203,11 @@ def root_design(
     )
 
 
+def _power_family(exponent: float):
+    """The controller shape s ↦ s^α of the family κ s^α."""
+    return lambda z: np.asarray(z, dtype=complex) ** exponent
+
+
 def _numerical(junction, medium, omega: np.ndarray):
     """The numerical H∞ design and power optimum: κ, α, X, σ̄, (κ_power, fraction)."""
     from waveabsorb.waves.design import hinf_design
@@ -218,9 +221,6 @@ def _numerical(junction, medium, omega: np.ndarray):
         exponent = float(result.exponent[0, 0])
         kappa = float(result.coefficient[0, 0])
 
-    def family(z: np.ndarray) -> np.ndarray:
-        return np.asarray(z, dtype=complex) ** exponent
-
-    power = power_optimal_gain(junction, medium, omega, family)
+    power = power_optimal_gain(junction, medium, omega, _power_family(exponent))
     x_opt = float(np.median(result.loop_gain[:, 0, 0].real))
     return kappa, exponent, x_opt, result.sigma_max, (power.kappa, power.worst_fraction)
