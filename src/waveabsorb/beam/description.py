@@ -10,18 +10,63 @@ message names the offending field and value.
 
 from __future__ import annotations
 
+import unicodedata
 from functools import cached_property
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import (
+    AfterValidator,
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Field,
-    NonNegativeFloat,
-    PositiveFloat,
     model_validator,
 )
+
+
+def _real_number(value: object) -> object:
+    """Accept a real number (TOML integer or float), nothing that only converts to one: no
+    ``true`` (Python's bool is an int) and no string such as ``"71e9"``."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ValueError(f"must be a number, not {type(value).__name__} {value!r}")
+    return value
+
+
+def _label(value: str) -> str:
+    """A printable one-line label: no control characters (newlines, terminal escapes)."""
+    if any(unicodedata.category(c) == "Cc" for c in value):
+        raise ValueError(f"must be printable text without control characters (got {value!r})")
+    return value
+
+
+Real = Annotated[float, BeforeValidator(_real_number)]
+"""A float field that takes only numbers (TOML integers or floats)."""
+Label = Annotated[str, Field(min_length=1, max_length=200), AfterValidator(_label)]
+"""A name: 1–200 printable characters."""
+
+# Ranges that keep the numerics meaningful (docs/limits.md): wide enough for any real
+# structure from a MEMS cantilever to a bridge girder, narrow enough that EI/h³, ρA·h and
+# their products stay far from overflow and underflow in double precision.
+FLEXURAL_RIGIDITY_N_M2 = (1e-15, 1e15)
+"""EI from a 10 µm silicon fibre (~1e-9 N·m²) to a bridge girder (~1e12 N·m²), with room."""
+LINEAR_DENSITY_KG_M = (1e-15, 1e6)
+"""ρA down to a nearly massless beam (a model of a point mass on a spring), up to 1000 t/m."""
+ELEMENT_LENGTH_M = (1e-6, 1e4)
+MAX_ELEMENT_LENGTH_RATIO = 1e3
+"""Longest over shortest element: stiffness entries scale as h⁻³, so 1e3 spans 1e9."""
+MAX_ELEMENTS = 20_000
+"""Finite elements accepted: modal analysis of 20,000 elements takes about 1 s."""
+MAX_LUMPED = 1e12
+"""Largest lumped mass (kg), rotary inertia (kg·m²) or hub inertia accepted. Ratios to the
+beam's own mass are not limited: a massless beam with a tip mass is well posed."""
+TRANSDUCER_GAIN = (1e-12, 1e6)
+"""|sensor_gain_rad_per_v| and |actuator_gain_nm_per_v| (rad/V, N·m/V)."""
+
+
+NonNegative = Annotated[Real, Field(ge=0.0)]
+Positive = Annotated[Real, Field(gt=0.0)]
+Lumped = Annotated[Real, Field(ge=0.0, le=MAX_LUMPED)]
 
 Boundary = Literal["clamped", "pinned", "free", "guided"]
 """End condition: ``clamped`` (w = θ = 0), ``pinned`` (w = 0), ``free``, ``guided`` (θ = 0)."""
@@ -41,9 +86,9 @@ class LumpedMass(BaseModel):
 
     model_config = _STRICT
 
-    node: int = Field(ge=0, description="node index, 0 = root")
-    mass_kg: float = Field(ge=0.0)
-    rotary_inertia_kg_m2: float = Field(0.0, ge=0.0)
+    node: int = Field(ge=0, le=MAX_ELEMENTS, strict=True, description="node index, 0 = root")
+    mass_kg: Lumped
+    rotary_inertia_kg_m2: Lumped = 0.0
 
 
 class Patch(BaseModel):
@@ -57,10 +102,10 @@ class Patch(BaseModel):
 
     model_config = _STRICT
 
-    start_node: int = Field(0, ge=0)
-    end_node: int = Field(1, ge=1)
-    sensor_gain_rad_per_v: float = Field(-1.378e-4, description="rad of θ per sensor volt")
-    actuator_gain_nm_per_v: float = Field(0.01675, description="N·m per actuator volt")
+    start_node: int = Field(0, ge=0, le=MAX_ELEMENTS, strict=True)
+    end_node: int = Field(1, ge=1, le=MAX_ELEMENTS, strict=True)
+    sensor_gain_rad_per_v: Real = Field(-1.378e-4, description="rad of θ per sensor volt")
+    actuator_gain_nm_per_v: Real = Field(0.01675, description="N·m per actuator volt")
 
     @model_validator(mode="after")
     def _ordered(self) -> Patch:
@@ -69,9 +114,13 @@ class Patch(BaseModel):
                 f"patch.end_node ({self.end_node}) must be greater than "
                 f"patch.start_node ({self.start_node})"
             )
+        low, high = TRANSDUCER_GAIN
         for name in ("sensor_gain_rad_per_v", "actuator_gain_nm_per_v"):
-            if getattr(self, name) == 0.0:
-                raise ValueError(f"patch.{name} must be nonzero")
+            value = getattr(self, name)
+            if not low <= abs(value) <= high:
+                raise ValueError(
+                    f"patch.{name} must have a magnitude in [{low:g}, {high:g}] (got {value!r})"
+                )
         return self
 
 
@@ -100,21 +149,23 @@ class Beam(BaseModel):
 
     model_config = _STRICT
 
-    name: str = "beam"
-    youngs_modulus_pa: PositiveFloat
-    second_moment_m4: PositiveFloat
-    mass_per_length_kg_m: PositiveFloat | None = None
-    density_kg_m3: PositiveFloat | None = None
-    area_m2: PositiveFloat | None = None
-    element_lengths_m: tuple[PositiveFloat, ...] | None = Field(None, min_length=1)
-    length_m: PositiveFloat | None = None
-    elements: int | None = Field(None, ge=1, le=10_000_000)
+    name: Label = "beam"
+    youngs_modulus_pa: Positive
+    second_moment_m4: Positive
+    mass_per_length_kg_m: Positive | None = None
+    density_kg_m3: Positive | None = None
+    area_m2: Positive | None = None
+    element_lengths_m: tuple[Positive, ...] | None = Field(
+        None, min_length=1, max_length=MAX_ELEMENTS
+    )
+    length_m: Positive | None = None
+    elements: int | None = Field(None, ge=1, le=MAX_ELEMENTS, strict=True)
     root: RootBoundary = "clamped"
     tip: Boundary = "free"
-    hub_inertia_kg_m2: PositiveFloat | None = None
-    hub_radius_m: NonNegativeFloat | None = None
-    lumped_masses: tuple[LumpedMass, ...] = ()
-    damping_ratio: float | tuple[float, ...] = 0.0
+    hub_inertia_kg_m2: Annotated[Lumped, Field(gt=0.0)] | None = None
+    hub_radius_m: NonNegative | None = None
+    lumped_masses: tuple[LumpedMass, ...] = Field((), max_length=MAX_ELEMENTS + 1)
+    damping_ratio: Real | tuple[Real, ...] = Field(0.0)
     patch: Patch | None = None
 
     @model_validator(mode="after")
@@ -139,6 +190,7 @@ class Beam(BaseModel):
                 f"hub_inertia_kg_m2 and hub_radius_m apply only to root = 'hub' "
                 f"(root is {self.root!r})"
             )
+        self._check_scales()
         zetas = np.atleast_1d(np.asarray(self.damping_ratio, dtype=float))
         if zetas.size == 0 or np.any(zetas < 0.0) or np.any(zetas >= 1.0):
             raise ValueError(
@@ -155,6 +207,37 @@ class Beam(BaseModel):
                 f"patch.end_node = {self.patch.end_node} lies outside the beam (nodes are 0..{n})"
             )
         return self
+
+    def _check_scales(self) -> None:
+        """Mesh and masses within the ranges of docs/limits.md."""
+        # Not the cached lengths_m: a cached value in __dict__ would break model equality.
+        if self.element_lengths_m is not None:
+            lengths = np.asarray(self.element_lengths_m, dtype=float)
+        else:
+            lengths = np.full(self.n_elements, self.length_m / self.elements)
+        low, high = ELEMENT_LENGTH_M
+        if not (low <= lengths.min() and lengths.max() <= high):
+            raise ValueError(
+                f"element lengths must lie in [{low:g}, {high:g}] m "
+                f"(got {lengths.min():.3g} to {lengths.max():.3g} m)"
+            )
+        for name, value, (lo, hi), unit in (
+            ("EI (youngs_modulus_pa × second_moment_m4)", self.flexural_rigidity_n_m2,
+             FLEXURAL_RIGIDITY_N_M2, "N·m²"),
+            ("ρA (mass per length)", self.linear_density_kg_m, LINEAR_DENSITY_KG_M, "kg/m"),
+        ):  # fmt: skip
+            if not lo <= value <= hi:
+                raise ValueError(f"{name} = {value:.3g} {unit} lies outside [{lo:g}, {hi:g}]")
+        ratio = lengths.max() / lengths.min()
+        if ratio > MAX_ELEMENT_LENGTH_RATIO:
+            raise ValueError(
+                f"element_lengths_m: the longest element is {ratio:.3g} times the shortest "
+                f"(at most {MAX_ELEMENT_LENGTH_RATIO:g}: stiffness entries scale as h⁻³)"
+            )
+        if self.root == "hub" and self.hub_radius_m > 1e3 * float(lengths.sum()):
+            raise ValueError(
+                f"hub_radius_m = {self.hub_radius_m:g} m is more than 1000 beam lengths"
+            )
 
     @classmethod
     def uniform(
@@ -190,6 +273,31 @@ class Beam(BaseModel):
         if self.mass_per_length_kg_m is not None:
             return self.mass_per_length_kg_m
         return self.density_kg_m3 * self.area_m2  # type: ignore[operator]
+
+    @property
+    def rigid_body_modes(self) -> int:
+        """Number of rigid-body (ω = 0) modes, from the end conditions alone.
+
+        A rigid motion of the beam is w = a + b·x (on a hub: the rotation ψ about its axis,
+        w = (R + x)ψ); each end condition constrains it (clamped: w = θ = 0, pinned: w = 0,
+        guided: θ = 0), and the modes are the dimension of what is left. This is exact,
+        whatever the numbers: no frequency threshold can mistake a soft elastic mode for a
+        rigid one.
+        """
+        length = float(self.node_positions_m[-1])
+        rows: list[list[float]] = []
+        ends = [] if self.root == "hub" else [(self.root, 0.0)]
+        for end, x in (*ends, (self.tip, length)):
+            if end in ("clamped", "pinned"):
+                rows.append([1.0, x])
+            if end in ("clamped", "guided"):
+                rows.append([0.0, 1.0])
+        if self.root == "hub":
+            # The hub fixes a = R·b: one rigid motion, b = ψ, before the tip's constraints.
+            radius = float(self.hub_radius_m)
+            rows = [[r[0] * radius + r[1]] for r in rows]
+            return 1 - int(np.linalg.matrix_rank(np.array(rows))) if rows else 1
+        return 2 - (int(np.linalg.matrix_rank(np.array(rows))) if rows else 0)
 
     @property
     def n_elements(self) -> int:

@@ -42,15 +42,14 @@ def default_mode_count(available: int) -> int:
     return min(DEFAULT_MODE_COUNT, int(available))
 
 
-RIGID_FREQUENCY_FRACTION = 1e-6
-"""Rigid-body modes come out of the solver as ω ≈ 0 (rounding): a mode below this fraction
-of the highest frequency considered counts as rigid."""
-
-
 def rigid_modes(natural_frequencies_rad_s: np.ndarray) -> np.ndarray:
-    """Boolean mask of the rigid-body modes among ω (rad/s)."""
-    omega = np.asarray(natural_frequencies_rad_s, dtype=float)
-    return omega <= RIGID_FREQUENCY_FRACTION * (omega.max() if omega.size else 0.0)
+    """Boolean mask of the rigid-body modes among ω (rad/s).
+
+    :func:`modal_analysis` sets the rigid-body modes' ω to exactly 0 (their number is known
+    from the end conditions, :attr:`~waveabsorb.beam.description.Beam.rigid_body_modes`),
+    so no threshold is needed and none can misjudge a soft elastic mode.
+    """
+    return np.asarray(natural_frequencies_rad_s, dtype=float) == 0.0
 
 
 RITZ_GUARD_MODES = 20
@@ -113,7 +112,7 @@ class ModalModel:
 
 def _check_count(fe: FEModel, count: int | None) -> int:
     if count is None:
-        return fe.n_dof
+        return default_mode_count(fe.n_dof)
     if isinstance(count, bool) or not isinstance(count, int | np.integer) or count < 1:
         raise ValueError(f"count must be a positive integer (got {count!r})")
     if count > fe.n_dof:
@@ -198,7 +197,8 @@ def modal_analysis(
     fe
         Assembled model (:func:`waveabsorb.beam.fe.assemble`), or a beam to assemble.
     count
-        Number of modes, 1 ≤ count ≤ ``fe.n_dof``; all of them when ``None``.
+        Number of modes, 1 ≤ count ≤ ``fe.n_dof``; ``None``: all of them, at most
+        :data:`DEFAULT_MODE_COUNT`.
     method
         ``"dense"`` (SVD of the stiffness factor against chol(M)), ``"shift-invert"`` (ARPACK,
         banded factorization), or ``"auto"``: dense up to :data:`DENSE_LIMIT` DOFs or when
@@ -233,4 +233,13 @@ def modal_analysis(
     largest = shapes[np.argmax(np.abs(shapes), axis=0), np.arange(shapes.shape[1])]
     shapes = shapes * np.sign(largest)
     omega = np.sqrt(np.clip(eigenvalues, 0.0, None))
+    # The lowest modes that the end conditions leave rigid are exactly rigid; rounding
+    # leaves them at ~1e-8·ω_max, which is set to the 0 it stands for.
+    rigid = min(fe.beam.rigid_body_modes, omega.size)
+    omega[:rigid] = 0.0
+    if not np.all(np.isfinite(omega)) or (omega.size > rigid and not omega[rigid] > 0.0):
+        raise ValueError(
+            "the modal analysis lost its accuracy: an elastic mode came out at zero "
+            "frequency (check the beam's property scales; docs/limits.md)"
+        )
     return ModalModel(fe=fe, natural_frequencies_rad_s=omega, mode_shapes=shapes)

@@ -35,9 +35,15 @@ import math
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from waveabsorb.beam.description import Real
+
 _SETTINGS = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=True)
 
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
+SAMPLE_RATE_HZ = (1.0, 10_000.0)
+"""Controller rates accepted (Hz): the runs record 60–120 s, so 10 kHz is about a million
+samples a run (seconds of emulation and tens of MB); the laws' filter needs far more than
+1 Hz anyway (its cutoff must lie below Nyquist, which is checked when the law is built)."""
 
 
 def _finite(model: BaseModel, names: tuple[str, ...]) -> None:
@@ -70,18 +76,18 @@ class Hardware(BaseModel):
 
     model_config = _SETTINGS
 
-    sample_rate_hz: float = Field(100.0, gt=0)
-    sensor_gain_rad_per_v: float | None = None
-    actuator_gain_nm_per_v: float | None = None
-    noise_rms_v: float = Field(0.02, ge=0)
-    noise_bandwidth_hz: float = Field(200.0, gt=0)
-    adc_bits: int = Field(12, ge=1, le=32)
-    adc_range_v: float = Field(10.0, gt=0)
-    quantization: bool = True
-    dac_limit_v: float = Field(10.0, gt=0)
-    amplifier_gain: float = Field(7.5, gt=0)
-    amplifier_limit_v: float = Field(75.0, gt=0)
-    sensor_filter_rad_s: float | None = Field(None, gt=0)
+    sample_rate_hz: Real = Field(100.0, ge=SAMPLE_RATE_HZ[0], le=SAMPLE_RATE_HZ[1])
+    sensor_gain_rad_per_v: Real | None = None
+    actuator_gain_nm_per_v: Real | None = None
+    noise_rms_v: Real = Field(0.02, ge=0)
+    noise_bandwidth_hz: Real = Field(200.0, gt=0)
+    adc_bits: int = Field(12, ge=1, le=32, strict=True)
+    adc_range_v: Real = Field(10.0, gt=0)
+    quantization: bool = Field(True, strict=True)
+    dac_limit_v: Real = Field(10.0, gt=0)
+    amplifier_gain: Real = Field(7.5, gt=0)
+    amplifier_limit_v: Real = Field(75.0, gt=0)
+    sensor_filter_rad_s: Real | None = Field(None, gt=0)
 
     @model_validator(mode="after")
     def _check(self) -> Hardware:
@@ -138,10 +144,10 @@ class Wheel(BaseModel):
 
     model_config = _SETTINGS
 
-    inertia_kg_m2: float = Field(0.01, gt=0)
-    rpm_per_v: float = Field(300.0, gt=0)
-    set_speed_v: float = Field(5.0, ge=0)
-    modulation_v: float = Field(0.0015, gt=0)
+    inertia_kg_m2: Real = Field(0.01, gt=0)
+    rpm_per_v: Real = Field(300.0, gt=0)
+    set_speed_v: Real = Field(5.0, ge=0)
+    modulation_v: Real = Field(0.0015, gt=0)
 
     @model_validator(mode="after")
     def _check(self) -> Wheel:
@@ -164,8 +170,8 @@ class Hub(BaseModel):
 
     model_config = _SETTINGS
 
-    inertia_kg_m2: float = Field(10.0, gt=0)
-    radius_m: float = Field(0.3, ge=0)
+    inertia_kg_m2: Real = Field(10.0, gt=0)
+    radius_m: Real = Field(0.3, ge=0)
 
     @model_validator(mode="after")
     def _check(self) -> Hub:

@@ -29,6 +29,9 @@ from waveabsorb.plant.sampled import DiscreteModalPlant, discretize_plant
 LAWS = ("sqrt-filter", "derivative-filter")
 
 
+MAX_RIG_MODES = 64
+"""Modes of the emulated plant: every mode the FSS model has (17 with the hub), and a bound
+for fine meshes (the emulator steps each mode every sample)."""
 GAIN_MARGIN = 0.5
 """Gains are this fraction of the stability limit (a 6 dB gain margin)."""
 
@@ -109,7 +112,8 @@ def build_rig(beam: Beam, settings: ExperimentSettings | None = None) -> Rig:
     if beam.patch is None:
         raise ValueError("the experiment needs a beam with a patch (sensor/actuator pair)")
     hub_beam = hub_variant(beam, settings)
-    modal = modal_analysis(assemble(hub_beam))
+    fe = assemble(hub_beam)
+    modal = modal_analysis(fe, min(fe.n_dof, MAX_RIG_MODES))
     plant = modal_plant(
         modal, inputs=("actuator", "hub_torque"), outputs=("sensor", "tip", "theta:0")
     )
@@ -158,7 +162,7 @@ def tip_deflection_state(rig: Rig, deflection_m: float) -> np.ndarray:
     fe = rig.modal.fe
     force = fe.load_vector({(rig.hub_beam.n_elements, "w"): 1.0})
     omega = rig.plant.natural_frequencies_rad_s
-    elastic = omega > 1e-6 * omega.max()
+    elastic = ~rigid_modes(omega)
     eta = np.zeros(omega.size)
     eta[elastic] = (rig.modal.mode_shapes[:, elastic].T @ force) / omega[elastic] ** 2
     tip = rig.plant.modal_output[1] @ eta
@@ -171,7 +175,7 @@ def tip_deflection_state(rig: Rig, deflection_m: float) -> np.ndarray:
 def modal_state(rig: Rig, amplitudes: dict[int, float]) -> np.ndarray:
     """Plant state at rest with elastic mode k (1 = first elastic) at tip amplitude (m)."""
     omega = rig.plant.natural_frequencies_rad_s
-    elastic = np.flatnonzero(omega > 1e-6 * omega.max())
+    elastic = np.flatnonzero(~rigid_modes(omega))
     state = np.zeros(2 * omega.size)
     for mode, tip_m in amplitudes.items():
         i = elastic[mode - 1]
