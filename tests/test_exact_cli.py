@@ -52,6 +52,7 @@ def test_exact_out_writes_the_bode_figure_and_refuses_to_overwrite(run_cli, tmp_
     assert status == 0, err
     png = tmp_path / "exact_bode.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    png.write_bytes(b"changed since")  # no longer what waveabsorb wrote
     status, _, err = run_cli("exact", "--count", "3", "--out", str(tmp_path))
     assert status == 2 and err.count("\n") == 1 and "--force" in err
     status, _, err = run_cli("exact", "--count", "3", "--out", str(tmp_path), "--force")

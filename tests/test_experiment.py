@@ -206,6 +206,7 @@ def test_experiment_command_json_and_figures(run_cli, tmp_path, emulator):
         published = thesis["forced" if key == "forced_1hz" else key]
         assert [r["law"] for r in published] == [r["law"] for r in payload[key]], key
     assert len(list(out.glob("fig*.png"))) == 6
+    (out / "fig15_free_decay_mode1.png").write_bytes(b"edited")
     status, _, err = run_cli("experiment", "--json", "--out", str(out))
     assert status == 2 and "exists" in err
 

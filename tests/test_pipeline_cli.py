@@ -139,10 +139,16 @@ def test_run_main_job(run_cli, tmp_path):
         assert (out_dir / name).read_bytes()[:4] == b"\x89PNG"
     assert payload["sqrt-filter"]["stable"] is True
     assert payload["modes_above_nyquist"] == 13
+    # Its own output folder is refreshed without --force (the quick start runs twice) ...
+    status, out, err = run_cli("run", "--out", str(out_dir))
+    assert status == 0 and "sqrt-filter" in out, err
+    # ... but a figure the user changed since is theirs: only --force replaces it.
+    (out_dir / "bode.png").write_bytes(b"edited by hand")
     status, _, err = run_cli("run", "--out", str(out_dir))
-    assert status == 2 and "--force" in err
+    assert status == 2 and "--force" in err and "bode.png" in err
+    assert (out_dir / "bode.png").read_bytes() == b"edited by hand"
     status, out, _ = run_cli("run", "--out", str(out_dir), "--force")
-    assert status == 0 and "sqrt-filter" in out
+    assert status == 0 and (out_dir / "bode.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_loop_writes_its_bode_figure(run_cli, tmp_path):
@@ -150,8 +156,13 @@ def test_loop_writes_its_bode_figure(run_cli, tmp_path):
     assert status == 0, err
     assert (tmp_path / "bode.png").read_bytes()[:4] == b"\x89PNG"
     assert json.loads(out)["figures"] == [str(tmp_path / "bode.png")]
-    status, _, err = run_cli("loop", "--out", str(tmp_path))
+    # A file of that name that waveabsorb did not write is never replaced without --force.
+    foreign = tmp_path / "theirs"
+    foreign.mkdir()
+    (foreign / "bode.png").write_bytes(b"not ours")
+    status, _, err = run_cli("loop", "--out", str(foreign))
     assert status == 2 and "--force" in err
+    assert (foreign / "bode.png").read_bytes() == b"not ours"
 
 
 def test_unstable_simulation_has_no_steady_amplitude(run_json):

@@ -7,6 +7,7 @@ A config file is a TOML document with a ``[beam]`` table (see
 
 from __future__ import annotations
 
+import sys
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -74,10 +75,14 @@ def parse_study(text: str, source: str = "<config>") -> Study:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{source}: malformed TOML: {exc}") from None
+    except RecursionError:  # tomllib recurses once per nesting level
+        raise ConfigError(f"{source}: arrays or tables nested too deeply") from None
     try:
         return Study.model_validate(data)
     except ValidationError as exc:
         raise ConfigError(f"{source}: {describe_validation_error(exc)}") from None
+    except RecursionError:
+        raise ConfigError(f"{source}: values nested too deeply") from None
 
 
 def load_study(path: str | Path | None = None) -> Study:
@@ -86,7 +91,8 @@ def load_study(path: str | Path | None = None) -> Study:
     Parameters
     ----------
     path
-        A TOML file, ``preset:NAME`` for a built-in preset, or ``None`` for ``fss``.
+        A TOML file (a pipe such as ``/dev/stdin`` too), ``-`` for standard input,
+        ``preset:NAME`` for a built-in preset, or ``None`` for ``fss``.
 
     Returns
     -------
@@ -111,16 +117,33 @@ def load_study(path: str | Path | None = None) -> Study:
     if path_text.startswith("preset:"):
         name = path_text.removeprefix("preset:")
         return parse_study(preset_text(name), f"preset {name}")
+    if path_text == "-":
+        return parse_study(_read_limited(sys.stdin.buffer, "standard input"), "standard input")
     file = Path(path)
+    if file.is_dir():
+        raise ConfigError(f"config {file} is a folder, not a file")
     if not file.exists():
         raise ConfigError(f"config file not found: {file}")
-    if not file.is_file():
-        raise ConfigError(f"config {file} is not a regular file")
     try:
-        text = file.read_text("utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read config file {file}: {exc}") from None
+        with file.open("rb") as stream:  # a regular file, or a pipe such as /dev/stdin
+            text = _read_limited(stream, str(file))
+    except OSError as exc:
+        raise ConfigError(f"cannot read config file {file}: {exc.strerror or exc}") from None
     return parse_study(text, str(file))
+
+
+MAX_CONFIG_BYTES = 1 << 20
+"""Largest config accepted (1 MiB): a beam of 20,000 listed elements is ~0.5 MB of TOML."""
+
+
+def _read_limited(stream, source: str) -> str:
+    data = stream.read(MAX_CONFIG_BYTES + 1)
+    if len(data) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"{source}: larger than {MAX_CONFIG_BYTES // 1024} KiB")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{source}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
 
 
 def load_beam(path: str | Path | None = None) -> Beam:

@@ -79,7 +79,7 @@ def banded_matvec(ab: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Product of a symmetric lower-banded matrix with ``x`` (vector or columns)."""
     n = ab.shape[1]
     y = ab[0][:, None] * x if x.ndim == 2 else ab[0] * x
-    for k in range(1, ab.shape[0]):
+    for k in range(1, min(ab.shape[0], n)):  # a model smaller than the band has fewer diagonals
         band = ab[k, : n - k]
         if x.ndim == 2:
             band = band[:, None]

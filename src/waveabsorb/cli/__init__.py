@@ -77,40 +77,91 @@ def option_message(message: str) -> str:
     return message
 
 
-def _fail(message: str) -> int:
-    sys.stderr.write(f"waveabsorb: error: {message.splitlines()[0] if message else 'failed'}\n")
-    return EXIT_USAGE
+EXIT_INTERNAL = 1
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports it
+EXIT_TERMINATED = 143  # 128 + SIGTERM
+
+
+def one_line(message: str) -> str:
+    """The message on one line, every control character escaped (no newline can split it,
+    no terminal escape from a config value or file name can reach the terminal)."""
+    return "".join(
+        ch if ch.isprintable() else repr(ch)[1:-1] for ch in (message.strip() or "failed")
+    )
+
+
+def _fail(message: str, status: int = EXIT_USAGE) -> int:
+    sys.stderr.write(f"waveabsorb: error: {one_line(message)}\n")
+    return status
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised where the process is (like KeyboardInterrupt for SIGINT)."""
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise Terminated()
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns (and, as a script, exits with) the status.
 
+    Status 0 on success; 2 with one line on stderr for bad input (options, config values,
+    files), which names the option or key as the user typed it; 130 or 143 with one line
+    on SIGINT or SIGTERM, leaving no partial output; 1 with one line for an internal error
+    (``WAVEABSORB_DEBUG=1`` shows its traceback). Under ``--json`` stdout holds exactly
+    one JSON document or nothing: whatever else is written to it while the command runs,
+    native libraries' chatter included, goes to stderr.
+
     Floating-point warnings are silenced here: every result the commands print is checked
     (stability verdicts, NaN for undefined quantities), and a user's stderr must hold
     nothing but the one error line.
     """
+    import os
+    import signal
+    import threading
     import warnings
 
+    from waveabsorb.cli.common import json_stdout
+
+    args = sys.argv[1:] if argv is None else list(argv)
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            result = cli.main(args=argv, prog_name="waveabsorb", standalone_mode=False)
+        with warnings.catch_warnings(), json_stdout("--json" in args):
+            warnings.simplefilter("ignore")
+            result = cli.main(args=args, prog_name="waveabsorb", standalone_mode=False)
     except click.exceptions.NoArgsIsHelpError as exc:
         click.echo(exc.ctx.get_help() if exc.ctx else "", err=False)
         return 0
     except click.ClickException as exc:
         return _fail(exc.format_message())
-    except click.exceptions.Abort:
-        return _fail("aborted")
+    except (click.exceptions.Abort, KeyboardInterrupt):
+        return _fail("interrupted", EXIT_INTERRUPTED)
+    except Terminated:
+        return _fail("terminated", EXIT_TERMINATED)
+    except RecursionError:
+        return _fail("input nested too deeply")
+    except MemoryError:
+        return _fail("out of memory: the request is too large for this machine (docs/limits.md)")
     except ValueError as exc:
         return _fail(option_message(str(exc)))
     except FileExistsError as exc:
         return _fail(f"{exc.filename} exists; pass --force to overwrite it")
-    except OSError as exc:  # missing files, existing outputs, unwritable paths
-        detail = f"{exc.strerror}: {exc.filename}" if exc.filename and exc.strerror else exc
+    except OSError as exc:  # missing files, unwritable paths, a full disk
+        detail = f"{exc.filename}: {exc.strerror}" if exc.filename and exc.strerror else exc
         return _fail(str(detail))
+    except Exception as exc:
+        if os.environ.get("WAVEABSORB_DEBUG"):
+            raise
+        return _fail(f"internal error ({type(exc).__name__}: {exc}); please report it", 1)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return result if isinstance(result, int) else 0
 
 
 def entry_point() -> None:
+    """The console script: exit with :func:`main`'s status."""
     sys.exit(main())

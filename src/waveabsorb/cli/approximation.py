@@ -35,11 +35,11 @@ def approximation(alpha, band, order, out_dir, force, as_json) -> None:
     from waveabsorb.report.study_figures import APPROXIMATION, approximation_png
 
     band_rad_s = parse_range(band, "--band", 2)
-    if out_dir:
+    if out_dir is not None:
         check_outputs(out_dir, (APPROXIMATION,), force)
     rows = compare_approximations(alpha, band_rad_s, order)
     document = approximation_document(alpha, band_rad_s, rows)
-    if out_dir:
+    if out_dir is not None:
         png = approximation_png(alpha, band_rad_s, rows)
         document["figures"] = write_outputs(out_dir, {APPROXIMATION: png}, force)
     if as_json:

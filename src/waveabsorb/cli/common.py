@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -14,11 +16,48 @@ config_argument = click.argument(
 json_option = click.option("--json", "as_json", is_flag=True, help="Print machine-readable JSON.")
 
 
+_JSON_FD: list[int] = []
+"""While :func:`json_stdout` is active: the file descriptor of the real standard output."""
+
+
+@contextlib.contextmanager
+def json_stdout(active: bool):
+    """Keep stdout for the one JSON document: while the command runs, file descriptor 1
+    points at stderr, so that anything else written to it (LAPACK's "** On entry to ..."
+    lines, a library's print) lands there; :func:`print_json` writes to the real stdout.
+
+    Only where stdout is a real file descriptor (not under a test's capture)."""
+    try:
+        fd = sys.stdout.fileno() if active else -1
+    except (AttributeError, OSError, ValueError):
+        fd = -1
+    if fd != 1:
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    os.dup2(2, 1)
+    _JSON_FD.append(saved)
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+        _JSON_FD.pop()
+
+
 def print_json(document: dict[str, Any]) -> None:
     """Print one JSON document on stdout (see :mod:`waveabsorb.report.serialize`)."""
     from waveabsorb.report.serialize import dumps
 
-    sys.stdout.write(dumps(document))
+    text = dumps(document)
+    if _JSON_FD:
+        data = text.encode("utf-8")
+        while data:
+            data = data[os.write(_JSON_FD[-1], data) :]
+    else:
+        sys.stdout.write(text)
 
 
 def print_table(title: str, columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:

@@ -44,12 +44,12 @@ def loop(config, settings, gain_sweep, out_dir, force, as_json) -> None:
     from waveabsorb.report.study_figures import LOOP_BODE, loop_bode_png
 
     gains = sweep_gains(*parse_range(gain_sweep, "--gain-sweep", 3)) if gain_sweep else None
-    if out_dir:
+    if out_dir is not None:
         check_outputs(out_dir, (LOOP_BODE,), force)
     beam = load_study(config).beam
     study = loop_study(beam, settings, gains=gains)
     document = loop_document(study)
-    if out_dir:
+    if out_dir is not None:
         document["figures"] = write_outputs(out_dir, {LOOP_BODE: loop_bode_png(study.setup)}, force)
     if as_json:
         print_json(document)
@@ -77,5 +77,5 @@ def loop(config, settings, gain_sweep, out_dir, force, as_json) -> None:
             f"largest stable gain {study.sweep.max_stable_gain:.4g}; "
             f"largest stable mode-1 damping {study.sweep.max_stable_mode1_damping:.4g}"
         )
-    if out_dir:
+    if out_dir is not None:
         click.echo("figures: " + ", ".join(document["figures"]))

@@ -39,21 +39,21 @@ def simulate(config, settings, disturbance_hz, amplitude_nm, csv_path, force, as
     """Response of θ to d = A sin(2πft) N·m at the actuator, without and with control."""
     from waveabsorb.config import load_study
     from waveabsorb.loop.setup import build_loop
-    from waveabsorb.report.files import check_outputs, write_atomic
+    from waveabsorb.report.files import check_file, write_atomic
     from waveabsorb.report.serialize import forced_csv, simulate_document
     from waveabsorb.simulate.responses import forced_response
 
     if settings.dt is None:
         raise click.UsageError("simulate needs a sampled loop (drop --continuous)")
-    if csv_path:
-        check_outputs(".", (csv_path,), force)
+    if csv_path is not None:
+        check_file(csv_path, force)
     beam = load_study(config).beam
     setup = build_loop(beam, settings)
     response = forced_response(
         setup.plant, setup.controller, disturbance_hz, amplitude_nm=amplitude_nm
     )
     document = simulate_document(settings, response)
-    if csv_path:
+    if csv_path is not None:
         document["csv"] = str(write_atomic(csv_path, forced_csv(response), force=force))
     if as_json:
         print_json(document)

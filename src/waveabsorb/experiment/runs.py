@@ -150,28 +150,40 @@ def _emulate(rig: Rig, rate_hz: float, steps: int, controller=None, **kwargs):
     )  # fmt: skip
 
 
-def free_decay(rig: Rig, rng: np.random.Generator) -> FreeDecay:
-    """Table 3: open-loop decays of modes 1 and 2, identified from the A/D record."""
+def _identified(time_s, signal, **options) -> tuple[float, float, float]:
+    """Frequency (Hz), ζ by envelope fit and by log decrement of a record; NaN where the
+    record shows no measurable decay (e.g. an undamped model)."""
     from waveabsorb.experiment.identify import identify_decay
 
+    try:
+        estimate = identify_decay(time_s, signal, **options)
+    except ValueError:
+        return math.nan, math.nan, math.nan
+    return (
+        estimate.frequency_hz,
+        estimate.damping_ratio_envelope,
+        estimate.damping_ratio_log_decrement,
+    )
+
+
+def free_decay(rig: Rig, rng: np.random.Generator) -> FreeDecay:
+    """Table 3: open-loop decays of modes 1 and 2, identified from the A/D record (NaN where
+    a record shows no measurable decay)."""
     rate = rig.hardware.sample_rate_hz
     steps = round(FREE_DECAY_S * rate)
     first = _emulate(rig, rate, steps, initial_state=tip_deflection_state(rig, TIP_DEFLECTION_M),
                      rng=rng)  # fmt: skip
     f1 = float(rig.elastic_frequencies_hz[0])
-    one = identify_decay(first.time_s, first.sensor_v, mode_hz=f1)
+    one = _identified(first.time_s, first.sensor_v, mode_hz=f1)
     # Mode 2 data at 500 Hz (thesis §IV.B.2): a pluck exciting both modes, then the FIR.
     steps2 = round(MODE2_DECAY_S * MODE2_RATE_HZ)
     state = modal_state(rig, {1: TIP_DEFLECTION_M, 2: -0.2 * TIP_DEFLECTION_M})
     second = _emulate(rig, MODE2_RATE_HZ, steps2, initial_state=state, rng=rng)
     f2 = float(rig.elastic_frequencies_hz[1])
-    two = identify_decay(second.time_s, second.sensor_v, mode_hz=f2, highpass_hz=MODE2_HIGHPASS_HZ)
+    two = _identified(second.time_s, second.sensor_v, mode_hz=f2, highpass_hz=MODE2_HIGHPASS_HZ)
     return FreeDecay(
-        rows=(
-            FreeDecayRow(1, one.frequency_hz, one.damping_ratio_envelope),
-            FreeDecayRow(2, two.frequency_hz, two.damping_ratio_envelope),
-        ),
-        log_decrement=(one.damping_ratio_log_decrement, two.damping_ratio_log_decrement),
+        rows=(FreeDecayRow(1, one[0], one[1]), FreeDecayRow(2, two[0], two[1])),
+        log_decrement=(one[2], two[2]),
         model_damping_ratio=(float(rig.plant.damping_ratios[1]),
                              float(rig.plant.damping_ratios[2])),
         records={"mode1": first, "mode2": second},
@@ -191,13 +203,7 @@ def _mode2_growing(time_s: np.ndarray, signal: np.ndarray) -> bool:
 
 def _decay_row(law: str, result, f1: float) -> ControlledDecayRow:
     """Frequency and ζ identified from a controlled decay (NaN where no decay is found)."""
-    from waveabsorb.experiment.identify import identify_decay
-
-    try:
-        estimate = identify_decay(result.time_s, result.sensor_v, mode_hz=f1)
-        frequency, zeta = estimate.frequency_hz, estimate.damping_ratio_envelope
-    except ValueError:
-        frequency, zeta = float("nan"), float("nan")
+    frequency, zeta, _ = _identified(result.time_s, result.sensor_v, mode_hz=f1)
     return ControlledDecayRow(law, frequency, zeta, _mode2_growing(result.time_s, result.sensor_v))
 
 

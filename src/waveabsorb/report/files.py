@@ -1,11 +1,30 @@
-"""File output that never leaves a half-written file and never overwrites silently."""
+"""File output that is all or nothing and never touches a file it did not write.
+
+* One file (:func:`write_atomic`): written to a temporary name beside the target and
+  renamed over it, so a reader sees the old file or the new one, never half of one.
+* Several files into a folder (:func:`write_outputs`): all are staged in a hidden folder
+  inside the target folder first; only when every one is written are they moved into
+  place. If anything fails or the process is interrupted before that, nothing new is left
+  and nothing the user had is changed.
+* A folder records what waveabsorb wrote into it (:data:`MANIFEST`, with each file's
+  SHA-256): those files, unchanged since, may be refreshed without ``force`` (running the
+  same command twice just works); a file waveabsorb did not write, or one changed since,
+  is replaced only with ``force``, and only at the end.
+"""
 
 from __future__ import annotations
 
 import errno
+import hashlib
+import json
 import os
+import shutil
 import tempfile
+from collections.abc import Iterable, Mapping
 from pathlib import Path
+
+MANIFEST = ".waveabsorb-manifest.json"
+"""The record, in an output folder, of the files waveabsorb wrote there."""
 
 
 def _umask() -> int:
@@ -14,63 +33,196 @@ def _umask() -> int:
     return current
 
 
+def _new_file_mode() -> int:
+    # mkstemp creates 0600; a written file gets the mode a plain open() would give it.
+    return 0o666 & ~_umask()
+
+
+def _encode(data: str | bytes) -> bytes:
+    return data.encode("utf-8") if isinstance(data, str) else data
+
+
+def _check_path(path: str | Path, what: str) -> Path:
+    if str(path).strip() == "":
+        raise ValueError(f"an output {what} must be named (got an empty path)")
+    return Path(path)
+
+
+def check_file(path: str | Path, force: bool) -> Path:
+    """Refuse early an output file that exists (without ``force``) or names a folder."""
+    target = _check_path(path, "file")
+    if target.is_dir():
+        raise ValueError(f"{target} is a folder, not a file name")
+    if target.exists() and not force:
+        raise FileExistsError(errno.EEXIST, "exists", str(target))
+    return target
+
+
 def write_atomic(path: str | Path, data: str | bytes, *, force: bool = False) -> Path:
     """Write ``data`` to ``path`` through a temporary file and an atomic rename.
+
+    Parameters
+    ----------
+    path
+        The file to write (its folder is created if needed).
+    data
+        Text (written as UTF-8) or bytes.
+    force
+        Replace an existing file.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
 
     Raises
     ------
     FileExistsError
         If ``path`` exists and ``force`` is false.
     ValueError
-        If ``path`` is a folder.
+        If ``path`` is empty or a folder.
     """
-    target = Path(path)
-    if target.is_dir():
-        raise ValueError(f"{target} is a folder, not a file name")
-    if target.exists() and not force:
-        raise FileExistsError(errno.EEXIST, "exists", str(target))
-    target.parent.mkdir(parents=True, exist_ok=True)
-    payload = data.encode("utf-8") if isinstance(data, str) else data
-    handle, temporary = tempfile.mkstemp(
-        dir=target.parent, prefix=f".{target.name}.", suffix=".tmp"
-    )
+    target = check_file(path, force)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        handle, temporary = tempfile.mkstemp(
+            dir=target.parent, prefix=f".{target.name}.", suffix=".tmp"
+        )
+    except OSError as exc:  # name the target, not the hidden temporary file
+        raise OSError(exc.errno, exc.strerror, str(target)) from None
     try:
         with os.fdopen(handle, "wb") as stream:
-            stream.write(payload)
-        # mkstemp creates 0600; give the file the mode a plain open() would (or keep the
-        # mode of the file it replaces).
-        mode = target.stat().st_mode & 0o777 if target.exists() else 0o666 & ~_umask()
+            stream.write(_encode(data))
+        mode = target.stat().st_mode & 0o777 if target.exists() else _new_file_mode()
         os.chmod(temporary, mode)
         os.replace(temporary, target)
-    except BaseException:
+    except BaseException as exc:
         Path(temporary).unlink(missing_ok=True)
+        if isinstance(exc, OSError):
+            raise OSError(exc.errno, exc.strerror, str(target)) from None
         raise
     return target
 
 
-def check_outputs(folder: str | Path, names, force: bool) -> None:
-    """Refuse early (before any work) when an output would replace a file without ``force``,
-    or when ``folder`` exists and is not a folder.
+def _digest(path: Path) -> str | None:
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+def _recorded(folder: Path) -> dict[str, str]:
+    """Name → SHA-256 of the files waveabsorb wrote into ``folder`` (empty if none)."""
+    try:
+        data = json.loads((folder / MANIFEST).read_text("utf-8"))
+        files = data["files"]
+        return {str(k): str(v) for k, v in files.items()} if isinstance(files, dict) else {}
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
+
+
+def _check_names(names: Iterable[str]) -> list[str]:
+    names = list(names)
+    for name in names:
+        if not name or Path(name).name != name or name in (".", "..", MANIFEST):
+            raise ValueError(f"output file names must be plain names (got {name!r})")
+    return names
+
+
+def check_outputs(folder: str | Path, names: Iterable[str], force: bool) -> None:
+    """Refuse early (before any work) an output that would replace a file waveabsorb did not
+    write (or that changed since it did) without ``force``, or a ``folder`` that is not one.
+
+    Parameters
+    ----------
+    folder
+        The output folder (it need not exist).
+    names
+        The files the command will write there.
+    force
+        Allow replacing any of them.
 
     Raises
     ------
     FileExistsError
-        A file named in ``names`` exists in ``folder`` and ``force`` is false.
+        A file in ``folder`` would be replaced without ``force``.
     ValueError
-        ``folder`` is not a folder.
+        ``folder`` is empty or exists and is not a folder.
     """
-    target = Path(folder)
+    target = _check_path(folder, "folder")
+    names = _check_names(names)
     if target.exists() and not target.is_dir():
         raise ValueError(f"{target} exists and is not a folder")
-    if not force:
-        existing = [name for name in names if (target / name).exists()]
-        if existing:
-            raise FileExistsError(errno.EEXIST, "exists", str(target / existing[0]))
+    if force or not target.exists():
+        return
+    ours = _recorded(target)
+    for name in names:
+        path = target / name
+        if path.exists() and (name not in ours or _digest(path) != ours[name]):
+            raise FileExistsError(errno.EEXIST, "exists", str(path))
 
 
-def write_outputs(folder: str | Path, files: dict[str, bytes | str], force: bool) -> list[str]:
-    """Write several files into ``folder``, each atomically; refuse (before writing any) if
-    one exists and ``force`` is false. Returns the paths written."""
+def write_outputs(folder: str | Path, files: Mapping[str, bytes | str], force: bool) -> list[str]:
+    """Write several files into ``folder``, all or nothing.
+
+    Parameters
+    ----------
+    folder
+        The output folder; created if missing (and removed again if the writing fails).
+    files
+        File name → content (text is written as UTF-8).
+    force
+        Replace files that waveabsorb did not write (see :func:`check_outputs`).
+
+    Returns
+    -------
+    list of str
+        The paths written, in the order of ``files``.
+    """
     check_outputs(folder, files, force)
     target = Path(folder)
-    return [str(write_atomic(target / name, data, force=True)) for name, data in files.items()]
+    created = not target.exists()
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=".waveabsorb-staging-", dir=target))
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror, str(target)) from None
+    try:
+        digests = {}
+        for name, data in files.items():
+            payload = _encode(data)
+            (staging / name).write_bytes(payload)
+            os.chmod(staging / name, _new_file_mode())
+            digests[name] = hashlib.sha256(payload).hexdigest()
+        _commit(target, staging, list(files))
+        record = _recorded(target) | digests
+        manifest = json.dumps({"written_by": "waveabsorb", "files": record}, indent=1)
+        write_atomic(target / MANIFEST, manifest + "\n", force=True)
+    except BaseException as exc:
+        shutil.rmtree(staging, ignore_errors=True)
+        if created:
+            shutil.rmtree(target, ignore_errors=True)
+        if isinstance(exc, OSError) and exc.filename is None:
+            raise OSError(exc.errno, exc.strerror, str(target)) from None
+        raise
+    shutil.rmtree(staging, ignore_errors=True)
+    return [str(target / name) for name in files]
+
+
+def _commit(target: Path, staging: Path, names: list[str]) -> None:
+    """Move the staged files into place; on any failure put back what was there."""
+    backups = staging / ".previous"
+    backups.mkdir()
+    moved: list[str] = []
+    try:
+        for name in names:
+            if (target / name).exists():
+                os.replace(target / name, backups / name)
+            moved.append(name)
+            os.replace(staging / name, target / name)
+    except BaseException:
+        for name in moved:
+            (target / name).unlink(missing_ok=True)
+            if (backups / name).exists():
+                os.replace(backups / name, target / name)
+        raise
