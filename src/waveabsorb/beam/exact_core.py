@@ -227,18 +227,26 @@ class ExactBeam:
         return blocks_to_dense(*self.blocks(sigma2)) * factor[:, None, None]
 
     def solve(self, s: np.ndarray, loads: np.ndarray) -> np.ndarray:
-        """Nodal displacements d(s) = D(s)⁻¹ f for load columns f, shape ``(nfreq, n_dof, k)``."""
+        """Nodal displacements d(s) = D(s)⁻¹ f, shape ``(nfreq, n_dof, k)``, for load
+        columns f ``(n_dof, k)`` (the same at every s) or ``(nfreq, n_dof, k)`` (one set
+        per s)."""
         s = check_s(s)
         loads = np.asarray(loads, dtype=float)
-        out = np.empty((s.size, self.n_dof, loads.shape[1]), dtype=complex)
+        per_frequency = loads.ndim == 3
+        if per_frequency and loads.shape[0] != s.size:
+            raise ValueError(f"loads must have {s.size} sets, one per s (got {loads.shape[0]})")
+        out = np.empty((s.size, self.n_dof, loads.shape[-1]), dtype=complex)
         for start in range(0, s.size, CHUNK):
             part = s[start : start + CHUNK]
             sigma2, factor = self._sigma_squared(part)
             diag, upper = self.blocks(sigma2)
+            rhs = loads[start : start + CHUNK] if per_frequency else loads
             if self.n_dof <= DENSE_LIMIT:
-                x = np.linalg.solve(blocks_to_dense(diag, upper), loads[None].repeat(part.size, 0))
+                if not per_frequency:
+                    rhs = rhs[None].repeat(part.size, 0)
+                x = np.linalg.solve(blocks_to_dense(diag, upper), rhs)
             else:
-                x = block_tridiagonal_solve(diag, upper, loads)
+                x = block_tridiagonal_solve(diag, upper, rhs)
             out[start : start + CHUNK] = x / factor[:, None, None]
         return out
 
@@ -335,10 +343,12 @@ def block_pivots(diag: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, list[
 
 
 def block_tridiagonal_solve(diag: np.ndarray, upper: np.ndarray, loads: np.ndarray) -> np.ndarray:
-    """Solve the block-tridiagonal system for load columns ``(2n, k)``; ``(nfreq, 2n, k)``."""
+    """Solve the block-tridiagonal system for load columns ``(2n, k)`` or ``(nfreq, 2n, k)``;
+    returns ``(nfreq, 2n, k)``."""
     nf, n = diag.shape[:2]
     pivots, multipliers = block_pivots(diag, upper)
-    rhs = np.broadcast_to(loads.reshape(n, 2, -1), (nf, n, 2, loads.shape[1])).astype(complex)
+    columns = loads.shape[-1]
+    rhs = np.broadcast_to(loads.reshape(-1, n, 2, columns), (nf, n, 2, columns)).astype(complex)
     y = rhs.copy()
     for k in range(1, n):
         y[:, k] -= multipliers[k - 1] @ y[:, k - 1]

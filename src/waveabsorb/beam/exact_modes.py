@@ -266,9 +266,8 @@ def nodal_shapes(beam: ExactBeam, frequencies_rad_s: np.ndarray) -> np.ndarray:
     undamped = beam.with_damping(0.0, 0.0)
     x = undamped.solve(1j * shifted, vector).real[:, :, 0]  # (n_modes, n_dof)
     x = x / np.linalg.norm(x, axis=1, keepdims=True)
-    refined = np.empty_like(x)
-    for k in range(x.shape[0]):  # second step: each mode its own right-hand side
-        refined[k] = undamped.solve(1j * shifted[k : k + 1], x[k][:, None]).real[0, :, 0]
+    # Second step: each mode its own right-hand side, all in one sweep.
+    refined = undamped.solve(1j * shifted, x[:, :, None]).real[:, :, 0]
     refined /= np.linalg.norm(refined, axis=1, keepdims=True)
     largest = refined[np.arange(refined.shape[0]), np.argmax(np.abs(refined), axis=1)]
     shapes[:, elastic] = (refined * np.sign(largest)[:, None]).T

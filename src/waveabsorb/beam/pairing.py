@@ -6,7 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from waveabsorb.beam.description import Beam
-from waveabsorb.beam.exact import exact_beam, exact_modes
+from waveabsorb.beam.exact import exact_beam
+from waveabsorb.beam.exact_modes import natural_frequencies, nodal_shapes
 from waveabsorb.beam.fe import banded_matvec
 from waveabsorb.beam.modal import ModalModel
 
@@ -25,7 +26,10 @@ def modal_assurance(beam: Beam, modal: ModalModel, count: int) -> np.ndarray:
     numpy.ndarray
         ``(count, modal.n_modes)`` in [0, 1].
     """
-    exact = exact_modes(exact_beam(beam, merge=False, damping="none"), count).nodal_shapes
+    # Frequencies from the merged model (a few segments: fast), shapes at every FE node from
+    # the unmerged one (one solve per mode, not a root search over thousands of segments).
+    omega = natural_frequencies(exact_beam(beam, damping="none"), count)
+    exact = nodal_shapes(exact_beam(beam, merge=False, damping="none"), omega)
     fe = modal.fe
     phi_e = exact[fe.free_dofs]
     phi_f = modal.mode_shapes

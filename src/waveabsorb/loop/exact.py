@@ -333,6 +333,23 @@ def mode_poles(
             f"(got {natural_frequencies_rad_s})"
         )
     open_poles = open_loop_poles(model, omega)
+    oscillating = open_poles.imag > 0.0
+    if not np.all(oscillating):
+        # An overdamped mode (ζ ≥ 1, e.g. a high mode under Rayleigh damping) has no
+        # complex pole to follow: NaN for it, the others as usual.
+        keep = np.flatnonzero(oscillating)
+        poles = ExactClosedLoopPoles(
+            np.full(omega.size, np.nan + 0j), np.full(omega.size, np.nan),
+            np.zeros(omega.size, dtype=int), np.zeros(omega.size, dtype=bool),
+        )  # fmt: skip
+        retried = np.zeros(omega.size, dtype=bool)
+        if keep.size:
+            part_seeds = None if seeds is None else np.asarray(seeds, dtype=complex)[keep]
+            inner, again = mode_poles(model, controller, omega[keep], part_seeds)
+            for name in ("poles", "residuals", "iterations", "converged"):
+                getattr(poles, name)[keep] = getattr(inner, name)
+            retried[keep] = again
+        return poles, retried
     start = open_poles.copy()
     if seeds is not None:
         seeds = np.asarray(seeds, dtype=complex)

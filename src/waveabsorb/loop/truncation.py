@@ -24,6 +24,15 @@ from waveabsorb.beam.pairing import modal_assurance, pair_modes
 from waveabsorb.controllers.laws import ControlLaw, check_gain
 from waveabsorb.loop.exact import exact_closed_loop_response, mode_poles
 
+MAX_EXACT_MODES = 100
+"""Modes a truncation study may ask for: 100 take about 3 s (each is a root search and, for
+the pairing, a solve at every node of the mesh)."""
+
+
+MAX_MODE_NODES = 500_000
+"""count × mesh nodes of a truncation study: the pairing solves for every mode at every
+node (half a million mode-nodes take about 5 s)."""
+
 
 @dataclass(frozen=True)
 class TruncationReport:
@@ -120,7 +129,13 @@ def truncation_report(
     from waveabsorb._checks import check_count
     from waveabsorb.loop.poles import continuous_loop
 
-    check_count(count, "count", 1, 1000)
+    check_count(count, "count", 1, MAX_EXACT_MODES)
+    if count * (beam.n_elements + 1) > MAX_MODE_NODES:
+        raise ValueError(
+            f"count = {count} modes of a {beam.n_elements}-element mesh is too much work for "
+            f"the mode pairing (count × nodes must be at most {MAX_MODE_NODES:.0e}); "
+            f"ask for at most {MAX_MODE_NODES // (beam.n_elements + 1)} modes"
+        )
     gain = check_gain(gain)
     model = exact_beam(beam)
     rigid = rigid_body_modes(model)
