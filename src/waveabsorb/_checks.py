@@ -26,8 +26,8 @@ def check_count(value: int, name: str, low: int = 1, high: int | None = None) ->
     if isinstance(value, bool) or not isinstance(value, int | np.integer):
         raise ValueError(f"{name} must be an integer (got {value!r})")
     if value < low or (high is not None and value > high):
-        span = f"{low}..{high}" if high is not None else f">= {low}"
-        raise ValueError(f"{name} must be in {span} (got {value})")
+        span = f"in {low}..{high}" if high is not None else f"at least {low}"
+        raise ValueError(f"{name} must be an integer {span} (got {value})")
     return int(value)
 
 

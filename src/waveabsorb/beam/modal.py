@@ -37,6 +37,12 @@ DEFAULT_MODE_COUNT = 16
 """Modes shown and retained when none is asked for: BEAM.M's 16 (all of the FSS model)."""
 
 
+MAX_MODE_COUNT = 100
+"""Most modes one analysis computes (of a model larger than that; 100 modes of a 20,000-
+element beam take about 3 s and 300 MB): the higher modes of a
+fine mesh take time and memory (ARPACK keeps 2·count vectors) and say little."""
+
+
 def default_mode_count(available: int) -> int:
     """min(:data:`DEFAULT_MODE_COUNT`, available)."""
     return min(DEFAULT_MODE_COUNT, int(available))
@@ -119,6 +125,8 @@ def _check_count(fe: FEModel, count: int | None) -> int:
         raise ValueError(
             f"count = {count} modes requested but the model has only {fe.n_dof} degrees of freedom"
         )
+    if count > max(MAX_MODE_COUNT, min(fe.n_dof, DENSE_LIMIT)):
+        raise ValueError(f"count = {count} modes is more than {MAX_MODE_COUNT} (a limit of time)")
     return int(count)
 
 

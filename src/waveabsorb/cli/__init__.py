@@ -66,15 +66,18 @@ OPTION_OF_ARGUMENT = {
     "mode_hz": "--mode-hz",
     "highpass_hz": "--highpass-hz",
 }
-_LEADING_NAME = re.compile(r"^(\w+)\b")
+# Where a library message names an argument: at its start, before " = " or " must", or,
+# for names with an underscore (never ordinary words), anywhere.
+_NAMES = "|".join(sorted(OPTION_OF_ARGUMENT, key=len, reverse=True))
+_ARGUMENT = re.compile(
+    rf"(?<![\w.-])(?:(?P<lead>^(?:{_NAMES}))\b|(?P<named>{_NAMES})(?= =| must)"
+    rf"|(?P<any>{'|'.join(n for n in OPTION_OF_ARGUMENT if '_' in n)})\b)"
+)
 
 
 def option_message(message: str) -> str:
-    """A library message with its leading argument name spelled as the command-line option."""
-    match = _LEADING_NAME.match(message)
-    if match and match.group(1) in OPTION_OF_ARGUMENT:
-        return OPTION_OF_ARGUMENT[match.group(1)] + message[match.end() :]
-    return message
+    """A library message with the arguments it names spelled as command-line options."""
+    return _ARGUMENT.sub(lambda m: OPTION_OF_ARGUMENT[m.group(0)], message)
 
 
 EXIT_INTERNAL = 1

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from waveabsorb._checks import check_count
 from waveabsorb.controllers.zpk import Zpk
 
 THESIS_ZEROS_RAD_S = np.array([-1e-4, -1e-2, -1e0, -1e2])
@@ -27,21 +28,33 @@ DEFAULT_BAND_RAD_S = (1e-1, 1e3)
 """The default approximation band (rad/s): four decades around the FSS modes 1–2."""
 DEFAULT_ORDER = 6
 """Zero/pole pairs of the Oustaloup √s approximation by default."""
+MAX_ORDER = 64
+"""Most zero/pole pairs accepted (far beyond what double precision can place usefully)."""
+BAND_LIMITS_RAD_S = (1e-8, 1e10)
+"""An approximation band lies within these frequencies (rad/s): 18 decades, any structure's
+band with room, and far from overflow of the roots' products."""
 
 
 def check_alpha(alpha: float) -> float:
-    if not (np.isfinite(alpha) and 0.0 < alpha < 1.0):
+    """The exponent α of s^α: a number in (0, 1)."""
+    if isinstance(alpha, bool) or not (np.isfinite(alpha) and 0.0 < alpha < 1.0):
         raise ValueError(f"alpha must lie in (0, 1) (got {alpha!r})")
     return float(alpha)
 
 
 def check_band(band_rad_s: tuple[float, float]) -> tuple[float, float]:
+    """An approximation band (low, high) in rad/s, inside :data:`BAND_LIMITS_RAD_S`."""
     try:
         low, high = (float(v) for v in band_rad_s)
     except (TypeError, ValueError):
         raise ValueError(f"band_rad_s must be two frequencies (got {band_rad_s!r})") from None
     if not (np.isfinite(low) and np.isfinite(high) and 0.0 < low < high):
         raise ValueError(f"band_rad_s must satisfy 0 < low < high (got {band_rad_s!r})")
+    lowest, highest = BAND_LIMITS_RAD_S
+    if low < lowest or high > highest:
+        raise ValueError(
+            f"band_rad_s must lie within [{lowest:g}, {highest:g}] rad/s (got {low:g}:{high:g})"
+        )
     return low, high
 
 
@@ -67,8 +80,7 @@ def oustaloup(
     """
     alpha = check_alpha(alpha)
     low, high = check_band(band_rad_s)
-    if isinstance(order, bool) or not isinstance(order, int | np.integer) or order < 1:
-        raise ValueError(f"order must be a positive integer (got {order!r})")
+    order = check_count(order, "order", 1, MAX_ORDER)
     ratio = high / low
     k = np.arange(order)
     zeros = -low * ratio ** ((k + (1 - alpha) / 2) / order)

@@ -32,7 +32,7 @@ import numpy as np
 from waveabsorb._checks import check_count, check_positive
 from waveabsorb.controllers import fractional
 from waveabsorb.controllers.discretize import _matched, _tustin, matched, tustin
-from waveabsorb.controllers.fractional import DEFAULT_BAND_RAD_S, DEFAULT_ORDER
+from waveabsorb.controllers.fractional import DEFAULT_BAND_RAD_S, DEFAULT_ORDER, MAX_ORDER
 from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.waves.gain import KH_BEAM_M as BEAM_M_KH
 from waveabsorb.waves.gain import kappa_hinf
@@ -62,8 +62,6 @@ DEFAULT_CUTOFF_RAD_S = 30.0
 """The filter the experiment settled on: 30 rad/s (4.8 Hz)."""
 MAX_GAIN = 1e9
 """Largest gain factor accepted (far beyond any stable loop; keeps the arithmetic finite)."""
-MAX_ORDER = 64
-"""Most zero/pole pairs accepted (far beyond what double precision can place usefully)."""
 
 
 def check_gain(gain: float) -> float:
@@ -75,9 +73,22 @@ def check_gain(gain: float) -> float:
     return float(gain)
 
 
+CUTOFF_LIMITS_RAD_S = (1e-6, 1e9)
+"""A filter cutoff lies within these frequencies (rad/s)."""
+
+
+def check_cutoff(cutoff_rad_s: float) -> float:
+    """A filter cutoff (rad/s) within :data:`CUTOFF_LIMITS_RAD_S`."""
+    wc = check_positive(cutoff_rad_s, "cutoff_rad_s", "rad/s")
+    low, high = CUTOFF_LIMITS_RAD_S
+    if not low <= wc <= high:
+        raise ValueError(f"cutoff_rad_s must lie in [{low:g}, {high:g}] rad/s (got {wc:g})")
+    return wc
+
+
 def low_pass(cutoff_rad_s: float, damping: float = FILTER_DAMPING) -> Zpk:
     """F(s) = ω_c²/(s² + 2ζω_c s + ω_c²), unit DC gain."""
-    wc = check_positive(cutoff_rad_s, "cutoff_rad_s", "rad/s")
+    wc = check_cutoff(cutoff_rad_s)
     if not 0 < damping < 1:
         raise ValueError(f"damping must be in (0, 1) (got {damping!r})")
     pole = wc * complex(-damping, np.sqrt(1 - damping**2))
@@ -207,7 +218,7 @@ def make_law(
         raise ValueError(f"law must be one of {LAWS} (got {law!r})")
     kappa = kappa_hinf(beam)
     filtered = law.endswith("-filter")
-    cutoff = check_positive(cutoff_rad_s, "cutoff_rad_s", "rad/s") if filtered else None
+    cutoff = check_cutoff(cutoff_rad_s) if filtered else None
     reference = None
     if law in ("derivative", "derivative-filter", "integral"):
         if reference_rad_s is None:

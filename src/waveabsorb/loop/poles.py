@@ -196,6 +196,11 @@ def analyse(
         return replace(inner, modes=tuple(modes), unstable=unstable, rigid_modes=rigid_modes)
     loop = close_loop(plant, controller, gain)
     poles = loop.poles
+    if not np.all(np.isfinite(poles)):
+        raise ValueError(
+            "the closed loop's poles could not be computed (non-finite values): the model's "
+            "scales are outside what double precision resolves (docs/limits.md)"
+        )
     open_poles, s_reference = _open_loop_poles(plant)
     discrete = loop.dt is not None
     upper = poles.imag >= -1e-12 * np.maximum(1.0, np.abs(poles))

@@ -39,6 +39,7 @@ from waveabsorb.controllers.laws import (
     THESIS_LAWS,
     ControlLaw,
     _beam_m_law,
+    check_cutoff,
     check_gain,
     make_law,
 )
@@ -102,7 +103,7 @@ class LoopSettings:
     >>> wa.LoopSettings(dt=0.01, cutoff_rad_s=400.0)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: cutoff_rad_s = 400 rad/s is not below the Nyquist frequency 314.159 rad/s ...
+    ValueError: dt = 0.01 s puts the Nyquist frequency (314.159 rad/s) at or below the ...
     """
 
     law: str = "sqrt-filter"
@@ -130,7 +131,7 @@ class LoopSettings:
         choose("plant_discretization", PLANT_DISCRETIZATIONS)
         choose("convention", CONVENTIONS)
         object.__setattr__(self, "gain", check_gain(self.gain))
-        cutoff = check_positive(self.cutoff_rad_s, "cutoff_rad_s", "rad/s")
+        cutoff = check_cutoff(self.cutoff_rad_s)
         object.__setattr__(self, "cutoff_rad_s", cutoff)
         if self.modes is not None:
             object.__setattr__(self, "modes", check_count(self.modes, "modes", 1))
@@ -145,12 +146,17 @@ class LoopSettings:
             object.__setattr__(self, "dt", dt)
             if self.law.endswith("-filter") and cutoff >= np.pi / dt:
                 raise ValueError(
-                    f"cutoff_rad_s = {cutoff:g} rad/s is not below the Nyquist frequency "
-                    f"{np.pi / dt:g} rad/s of dt = {dt:g} s"
+                    f"dt = {dt:g} s puts the Nyquist frequency ({np.pi / dt:g} rad/s) at or "
+                    f"below the filter's cutoff_rad_s = {cutoff:g} rad/s: sample faster or "
+                    "lower the cutoff"
                 )
         if self.law != "rational" and (self.zeros_rad_s or self.poles_rad_s):
             raise ValueError(
                 f"zeros_rad_s and poles_rad_s belong to law 'rational' (the law is {self.law!r})"
+            )
+        if self.law == "rational" and not self.poles_rad_s:
+            raise ValueError(
+                "law 'rational' needs poles_rad_s (and its zeros_rad_s, if any): none given"
             )
         if self.convention == "thesis":
             self._check_thesis()
@@ -255,6 +261,7 @@ def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = No
     plant = modal_plant(modal, modes, outputs=settings.outputs)
     dt = settings.dt
     if settings.convention == "thesis":
+        _check_sampled_phase(plant, dt)
         controller = _beam_m_law(settings.law, dt, settings.cutoff_rad_s)
         return LoopSetup(_discretize(plant, dt, "tustin"), controller, None, modal, settings)
     law = make_law(
@@ -271,10 +278,27 @@ def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = No
     )
     if dt is None:
         return LoopSetup(plant, law.rational, law, modal, settings)
+    _check_sampled_phase(plant, dt)
     _check_resolvable(law.rational, dt)
     # Settings are checked: the private cores take dt as it is.
     discrete_plant = _discretize(plant, dt, settings.plant_discretization)
     return LoopSetup(discrete_plant, _matched(law.rational, dt), law, modal, settings)
+
+
+MAX_OMEGA_DT = 1e6
+"""Largest ω·T of a retained mode: a sampled pole e^{jωT} is known to ~1e-16·ωT rad, so at
+1e6 it still has ten correct digits; far beyond, it has none."""
+
+
+def _check_sampled_phase(plant: ModalPlant, dt: float) -> None:
+    omega = plant.natural_frequencies_rad_s
+    worst = int(np.argmax(omega))
+    if omega[worst] * dt > MAX_OMEGA_DT:
+        raise ValueError(
+            f"dt = {dt:g} s with mode {worst + 1} at {omega[worst] / (2 * np.pi):.3g} Hz gives "
+            f"ω·T = {omega[worst] * dt:.3g} > {MAX_OMEGA_DT:g}: the sampled pole has no correct "
+            "digit; retain fewer modes or sample faster"
+        )
 
 
 RESOLVABLE_POLE_DT = 1e-9

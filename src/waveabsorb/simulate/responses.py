@@ -18,8 +18,8 @@ from waveabsorb.loop.frequency import plant_response
 from waveabsorb.plant.sampled import DiscreteModalPlant
 from waveabsorb.simulate.lifted import lifted_response
 
-MAX_SAMPLES = 10_000_000
-"""Longest record a time response may ask for (samples)."""
+MAX_SAMPLES = 4_000_000
+"""Longest record a time response may ask for (samples): 4 s and 300 MB at 40 states."""
 BEAM_M_DISTURBANCE_NM = 0.05
 """BEAM.M's disturbance amplitude: u = 0.05 sin(2πft) N·m at the plant input."""
 BEAM_M_DISTURBANCE_HZ = 1.0

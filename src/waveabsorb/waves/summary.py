@@ -26,6 +26,9 @@ MAX_POINTS = 1000
 DEFAULT_FMIN_HZ = 0.1
 DEFAULT_FMAX_HZ = 1000.0
 DEFAULT_POINTS = 21
+GRID_LIMITS_HZ = (1e-9, 1e9)
+"""Design frequencies lie within these (Hz): the wave numbers √(ω/a) stay far from
+underflow and overflow for every beam in the validated ranges."""
 CLOSED_FORM_ROOTS = ("clamped", "pinned", "hub")
 """Roots whose junction is the thesis junction: the design has the closed form (2.66)."""
 POWER_OPTIMUM_FACTOR = 3.0
@@ -91,9 +94,12 @@ def check_grid(fmin_hz: float, fmax_hz: float, points: int) -> np.ndarray:
         raise ValueError(f"points must be at least 1 (got {points!r}): the frequency grid is empty")
     if points > MAX_POINTS:
         raise ValueError(f"points must be at most {MAX_POINTS} (got {points})")
+    low, high = GRID_LIMITS_HZ
     for name, value in (("fmin_hz", fmin_hz), ("fmax_hz", fmax_hz)):
-        if isinstance(value, bool) or not np.isfinite(value) or value <= 0:
-            raise ValueError(f"{name} must be a finite positive frequency in Hz (got {value!r})")
+        if isinstance(value, bool) or not (np.isfinite(value) and low <= value <= high):
+            raise ValueError(
+                f"{name} must be a frequency in [{low:g}, {high:g}] Hz (got {value!r})"
+            )
     if fmin_hz > fmax_hz:
         raise ValueError(f"fmin_hz must not exceed fmax_hz (got {fmin_hz:g} > {fmax_hz:g})")
     return 2.0 * np.pi * np.geomspace(fmin_hz, fmax_hz, int(points))
