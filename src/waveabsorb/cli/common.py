@@ -61,24 +61,39 @@ def print_json(document: dict[str, Any]) -> None:
 
 
 def print_table(title: str, columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
-    """A rich table on stdout (rich is imported only when a table is printed)."""
+    """A rich table on stdout (rich is imported only when a table is printed).
+
+    Every text is shown literally: rich markup in a name (``[red]``) is escaped, and so is
+    any control character (a terminal escape in a file name)."""
     from rich.console import Console
     from rich.table import Table
 
-    table = Table(title=title)
+    table = Table(title=_text(title))
     # Piped output has no terminal width; do not squeeze numbers into 80 columns.
     console = Console() if sys.stdout.isatty() else Console(width=200)
     for column in columns:
-        table.add_column(column, justify="right")
+        table.add_column(_text(column), justify="right")
     for row in rows:
         table.add_row(*(_cell(v) for v in row))
     console.print(table)
 
 
+def _text(value: str) -> str:
+    from rich.markup import escape
+
+    printable = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(value))
+    return escape(printable)
+
+
 def _cell(value: Any) -> str:
     if isinstance(value, float):
         return f"{value:.6g}"
-    return str(value)
+    return _text(value)
+
+
+def echo(text: str) -> None:
+    """One line of text on stdout, control characters escaped."""
+    click.echo("".join(c if c.isprintable() else repr(c)[1:-1] for c in text))
 
 
 def parse_range(text: str, name: str, parts: int) -> tuple[float, ...]:

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import config_argument, json_option, parse_range, print_json, print_table
+from waveabsorb.cli.common import (
+    config_argument,
+    echo,
+    json_option,
+    parse_range,
+    print_json,
+    print_table,
+)
 from waveabsorb.controllers.fractional import DEFAULT_BAND_RAD_S, DEFAULT_ORDER
 from waveabsorb.controllers.laws import APPROXIMATIONS, DEFAULT_CUTOFF_RAD_S, SQRT_LAWS
 
@@ -138,4 +145,4 @@ def _print(name: str, document: dict) -> None:
             rows,
         )  # fmt: skip
     if "figures" in document:
-        click.echo("figures: " + ", ".join(document["figures"]))
+        echo("figures: " + ", ".join(document["figures"]))

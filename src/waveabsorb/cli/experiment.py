@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import config_argument, json_option, print_json, print_table
+from waveabsorb.cli.common import config_argument, echo, json_option, print_json, print_table
 
 _KEYS_HELP = """\b
 JSON keys: beam, hub_inertia_kg_m2, hub_radius_m, sample_rate_hz, elastic_frequencies_hz,
@@ -55,7 +55,7 @@ def experiment(config, out_dir, force, seed, as_json) -> None:
 
 def _tables(result, files: list[str]) -> None:
     rig, thesis = result.rig, result.published
-    click.echo(
+    echo(
         f"{rig.beam.name} on a hub (J = {rig.hub_beam.hub_inertia_kg_m2:g} kg·m², R = "
         f"{rig.hub_beam.hub_radius_m:g} m), {rig.hardware.sample_rate_hz:g} Hz; gains "
         "(1 = κ√s): "
@@ -98,4 +98,4 @@ def _tables(result, files: list[str]) -> None:
              for r, a, t in zip(run.rows, run.amplitudes, thesis.forced, strict=True)],
         )  # fmt: skip
     if files:
-        click.echo("figures: " + ", ".join(files))
+        echo("figures: " + ", ".join(files))

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import config_argument, json_option, parse_range, print_json, print_table
+from waveabsorb.cli.common import (
+    config_argument,
+    echo,
+    json_option,
+    parse_range,
+    print_json,
+    print_table,
+)
 from waveabsorb.cli.loop_options import law_options
 
 _KEYS_HELP = """\b
@@ -68,14 +75,14 @@ def loop(config, settings, gain_sweep, out_dir, force, as_json) -> None:
         rows,
     )
     margin = study.margins
-    click.echo(
+    echo(
         f"gain margin {margin.gain_margin_db:.3g} dB, "
         f"phase margin {margin.phase_margin_deg:.3g} deg"
     )
     if study.sweep is not None:
-        click.echo(
+        echo(
             f"largest stable gain {study.sweep.max_stable_gain:.4g}; "
             f"largest stable mode-1 damping {study.sweep.max_stable_mode1_damping:.4g}"
         )
     if out_dir is not None:
-        click.echo("figures: " + ", ".join(document["figures"]))
+        echo("figures: " + ", ".join(document["figures"]))

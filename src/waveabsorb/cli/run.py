@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import config_argument, json_option, print_json, print_table
+from waveabsorb.cli.common import config_argument, echo, json_option, print_json, print_table
 from waveabsorb.controllers.laws import DEFAULT_CUTOFF_RAD_S
 from waveabsorb.loop.setup import DEFAULT_DT_S
 
@@ -81,13 +81,13 @@ def _summary(job, written: list[str]) -> None:
     design = job.design
     first_law = job.laws[0]
     first = first_law.analysis.first_elastic_mode - 1
-    click.echo(
+    echo(
         f"{job.beam_name}: first elastic mode at "
         f"{first_law.analysis.modes[first].open_loop_frequency_hz:.4g} Hz, "
         f"{job.modes_above_nyquist} of {job.frequencies_hz.size} modes above Nyquist at "
         f"T = {job.dt:g} s"
     )
-    click.echo(
+    echo(
         f"wave design: κ = {design.kappa_hinf:.6g} N·m·s^½/rad (X = {design.x_opt:.6g}, "
         f"σ̄ = {design.sigma_min:.6g}; BEAM.M kh = {design.kh_beam_m} is "
         f"{100 * design.kh_relative_difference:.2f} % lower); absorbs "
@@ -118,4 +118,4 @@ def _summary(job, written: list[str]) -> None:
          "max stable gain", "ζ1 at best stable gain"],
         rows,
     )  # fmt: skip
-    click.echo("figures: " + ", ".join(written))
+    echo("figures: " + ", ".join(written))

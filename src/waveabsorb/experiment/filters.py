@@ -6,6 +6,9 @@ import numpy as np
 
 from waveabsorb.experiment.records import check_record
 
+MAX_TAPS = 100_001
+"""Longest FIR designed: the filter's window spans taps/f_s seconds of every edge."""
+
 
 def isolate(
     time_s,
@@ -48,6 +51,11 @@ def isolate(
     if band_hz is not None and not band_hz[0] < band_hz[1]:
         raise ValueError(f"band_hz must be (low, high) with low < high (got {band_hz})")
     taps = numtaps if numtaps is not None else int(4 * fs / low) | 1
+    if taps > MAX_TAPS:
+        raise ValueError(
+            f"highpass_hz = {low:g} Hz at {fs:g} Hz sampling needs a {taps}-tap FIR (at most "
+            f"{MAX_TAPS}): raise the cutoff or decimate the record"
+        )
     if taps % 2 == 0 or taps < 3:
         raise ValueError(f"numtaps must be odd and ≥ 3 for a high-pass FIR (got {taps})")
     if 3 * taps >= x.size:
@@ -70,5 +78,5 @@ def zero_phase(x: np.ndarray, taps: np.ndarray) -> np.ndarray:
     """
     from scipy.signal import fftconvolve
 
-    kernel = np.convolve(taps, taps[::-1])
+    kernel = fftconvolve(taps, taps[::-1])
     return fftconvolve(x, kernel, mode="same")

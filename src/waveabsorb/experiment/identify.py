@@ -118,22 +118,27 @@ def find_peaks(time_s, signal, frequency: float) -> Peaks:
         )
     half = max(1, round(per_period / 8))
     times, values, signs = [], [], []
+    offsets = np.arange(-half, half + 1)
     for sign in (1.0, -1.0):
         idx, _ = scipy_peaks(sign * centred, distance=max(1, int(0.7 * per_period)))
-        for i in idx:
-            if i - half < 0 or i + half >= x.size:
-                continue
-            window = slice(i - half, i + half + 1)
-            tau = t[window] - t[i]
-            c2, c1, c0 = np.polyfit(tau, sign * x[window], 2)
-            vertex = -c1 / (2 * c2) if c2 < 0 else 0.0
-            if abs(vertex) > half * dt:
-                vertex = 0.0
-            times.append(t[i] + vertex)
-            values.append(sign * (c0 + c1 * vertex + c2 * vertex**2))
-            signs.append(sign)
+        idx = idx[(idx - half >= 0) & (idx + half < x.size)]
+        windows = idx[:, None] + offsets  # (n_peaks, 2·half + 1)
+        # All windows' least-squares parabolas at once (normal equations in the scaled
+        # abscissa u = τ/(half·dt) ∈ [−1, 1], well conditioned), not one polyfit per peak.
+        u = (t[windows] - t[idx][:, None]) / (half * dt)
+        vander = np.stack([u**2, u, np.ones_like(u)], axis=-1)
+        gram = np.einsum("pki,pkj->pij", vander, vander)
+        rhs = np.einsum("pki,pk->pi", vander, sign * x[windows])
+        a2, a1, a0 = np.linalg.solve(gram, rhs[..., None])[..., 0].T
+        c2, c1 = a2 / (half * dt) ** 2, a1 / (half * dt)
+        vertex = np.where(c2 < 0, -c1 / (2 * np.where(c2 < 0, c2, -1.0)), 0.0)
+        vertex = np.where(np.abs(vertex) > half * dt, 0.0, vertex)
+        times.append(t[idx] + vertex)
+        values.append(sign * (a0 + c1 * vertex + c2 * vertex**2))
+        signs.append(np.full(idx.size, sign))
+    times, values, signs = (np.concatenate(v) for v in (times, values, signs))
     order = np.argsort(times)
-    return Peaks(np.asarray(times)[order], np.asarray(values)[order], np.asarray(signs)[order])
+    return Peaks(times[order], values[order], signs[order])
 
 
 def _fit_peaks(

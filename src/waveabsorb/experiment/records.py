@@ -34,36 +34,99 @@ def check_record(time_s, signal) -> tuple[np.ndarray, np.ndarray]:
     return t, x
 
 
+MAX_RECORD_BYTES = 128 << 20
+"""Largest record file read (128 MiB)."""
+MAX_RECORD_ROWS = 2_000_000
+"""Longest record identified: two million samples take about 4 s and 600 MB."""
+
+
 def read_record(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """Read a ``time,signal`` CSV (comma-separated, one header line optional).
 
-    Extra columns are ignored; the first two are time (s) and the signal (any unit).
+    Parameters
+    ----------
+    path
+        The file (a pipe such as ``/dev/stdin`` too), or ``-`` for standard input. Extra
+        columns are ignored; the first two are time (s) and the signal (any unit).
+
+    Returns
+    -------
+    time_s, signal
+        The checked record (see :func:`check_record`), ``(n,)`` each.
     """
-    file = Path(path)
-    if not file.is_file():
-        raise ValueError(f"record file not found: {file}")
+    text = _read_text(path)
+    name = "standard input" if str(path) == "-" else str(path)
+    lines = text.splitlines()
+    first = next((line for line in lines if line.strip()), None)
+    if first is None:
+        raise ValueError(f"{name}: the file is empty")
+    header = _is_header(first.split(","))
     try:
-        lines = [ln.strip() for ln in file.read_text("utf-8").splitlines() if ln.strip()]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"cannot read {file}: {exc}") from None
-    if not lines:
-        raise ValueError(f"{file}: the file is empty")
-    rows = [ln.split(",") for ln in lines]
-    if _is_header(rows[0]):
-        rows = rows[1:]
-    if not rows:
-        raise ValueError(f"{file}: no data rows after the header")
-    if any(len(r) < 2 for r in rows):
-        row = next(i for i, r in enumerate(rows) if len(r) < 2)
-        raise ValueError(f"{file}: need two columns time,signal (row {row + 1} has one)")
-    try:
-        data = np.array([[float(r[0]), float(r[1])] for r in rows])
-    except ValueError as exc:
-        raise ValueError(f"{file}: not a number: {exc}") from None
+        # NumPy's C parser (a quarter of a second for two million rows); the row-by-row
+        # reader below only runs to say which row is wrong.
+        data = np.loadtxt(
+            lines, delimiter=",", usecols=(0, 1), ndmin=2, comments=None,
+            skiprows=lines.index(first) + 1 if header else 0,
+        )  # fmt: skip
+    except ValueError:
+        data = _rows(lines, header, name)
+    if data.shape[0] == 0:
+        raise ValueError(f"{name}: no data rows after the header")
+    if data.shape[0] > MAX_RECORD_ROWS:
+        raise ValueError(
+            f"{name}: {data.shape[0]} rows is more than {MAX_RECORD_ROWS} (decimate the record)"
+        )
     try:
         return check_record(data[:, 0], data[:, 1])
     except ValueError as exc:
-        raise ValueError(f"{file}: {exc}") from None
+        raise ValueError(f"{name}: {exc}") from None
+
+
+def _read_text(path: str | Path) -> str:
+    import sys
+
+    if str(path).strip() == "":
+        raise ValueError("the record file must be named (got an empty path)")
+    try:
+        if str(path) == "-":
+            data = sys.stdin.buffer.read(MAX_RECORD_BYTES + 1)
+        else:
+            file = Path(path)
+            if file.is_dir():
+                raise ValueError(f"record {file} is a folder, not a file")
+            if not file.exists():
+                raise ValueError(f"record file not found: {file}")
+            with file.open("rb") as stream:
+                data = stream.read(MAX_RECORD_BYTES + 1)
+    except OSError as exc:
+        raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
+    if len(data) > MAX_RECORD_BYTES:
+        raise ValueError(f"{path}: larger than {MAX_RECORD_BYTES >> 20} MiB")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+
+
+def _rows(lines: list[str], header: bool, name: str) -> np.ndarray:
+    """Row by row, naming the first bad row (1-based line number in the file)."""
+    values = []
+    for number, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        if header:
+            header = False
+            continue
+        cells = line.split(",")
+        if len(cells) < 2:
+            raise ValueError(f"{name}: need two columns time,signal (line {number} has one)")
+        try:
+            values.append((float(cells[0]), float(cells[1])))
+        except ValueError:
+            raise ValueError(
+                f"{name}: line {number} is not two numbers ({line.strip()[:40]!r})"
+            ) from None
+    return np.array(values, dtype=float).reshape(-1, 2)
 
 
 def _is_header(cells: list[str]) -> bool:
