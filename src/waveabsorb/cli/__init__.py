@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import re
 import sys
+from signal import SIGTERM
 
 import click
 
@@ -98,12 +99,17 @@ def _fail(message: str, status: int = EXIT_USAGE) -> int:
     return status
 
 
-class Terminated(BaseException):
-    """SIGTERM, raised where the process is (like KeyboardInterrupt for SIGINT)."""
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM, raised where the process is. Not KeyboardInterrupt: click would
+    catch that and print a blank line of its own."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.status = EXIT_TERMINATED if signum == SIGTERM else EXIT_INTERRUPTED
 
 
-def _raise_terminated(signum, frame) -> None:
-    raise Terminated()
+def _raise_interrupted(signum, frame) -> None:
+    raise Interrupted(signum)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -128,9 +134,10 @@ def main(argv: list[str] | None = None) -> int:
     from waveabsorb.cli.common import json_stdout
 
     args = sys.argv[1:] if argv is None else list(argv)
-    previous = None
+    previous = {}
     if threading.current_thread() is threading.main_thread():
-        previous = signal.signal(signal.SIGTERM, _raise_terminated)
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            previous[signum] = signal.signal(signum, _raise_interrupted)
     try:
         with warnings.catch_warnings(), json_stdout("--json" in args):
             warnings.simplefilter("ignore")
@@ -142,8 +149,8 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(exc.format_message())
     except (click.exceptions.Abort, KeyboardInterrupt):
         return _fail("interrupted", EXIT_INTERRUPTED)
-    except Terminated:
-        return _fail("terminated", EXIT_TERMINATED)
+    except Interrupted as exc:
+        return _fail("terminated" if exc.status == EXIT_TERMINATED else "interrupted", exc.status)
     except RecursionError:
         return _fail("input nested too deeply")
     except MemoryError:
@@ -160,8 +167,8 @@ def main(argv: list[str] | None = None) -> int:
             raise
         return _fail(f"internal error ({type(exc).__name__}: {exc}); please report it", 1)
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
     return result if isinstance(result, int) else 0
 
 

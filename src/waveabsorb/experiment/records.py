@@ -61,13 +61,17 @@ def read_record(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     if first is None:
         raise ValueError(f"{name}: the file is empty")
     header = _is_header(first.split(","))
+    import warnings
+
     try:
         # NumPy's C parser (a quarter of a second for two million rows); the row-by-row
         # reader below only runs to say which row is wrong.
-        data = np.loadtxt(
-            lines, delimiter=",", usecols=(0, 1), ndmin=2, comments=None,
-            skiprows=lines.index(first) + 1 if header else 0,
-        )  # fmt: skip
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "input contained no data": said below
+            data = np.loadtxt(
+                lines, delimiter=",", usecols=(0, 1), ndmin=2, comments=None,
+                skiprows=lines.index(first) + 1 if header else 0,
+            )  # fmt: skip
     except ValueError:
         data = _rows(lines, header, name)
     if data.shape[0] == 0:

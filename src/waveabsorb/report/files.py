@@ -153,7 +153,12 @@ def check_outputs(folder: str | Path, names: Iterable[str], force: bool) -> None
     names = _check_names(names)
     if target.exists() and not target.is_dir():
         raise ValueError(f"{target} exists and is not a folder")
-    if force or not target.exists():
+    if not target.exists():
+        return
+    for name in names:
+        if (target / name).is_dir() or (target / name).is_symlink():
+            raise ValueError(f"{target / name} is a folder or a link, not a file: not replaced")
+    if force:
         return
     ours = _recorded(target)
     for name in names:
