@@ -49,6 +49,8 @@ LAWS: tuple[str, ...] = (
     "integral",
     "rational",
 )
+COMPARED_LAWS: tuple[str, ...] = ("sqrt-filter", "derivative-filter")
+"""The two laws the thesis compares, in the simulation and in the lab."""
 SQRT_LAWS: tuple[str, ...] = ("sqrt", "sqrt-filter")
 """The laws built on √s: their ideal form is irrational, the rational one approximates it."""
 THESIS_LAWS: tuple[str, ...] = ("integral", "derivative-filter", "sqrt", "sqrt-filter")

@@ -20,14 +20,12 @@ from waveabsorb.beam.description import Beam
 from waveabsorb.beam.fe import assemble
 from waveabsorb.beam.modal import ModalModel, modal_analysis, rigid_modes
 from waveabsorb.controllers.discretize import tustin
+from waveabsorb.controllers.laws import COMPARED_LAWS as LAWS
 from waveabsorb.controllers.laws import DEFAULT_CUTOFF_RAD_S, discretize_law, low_pass, make_law
 from waveabsorb.controllers.realtime import DiscreteController
 from waveabsorb.experiment.hardware import ExperimentSettings, Hardware
 from waveabsorb.plant.modal import ModalPlant, modal_plant
 from waveabsorb.plant.sampled import DiscreteModalPlant, discretize_plant
-
-LAWS = ("sqrt-filter", "derivative-filter")
-
 
 MAX_RIG_MODES = 64
 """Modes of the emulated plant: every mode the FSS model has (17 with the hub), and a bound
@@ -106,7 +104,7 @@ class Rig:
 
 def build_rig(beam: Beam, settings: ExperimentSettings | None = None) -> Rig:
     """Hub beam, all its modes, inputs (actuator, hub torque), outputs (sensor, tip, ψ)."""
-    from waveabsorb.loop.sweep import gain_sweep
+    from waveabsorb.loop.sweep import TRADE_OFF_GAINS, gain_sweep
 
     settings = ExperimentSettings() if settings is None else settings
     if beam.patch is None:
@@ -128,7 +126,11 @@ def build_rig(beam: Beam, settings: ExperimentSettings | None = None) -> Rig:
     )  # fmt: skip
     analysis_plant = rig.analysis_plant()
     for law in LAWS:
-        sweep = gain_sweep(analysis_plant, _controller_zpk(rig, law), np.linspace(0.0, 40.0, 81))
+        sweep = gain_sweep(
+            analysis_plant,
+            _controller_zpk(rig, law),
+            np.linspace(*TRADE_OFF_GAINS[:2], TRADE_OFF_GAINS[2]),
+        )
         rig.stability_limits[law] = sweep.max_stable_gain
         rig.gains[law] = GAIN_MARGIN * sweep.max_stable_gain
     return rig

@@ -6,10 +6,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from waveabsorb.controllers.laws import MAX_GAIN
 from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.loop.poles import LoopAnalysis, analyse
 from waveabsorb.plant.modal import ModalPlant
 from waveabsorb.plant.sampled import DiscreteModalPlant
+
+TRADE_OFF_GAINS = (0.0, 40.0, 81)
+"""The gain trade-off of the main job and the lab's gain limits: 0 to 40 in 81 steps
+(every stability limit of the FSS laws lies inside, each refined by bisection)."""
 
 
 @dataclass(frozen=True)
@@ -69,8 +74,16 @@ def gain_sweep(
     10.86
     """
     gains = np.asarray(gains, dtype=float)
-    if gains.ndim != 1 or gains.size == 0 or np.any(~np.isfinite(gains)) or np.any(gains < 0):
-        raise ValueError(f"gains must be a non-empty list of finite values >= 0 (got {gains})")
+    if (
+        gains.ndim != 1
+        or gains.size == 0
+        or np.any(~np.isfinite(gains))
+        or np.any(gains < 0)
+        or np.any(gains > MAX_GAIN)
+    ):
+        raise ValueError(
+            f"gains must be a non-empty list of values in [0, {MAX_GAIN:g}] (got {gains})"
+        )
     gains = np.sort(gains)
 
     def at(g: float) -> LoopAnalysis:

@@ -13,8 +13,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from waveabsorb.controllers.laws import COMPARED_LAWS as LAWS
 from waveabsorb.controllers.laws import DEFAULT_CUTOFF_RAD_S
 from waveabsorb.loop.setup import DEFAULT_DT_S
+from waveabsorb.loop.sweep import TRADE_OFF_GAINS as SWEEP_GAINS
 from waveabsorb.simulate.responses import BEAM_M_DISTURBANCE_HZ as DISTURBANCE_HZ
 
 if TYPE_CHECKING:
@@ -25,10 +27,6 @@ if TYPE_CHECKING:
     from waveabsorb.simulate.responses import ForcedResponse
     from waveabsorb.waves.summary import RootDesign
 
-LAWS = ("sqrt-filter", "derivative-filter")
-"""The two laws the thesis compares."""
-SWEEP_GAINS = (0.0, 40.0, 81)
-"""Gain factors of the trade-off: from, to, count."""
 DESIGN_POINTS = 11
 """Frequencies of the design grid (the closed form is evaluated there)."""
 FIGURES = ("bode.png", "forced_response.png", "gain_sweep.png", "approximation.png")
