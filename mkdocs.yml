@@ -41,6 +41,7 @@ nav:
       - Waves and the H∞ design: waves.md
       - The exact beam: exact.md
       - The experiment, emulated: experiment.md
+      - Limits: limits.md
   - API reference:
       - Facade (waveabsorb): api/facade.md
       - Configuration: api/config.md
