@@ -2,7 +2,8 @@
 a hostile user would, each example with what it must give now — one line on stderr, exit
 status 2 (or a correct result where the input is legitimate), nothing written — within
 10 s. Each command runs as a real process (the console's streams, signals and exit codes
-are part of what is tested)."""
+are part of what is tested), with its address space limited to 1 GiB: a command that needed
+more would fail its test."""
 
 from __future__ import annotations
 
@@ -55,8 +56,17 @@ def fss_with(tmp_path: Path, **replace: str) -> str:
     return config(tmp_path, text)
 
 
+MEMORY_LIMIT = 1 << 30  # bytes of address space (stricter than resident memory)
+
+
+def limit_memory() -> None:
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+
+
 def run(*args: str, cwd: Path | None = None, timeout: float = 10.0, stdin: str | None = None):
-    """The console script as a process: (status, stdout, stderr, seconds)."""
+    """The console script as a process, within 1 GiB: (status, stdout, stderr, seconds)."""
     start = time.perf_counter()
     result = subprocess.run(
         [sys.executable, "-m", "waveabsorb", *args],
@@ -66,6 +76,7 @@ def run(*args: str, cwd: Path | None = None, timeout: float = 10.0, stdin: str |
         timeout=timeout,
         input=stdin,
         check=False,
+        preexec_fn=limit_memory,
     )
     return result.returncode, result.stdout, result.stderr, time.perf_counter() - start
 
@@ -335,6 +346,7 @@ def test_an_interrupt_leaves_no_output(tmp_path, signum, status):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=limit_memory,
     )
     time.sleep(1.0)  # inside the runs (the whole command takes about 2 s)
     process.send_signal(signum)
