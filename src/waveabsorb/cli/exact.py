@@ -116,33 +116,41 @@ def exact(config, count, gain, law, cutoff, approximation, order, band, out_dir,
     if as_json:
         print_json(document)
         return
-    _print(beam.name, document)
+    _print(report, document.get("figures"))
 
 
-def _print(name: str, document: dict) -> None:
+def _print(report, figures: list[str] | None) -> None:
+    import numpy as np
+
     rows = [
         (k + 1, f, g, e)
         for k, (f, g, e) in enumerate(
-            zip(document["frequencies_hz"], document["fe_frequencies_hz"],
-                document["relative_error"], strict=True)
+            zip(report.frequencies_hz, report.fe_frequencies_hz, report.relative_error,
+                strict=True)
         )
     ]  # fmt: skip
     print_table(
-        f"Exact vs finite-element natural frequencies: {name}",
+        f"Exact vs finite-element natural frequencies: {report.beam_name}",
         ["mode", "frequency_hz", "fe_frequency_hz", "relative_error"],
         rows,
     )
-    if "closed_loop" in document:
+    if report.law is not None:
+
+        def zeta(poles):
+            return -poles.real / np.abs(poles)
+
         rows = [
-            (r["mode"], r["frequency_hz"], r["damping_exact"], r["damping_rational"],
-             r["damping_truncated"], r["fe_mode"] or "-")
-            for r in document["closed_loop"]
+            (k + 1, abs(a) / (2 * np.pi), za, zb, zc, int(m) or "-")
+            for k, (a, za, zb, zc, m) in enumerate(
+                zip(report.poles_exact, zeta(report.poles_exact), zeta(report.poles_rational),
+                    zeta(report.poles_truncated), report.fe_mode, strict=True)
+            )
         ]  # fmt: skip
         print_table(
-            f"Closed-loop damping, {document['law']} gain {document['gain']:g}",
+            f"Closed-loop damping, {report.law.law} gain {report.gain:g}",
             ["mode", "frequency_hz", "damping_exact", "damping_rational", "damping_truncated",
              "fe_mode"],
             rows,
         )  # fmt: skip
-    if "figures" in document:
-        echo("figures: " + ", ".join(document["figures"]))
+    if figures:
+        echo("figures: " + ", ".join(figures))
