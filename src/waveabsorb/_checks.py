@@ -48,3 +48,39 @@ def bilinear_constant(dt: float, prewarp_rad_s: float | None) -> float:
             f"prewarp_rad_s must lie in (0, Nyquist = {np.pi / dt:g} rad/s) (got {w0!r})"
         )
     return float(np.tan(w0 * dt / 2.0) / w0)
+
+
+def read_input_text(path, limit_bytes: int, what: str) -> tuple[str, str]:
+    """The UTF-8 text of a user's input file and the name to call it by in messages.
+
+    ``path`` is a file, a pipe such as ``/dev/stdin``, or ``-`` for standard input; at most
+    ``limit_bytes`` are read. Every failure is a ``ValueError`` naming ``what`` (e.g.
+    ``"config file"``) and the path.
+    """
+    import sys
+    from pathlib import Path
+
+    text = str(path)
+    if text.strip() == "":
+        raise ValueError(f"the {what} must be named (got an empty path)")
+    source = "standard input" if text == "-" else text
+    try:
+        if text == "-":
+            data = sys.stdin.buffer.read(limit_bytes + 1)
+        else:
+            file = Path(path)
+            if file.is_dir():
+                raise ValueError(f"{what} {file} is a folder, not a file")
+            if not file.exists():
+                raise ValueError(f"{what} not found: {file}")
+            with file.open("rb") as stream:  # a regular file or a pipe
+                data = stream.read(limit_bytes + 1)
+    except OSError as exc:
+        raise ValueError(f"cannot read {what} {source}: {exc.strerror or exc}") from None
+    if len(data) > limit_bytes:
+        size = f"{limit_bytes >> 20} MiB" if limit_bytes >= 1 << 20 else f"{limit_bytes} bytes"
+        raise ValueError(f"{source}: larger than {size}")
+    try:
+        return data.decode("utf-8"), source
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{source}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None

@@ -7,17 +7,19 @@ A config file is a TOML document with a ``[beam]`` table (see
 
 from __future__ import annotations
 
-import sys
 import tomllib
 from importlib import resources
 from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
+from waveabsorb._checks import read_input_text
 from waveabsorb.beam.description import Beam
 from waveabsorb.experiment.hardware import ExperimentSettings
 
 DEFAULT_PRESET = "fss"
+MAX_CONFIG_BYTES = 1 << 20
+"""Largest config accepted (1 MiB): a beam of 20,000 listed elements is ~0.5 MB of TOML."""
 
 
 class ConfigError(ValueError):
@@ -117,33 +119,11 @@ def load_study(path: str | Path | None = None) -> Study:
     if path_text.startswith("preset:"):
         name = path_text.removeprefix("preset:")
         return parse_study(preset_text(name), f"preset {name}")
-    if path_text == "-":
-        return parse_study(_read_limited(sys.stdin.buffer, "standard input"), "standard input")
-    file = Path(path)
-    if file.is_dir():
-        raise ConfigError(f"config {file} is a folder, not a file")
-    if not file.exists():
-        raise ConfigError(f"config file not found: {file}")
     try:
-        with file.open("rb") as stream:  # a regular file, or a pipe such as /dev/stdin
-            text = _read_limited(stream, str(file))
-    except OSError as exc:
-        raise ConfigError(f"cannot read config file {file}: {exc.strerror or exc}") from None
-    return parse_study(text, str(file))
-
-
-MAX_CONFIG_BYTES = 1 << 20
-"""Largest config accepted (1 MiB): a beam of 20,000 listed elements is ~0.5 MB of TOML."""
-
-
-def _read_limited(stream, source: str) -> str:
-    data = stream.read(MAX_CONFIG_BYTES + 1)
-    if len(data) > MAX_CONFIG_BYTES:
-        raise ConfigError(f"{source}: larger than {MAX_CONFIG_BYTES // 1024} KiB")
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{source}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+        text, source = read_input_text(path, MAX_CONFIG_BYTES, "config file")
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    return parse_study(text, source)
 
 
 def load_beam(path: str | Path | None = None) -> Beam:

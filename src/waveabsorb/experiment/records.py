@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from waveabsorb._checks import read_input_text
+
 MIN_SAMPLES = 32
 """Shortest record accepted."""
 
@@ -54,8 +56,7 @@ def read_record(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     time_s, signal
         The checked record (see :func:`check_record`), ``(n,)`` each.
     """
-    text = _read_text(path)
-    name = "standard input" if str(path) == "-" else str(path)
+    text, name = read_input_text(path, MAX_RECORD_BYTES, "record file")
     lines = text.splitlines()
     first = next((line for line in lines if line.strip()), None)
     if first is None:
@@ -84,32 +85,6 @@ def read_record(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         return check_record(data[:, 0], data[:, 1])
     except ValueError as exc:
         raise ValueError(f"{name}: {exc}") from None
-
-
-def _read_text(path: str | Path) -> str:
-    import sys
-
-    if str(path).strip() == "":
-        raise ValueError("the record file must be named (got an empty path)")
-    try:
-        if str(path) == "-":
-            data = sys.stdin.buffer.read(MAX_RECORD_BYTES + 1)
-        else:
-            file = Path(path)
-            if file.is_dir():
-                raise ValueError(f"record {file} is a folder, not a file")
-            if not file.exists():
-                raise ValueError(f"record file not found: {file}")
-            with file.open("rb") as stream:
-                data = stream.read(MAX_RECORD_BYTES + 1)
-    except OSError as exc:
-        raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
-    if len(data) > MAX_RECORD_BYTES:
-        raise ValueError(f"{path}: larger than {MAX_RECORD_BYTES >> 20} MiB")
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
 
 
 def _rows(lines: list[str], header: bool, name: str) -> np.ndarray:
