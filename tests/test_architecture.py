@@ -21,6 +21,7 @@ LAYERS = (
     "plant",
     "loop",
     "simulate",
+    "export",
     "experiment",
     "config",  # TOML → Beam and the experiment's settings (pydantic data)
     "report",

@@ -23,6 +23,7 @@ and each name loads only the layer it lives in:
 ``run_experiment``          the thesis' experiment (Tables 3–5) on the emulator
 ``identify_decay``          damping of a measured free decay
 ``main_job``                everything ``waveabsorb run`` computes
+``export_controller``       the digital controller as C99, JSON or Python, with its report
 ==========================  ===========================================================
 
 Examples
@@ -59,6 +60,7 @@ _HOME = {
     "run_experiment": "experiment.runs",
     "identify_decay": "experiment.identify",
     "main_job": "report.main_job",
+    "export_controller": "export.targets",
 }
 
 __all__ = [
@@ -68,6 +70,7 @@ __all__ = [
     "design",
     "emulate",
     "exact_beam",
+    "export_controller",
     "forced_response",
     "fss",
     "gain_sweep",
@@ -110,6 +113,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs; never executed
     from waveabsorb.experiment.emulator import emulate as emulate
     from waveabsorb.experiment.identify import identify_decay as identify_decay
     from waveabsorb.experiment.runs import run_experiment as run_experiment
+    from waveabsorb.export.targets import export_controller as export_controller
     from waveabsorb.loop.frequency import margins as margins
     from waveabsorb.loop.poles import analyse as analyse
     from waveabsorb.loop.setup import LoopSettings as LoopSettings

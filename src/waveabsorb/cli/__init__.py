@@ -16,6 +16,7 @@ from waveabsorb.cli.approximation import approximation
 from waveabsorb.cli.design import design
 from waveabsorb.cli.exact import exact
 from waveabsorb.cli.experiment import experiment
+from waveabsorb.cli.export import export
 from waveabsorb.cli.identify import identify
 from waveabsorb.cli.loop import loop
 from waveabsorb.cli.modes import modes
@@ -42,6 +43,7 @@ cli.add_command(approximation)
 cli.add_command(design)
 cli.add_command(experiment)
 cli.add_command(identify)
+cli.add_command(export)
 
 
 #: Library argument names and the option that sets each, one spelling for every command.
@@ -66,6 +68,8 @@ OPTION_OF_ARGUMENT = {
     "amplitude_nm": "--amplitude-nm",
     "mode_hz": "--mode-hz",
     "highpass_hz": "--highpass-hz",
+    "saturation": "--saturation-v",
+    "input_range": "--input-range",
 }
 # Where a library message names an argument: at its start, before " = " or " must", or,
 # for names with an underscore (never ordinary words), anywhere.

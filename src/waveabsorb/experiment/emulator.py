@@ -29,67 +29,83 @@ from numba import njit
 from waveabsorb._checks import check_count
 from waveabsorb.controllers.realtime import DiscreteController
 from waveabsorb.experiment.hardware import Hardware
-from waveabsorb.experiment.kernels import advance_controller, clip
+from waveabsorb.experiment.kernels import (
+    advance_plant,
+    cascade_advance,
+    cascade_free,
+    cascade_layout,
+    dense_advance,
+    dense_free,
+    plant_layout,
+    predict_outputs,
+)
 from waveabsorb.plant.sampled import DiscreteModalPlant
 
 
 @njit(cache=True)
 def _kernel(
-    phi, gamma, cout, ac, bc, cc, dc, x0, xc0, dist, noise, sensor_gain, actuator_gain,
-    amp_gain, adc_range, lsb, quantize, dac_limit, amp_limit, control_from,
-    y_out, v_meas, v_amp, moment, counts,
+    phi, gamma, cout, g_out, active, start, size, coef, ac, bc, cc, dc, x0, x1, xc0, dist,
+    noise, sensor_gain, actuator_gain, amp_gain, adc_range, lsb, quantize, dac_limit,
+    amp_limit, control_from, y_out, v_meas, v_amp, moment, counts,
 ):  # fmt: skip
-    n_modes = phi.shape[0]
-    n_in = gamma.shape[2]
-    n_out = cout.shape[0]
-    n_c = ac.shape[0]
-    x = x0.copy()
+    n_steps = dist.shape[0]
+    n_out = cout.shape[1]
+    cascade = start.size > 0 or ac.shape[0] == 0
     xc = xc0.copy()
-    xc_new = np.empty(n_c)
+    xc_new = np.empty(xc.size)
+    free = np.empty(start.size)
+    p0, p1, q = x0.copy(), x1.copy(), np.empty(x0.size)
+    s, y = np.empty(n_out), np.empty(n_out)
+    predict_outputs(cout, x0, x1, q, y)  # y_0 = C x_0
+    advance_plant(phi, gamma, active, dist, 0, 0.0, x0, x1, p0, p1)  # p_0 = Φ x_0 + Γ d_0
+    predict_outputs(cout, p0, p1, q, s)
+    f_out = cascade_free(start, size, coef, xc, free) if cascade else dense_free(cc, xc)
     to_volts = 1.0 / (actuator_gain * amp_gain)
+    inv_sensor = 1.0 / sensor_gain
+    inv_lsb = 1.0 / lsb if lsb > 0.0 else 0.0
+    code_hi = adc_range / lsb - 1.0 if lsb > 0.0 else 0.0
+    code_lo = -adc_range / lsb if lsb > 0.0 else 0.0
+    n_adc = n_dac = n_amp = 0
     previous = 0.0
     max_step = 0.0
-    code_lo = -adc_range / lsb if lsb > 0.0 else 0.0
-    code_hi = adc_range / lsb - 1.0 if lsb > 0.0 else 0.0
-    for k in range(dist.shape[0]):
+    for k in range(n_steps):
         for o in range(n_out):
-            acc = 0.0
-            for i in range(n_modes):
-                acc += cout[o, i, 0] * x[i, 0] + cout[o, i, 1] * x[i, 1]
-            y_out[k, o] = acc
-        v = y_out[k, 0] / sensor_gain + noise[k]
-        v = clip(v, adc_range, counts, 0)
+            y_out[k, o] = y[o]
+        v = y[0] * inv_sensor + noise[k]
+        n_adc += (v > adc_range) | (v < -adc_range)
+        v = adc_range if v > adc_range else (-adc_range if v < -adc_range else v)
         if quantize:
-            code = math.floor(v / lsb + 0.5)
+            code = math.floor(v * inv_lsb + 0.5)
             code = min(max(code, code_lo), code_hi)
             v = code * lsb
         v_meas[k] = v
         e = v * sensor_gain
         u = 0.0
         if k >= control_from:
-            u = dc * e
-            for i in range(n_c):
-                u += cc[i] * xc[i]
-            advance_controller(ac, bc, xc, xc_new, e)
-        volts = clip(-u * to_volts, dac_limit, counts, 1)
-        volts = clip(volts * amp_gain, amp_limit, counts, 2)
+            u = f_out + dc * e
+            if cascade:
+                f_out = cascade_advance(start, size, coef, xc, free, e)
+            else:
+                f_out = dense_advance(ac, bc, cc, xc, xc_new, e)
+        volts = -u * to_volts
+        n_dac += (volts > dac_limit) | (volts < -dac_limit)
+        volts = dac_limit if volts > dac_limit else (-dac_limit if volts < -dac_limit else volts)
+        volts = volts * amp_gain
+        n_amp += (volts > amp_limit) | (volts < -amp_limit)
+        volts = amp_limit if volts > amp_limit else (-amp_limit if volts < -amp_limit else volts)
         v_amp[k] = volts
-        if k > 0 and abs(volts - previous) > max_step:
-            max_step = abs(volts - previous)
+        if k == 0:
+            previous = volts
+        max_step = max(max_step, abs(volts - previous))
         previous = volts
         m = volts * actuator_gain
         moment[k] = m
-        for i in range(n_modes):
-            f0 = gamma[i, 0, 0] * m
-            f1 = gamma[i, 1, 0] * m
-            for j in range(n_in):
-                f0 += gamma[i, 0, j] * dist[k, j]
-                f1 += gamma[i, 1, j] * dist[k, j]
-            a0 = phi[i, 0, 0] * x[i, 0] + phi[i, 0, 1] * x[i, 1] + f0
-            a1 = phi[i, 1, 0] * x[i, 0] + phi[i, 1, 1] * x[i, 1] + f1
-            x[i, 0] = a0
-            x[i, 1] = a1
-    return max_step, x, xc
+        for o in range(n_out):
+            y[o] = s[o] + g_out[o] * m
+        advance_plant(phi, gamma, active, dist, min(k + 1, n_steps - 1), m, x0, x1, p0, p1)
+        predict_outputs(cout, p0, p1, q, s)
+    counts[0], counts[1], counts[2] = n_adc, n_dac, n_amp
+    return max_step, xc
 
 
 @dataclass(frozen=True)
@@ -273,17 +289,22 @@ def emulate(
         steps, hardware.noise_rms_v, hardware.noise_bandwidth_hz, plant.dt, rng
     )
     n_out = plant.output.shape[0]
-    cout = np.ascontiguousarray(plant.output.reshape(n_out, n_modes, 2))
+    phi, gamma, cout, g_out = plant_layout(plant.blocks, plant.input_blocks, plant.output)
+    x = np.zeros((2, phi.shape[1]))
+    x[:, :n_modes] = x0.reshape(n_modes, 2).T
+    active = np.flatnonzero(np.any(dist != 0.0, axis=0)).astype(np.int64)
+    layout = cascade_layout(ac, bc, cc, dc)
+    if layout is None:
+        layout = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 8)))
     y = np.empty((steps, n_out))
     v_meas = np.empty(steps)
     v_amp = np.empty(steps)
     moment = np.empty(steps)
     counts = np.zeros(3, dtype=np.int64)
     lsb = hardware.adc_lsb_v
-    max_step, x_end, xc_end = _kernel(
-        np.ascontiguousarray(plant.blocks), np.ascontiguousarray(plant.input_blocks), cout,
-        np.ascontiguousarray(ac), bc, cc, dc, x0.reshape(n_modes, 2).copy(), xc0,
-        np.ascontiguousarray(dist), noise, sensor_gain, actuator_gain,
+    max_step, xc_end = _kernel(
+        phi, gamma, cout, g_out, active, *layout, np.ascontiguousarray(ac), bc, cc, dc,
+        x[0], x[1], xc0, np.ascontiguousarray(dist), noise, sensor_gain, actuator_gain,
         hardware.amplifier_gain, hardware.adc_range_v, lsb,
         bool(hardware.quantization and lsb > 0.0), hardware.dac_limit_v,
         hardware.amplifier_limit_v, control_from_step, y, v_meas, v_amp, moment, counts,
@@ -300,7 +321,7 @@ def emulate(
         dac_saturations=int(counts[1]),
         amplifier_saturations=int(counts[2]),
         max_voltage_step_v=float(max_step),
-        final_state=x_end.ravel(),
+        final_state=x[:, :n_modes].T.ravel(),
         final_controller_state=xc_end,
     )
 

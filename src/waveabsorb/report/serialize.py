@@ -20,6 +20,7 @@ if TYPE_CHECKING:
     from waveabsorb.controllers.fractional import ApproximationComparison
     from waveabsorb.experiment.identify import DecayEstimate
     from waveabsorb.experiment.runs import ExperimentResult
+    from waveabsorb.export.targets import ExportedController
     from waveabsorb.loop.poles import ModeDamping
     from waveabsorb.loop.setup import LoopSettings
     from waveabsorb.loop.study import LoopStudy
@@ -234,6 +235,23 @@ def _closed_loop_row(report: TruncationReport, k: int) -> Document:
         "fe_mode": int(report.fe_mode[k]) or None,
         "residual_exact": report.residual_exact[k],
         "residual_rational": report.residual_rational[k],
+    }
+
+
+def export_document(exported: ExportedController) -> Document:
+    """``waveabsorb export``: what was exported, how stored, and what storing it did."""
+    stored = exported.stored
+    sections = stored.sections
+    return {
+        "target": exported.target,
+        "precision": stored.precision,
+        "sections": stored.effective_sos,
+        "sample_period_s": sections.dt_s,
+        "input_unit": sections.provenance.input_unit,
+        "output_unit": sections.provenance.output_unit,
+        "saturation": sections.saturation,
+        "test_vector": [{"input": x, "output": y} for x, y in exported.test_vector],
+        "quantization": jsonable(exported.report),
     }
 
 

@@ -1,0 +1,109 @@
+"""``waveabsorb export``: the loop's digital controller as C99, JSON or Python."""
+
+from __future__ import annotations
+
+import click
+
+from waveabsorb.cli.common import config_argument, echo, json_option, print_json, print_table
+from waveabsorb.cli.loop_options import law_options
+from waveabsorb.export.quantize import PRECISIONS
+from waveabsorb.export.targets import TARGETS
+
+_KEYS_HELP = """\b
+JSON keys: target, precision, files, sections, sample_period_s, input_unit, output_unit,
+saturation, test_vector (input, output), quantization (max_pole_shift, max_zero_shift,
+max_pole_radius, max_magnitude_error_db, controller_stable, loop_stable_design,
+loop_stable, mode1_damping_design, mode1_damping).
+"""
+
+
+@click.command(epilog=_KEYS_HELP)
+@config_argument
+@law_options
+@click.option(
+    "--target", type=click.Choice(TARGETS), default="c", show_default=True, help="What to write."
+)
+@click.option(
+    "--precision",
+    type=click.Choice(PRECISIONS),
+    default="float64",
+    show_default=True,
+    help="Arithmetic of the target.",
+)
+@click.option(
+    "--saturation-v",
+    "saturation",
+    type=float,
+    default=None,
+    help="Output limit ± (output units; volts with --transducers), with anti-windup.",
+)
+@click.option(
+    "--transducers",
+    is_flag=True,
+    help="Sensor volts in, actuator volts out (the beam's patch gains) instead of rad, N·m.",
+)
+@click.option(
+    "--input-range",
+    type=float,
+    default=None,
+    help="q31: the input full scale (input units) [default: the ±10 V A/D].",
+)
+@click.option("--name", default=None, help="Symbol prefix and file name [default: the beam's].")
+@click.option(
+    "--out", "out_dir", default="waveabsorb-export", show_default=True, help="Output folder."
+)
+@click.option(
+    "--force",
+    is_flag=True,
+    help="Overwrite files, and export even if quantization changes the loop's verdict.",
+)
+@json_option
+def export(
+    config, settings, target, precision, saturation, transducers, input_range, name, out_dir,
+    force, as_json,
+) -> None:  # fmt: skip
+    """Export the discrete controller of the loop (law, √s approximation, filter, gain)
+    as second-order sections, with a quantization report and a test vector."""
+    from waveabsorb.config import load_study
+    from waveabsorb.export.targets import export_controller
+    from waveabsorb.report.files import check_outputs, write_outputs
+    from waveabsorb.report.serialize import export_document
+
+    if settings.dt is None:
+        raise click.UsageError("export needs a sampled loop (drop --continuous)")
+    if saturation is not None and not saturation > 0:
+        raise ValueError(f"saturation must be a positive output limit (got {saturation!r})")
+    beam = load_study(config).beam
+    exported = export_controller(
+        beam, settings, target=target, precision=precision, saturation=saturation,
+        transducers=transducers, input_range=input_range, name=name,
+    )  # fmt: skip
+    check_outputs(out_dir, exported.files, force)
+    report = exported.report
+    if report.verdict_changed and not force:
+        what = (
+            "the stored controller is unstable"
+            if not report.controller_stable
+            else "the loop turns unstable"
+        )
+        raise ValueError(
+            f"precision {precision}: {what} with the coefficients as stored (largest pole "
+            f"|z| = {report.max_pole_radius:.9g}); export in a wider precision, or pass --force"
+        )
+    written = write_outputs(out_dir, exported.files, force)
+    if as_json:
+        print_json(export_document(exported) | {"files": written})
+        return
+    print_table(
+        f"Quantization report, {precision}",
+        ["quantity", "design", "stored"],
+        [
+            ("loop stable", report.loop_stable_design, report.loop_stable),
+            ("mode-1 damping ratio", report.mode1_damping_design, report.mode1_damping),
+            ("largest pole |z|", "", report.max_pole_radius),
+            ("largest pole shift", "", report.max_pole_shift),
+            ("largest zero shift", "", report.max_zero_shift),
+            ("worst magnitude error (dB)", "", report.max_magnitude_error_db),
+        ],
+    )
+    echo("files: " + ", ".join(written))

@@ -1,0 +1,102 @@
+"""The exported C controller compiled with the system C compiler and loaded with ctypes:
+for the tests that check it against the reference, and for the lab emulator, which can run
+it in place of the Python controller."""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+from waveabsorb.export.c_code import CSources
+
+WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
+"""The flags every exported source must compile cleanly with."""
+
+
+def find_compiler() -> str:
+    """The C compiler: ``$CC``, else ``cc``.
+
+    Raises
+    ------
+    ValueError
+        When none is found (the message says how to name one).
+    """
+    name = os.environ.get("CC", "cc")
+    path = shutil.which(name)
+    if path is None:
+        raise ValueError(f"no C compiler found (looked for {name!r} on PATH; set CC to name one)")
+    return path
+
+
+def compile_shared(sources: CSources, folder: str | Path, extra: tuple[str, ...] = ()) -> Path:
+    """Compile the C target into a shared library in ``folder``; returns its path.
+
+    Raises
+    ------
+    ValueError
+        No compiler, or the compiler's error (its first line).
+    """
+    folder = Path(folder)
+    for name, text in sources.files.items():
+        (folder / name).write_text(text, encoding="utf-8")
+    library = folder / f"lib{sources.name}.so"
+    command = [find_compiler(), *WARNINGS, "-O2", "-shared", "-fPIC", *extra,
+               str(folder / f"{sources.name}.c"), "-o", str(library)]  # fmt: skip
+    result = subprocess.run(command, capture_output=True, text=True, check=False)
+    if result.returncode != 0:
+        first = (result.stderr.strip().splitlines() or ["(no message)"])[0]
+        raise ValueError(f"the C compiler refused the exported controller: {first}")
+    return library
+
+
+class CompiledController:
+    """A compiled exported controller: ``step``, ``reset``, like the reference.
+
+    The library is compiled into a private temporary folder, removed with the object
+    (or by :meth:`close`).
+    """
+
+    def __init__(self, sources: CSources, precision: str) -> None:
+        self._folder = tempfile.mkdtemp(prefix="waveabsorb-c-")
+        try:
+            self._library = ctypes.CDLL(str(compile_shared(sources, self._folder)))
+        except BaseException:
+            shutil.rmtree(self._folder, ignore_errors=True)
+            raise
+        real = {"float64": ctypes.c_double, "float32": ctypes.c_float}.get(precision)
+        cell = real or ctypes.c_int32
+        sections = int(_macro(sources.header, f"{sources.name.upper()}_SECTIONS"))
+        self._state = (cell * (2 * sections))()
+        self._step = getattr(self._library, f"{sources.name}_step")
+        self._step.restype = real or ctypes.c_double
+        self._step.argtypes = [ctypes.c_void_p, real or ctypes.c_double]
+        self._reset = getattr(self._library, f"{sources.name}_reset")
+        self._reset.argtypes = [ctypes.c_void_p]
+        self._reset.restype = None
+        self._reset(ctypes.byref(self._state))
+
+    def reset(self) -> None:
+        """Back to rest."""
+        self._reset(ctypes.byref(self._state))
+
+    def step(self, value: float) -> float:
+        """One sample through the compiled code."""
+        return float(self._step(ctypes.byref(self._state), value))
+
+    def close(self) -> None:
+        """Remove the compiled library's folder."""
+        shutil.rmtree(self._folder, ignore_errors=True)
+
+    def __del__(self) -> None:
+        self.close()
+
+
+def _macro(header: str, name: str) -> str:
+    for line in header.splitlines():
+        if line.startswith(f"#define {name} "):
+            return line.split()[2]
+    raise ValueError(f"the header defines no {name}")

@@ -1,0 +1,272 @@
+"""The exported controller as a Python object (the reference), and the three targets: C99,
+JSON and a dependency-free Python module, each with the same test vector."""
+
+from __future__ import annotations
+
+import inspect
+import json
+import math
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from waveabsorb.export import reference
+from waveabsorb.export.c_code import c_identifier, c_sources
+from waveabsorb.export.quantize import (
+    PRECISIONS,
+    QuantizationReport,
+    StoredController,
+    quantization_report,
+    store,
+)
+from waveabsorb.export.sections import export_sections
+
+if TYPE_CHECKING:
+    from waveabsorb.beam.description import Beam
+    from waveabsorb.loop.setup import LoopSettings
+
+TARGETS: tuple[str, ...] = ("c", "json", "python")
+DEFAULT_INPUT_RANGE_V = 10.0
+"""The A/D's ±10 V (thesis §IV.A): the q31 input full scale with transducer scaling."""
+
+
+class ReferenceController:
+    """The exported controller stepped by :mod:`waveabsorb.export.reference`: what every
+    target computes, sample for sample (output = −C(z)·input, saturated if asked).
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> from waveabsorb.export.targets import ReferenceController, export_controller
+    >>> exported = export_controller(wa.fss(), wa.LoopSettings(), target="json")
+    >>> controller = ReferenceController(exported.stored)
+    >>> round(controller.step(1e-3), 9), round(controller.step(0.0), 9)
+    (-2.1e-08, -8.5e-08)
+    """
+
+    def __init__(self, stored: StoredController) -> None:
+        self.stored = stored
+        sections = stored.sections
+        fixed = stored.fixed_point
+        if fixed is None:
+            self._coefficients = [
+                (b0, b1, b2, a1, a2) for b0, b1, b2, _, a1, a2 in stored.effective_sos.tolist()
+            ]
+            self._single = stored.precision == "float32"
+            limit = sections.saturation
+            # The limit is a constant of the target's type (a float in the float32 code).
+            self._limit = reference.f32(limit) if self._single and limit is not None else limit
+        else:
+            self._coefficients = [tuple(c) for c in fixed.coefficients]
+            self._fracs = list(fixed.fracs)
+            self._limit = (
+                None
+                if sections.saturation is None
+                else min(reference.Q31_MAX, round(sections.saturation / fixed.output_scale * 2**31))
+            )
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to rest."""
+        zero = 0 if self.stored.fixed_point is not None else 0.0
+        self._states = [[zero, zero] for _ in self._coefficients]
+
+    def step(self, value: float) -> float:
+        """One sample: the output for this input (physical units)."""
+        fixed = self.stored.fixed_point
+        if fixed is None:
+            x = reference.f32(value) if self._single else float(value)
+            return reference.step_float(
+                self._coefficients, self._states, x, self._limit, self._single
+            )
+        q = value / fixed.input_scale * 2147483648.0
+        code = math.trunc(q + 0.5) if q >= 0 else math.trunc(q - 0.5)
+        code = max(reference.Q31_MIN, min(reference.Q31_MAX, code))
+        y = reference.step_q31(self._coefficients, self._fracs, self._states, code, self._limit)
+        return y / 2147483648.0 * fixed.output_scale
+
+    def run(self, inputs) -> np.ndarray:
+        """Outputs for a sequence of inputs (the state carries on)."""
+        return np.array([self.step(float(v)) for v in np.asarray(inputs, dtype=float).ravel()])
+
+
+def test_inputs(count: int, amplitude: float) -> np.ndarray:
+    """A deterministic test input: a step, then a sinusoid with a slow ramp (inputs units)."""
+    k = np.arange(count)
+    values = amplitude * (0.5 + 0.4 * np.sin(0.3 * k) * (k / max(count, 1)))
+    values[: max(1, count // 4)] = amplitude
+    return values
+
+
+@dataclass(frozen=True)
+class ExportedController:
+    """An export: the stored controller, its quantization report, the files of the target."""
+
+    target: str
+    stored: StoredController
+    report: QuantizationReport
+    test_vector: tuple[tuple[float, float], ...]
+    files: dict[str, str]
+
+
+def export_controller(
+    beam: Beam,
+    settings: LoopSettings,
+    *,
+    target: str = "c",
+    precision: str = "float64",
+    saturation: float | None = None,
+    transducers: bool = False,
+    input_range: float | None = None,
+    name: str | None = None,
+) -> ExportedController:
+    """Export the loop's discrete controller (see :mod:`waveabsorb.export.sections`).
+
+    Parameters
+    ----------
+    beam, settings
+        The design: the loop :func:`waveabsorb.loop.setup.build_loop` builds (sampled).
+    target
+        ``"c"`` (C99 header and source), ``"json"`` or ``"python"``.
+    precision
+        ``"float64"``, ``"float32"`` or ``"q31"``.
+    saturation
+        Output limit (output units, > 0) with anti-windup, or ``None``.
+    transducers
+        Sensor volts in, actuator volts out (the patch's gains), instead of rad and N·m.
+    input_range
+        The q31 input full scale (input units); default ±10 V of the A/D with transducers,
+        else the angle the sensor reads at 10 V.
+    name
+        The symbol prefix and file name (default: the beam's name).
+
+    Returns
+    -------
+    ExportedController
+        With its quantization report; the caller decides what a changed verdict means.
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> exported = wa.export_controller(wa.fss(), wa.LoopSettings(), precision="float32")
+    >>> sorted(exported.files), exported.report.loop_stable
+    (['fss.c', 'fss.h'], True)
+    """
+    from waveabsorb.loop.setup import build_loop
+
+    if target not in TARGETS:
+        raise ValueError(f"target must be one of {TARGETS} (got {target!r})")
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {PRECISIONS} (got {precision!r})")
+    setup = build_loop(beam, settings)
+    sections = export_sections(setup, beam, transducers=transducers, saturation=saturation)
+    if precision == "q31" and input_range is None:
+        sensor = abs(beam.patch.sensor_gain_rad_per_v) if beam.patch is not None else 1e-3
+        input_range = DEFAULT_INPUT_RANGE_V * (1.0 if transducers else sensor)
+    stored = store(sections, precision, input_range)
+    report = quantization_report(stored, setup)
+    controller = ReferenceController(stored)
+    amplitude = 0.5 * (stored.fixed_point.input_scale if stored.fixed_point else 1.0)
+    if stored.fixed_point is None and not transducers:
+        amplitude = 1e-3  # a milliradian: the scale of the FSS sensor angle
+    inputs = test_inputs(16, amplitude)
+    vector = tuple((float(x), float(controller.step(x))) for x in inputs)
+    prefix = c_identifier(name or beam.name)
+    if target == "c":
+        files = c_sources(stored, prefix, list(vector)).files
+    elif target == "json":
+        files = {f"{prefix}.json": json_text(stored, report, vector)}
+    else:
+        files = {f"{prefix}.py": python_module(stored, vector)}
+    return ExportedController(target, stored, report, vector, files)
+
+
+def json_text(stored: StoredController, report: QuantizationReport, vector) -> str:
+    """The JSON target: sections, units, provenance, quantization report and test vector."""
+    sections = stored.sections
+    document = {
+        "format": "waveabsorb controller, second-order sections, transposed direct form II",
+        "precision": stored.precision,
+        "sample_period_s": sections.dt_s,
+        "input_unit": sections.provenance.input_unit,
+        "output_unit": sections.provenance.output_unit,
+        "sign": "output = -C(z) * input (the loop's negative feedback included)",
+        "saturation": sections.saturation,
+        "sections_sos": stored.effective_sos.tolist(),
+        "sections_layout": "[b0, b1, b2, 1, a1, a2] as scipy.signal.sosfilt",
+        "provenance": asdict(sections.provenance),
+        "quantization": asdict(report),
+        "test_vector": [{"input": x, "output": y} for x, y in vector],
+    }
+    if stored.fixed_point is not None:
+        fp = stored.fixed_point
+        document["fixed_point"] = {
+            "coefficients": [list(c) for c in fp.coefficients],
+            "fractional_bits": list(fp.fracs),
+            "input_scale": fp.input_scale,
+            "section_scales": list(fp.scales),
+        }
+    return json.dumps(document, indent=1, allow_nan=False, default=str) + "\n"
+
+
+def python_module(stored: StoredController, vector) -> str:
+    """The Python target: the reference stepping itself, the coefficients, a Controller."""
+    source = inspect.getsource(reference)
+    fixed = stored.fixed_point
+    p = stored.sections.provenance
+    data = {
+        "PRECISION": stored.precision,
+        "SAMPLE_PERIOD_S": stored.sections.dt_s,
+        "SATURATION": stored.sections.saturation,
+        "COEFFICIENTS": (
+            [list(c) for c in fixed.coefficients]
+            if fixed
+            else [[b0, b1, b2, a1, a2] for b0, b1, b2, _, a1, a2 in stored.effective_sos.tolist()]
+        ),
+        "FRACS": list(fixed.fracs) if fixed else None,
+        "INPUT_SCALE": fixed.input_scale if fixed else None,
+        "OUTPUT_SCALE": fixed.output_scale if fixed else None,
+        "TEST_VECTOR": [list(v) for v in vector],
+    }
+    constants = "\n".join(f"{k} = {v!r}" for k, v in data.items())
+    return f'''"""Controller exported by waveabsorb: beam {p.beam!r}, law {p.law}, gain {p.gain:g},
+T = {p.dt_s:g} s; input {p.input_unit}, output {p.output_unit} (output = -C(z) * input).
+Dependency-free: ``Controller().step(x)`` per sample.
+"""
+{source.split('"""', 2)[2]}
+
+{constants}
+
+
+class Controller:
+    """The exported controller; one instance per loop (no shared state)."""
+
+    def __init__(self):
+        self.reset()
+
+    def reset(self):
+        zero = 0 if PRECISION == "q31" else 0.0
+        self.states = [[zero, zero] for _ in COEFFICIENTS]
+
+    def step(self, value):
+        if PRECISION != "q31":
+            single = PRECISION == "float32"
+            x = f32(value) if single else float(value)
+            limit = f32(SATURATION) if single and SATURATION is not None else SATURATION
+            return step_float(COEFFICIENTS, self.states, x, limit, single)
+        q = value / INPUT_SCALE * 2147483648.0
+        code = int(q + 0.5) if q >= 0 else int(q - 0.5)
+        code = max(Q31_MIN, min(Q31_MAX, code))
+        limit = None
+        if SATURATION is not None:
+            limit = min(Q31_MAX, round(SATURATION / OUTPUT_SCALE * 2**31))
+        y = step_q31(COEFFICIENTS, FRACS, self.states, code, limit)
+        return y / 2147483648.0 * OUTPUT_SCALE
+
+
+def self_test():
+    """True if the module reproduces its own test vector from rest."""
+    controller = Controller()
+    return all(controller.step(x) == y for x, y in TEST_VECTOR)
+'''
