@@ -42,7 +42,7 @@ class ReferenceController:
     >>> exported = export_controller(wa.fss(), wa.LoopSettings(), target="json")
     >>> controller = ReferenceController(exported.stored)
     >>> round(controller.step(1e-3), 9), round(controller.step(0.0), 9)
-    (-2.1e-08, -8.5e-08)
+    (-3.3798e-05, -0.000104298)
     """
 
     def __init__(self, stored: StoredController) -> None:
@@ -151,7 +151,7 @@ def export_controller(
     >>> import waveabsorb as wa
     >>> exported = wa.export_controller(wa.fss(), wa.LoopSettings(), precision="float32")
     >>> sorted(exported.files), exported.report.loop_stable
-    (['fss.c', 'fss.h'], True)
+    (['fss.c', 'fss.h', 'fss_test.c'], True)
     """
     from waveabsorb.loop.setup import build_loop
 
