@@ -39,7 +39,7 @@ def main() -> None:
     import_control_s = time.perf_counter() - import_start
     beam = default_beam()
     modal = modal_analysis(assemble(beam))
-    law = make_law(beam, "sqrt", 1.0)
+    law = make_law(beam, "sqrt")
     time_s = np.arange(0.0, 20.0 + DT / 2, DT)
     disturbance = 0.05 * np.sin(2 * np.pi * 1.0 * time_s)
 
