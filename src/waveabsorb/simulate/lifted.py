@@ -8,11 +8,12 @@ block starting at sample k₀ with state x_b,
 
 so every block is two matrix products (the observability stack and a lower-triangular
 Toeplitz matrix of Markov parameters; all blocks at once, by BLAS) and only the block
-states, one per L samples, need a sequential recursion. This is the standard lifted description of a sampled system; it
-is exact (no eigen-decomposition, so defective or ill-conditioned A need no special case)
-and needs no compiled loop: NumPy has no recursion primitive, ``scipy.signal.lfilter``
-costs a one-second import and works on polynomial coefficients, and a Numba kernel costs
-about 1.4 s of start-up for records that take under a millisecond to compute.
+states, one per L samples, need a sequential recursion. This is the standard lifted
+description of a sampled system. It is exact (no eigen-decomposition, so a defective or
+ill-conditioned A needs no special case) and needs no compiled loop: NumPy has no
+recursion primitive, ``scipy.signal.lfilter`` costs a one-second import and works on
+polynomial coefficients, and a Numba kernel costs about 1.4 s of start-up for records that
+take under a millisecond to compute.
 """
 
 from __future__ import annotations
