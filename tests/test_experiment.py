@@ -1,8 +1,9 @@
 """The lab emulator, the thesis runs and the experiment/identify commands.
 
 References: the linear discrete closed loop of the pipeline (``close_loop`` +
-``simulate_discrete``), and a plain-Python per-sample loop written here from the hardware
-chain's description (independent of the compiled kernel).
+``simulate_discrete``), a plain-Python per-sample loop written here from the hardware
+chain's description (independent of the compiled kernel), and a copy of the compiled
+kernel as it was before its structure-of-arrays rework (records equal to 1e-13).
 """
 
 from __future__ import annotations
@@ -12,11 +13,13 @@ import math
 
 import numpy as np
 import pytest
+from numba import njit
 from pydantic import ValidationError
 
 from tests.references.recursion import plain_recursion
 from waveabsorb.config import default_beam, parse_study
 from waveabsorb.controllers.realtime import DiscreteController
+from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.experiment.hardware import Hardware, Wheel
 from waveabsorb.loop.assembly import close_loop
 from waveabsorb.loop.setup import LoopSettings, build_loop
@@ -235,3 +238,251 @@ def test_identify_command_on_csv(run_cli, tmp_path):
         status, _, err = run_cli("identify", str(path))
         assert status == 2, name
         assert err.startswith("waveabsorb: error:") and len(err.strip().splitlines()) == 1
+
+
+# The compiled kernel as it was before the structure-of-arrays rework (a verbatim copy of
+# its loop, helpers inlined): the reference the current kernel must reproduce.
+@njit
+def _previous_clip(value, limit, counts, index):
+    if value > limit:
+        counts[index] += 1
+        return limit
+    if value < -limit:
+        counts[index] += 1
+        return -limit
+    return value
+
+
+@njit
+def previous_kernel(
+    phi, gamma, cout, ac, bc, cc, dc, x0, xc0, dist, noise, sensor_gain, actuator_gain,
+    amp_gain, adc_range, lsb, quantize, dac_limit, amp_limit, control_from,
+    y_out, v_meas, v_amp, moment, counts,
+):  # fmt: skip
+    n_modes, n_in, n_out, n_c = phi.shape[0], gamma.shape[2], cout.shape[0], ac.shape[0]
+    x = x0.copy()
+    xc = xc0.copy()
+    xc_new = np.empty(n_c)
+    to_volts = 1.0 / (actuator_gain * amp_gain)
+    previous = 0.0
+    max_step = 0.0
+    code_lo = -adc_range / lsb if lsb > 0.0 else 0.0
+    code_hi = adc_range / lsb - 1.0 if lsb > 0.0 else 0.0
+    for k in range(dist.shape[0]):
+        for o in range(n_out):
+            acc = 0.0
+            for i in range(n_modes):
+                acc += cout[o, i, 0] * x[i, 0] + cout[o, i, 1] * x[i, 1]
+            y_out[k, o] = acc
+        v = y_out[k, 0] / sensor_gain + noise[k]
+        v = _previous_clip(v, adc_range, counts, 0)
+        if quantize:
+            code = math.floor(v / lsb + 0.5)
+            code = min(max(code, code_lo), code_hi)
+            v = code * lsb
+        v_meas[k] = v
+        e = v * sensor_gain
+        u = 0.0
+        if k >= control_from:
+            u = dc * e
+            for i in range(n_c):
+                u += cc[i] * xc[i]
+            for i in range(n_c):
+                acc = bc[i] * e
+                for j in range(n_c):
+                    acc += ac[i, j] * xc[j]
+                xc_new[i] = acc
+            for i in range(n_c):
+                xc[i] = xc_new[i]
+        volts = _previous_clip(-u * to_volts, dac_limit, counts, 1)
+        volts = _previous_clip(volts * amp_gain, amp_limit, counts, 2)
+        v_amp[k] = volts
+        if k > 0 and abs(volts - previous) > max_step:
+            max_step = abs(volts - previous)
+        previous = volts
+        m = volts * actuator_gain
+        moment[k] = m
+        for i in range(n_modes):
+            f0 = gamma[i, 0, 0] * m
+            f1 = gamma[i, 1, 0] * m
+            for j in range(n_in):
+                f0 += gamma[i, 0, j] * dist[k, j]
+                f1 += gamma[i, 1, j] * dist[k, j]
+            a0 = phi[i, 0, 0] * x[i, 0] + phi[i, 0, 1] * x[i, 1] + f0
+            a1 = phi[i, 1, 0] * x[i, 0] + phi[i, 1, 1] * x[i, 1] + f1
+            x[i, 0] = a0
+            x[i, 1] = a1
+    return max_step, x, xc
+
+
+def previous_emulate(emulator, plant, ctrl, hw, steps, dist, x0, control_from, seed, sg, ag):
+    """The previous kernel's records, fed as ``emulate`` feeds the current one."""
+    n_modes, n_out = plant.n_modes, plant.output.shape[0]
+    if ctrl is None:
+        ac, bc, cc, dc, xc0 = np.zeros((0, 0)), np.zeros(0), np.zeros(0), 0.0, np.zeros(0)
+    else:
+        a, b, c, d = ctrl.matrices()
+        ac, bc, cc, dc, xc0 = a, b[:, 0].copy(), c[0].copy(), float(d[0, 0]), ctrl.state
+    noise = emulator.band_limited_noise(steps, hw.noise_rms_v, hw.noise_bandwidth_hz, plant.dt,
+                                        np.random.default_rng(seed))  # fmt: skip
+    records = {
+        "outputs": np.empty((steps, n_out)), "sensor_v": np.empty(steps),
+        "actuator_v": np.empty(steps), "moment_nm": np.empty(steps),
+    }  # fmt: skip
+    counts = np.zeros(3, dtype=np.int64)
+    lsb = hw.adc_lsb_v
+    max_step, x, xc = previous_kernel(
+        np.ascontiguousarray(plant.blocks), np.ascontiguousarray(plant.input_blocks),
+        np.ascontiguousarray(plant.output.reshape(n_out, n_modes, 2)), np.ascontiguousarray(ac),
+        bc, cc, dc, x0.reshape(n_modes, 2).copy(), xc0, dist, noise, sg, ag,
+        hw.amplifier_gain, hw.adc_range_v, lsb, bool(hw.quantization and lsb > 0.0),
+        hw.dac_limit_v, hw.amplifier_limit_v, control_from, records["outputs"],
+        records["sensor_v"], records["actuator_v"], records["moment_nm"], counts,
+    )  # fmt: skip
+    records.update(final_state=x.ravel(), final_controller_state=xc)
+    return records, counts.tolist(), max_step
+
+
+@pytest.fixture(scope="module")
+def rig():
+    from waveabsorb.experiment.rig import build_rig
+
+    return build_rig(default_beam())
+
+
+def _random_zpk(rng, dt):
+    """A stable discrete controller mixing every section kind of the cascade realization."""
+    radius, angle = rng.uniform(0.3, 0.97, 3), rng.uniform(0.05, 2.5, 3)
+    pairs = radius * np.exp(1j * angle)
+    poles = [*pairs, *pairs.conj(), *rng.uniform(-0.9, 0.99, 4)]
+    zero_pair = 0.8 * np.exp(1j * rng.uniform(0.1, 2.0))
+    zeros = [zero_pair, zero_pair.conjugate(), *rng.uniform(-0.9, 0.99, rng.integers(0, 4))]
+    return Zpk(zeros, poles, rng.uniform(-5.0, 5.0), dt=dt)
+
+
+def _scenario(case, loop_setup, rig):
+    """(plant, controller, hardware, steps, disturbance, x0, control_from, sg, ag)."""
+    plant, zpk = loop_setup.plant, loop_setup.controller
+    hw = Hardware(sensor_gain_rad_per_v=SG, actuator_gain_nm_per_v=AG)
+    steps, n_in = 4000, plant.input_blocks.shape[2]
+    x0 = np.zeros(2 * plant.n_modes)
+    x0[0] = 5e-4
+    ctrl = DiscreteController.from_zpk(zpk)
+    dist, control_from, sg, ag = np.zeros((steps, n_in)), 0, SG, AG
+    rng = np.random.default_rng(sum(map(ord, case)))
+    if case == "saturating":
+        ctrl = DiscreteController.from_zpk(zpk * 30.0)
+        hw = Hardware(sensor_gain_rad_per_v=SG, actuator_gain_nm_per_v=AG, adc_bits=10,
+                      adc_range_v=4.0, dac_limit_v=0.01, amplifier_limit_v=0.05,
+                      noise_rms_v=0.05, noise_bandwidth_hz=math.inf)  # fmt: skip
+    elif case == "unquantized":  # a stable loop that clips early (an unstable one would
+        # amplify the reordered sums' rounding, with nothing to quantize it away)
+        hw = hw.model_copy(update={"quantization": False, "noise_rms_v": 0.01,
+                                   "adc_range_v": 0.5, "dac_limit_v": 0.002,
+                                   "amplifier_limit_v": 0.01})  # fmt: skip
+        dist[:, 0] = 1e-3 * rng.standard_normal(steps)
+        ctrl.state = 1e-4 * rng.standard_normal(ctrl.order)
+    elif case == "open-loop":
+        ctrl = None
+    elif case == "dense":  # not a cascade: the dense fallback
+        a = rng.standard_normal((5, 5))
+        a *= 0.95 / np.max(np.abs(np.linalg.eigvals(a)))
+        ctrl = DiscreteController(a, rng.standard_normal(5), rng.standard_normal(5), 0.3, 0.01)
+    elif case == "hub":  # two inputs, three outputs, a rigid mode; control switched on late
+        plant = rig.discrete(rig.hardware.sample_rate_hz)
+        sg, ag, hw = rig.sensor_gain_rad_per_v, rig.actuator_gain_nm_per_v, rig.hardware
+        ctrl = rig.controller("sqrt-filter", rig.gains["sqrt-filter"])
+        dist = np.zeros((steps, 2))
+        dist[:, 1] = -0.03 * np.cos(2 * np.pi * 0.7 * np.arange(steps) * plant.dt)
+        dist[:, 0] = 1e-3 * rng.standard_normal(steps)
+        x0, control_from = 1e-3 * rng.standard_normal(2 * plant.n_modes), 700
+    elif case.startswith("random"):
+        from waveabsorb.plant.modal import ModalPlant
+        from waveabsorb.plant.sampled import discretize_plant
+
+        n_modes, n_in, n_out = rng.integers(1, 20), rng.integers(1, 4), rng.integers(1, 4)
+        continuous = ModalPlant(
+            np.sort(rng.uniform(1.0, 150.0, n_modes)), rng.uniform(1e-3, 0.05, n_modes),
+            rng.standard_normal((n_modes, n_in)), rng.standard_normal((n_out, n_modes)),
+            0.01 * rng.standard_normal((n_out, n_modes)),
+            tuple(f"u{i}" for i in range(n_in)), tuple(f"y{i}" for i in range(n_out)),
+        )  # fmt: skip
+        plant = discretize_plant(continuous, 0.01)
+        ctrl = DiscreteController.from_zpk(_random_zpk(rng, 0.01))
+        ctrl.state = 1e-3 * rng.standard_normal(ctrl.order)
+        sg, ag = 1e-3 * rng.uniform(0.5, 2.0), 1e-2 * rng.uniform(0.5, 2.0) * rng.choice([-1, 1])
+        hw = Hardware(sensor_gain_rad_per_v=sg, actuator_gain_nm_per_v=ag,
+                      adc_bits=int(rng.integers(8, 17)), adc_range_v=rng.uniform(0.1, 1.0),
+                      dac_limit_v=rng.uniform(0.01, 0.2), amplifier_limit_v=rng.uniform(0.2, 2.0),
+                      noise_rms_v=0.01)  # fmt: skip
+        dist = 0.05 * rng.standard_normal((steps, n_in)) * (rng.uniform(size=n_in) < 0.7)
+        x0 = 1e-3 * rng.standard_normal(2 * n_modes)
+        control_from = int(rng.integers(0, 50))
+    return plant, ctrl, hw, steps, dist, x0, control_from, sg, ag
+
+
+COMPARED_CASES = ["fss", "saturating", "unquantized", "open-loop", "dense", "hub",
+                  "random-1", "random-2", "random-3", "random-4"]  # fmt: skip
+
+
+@pytest.mark.parametrize("case", COMPARED_CASES)
+def test_kernel_reproduces_the_previous_kernel(emulator, loop_setup, rig, case):
+    from waveabsorb.experiment.kernels import cascade_layout
+
+    plant, ctrl, hw, steps, dist, x0, control_from, sg, ag = _scenario(case, loop_setup, rig)
+    if ctrl is not None:  # the case takes the path it is meant to test
+        a, b, c, _ = ctrl.matrices()
+        assert (cascade_layout(a, b[:, 0], c[0]) is None) == (case == "dense")
+    seed = 5
+    new = emulator.emulate(
+        plant, ctrl, hw, steps, disturbance=dist, initial_state=x0,
+        control_from_step=control_from, rng=np.random.default_rng(seed),
+        sensor_gain_rad_per_v=sg, actuator_gain_nm_per_v=ag,
+    )  # fmt: skip
+    old, counts, max_step = previous_emulate(
+        emulator, plant, ctrl, hw, steps, dist, x0, control_from, seed, sg, ag
+    )
+    # A reading on an exact half-LSB tie could round either way after a reordered sum;
+    # the noise makes that a measure-zero event, and a flip would be reported here.
+    lsb = hw.adc_lsb_v
+    if hw.quantization and lsb > 0:
+        flips = np.flatnonzero(np.round(new.sensor_v / lsb) != np.round(old["sensor_v"] / lsb))
+        assert flips.size == 0, f"A/D codes differ at samples {flips[:10]}"
+    for name, reference in old.items():
+        got = getattr(new, name)
+        scale = np.max(np.abs(reference), axis=0, initial=0.0)
+        assert np.all(np.max(np.abs(got - reference), axis=0, initial=0.0) <= 1e-13 * scale), name
+    assert [new.adc_clips, new.dac_saturations, new.amplifier_saturations] == counts
+    assert new.max_voltage_step_v == pytest.approx(max_step, rel=1e-13, abs=0.0)
+    if case in ("saturating", "unquantized"):
+        assert min(counts) > 0  # every clip taken
+
+
+def test_the_section_reading_of_cascade_realizations(emulator, loop_setup):
+    from waveabsorb.experiment import kernels
+
+    dt, rng = 0.01, np.random.default_rng(3)
+    controllers = [
+        loop_setup.controller, Zpk([], [0.5, -0.2], 2.0, dt=dt), Zpk([0.1], [0.5], 1.0, dt=dt),
+        Zpk([0.3 + 0.4j, 0.3 - 0.4j], [0.5, 0.7], -1.5, dt=dt), Zpk([], [], 3.0, dt=dt),
+        Zpk([0.2], [0.6 + 0.3j, 0.6 - 0.3j, 0.1], 0.7, dt=dt), _random_zpk(rng, dt),
+    ]  # fmt: skip
+    for zpk in controllers:
+        a, b, c, d = (np.asarray(m, dtype=float) for m in zpk.state_space())
+        layout = kernels.cascade_layout(a, b[:, 0], c[0])
+        assert layout is not None, zpk
+        e = rng.standard_normal(200)
+        x, xc = np.zeros(a.shape[0]), np.zeros(a.shape[0])
+        free = np.empty(layout[0].size)
+        f = kernels.cascade_free(*layout, xc, free)
+        for ek in e:
+            u_dense = c[0] @ x + d[0, 0] * ek
+            x = a @ x + b[:, 0] * ek
+            u_sections = f + d[0, 0] * ek
+            f = kernels.cascade_advance(*layout, xc, free, ek)
+            assert u_sections == pytest.approx(u_dense, rel=1e-12, abs=1e-12)
+        np.testing.assert_allclose(xc, x, rtol=1e-12, atol=1e-12)
+    full = rng.standard_normal((4, 4))
+    assert kernels.cascade_layout(full, np.ones(4), np.ones(4)) is None
+    lower = np.tril(full)  # triangular, but the rows are not one cascade's outputs
+    assert kernels.cascade_layout(lower, np.ones(4), np.ones(4)) is None

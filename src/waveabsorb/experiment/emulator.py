@@ -12,10 +12,22 @@ Per sample k (period T):
 6. the plant advances exactly over the sample with M (+ disturbance) held (zero-order hold):
    x_{k+1} = Φ x_k + Γ (M e₀ + d_k).
 
-The plant's state matrix is block diagonal (one 2×2 block per mode), and the kernel uses
-those blocks directly: 16 modes cost 16 small products per sample, not a 32×32 matvec.
-The loop is a Numba kernel because it is a per-sample recursion with branches
-(saturation, rounding) that no vectorized NumPy or SciPy routine expresses.
+The loop is a Numba kernel (:func:`~waveabsorb.experiment.kernels.run_loop`) because it
+is a per-sample recursion with branches (saturation, rounding) that no vectorized NumPy or
+SciPy routine expresses. Only the sample-to-sample chain θ → A/D code → amplifier volts →
+next θ is on its critical path, with the gains folded into constants:
+
+* the plant's block-diagonal state matrix is kept as flat per-field rows (one 2×2 block
+  per mode; 16 modes cost one vectorized pass, not a 32×32 matvec), and the next θ is
+  C·(the free motion, known a sample ahead) plus a constant times the moment, so its sum
+  is formed while the rest of the sample runs;
+* the controller, a cascade of first- and second-order sections, is stepped section by
+  section (O(n) per sample, not O(n²)); its output is known before the reading but for
+  D·e. A controller that is not such a cascade is stepped densely.
+
+The records equal those of the plain per-sample recursion up to the rounding of the
+reordered sums (~1e-16 relative); an A/D code can only differ where a reading falls on an
+exact half-LSB tie, which noise makes a measure-zero event.
 """
 
 from __future__ import annotations
@@ -24,88 +36,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from waveabsorb._checks import check_count
 from waveabsorb.controllers.realtime import DiscreteController
 from waveabsorb.experiment.hardware import Hardware
-from waveabsorb.experiment.kernels import (
-    advance_plant,
-    cascade_advance,
-    cascade_free,
-    cascade_layout,
-    dense_advance,
-    dense_free,
-    plant_layout,
-    predict_outputs,
-)
+from waveabsorb.experiment.kernels import cascade_layout, plant_layout, run_loop
 from waveabsorb.plant.sampled import DiscreteModalPlant
-
-
-@njit(cache=True)
-def _kernel(
-    phi, gamma, cout, g_out, active, start, size, coef, ac, bc, cc, dc, x0, x1, xc0, dist,
-    noise, sensor_gain, actuator_gain, amp_gain, adc_range, lsb, quantize, dac_limit,
-    amp_limit, control_from, y_out, v_meas, v_amp, moment, counts,
-):  # fmt: skip
-    n_steps = dist.shape[0]
-    n_out = cout.shape[1]
-    cascade = start.size > 0 or ac.shape[0] == 0
-    xc = xc0.copy()
-    xc_new = np.empty(xc.size)
-    free = np.empty(start.size)
-    p0, p1, q = x0.copy(), x1.copy(), np.empty(x0.size)
-    s, y = np.empty(n_out), np.empty(n_out)
-    predict_outputs(cout, x0, x1, q, y)  # y_0 = C x_0
-    advance_plant(phi, gamma, active, dist, 0, 0.0, x0, x1, p0, p1)  # p_0 = Φ x_0 + Γ d_0
-    predict_outputs(cout, p0, p1, q, s)
-    f_out = cascade_free(start, size, coef, xc, free) if cascade else dense_free(cc, xc)
-    to_volts = 1.0 / (actuator_gain * amp_gain)
-    inv_sensor = 1.0 / sensor_gain
-    inv_lsb = 1.0 / lsb if lsb > 0.0 else 0.0
-    code_hi = adc_range / lsb - 1.0 if lsb > 0.0 else 0.0
-    code_lo = -adc_range / lsb if lsb > 0.0 else 0.0
-    n_adc = n_dac = n_amp = 0
-    previous = 0.0
-    max_step = 0.0
-    for k in range(n_steps):
-        for o in range(n_out):
-            y_out[k, o] = y[o]
-        v = y[0] * inv_sensor + noise[k]
-        n_adc += (v > adc_range) | (v < -adc_range)
-        v = adc_range if v > adc_range else (-adc_range if v < -adc_range else v)
-        if quantize:
-            code = math.floor(v * inv_lsb + 0.5)
-            code = min(max(code, code_lo), code_hi)
-            v = code * lsb
-        v_meas[k] = v
-        e = v * sensor_gain
-        u = 0.0
-        if k >= control_from:
-            u = f_out + dc * e
-            if cascade:
-                f_out = cascade_advance(start, size, coef, xc, free, e)
-            else:
-                f_out = dense_advance(ac, bc, cc, xc, xc_new, e)
-        volts = -u * to_volts
-        n_dac += (volts > dac_limit) | (volts < -dac_limit)
-        volts = dac_limit if volts > dac_limit else (-dac_limit if volts < -dac_limit else volts)
-        volts = volts * amp_gain
-        n_amp += (volts > amp_limit) | (volts < -amp_limit)
-        volts = amp_limit if volts > amp_limit else (-amp_limit if volts < -amp_limit else volts)
-        v_amp[k] = volts
-        if k == 0:
-            previous = volts
-        max_step = max(max_step, abs(volts - previous))
-        previous = volts
-        m = volts * actuator_gain
-        moment[k] = m
-        for o in range(n_out):
-            y[o] = s[o] + g_out[o] * m
-        advance_plant(phi, gamma, active, dist, min(k + 1, n_steps - 1), m, x0, x1, p0, p1)
-        predict_outputs(cout, p0, p1, q, s)
-    counts[0], counts[1], counts[2] = n_adc, n_dac, n_amp
-    return max_step, xc
 
 
 @dataclass(frozen=True)
@@ -289,11 +225,11 @@ def emulate(
         steps, hardware.noise_rms_v, hardware.noise_bandwidth_hz, plant.dt, rng
     )
     n_out = plant.output.shape[0]
-    phi, gamma, cout, g_out = plant_layout(plant.blocks, plant.input_blocks, plant.output)
+    phi, h, gamma, cout, g_out = plant_layout(plant.blocks, plant.input_blocks, plant.output)
     x = np.zeros((2, phi.shape[1]))
     x[:, :n_modes] = x0.reshape(n_modes, 2).T
     active = np.flatnonzero(np.any(dist != 0.0, axis=0)).astype(np.int64)
-    layout = cascade_layout(ac, bc, cc, dc)
+    layout = cascade_layout(ac, bc, cc)
     if layout is None:
         layout = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 8)))
     y = np.empty((steps, n_out))
@@ -302,8 +238,8 @@ def emulate(
     moment = np.empty(steps)
     counts = np.zeros(3, dtype=np.int64)
     lsb = hardware.adc_lsb_v
-    max_step, xc_end = _kernel(
-        phi, gamma, cout, g_out, active, *layout, np.ascontiguousarray(ac), bc, cc, dc,
+    max_step, xc_end = run_loop(
+        phi, h, gamma, cout, g_out, active, *layout, np.ascontiguousarray(ac), bc, cc, dc,
         x[0], x[1], xc0, np.ascontiguousarray(dist), noise, sensor_gain, actuator_gain,
         hardware.amplifier_gain, hardware.adc_range_v, lsb,
         bool(hardware.quantization and lsb > 0.0), hardware.dac_limit_v,
