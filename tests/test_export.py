@@ -306,3 +306,26 @@ def test_q31_scaling_keeps_every_node_inside_its_full_scale(record):
     assert all(b <= s for b, s in zip(bounds, fixed.scales, strict=True))
     assert all(s <= 2.02 * b or math.isclose(s, 2 * b) for b, s in zip(bounds, fixed.scales,
                strict=True))  # fmt: skip
+
+
+@needs_cc
+def test_the_compiled_controller_in_the_loop_gives_the_python_records():
+    from waveabsorb.experiment.runs import run_experiment
+
+    python = run_experiment(default_beam(), seed=3)
+    compiled = run_experiment(default_beam(), seed=3, compiled_controller=True)
+    for run in ("initial_condition", "forced", "forced_1hz"):
+        ours, theirs = getattr(python, run).records, getattr(compiled, run).records
+        assert sorted(ours) == sorted(theirs)
+        for law in ours:
+            for field in ("sensor_v", "actuator_v", "moment_nm", "outputs"):
+                a, b = getattr(ours[law], field), getattr(theirs[law], field)
+                scale = np.max(np.abs(a))
+                assert np.max(np.abs(a - b)) <= 1e-12 * scale, (run, law, field)
+            assert ours[law].saturation_events == theirs[law].saturation_events
+
+
+def test_no_compiler_is_one_line(run_cli, monkeypatch):
+    monkeypatch.setenv("CC", "/nonexistent/cc")
+    status, out, err = run_cli("experiment", "--controller-c", "--json")
+    assert status == 2 and out == "" and err.count("\n") == 1 and "no C compiler" in err

@@ -29,8 +29,14 @@ thesis (Tables 3-5 as published), figures.
 @click.option(
     "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Sensor-noise seed."
 )
+@click.option(
+    "--controller-c",
+    "compiled",
+    is_flag=True,
+    help="Run the exported C controllers, compiled by the system compiler ($CC or cc).",
+)
 @json_option  # fmt: skip
-def experiment(config, out_dir, force, seed, as_json) -> None:
+def experiment(config, out_dir, force, seed, compiled, as_json) -> None:
     """Free decay, initial-condition and forced responses on the emulated Flexible
     Spacecraft Simulator, next to the thesis' Tables 3, 4 and 5."""
     from waveabsorb.config import load_study
@@ -42,7 +48,7 @@ def experiment(config, out_dir, force, seed, as_json) -> None:
     if out_dir is not None:
         check_outputs(out_dir, EXPERIMENT_FIGURES, force)
     study = load_study(config)
-    result = run_experiment(study.beam, study.experiment, seed=seed)
+    result = run_experiment(study.beam, study.experiment, seed=seed, compiled_controller=compiled)
     files = []
     if out_dir is not None:
         # Every figure is rendered before the first is written.

@@ -147,7 +147,10 @@ def emulate(
         sensor angle (rad); other inputs (e.g. ``"hub_torque"``) take ``disturbance``.
     controller
         The real-time controller (C: rad → N·m, applied as M = −C θ), or ``None`` (open
-        loop). Its state is not changed; the run starts from ``controller.state``.
+        loop). Its state is not changed; the run starts from ``controller.state``. Any
+        other object with ``dt``, ``reset()`` and ``step(e) → u`` (the compiled C
+        controller, :func:`waveabsorb.export.compiled.compiled_loop_controller`) is reset
+        and stepped sample by sample instead (:mod:`.stepped`).
     hardware
         Electronics; its sampling period must equal ``plant.dt``.
     steps
@@ -211,7 +214,8 @@ def emulate(
     x0 = np.zeros(2 * n_modes) if initial_state is None else np.asarray(initial_state, float)
     if x0.shape != (2 * n_modes,) or not np.all(np.isfinite(x0)):
         raise ValueError(f"initial_state must be {2 * n_modes} finite values (got {x0.shape})")
-    if controller is None:
+    external = controller is not None and not isinstance(controller, DiscreteController)
+    if controller is None or external:
         ac, bc, cc, dc = np.zeros((0, 0)), np.zeros(0), np.zeros(0), 0.0
         xc0 = np.zeros(0)
     else:
@@ -220,10 +224,17 @@ def emulate(
         a, b, c, d = controller.matrices()
         ac, bc, cc, dc = a, b[:, 0].copy(), c[0].copy(), float(d[0, 0])
         xc0 = controller.state
+    if external and not np.isclose(controller.dt, plant.dt, rtol=1e-12, atol=0):
+        raise ValueError(f"controller dt = {controller.dt} differs from plant dt {plant.dt}")
     rng = np.random.default_rng(0) if rng is None else rng
     noise = band_limited_noise(
         steps, hardware.noise_rms_v, hardware.noise_bandwidth_hz, plant.dt, rng
     )
+    if external:
+        return _emulate_stepped(
+            plant, controller, hardware, dist, noise, x0, control_from_step, sensor_gain,
+            actuator_gain,
+        )  # fmt: skip
     n_out = plant.output.shape[0]
     phi, h, gamma, cout, g_out = plant_layout(plant.blocks, plant.input_blocks, plant.output)
     x = np.zeros((2, phi.shape[1]))
@@ -259,6 +270,38 @@ def emulate(
         max_voltage_step_v=float(max_step),
         final_state=x[:, :n_modes].T.ravel(),
         final_controller_state=xc_end,
+    )
+
+
+def _emulate_stepped(
+    plant, controller, hardware, dist, noise, x0, control_from, sensor_gain, actuator_gain
+) -> EmulatorResult:
+    """:func:`emulate` with a controller that only offers ``step`` (e.g. compiled C)."""
+    from waveabsorb.experiment.stepped import run_stepped
+
+    a, b, c, _ = plant.state_space()
+    lsb = hardware.adc_lsb_v
+    y, v_meas, v_amp, moment, counts, max_step, x = run_stepped(
+        a, b, c, controller, dist, noise, x0, sensor_gain=sensor_gain,
+        actuator_gain=actuator_gain, amp_gain=hardware.amplifier_gain,
+        adc_range=hardware.adc_range_v, lsb=lsb,
+        quantize=bool(hardware.quantization and lsb > 0.0), dac_limit=hardware.dac_limit_v,
+        amp_limit=hardware.amplifier_limit_v, control_from=control_from,
+    )  # fmt: skip
+    return EmulatorResult(
+        time_s=np.arange(dist.shape[0]) * plant.dt,
+        outputs=y,
+        output_names=plant.continuous.output_names,
+        sensor_v=v_meas,
+        actuator_v=v_amp,
+        moment_nm=moment,
+        disturbance=dist,
+        adc_clips=counts[0],
+        dac_saturations=counts[1],
+        amplifier_saturations=counts[2],
+        max_voltage_step_v=float(max_step),
+        final_state=x,
+        final_controller_state=np.zeros(0),  # the external controller keeps its own
     )
 
 

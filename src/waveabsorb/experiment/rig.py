@@ -78,6 +78,7 @@ class Rig:
     elastic_frequencies_hz: np.ndarray
     gains: dict[str, float] = field(default_factory=dict)
     stability_limits: dict[str, float] = field(default_factory=dict)
+    compiled: bool = False
 
     @property
     def hardware(self) -> Hardware:
@@ -97,12 +98,20 @@ class Rig:
         )  # fmt: skip
         return discretize_plant(siso, self.hardware.dt)
 
-    def controller(self, law: str, gain: float) -> DiscreteController:
-        """The real-time controller of ``law`` at ``gain`` (waveabsorb convention)."""
-        return DiscreteController.from_zpk(_controller_zpk(self, law) * gain)
+    def controller(self, law: str, gain: float):
+        """The real-time controller of ``law`` at ``gain`` (waveabsorb convention): the
+        Python one, or with ``compiled`` the exported C, compiled and loaded."""
+        zpk = _controller_zpk(self, law) * gain
+        if self.compiled:
+            from waveabsorb.export.compiled import compiled_loop_controller
+
+            return compiled_loop_controller(zpk, law.replace("-", "_"))
+        return DiscreteController.from_zpk(zpk)
 
 
-def build_rig(beam: Beam, settings: ExperimentSettings | None = None) -> Rig:
+def build_rig(
+    beam: Beam, settings: ExperimentSettings | None = None, *, compiled: bool = False
+) -> Rig:
     """Hub beam, all its modes, inputs (actuator, hub torque), outputs (sensor, tip, ψ)."""
     from waveabsorb.loop.sweep import TRADE_OFF_GAINS, gain_sweep
 
@@ -122,7 +131,7 @@ def build_rig(beam: Beam, settings: ExperimentSettings | None = None) -> Rig:
     design_beam = beam if beam.root != "hub" else hub_beam
     rig = Rig(
         design_beam, hub_beam, modal, plant, settings, sg, ag,
-        elastic.natural_frequencies_rad_s / (2 * math.pi),
+        elastic.natural_frequencies_rad_s / (2 * math.pi), compiled=compiled,
     )  # fmt: skip
     analysis_plant = rig.analysis_plant()
     for law in LAWS:

@@ -298,7 +298,11 @@ def forced(rig: Rig, frequency_hz: float, rng: np.random.Generator) -> Forced:
 
 
 def run_experiment(
-    beam: Beam, settings: ExperimentSettings | None = None, *, seed: int = 0
+    beam: Beam,
+    settings: ExperimentSettings | None = None,
+    *,
+    seed: int = 0,
+    compiled_controller: bool = False,
 ) -> ExperimentResult:
     """Every run of the thesis' experiment on the emulated rig.
 
@@ -310,6 +314,9 @@ def run_experiment(
         The lab's hardware, wheel and hub (default: the thesis').
     seed
         Seed of the sensor noise.
+    compiled_controller
+        Run the exported controllers as C, compiled with the system compiler and loaded,
+        instead of the Python ones (the same records to rounding).
 
     Returns
     -------
@@ -324,7 +331,11 @@ def run_experiment(
     >>> result.initial_condition.rows[2].mode2_growing  # derivative control, thesis Table 4
     True
     """
-    rig = build_rig(beam, settings)
+    if compiled_controller:
+        from waveabsorb.export.compiled import find_compiler
+
+        find_compiler()  # before any work: refuse at once without a compiler
+    rig = build_rig(beam, settings, compiled=compiled_controller)
     rng = np.random.default_rng(seed)
     decay = free_decay(rig, rng)
     released = initial_condition(rig, rng)

@@ -5,6 +5,7 @@ it in place of the Python controller."""
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 import shutil
 import subprocess
@@ -100,3 +101,44 @@ def _macro(header: str, name: str) -> str:
         if line.startswith(f"#define {name} "):
             return line.split()[2]
     raise ValueError(f"the header defines no {name}")
+
+
+class CompiledLoopController:
+    """A compiled controller as the emulator steps it: u = C(z)·e (``dt`` in s)."""
+
+    def __init__(self, compiled: CompiledController, dt: float) -> None:
+        self.compiled = compiled
+        self.dt = dt
+
+    def reset(self) -> None:
+        """Back to rest."""
+        self.compiled.reset()
+
+    def step(self, e: float) -> float:
+        """One sample of C(z)·e."""
+        return self.compiled.step(e)
+
+
+def compiled_loop_controller(controller, name: str = "controller") -> CompiledLoopController:
+    """Export a discrete controller C(z) (a :class:`~waveabsorb.controllers.zpk.Zpk`) as
+    float64 C, compile it and load it: for running the exported code in the loop.
+
+    Raises
+    ------
+    ValueError
+        No C compiler (or it refuses the code).
+    """
+    from waveabsorb.export.c_code import c_sources
+    from waveabsorb.export.quantize import StoredController
+    from waveabsorb.export.sections import ControllerSections, Provenance, to_sections
+
+    sos = to_sections(controller, 1.0)  # +C: the emulator applies M = −u itself
+    provenance = Provenance(
+        beam="(in the loop)", law=controller.name or "controller", gain=1.0,
+        dt_s=float(controller.dt), approximation="-", convention="-", cutoff_rad_s=math.nan,
+        input_unit="rad", output_unit="N·m",
+    )  # fmt: skip
+    sections = ControllerSections(sos, float(controller.dt), None, provenance, 1.0)
+    stored = StoredController("float64", sections, sos)
+    compiled = CompiledController(c_sources(stored, name, []), "float64")
+    return CompiledLoopController(compiled, float(controller.dt))
