@@ -337,7 +337,7 @@ def test_anti_windup_holds_the_states_while_the_output_is_clipped():
     for _ in range(50):  # settle at a small input: unsaturated
         assert abs(controller.step(0.5)) < LIMIT_V
     before = [list(s) for s in controller._states]
-    outputs = [controller.step(50.0) for _ in range(5000)]  # far into the limit
+    outputs = [controller.step(500.0) for _ in range(5000)]  # far into the limit
     assert all(abs(y) == LIMIT_V for y in outputs)
     assert controller._states == before  # nothing wound up
     # Without the limit the same input drives the states far away: the test can fail.
@@ -346,6 +346,6 @@ def test_anti_windup_holds_the_states_while_the_output_is_clipped():
         free.step(0.5)
     start = [list(s) for s in free._states]
     for _ in range(5000):
-        free.step(50.0)
+        free.step(500.0)
     assert max(abs(a - b) for s, t in zip(free._states, start, strict=True)
                for a, b in zip(s, t, strict=True)) > 10 * LIMIT_V  # fmt: skip
