@@ -48,7 +48,12 @@ class Margins:
     gain_crossover_rad_s: float
 
 
-def _refine(f, lo: np.ndarray, hi: np.ndarray, iterations: int = 60) -> np.ndarray:
+BISECTION_STEPS = 44
+"""Bisection steps on a bracket of adjacent grid points (a ratio of ~1.002 at 6000 points
+over six decades): 44 halvings leave ~1e-16 of it, the precision of ω itself."""
+
+
+def _refine(f, lo: np.ndarray, hi: np.ndarray, iterations: int = BISECTION_STEPS) -> np.ndarray:
     """Vectorized bisection on brackets with a sign change of the real function f."""
     f_lo = f(lo)
     for _ in range(iterations):
@@ -106,22 +111,31 @@ def margins(
 
     values = gain(grid)
     imag, mag = values.imag, np.abs(values) - 1.0
+    phase_brackets = np.flatnonzero(np.sign(imag[:-1]) != np.sign(imag[1:]))
+    gain_brackets = np.flatnonzero(np.sign(mag[:-1]) != np.sign(mag[1:]))
+    n_phase = phase_brackets.size
+    both = np.concatenate([phase_brackets, gain_brackets])
+
+    def crossing(x):
+        # Both kinds of crossing refined together: one evaluation of L per bisection step.
+        value = gain(x)
+        return np.concatenate([value[:n_phase].imag, np.abs(value[n_phase:]) - 1.0])
+
+    w_all = _refine(crossing, grid[both], grid[both + 1]) if both.size else np.empty(0)
+    at_all = gain(w_all) if both.size else np.empty(0, complex)
     gm, wgm = np.inf, np.nan
-    brackets = np.flatnonzero(np.sign(imag[:-1]) != np.sign(imag[1:]))
-    if brackets.size:
-        w = _refine(lambda x: gain(x).imag, grid[brackets], grid[brackets + 1])
-        at = gain(w)
+    if n_phase:
+        w, at = w_all[:n_phase], at_all[:n_phase]
         negative = at.real < 0
         if np.any(negative):
             magnitudes = np.abs(at[negative])
             k = int(np.argmax(magnitudes))
             gm, wgm = float(-20 * np.log10(magnitudes[k])), float(w[negative][k])
     pm, wpm = np.inf, np.nan
-    brackets = np.flatnonzero(np.sign(mag[:-1]) != np.sign(mag[1:]))
-    if brackets.size:
-        w = _refine(lambda x: np.abs(gain(x)) - 1.0, grid[brackets], grid[brackets + 1])
+    if gain_brackets.size:
+        w, at = w_all[n_phase:], at_all[n_phase:]
         # Distance of the phase (in (−180°, 180°]) from ±180°, the nearest instability.
-        candidate = 180.0 - np.abs(np.degrees(np.angle(gain(w))))
+        candidate = 180.0 - np.abs(np.degrees(np.angle(at)))
         k = int(np.argmin(candidate))
         pm, wpm = float(candidate[k]), float(w[k])
     return Margins(gm, pm, wgm, wpm)
