@@ -23,6 +23,7 @@ LAYERS = (
     "simulate",
     "export",
     "experiment",
+    "robust",
     "config",  # TOML → Beam and the experiment's settings (pydantic data)
     "report",
     "cli",

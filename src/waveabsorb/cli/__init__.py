@@ -21,6 +21,7 @@ from waveabsorb.cli.identify import identify
 from waveabsorb.cli.loop import loop
 from waveabsorb.cli.modes import modes
 from waveabsorb.cli.preset import preset
+from waveabsorb.cli.robust import robust
 from waveabsorb.cli.run import run
 from waveabsorb.cli.simulate import simulate
 
@@ -44,6 +45,7 @@ cli.add_command(design)
 cli.add_command(experiment)
 cli.add_command(identify)
 cli.add_command(export)
+cli.add_command(robust)
 
 
 #: Library argument names and the option that sets each, one spelling for every command.
@@ -70,6 +72,11 @@ OPTION_OF_ARGUMENT = {
     "highpass_hz": "--highpass-hz",
     "saturation": "--saturation-v",
     "input_range": "--input-range",
+    "samples": "--samples",
+    "vary": "--vary",
+    "scheduler": "--scheduler",
+    "resume": "--resume",
+    "grid": "--grid",
 }
 # Where a library message names an argument: at its start, before " = " or " must", or,
 # for names with an underscore (never ordinary words), anywhere.

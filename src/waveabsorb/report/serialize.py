@@ -26,6 +26,7 @@ if TYPE_CHECKING:
     from waveabsorb.loop.study import LoopStudy
     from waveabsorb.loop.truncation import TruncationReport
     from waveabsorb.report.main_job import MainJob
+    from waveabsorb.robust.campaign import RobustSummary
     from waveabsorb.simulate.responses import ForcedResponse
     from waveabsorb.waves.summary import RootDesign
 
@@ -253,6 +254,11 @@ def export_document(exported: ExportedController) -> Document:
         "test_vector": [{"input": x, "output": y} for x, y in exported.test_vector],
         "quantization": jsonable(exported.report),
     }
+
+
+def robust_document(summary: RobustSummary) -> Document:
+    """``waveabsorb robust``: the campaign's summary."""
+    return jsonable(summary)
 
 
 # Experiment and identification ------------------------------------------------------------

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -112,3 +113,52 @@ def experiment_pngs(result: ExperimentResult) -> dict[str, bytes]:
                "(thesis Fig. 20)", ylabel="sensor (V)"),
     )  # fmt: skip
     return dict(zip(EXPERIMENT_FIGURES, pngs, strict=True))
+
+
+def robust_pngs(summary, uncertain, grid) -> dict[str, bytes]:
+    """Damping histograms per mode, P(unstable) against gain, and the 2-D design map."""
+    from waveabsorb.robust.store import read_samples
+
+    table = read_samples(Path(summary.results_path).parent)
+    column = {n: table.column(n).to_numpy(zero_copy_only=False) for n in table.column_names}
+    valid = column["valid"]
+    pngs = {}
+    modes = [k for k in range(1, 5) if f"damping_ratio_mode_{k}" in column]
+    fig, axes = figures._figure(len(modes), figsize=(7.5, 2.2 * len(modes)))
+    for axis, k in zip(np.atleast_1d(axes), modes, strict=True):
+        axis.hist(column[f"damping_ratio_mode_{k}"][valid], bins=40)
+        axis.set_ylabel(f"mode {k}")
+        axis.grid(True, alpha=0.3)
+    np.atleast_1d(axes)[-1].set_xlabel("closed-loop damping ratio")
+    np.atleast_1d(axes)[0].set_title(f"Damping per mode, {summary.valid} designs")
+    pngs["damping_histograms.png"] = figures._png(fig)
+    if "gain" in column and grid is None:
+        gains, unstable = column["gain"][valid], ~column["stable"][valid]
+        edges = np.linspace(gains.min(), gains.max(), 21)
+        index = np.clip(np.digitize(gains, edges) - 1, 0, 19)
+        fraction = np.array([unstable[index == i].mean() if np.any(index == i) else np.nan
+                             for i in range(20)])  # fmt: skip
+        fig, axis = figures._figure(figsize=(7.5, 4))
+        axis.step(0.5 * (edges[:-1] + edges[1:]), fraction, where="mid")
+        pngs["p_unstable_vs_gain.png"] = _plain(
+            fig, axis, "gain factor (1 = κ√s)", "P(unstable)", "P(unstable) against gain"
+        )
+    if grid is not None and len(grid) == 2:
+        (xn, xv), (yn, yv) = grid
+        damping = column["damping_ratio_mode_1"].reshape(xv.size, yv.size)
+        stable = column["stable"].reshape(xv.size, yv.size)
+        fig, axis = figures._figure(figsize=(7.5, 5))
+        mesh = axis.pcolormesh(yv, xv, np.where(stable, damping, np.nan), shading="nearest")
+        fig.colorbar(mesh, ax=axis, label="mode-1 damping ratio (stable designs)")
+        axis.contour(yv, xv, stable.astype(float), levels=[0.5], colors="k")
+        pngs["design_map.png"] = _plain(fig, axis, yn, xn, "Design map: mode-1 damping; "
+                                        "black: stability boundary")  # fmt: skip
+    return pngs
+
+
+def _plain(fig, axis, xlabel: str, ylabel: str, title: str) -> bytes:
+    axis.set_xlabel(xlabel)
+    axis.set_ylabel(ylabel)
+    axis.set_title(title)
+    axis.grid(True, alpha=0.3)
+    return figures._png(fig)

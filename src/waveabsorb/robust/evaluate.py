@@ -1,0 +1,144 @@
+"""A batch of perturbed designs through to their closed loops: what one task computes.
+
+For each sample the parameters are written into the beam description (validated as any
+config is) and the loop settings; the beam gets its own modal analysis; the sampled loop is
+built, its poles matched to the modes, its gain margin found. An added loop delay of
+``delay_s`` is z^{−d} in the controller with d = round(delay_s / T) samples (the sampled
+loop cannot hold a fraction of a sample without a modified z-transform; the rounding is
+stated in the results as ``delay_samples``). A sample whose design is refused (e.g. a
+sampling period that puts the filter above Nyquist) is recorded with ``valid = False`` and
+its reason, never dropped.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+_PATH = re.compile(r"^(lumped_masses)\[(\d+)\]\.(\w+)$")
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """What every task needs: the nominal design and which parameters vary.
+
+    Attributes
+    ----------
+    beam_data
+        The beam as a config dict (``Beam.model_dump()``).
+    settings
+        The nominal :class:`~waveabsorb.loop.setup.LoopSettings`.
+    names
+        The varying parameters, in column order.
+    modes
+        Retained modes of every loop.
+    delay_s
+        The nominal added loop delay (s).
+    """
+
+    beam_data: dict
+    settings: object
+    names: tuple[str, ...]
+    modes: int
+    delay_s: float = 0.0
+
+
+def _design(campaign: Campaign, values: np.ndarray):
+    from waveabsorb.beam.description import Beam
+
+    data = {**campaign.beam_data}
+    data["lumped_masses"] = [dict(m) for m in data.get("lumped_masses", ())]
+    if data.get("patch") is not None:
+        data["patch"] = dict(data["patch"])
+    loop = {}
+    for name, value in zip(campaign.names, values, strict=True):
+        if name in ("gain", "cutoff_rad_s", "ts_s", "delay_s"):
+            loop[name] = float(value)
+        elif (match := _PATH.match(name)) is not None:
+            data["lumped_masses"][int(match.group(2))][match.group(3)] = float(value)
+        elif name.startswith("patch."):
+            data["patch"][name.removeprefix("patch.")] = float(value)
+        else:
+            data[name] = float(value)
+    beam = Beam.model_validate(data)
+    changes = {k: v for k, v in (("gain", loop.get("gain")), ("cutoff_rad_s",
+               loop.get("cutoff_rad_s")), ("dt", loop.get("ts_s"))) if v is not None}  # fmt: skip
+    settings = campaign.settings.with_(**changes, modes=None)
+    return beam, settings, loop.get("delay_s", campaign.delay_s)
+
+
+def evaluate_chunk(campaign: Campaign, first: int, values: np.ndarray) -> dict[str, np.ndarray]:
+    """Evaluate the designs of one chunk.
+
+    Parameters
+    ----------
+    campaign
+        The nominal design and the varying parameters.
+    first
+        The global index of the chunk's first sample.
+    values
+        ``(n, n_parameters)``: each row one design's parameter values.
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        Columns (one entry per sample): ``sample``, each parameter, ``valid``, ``reason``,
+        ``stable``, ``spectral_radius``, ``gain_margin_db``, ``delay_samples``,
+        ``damping_ratio_mode_k`` and ``frequency_hz_mode_k`` for k = 1 … modes (NaN for a
+        refused design).
+    """
+    from waveabsorb.beam.fe import assemble
+    from waveabsorb.beam.modal import modal_analysis
+    from waveabsorb.controllers.zpk import Zpk
+    from waveabsorb.loop.frequency import margins
+    from waveabsorb.loop.poles import analyse
+    from waveabsorb.loop.setup import build_loop
+
+    n = values.shape[0]
+    modes = campaign.modes
+    out: dict[str, np.ndarray] = {"sample": np.arange(first, first + n, dtype=np.int64)}
+    for j, name in enumerate(campaign.names):
+        out[name] = values[:, j].astype(float)
+    valid = np.zeros(n, dtype=bool)
+    reason = np.full(n, "", dtype=object)
+    stable = np.zeros(n, dtype=bool)
+    radius = np.full(n, np.nan)
+    margin_db = np.full(n, np.nan)
+    delays = np.zeros(n, dtype=np.int64)
+    damping = np.full((n, modes), np.nan)
+    frequency = np.full((n, modes), np.nan)
+    for i in range(n):
+        try:
+            beam, settings, delay_s = _design(campaign, values[i])
+            modal = modal_analysis(assemble(beam))
+            setup = build_loop(beam, settings.with_(modes=min(modes, modal.n_modes)), modal)
+            controller = setup.controller
+            delays[i] = round(delay_s / settings.dt) if settings.dt else 0
+            if delays[i]:
+                controller = controller * Zpk([], [0.0] * int(delays[i]), 1.0, settings.dt)
+            analysis = analyse(setup.plant, controller)
+            margin = margins(setup.plant, controller)
+        except ValueError as exc:
+            reason[i] = str(exc).splitlines()[0][:200]
+            continue
+        valid[i] = True
+        stable[i] = analysis.stable
+        radius[i] = analysis.spectral_radius
+        margin_db[i] = margin.gain_margin_db
+        k = min(modes, len(analysis.modes))
+        damping[i, :k] = [m.damping_ratio for m in analysis.modes[:k]]
+        frequency[i, :k] = [m.frequency_hz for m in analysis.modes[:k]]
+    out |= {
+        "valid": valid,
+        "reason": reason.astype(str),
+        "stable": stable,
+        "spectral_radius": radius,
+        "gain_margin_db": margin_db,
+        "delay_samples": delays,
+    }
+    for k in range(modes):
+        out[f"damping_ratio_mode_{k + 1}"] = damping[:, k]
+        out[f"frequency_hz_mode_{k + 1}"] = frequency[:, k]
+    return out
