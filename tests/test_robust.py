@@ -1,0 +1,167 @@
+"""Robustness campaigns: correct probabilities, faster quasi-random convergence, the same
+numbers on every scheduler (serial, a local Dask cluster, a distributed LocalCluster by its
+address), and a resume after a real kill that loses and repeats nothing."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from waveabsorb.config import default_beam
+from waveabsorb.loop.setup import LoopSettings, build_loop
+from waveabsorb.loop.sweep import gain_sweep
+from waveabsorb.robust.campaign import run_campaign
+from waveabsorb.robust.uncertainty import parse_uncertain
+
+LOOP = {"gain": 1.0, "cutoff_rad_s": 30.0, "ts_s": 0.01, "delay_s": 0.0}
+
+
+def spec(text):
+    return parse_uncertain(text, default_beam(), LOOP)
+
+
+def test_probability_of_instability_matches_the_exact_fraction(tmp_path):
+    # Gain uniform on an interval straddling the largest stable gain (found by bisection,
+    # independently of the campaign): P(unstable) = (HI − limit)/(HI − LO) exactly.
+    setup = build_loop(default_beam(), LoopSettings())
+    limit = gain_sweep(setup.plant, setup.unit_controller, np.linspace(0, 20, 41)).max_stable_gain
+    low, high = 6.0, 14.0
+    exact = (high - limit) / (high - low)
+    summary = run_campaign(
+        default_beam(), LoopSettings(), (spec(f"gain={low}:{high}"),), samples=300,
+        scheduler="serial", folder=tmp_path, refine=False,
+    )  # fmt: skip
+    ci_low, ci_high = summary.probability_unstable_ci
+    assert ci_low <= exact <= ci_high, (exact, summary.probability_unstable_ci)
+    assert summary.valid == 300
+
+
+def test_quasi_random_points_converge_faster_than_monte_carlo():
+    # A smooth quantity: the mean of a parameter's own samples (its exact mean is known);
+    # Sobol and LHS reach it with a much smaller error than plain Monte Carlo.
+    from waveabsorb.robust.sampling import chunks
+
+    uncertain = (spec("youngs_modulus_pa=±5%"), spec("damping_ratio=0.003:0.005"))
+    errors = {}
+    for method in ("mc", "lhs", "sobol"):
+        runs = []
+        for seed in range(8):
+            points = np.vstack([c.values for c in chunks(uncertain, 256, method, seed, 64)])
+            runs.append(abs(points[:, 1].mean() - 0.004) / 0.001)
+        errors[method] = float(np.mean(runs))
+    assert errors["sobol"] < 0.2 * errors["mc"], errors
+    assert errors["lhs"] < 0.2 * errors["mc"], errors
+
+
+@pytest.fixture(scope="module")
+def serial_table(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("serial")
+    run_campaign(
+        default_beam(), LoopSettings(), (spec("youngs_modulus_pa=±5%"), spec("gain=0.5:12")),
+        samples=60, scheduler="serial", folder=folder, chunk_size=10, refine=False,
+    )  # fmt: skip
+    return pq.read_table(folder / "samples.parquet")
+
+
+def test_local_cluster_gives_the_serial_numbers(tmp_path, serial_table):
+    run_campaign(
+        default_beam(), LoopSettings(), (spec("youngs_modulus_pa=±5%"), spec("gain=0.5:12")),
+        samples=60, scheduler="processes", folder=tmp_path, chunk_size=10, refine=False,
+    )  # fmt: skip
+    assert pq.read_table(tmp_path / "samples.parquet").equals(serial_table)
+
+
+def test_a_distributed_scheduler_by_address_gives_the_serial_numbers(tmp_path, serial_table):
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
+        run_campaign(
+            default_beam(), LoopSettings(),
+            (spec("youngs_modulus_pa=±5%"), spec("gain=0.5:12")), samples=60,
+            scheduler=cluster.scheduler_address, folder=tmp_path, chunk_size=10, refine=False,
+        )  # fmt: skip
+    assert pq.read_table(tmp_path / "samples.parquet").equals(serial_table)
+
+
+ARGS = ["robust", "--vary", "youngs_modulus_pa=±5%", "--vary", "gain=0.5:12", "--samples",
+        "400", "--chunk", "10", "--scheduler", "serial", "--json"]  # fmt: skip
+
+
+def test_resume_after_a_kill_loses_and_repeats_nothing(tmp_path):
+    killed = tmp_path / "killed"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "waveabsorb", *ARGS, "--out", str(killed)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    )  # fmt: skip
+    deadline = time.time() + 60
+    while time.time() < deadline and len(list((killed / "parts").glob("*.parquet"))) < 5:
+        time.sleep(0.05)
+    process.send_signal(signal.SIGKILL)  # no chance to clean up: only whole chunks remain
+    process.wait()
+    finished = len(list((killed / "parts").glob("*.parquet")))
+    assert 5 <= finished < 40 and not (killed / "samples.parquet").exists()
+    resumed = subprocess.run(
+        [sys.executable, "-m", "waveabsorb", *ARGS, "--out", str(killed), "--resume"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert resumed.returncode == 0, resumed.stderr
+    whole = tmp_path / "whole"
+    fresh = subprocess.run(
+        [sys.executable, "-m", "waveabsorb", *ARGS, "--out", str(whole)],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert fresh.returncode == 0, fresh.stderr
+    a = pq.read_table(killed / "samples.parquet")
+    b = pq.read_table(whole / "samples.parquet")
+    assert a.num_rows == 400 and sorted(a.column("sample").to_pylist()) == list(range(400))
+    assert a.equals(b)
+    assert (
+        json.loads(resumed.stdout)["probability_unstable"]
+        == json.loads(fresh.stdout)["probability_unstable"]
+    )
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (("--vary", "youngs_modulus=±5%"), "valid:"),
+        (("--vary", "youngs_modulus_pa=normal(71e9,20e9)"), "must be > 0"),
+        (("--vary", "damping_ratio=0.5:1.2"), "must be < 1"),
+        (("--vary", "gain=±5", "--samples", "10"), "cannot read"),
+        (("--vary", "gain=1:2", "--samples", "0"), "--samples"),
+        (("--vary", "gain=1:2", "--scheduler", "tcp://127.0.0.1:9"), "cannot be reached"),
+        ((), "--vary"),
+    ],
+)
+def test_bad_campaigns_are_one_line(run_cli, tmp_path, args, fragment):
+    status, out, err = run_cli("robust", *args, "--out", str(tmp_path / "out"))
+    assert status == 2 and out == "" and err.count("\n") == 1 and fragment in err, err
+
+
+def test_resume_refuses_another_study(run_cli, tmp_path):
+    def campaign(samples: str, *extra: str):
+        return run_cli("robust", "--vary", "gain=1:2", "--samples", samples, "--scheduler",
+                       "serial", "--out", str(tmp_path), *extra)  # fmt: skip
+
+    assert campaign("20")[0] == 0
+    before = (tmp_path / "samples.parquet").read_bytes()
+    status, _, err = campaign("30", "--resume")
+    assert status == 2 and "different study" in err
+    assert (tmp_path / "samples.parquet").read_bytes() == before  # nothing lost
+
+
+def test_design_map_of_gain_and_cutoff(run_json, tmp_path):
+    document = run_json(
+        "robust", "--grid", "gain=1:15:5", "--grid", "cutoff_rad_s=20:40:3", "--scheduler",
+        "serial", "--out", str(tmp_path),
+    )  # fmt: skip
+    assert document["samples"] == 15
+    assert any(path.endswith("design_map.png") for path in document["figures"])
+    assert 0 < document["probability_unstable"] < 1  # the map crosses the stability edge
