@@ -1,0 +1,135 @@
+"""Gain sweeps: the per-gain route (``analyse`` at every gain) against the batched core.
+
+Loop: FSS beam, 16 modes, zero-order hold at 100 Hz, sqrt-filter law; 1,000 gains from 0
+to 40 (the stability limit, about 10.86, is refined by bisection in both routes). The
+per-gain route is the previous ``gain_sweep``, kept below as the baseline: it closes the
+loop, recomputes the open-loop poles and the rigid-mode check and matches poles to modes in
+Python at every gain. The batched route is today's ``gain_sweep``: the gain-independent
+work once, the closed-loop matrices of all gains as one stack, one ``numpy.linalg.eigvals``
+call. Prints µs per gain for both, their ratio, the floor (``eigvals`` alone on the same
+stack), and checks that both routes give identical verdicts, the same damping and the same
+largest stable gain, here and for the thesis convention (8 modes, Tustin plant with
+feedthrough; 81 gains from 0 to 400).
+
+Run: ``python benchmarks/bench_sweep.py``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from _timing import best_of
+from waveabsorb.config import default_beam
+from waveabsorb.controllers.laws import MAX_GAIN
+from waveabsorb.controllers.zpk import Zpk
+from waveabsorb.loop.assembly import close_loop
+from waveabsorb.loop.poles import LoopAnalysis, analyse
+from waveabsorb.loop.setup import LoopSettings, build_loop
+from waveabsorb.loop.sweep import SweepResult, gain_sweep
+from waveabsorb.plant.modal import ModalPlant
+from waveabsorb.plant.sampled import DiscreteModalPlant
+
+GAINS = np.linspace(0.0, 40.0, 1000)
+THESIS_GAINS = np.linspace(0.0, 400.0, 81)
+THESIS_MAX_STABLE_GAIN = 317.658996
+REPEAT = 5
+
+
+def per_gain_sweep(
+    plant: ModalPlant | DiscreteModalPlant, controller: Zpk, gains: np.ndarray
+) -> SweepResult:
+    """The previous ``gain_sweep``, verbatim: one :func:`analyse` per gain."""
+    gains = np.asarray(gains, dtype=float)
+    if (
+        gains.ndim != 1
+        or gains.size == 0
+        or np.any(~np.isfinite(gains))
+        or np.any(gains < 0)
+        or np.any(gains > MAX_GAIN)
+    ):
+        raise ValueError(
+            f"gains must be a non-empty list of values in [0, {MAX_GAIN:g}] (got {gains})"
+        )
+    gains = np.sort(gains)
+
+    def at(g: float) -> LoopAnalysis:
+        return analyse(plant, controller, g)  # one realization of C, scaled
+
+    results = [at(g) for g in gains]
+    damping = np.array([[m.damping_ratio for m in r.modes] for r in results])
+    stable = np.array([r.stable for r in results])
+    if stable.all():
+        max_gain = float(gains[-1])
+    elif not stable[0]:
+        max_gain = 0.0
+    else:
+        first_bad = int(np.argmin(stable))
+        lo, hi = float(gains[first_bad - 1]), float(gains[first_bad])
+        for _ in range(200):  # to a relative tolerance, whatever the grid's span
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if at(mid).stable else (lo, mid)
+            if hi - lo <= 1e-9 * hi:
+                break
+        max_gain = lo
+    first = results[0].first_elastic_mode - 1
+    stable_damping = damping[stable, first] if stable.any() else np.array([np.nan])
+    best = float(np.nanmax(stable_damping))
+    if 0 < max_gain and not stable.all():
+        edge = at(max_gain)
+        if edge.stable:
+            best = max(best, edge.modes[first].damping_ratio)
+    return SweepResult(gains, damping, stable, max_gain, best, bool(stable.all()), first + 1)
+
+
+def _relative(new: np.ndarray, old: np.ndarray) -> float:
+    return float(np.max(np.abs(new - old) / np.maximum(np.abs(old), 1e-3)))
+
+
+def _same(new: SweepResult, old: SweepResult) -> bool:
+    return (
+        np.array_equal(new.stable, old.stable)
+        and new.max_stable_gain == old.max_stable_gain
+        and abs(new.max_stable_mode1_damping - old.max_stable_mode1_damping)
+        <= 1e-12 * abs(old.max_stable_mode1_damping)
+        and _relative(new.damping_ratios, old.damping_ratios) <= 1e-12
+    )
+
+
+def main() -> None:
+    beam = default_beam()
+    setup = build_loop(beam, LoopSettings())
+    plant, controller = setup.plant, setup.unit_controller
+    t_old, old = best_of(lambda: per_gain_sweep(plant, controller, GAINS), REPEAT)
+    t_new, new = best_of(lambda: gain_sweep(plant, controller, GAINS), REPEAT)
+    stack = np.stack([close_loop(plant, controller, g).a for g in GAINS])
+    t_eig, _ = best_of(lambda: np.linalg.eigvals(stack), REPEAT)
+    n = GAINS.size
+    print(
+        f"FSS loop: {plant.n_modes} modes, controller order {controller.order}, "
+        f"{stack.shape[1]} states; {n} gains from {GAINS[0]:g} to {GAINS[-1]:g}"
+    )
+    print(f"{'route':40s} {'µs per gain':>12s}")
+    print(f"{'per gain (analyse at every gain)':40s} {t_old / n * 1e6:12.1f}")
+    print(f"{'batched gain_sweep':40s} {t_new / n * 1e6:12.1f}")
+    print(f"{'floor: numpy.linalg.eigvals on the stack':40s} {t_eig / n * 1e6:12.1f}")
+    print(f"ratio per gain / batched: {t_old / t_new:.1f}x (target ≥ 5x)")
+    print(
+        f"identical verdicts: {np.array_equal(new.stable, old.stable)}; largest stable gain "
+        f"{new.max_stable_gain:.9f} (per gain {old.max_stable_gain:.9f}); max relative "
+        f"damping difference {_relative(new.damping_ratios, old.damping_ratios):.1e}"
+    )
+    thesis = build_loop(beam, LoopSettings(convention="thesis", law="sqrt-filter", modes=8))
+    old_t = per_gain_sweep(thesis.plant, thesis.unit_controller, THESIS_GAINS)
+    new_t = gain_sweep(thesis.plant, thesis.unit_controller, THESIS_GAINS)
+    print(
+        f"thesis convention, 8 modes: largest stable gain {new_t.max_stable_gain:.9f} "
+        f"(per gain {old_t.max_stable_gain:.9f}); identical verdicts: "
+        f"{np.array_equal(new_t.stable, old_t.stable)}"
+    )
+    expected = abs(new_t.max_stable_gain / THESIS_MAX_STABLE_GAIN - 1) <= 1e-6
+    if not (_same(new, old) and _same(new_t, old_t) and expected):
+        raise SystemExit("the batched sweep differs from the per-gain route")
+
+
+if __name__ == "__main__":
+    main()
