@@ -48,22 +48,34 @@ class Margins:
     gain_crossover_rad_s: float
 
 
-BISECTION_STEPS = 44
-"""Bisection steps on a bracket of adjacent grid points (a ratio of ~1.002 at 6000 points
-over six decades): 44 halvings leave ~1e-16 of it, the precision of ω itself."""
+REFINEMENT_STEPS = 16
+"""Illinois (modified regula falsi) steps on a bracket of adjacent grid points: it keeps the
+bracket like bisection but converges superlinearly, to rounding within about ten steps for
+a crossing that is smooth on the bracket; 16 leave a margin."""
 
 
-def _refine(f, lo: np.ndarray, hi: np.ndarray, iterations: int = BISECTION_STEPS) -> np.ndarray:
-    """Vectorized bisection on brackets with a sign change of the real function f."""
-    f_lo = f(lo)
+def _refine(f, lo: np.ndarray, hi: np.ndarray, iterations: int = REFINEMENT_STEPS) -> np.ndarray:
+    """Vectorized Illinois refinement (in log ω) of brackets where the real f changes sign."""
+    a, b = np.log(lo), np.log(hi)
+    fa, fb = f(lo), f(hi)
+    side = np.zeros(a.size, dtype=int)  # which end was kept last: −1 a, +1 b
     for _ in range(iterations):
-        mid = np.sqrt(lo * hi)
-        f_mid = f(mid)
-        left = np.sign(f_mid) == np.sign(f_lo)
-        lo = np.where(left, mid, lo)
-        f_lo = np.where(left, f_mid, f_lo)
-        hi = np.where(left, hi, mid)
-    return np.sqrt(lo * hi)
+        denominator = fb - fa
+        x = np.where(denominator != 0, b - fb * (b - a) / np.where(denominator != 0,
+                     denominator, 1.0), 0.5 * (a + b))  # fmt: skip
+        x = np.clip(x, np.minimum(a, b), np.maximum(a, b))
+        fx = f(np.exp(x))
+        same_as_a = np.sign(fx) == np.sign(fa)
+        # Replace the end whose sign fx shares; halve the other end's value if that end
+        # was kept the previous step as well (the Illinois rule against one-sided stalls).
+        fb = np.where(same_as_a & (side == 1), 0.5 * fb, fb)
+        fa = np.where(~same_as_a & (side == -1), 0.5 * fa, fa)
+        a, fa = np.where(same_as_a, x, a), np.where(same_as_a, fx, fa)
+        b, fb = np.where(same_as_a, b, x), np.where(same_as_a, fb, fx)
+        side = np.where(same_as_a, 1, -1)
+        if np.all(np.abs(b - a) <= 1e-15 * np.maximum(1.0, np.abs(a))):
+            break
+    return np.exp(np.where(np.abs(fa) < np.abs(fb), a, b))
 
 
 def margins(
@@ -83,7 +95,8 @@ def margins(
         Top of the search for a continuous loop (default 10× the highest mode); a discrete
         loop is searched up to its Nyquist frequency π/T.
     points
-        Grid points (log-spaced over six decades below the top).
+        Grid points (log-spaced over six decades below the top); each crossing between two
+        of them is then refined by :func:`_refine`.
 
     Returns
     -------
