@@ -20,65 +20,14 @@ import numpy as np
 
 from _timing import best_of
 from waveabsorb.config import default_beam
-from waveabsorb.controllers.laws import MAX_GAIN
-from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.loop.assembly import close_loop
-from waveabsorb.loop.poles import LoopAnalysis, analyse
 from waveabsorb.loop.setup import LoopSettings, build_loop
 from waveabsorb.loop.sweep import SweepResult, gain_sweep
-from waveabsorb.plant.modal import ModalPlant
-from waveabsorb.plant.sampled import DiscreteModalPlant
 
 GAINS = np.linspace(0.0, 40.0, 1000)
 THESIS_GAINS = np.linspace(0.0, 400.0, 81)
 THESIS_MAX_STABLE_GAIN = 317.658996
 REPEAT = 5
-
-
-def per_gain_sweep(
-    plant: ModalPlant | DiscreteModalPlant, controller: Zpk, gains: np.ndarray
-) -> SweepResult:
-    """The previous ``gain_sweep``, verbatim: one :func:`analyse` per gain."""
-    gains = np.asarray(gains, dtype=float)
-    if (
-        gains.ndim != 1
-        or gains.size == 0
-        or np.any(~np.isfinite(gains))
-        or np.any(gains < 0)
-        or np.any(gains > MAX_GAIN)
-    ):
-        raise ValueError(
-            f"gains must be a non-empty list of values in [0, {MAX_GAIN:g}] (got {gains})"
-        )
-    gains = np.sort(gains)
-
-    def at(g: float) -> LoopAnalysis:
-        return analyse(plant, controller, g)  # one realization of C, scaled
-
-    results = [at(g) for g in gains]
-    damping = np.array([[m.damping_ratio for m in r.modes] for r in results])
-    stable = np.array([r.stable for r in results])
-    if stable.all():
-        max_gain = float(gains[-1])
-    elif not stable[0]:
-        max_gain = 0.0
-    else:
-        first_bad = int(np.argmin(stable))
-        lo, hi = float(gains[first_bad - 1]), float(gains[first_bad])
-        for _ in range(200):  # to a relative tolerance, whatever the grid's span
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if at(mid).stable else (lo, mid)
-            if hi - lo <= 1e-9 * hi:
-                break
-        max_gain = lo
-    first = results[0].first_elastic_mode - 1
-    stable_damping = damping[stable, first] if stable.any() else np.array([np.nan])
-    best = float(np.nanmax(stable_damping))
-    if 0 < max_gain and not stable.all():
-        edge = at(max_gain)
-        if edge.stable:
-            best = max(best, edge.modes[first].damping_ratio)
-    return SweepResult(gains, damping, stable, max_gain, best, bool(stable.all()), first + 1)
 
 
 def _relative(new: np.ndarray, old: np.ndarray) -> float:
@@ -96,6 +45,9 @@ def _same(new: SweepResult, old: SweepResult) -> bool:
 
 
 def main() -> None:
+    # The repository root is on the path once _timing is imported (above).
+    from tests.references.per_gain_sweep import per_gain_sweep
+
     beam = default_beam()
     setup = build_loop(beam, LoopSettings())
     plant, controller = setup.plant, setup.unit_controller
