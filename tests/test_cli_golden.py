@@ -21,6 +21,9 @@ ADDED = {
     # The design now says whether the closed form (eq. 2.66) or the optimizer produced it.
     "design": {"method"},
     "run.design": {"method"},
+    # run says whether its largest stable gain is only the top of its grid (a lower bound).
+    "run.sqrt-filter": {"all_sweep_gains_stable"},
+    "run.derivative-filter": {"all_sweep_gains_stable"},
 }
 #: Keys whose recorded values came from the numerical H∞ optimizer and are now the closed
 #: form evaluated on the grid. The optimizer was accurate to ~1e-8 in κ (its own tests

@@ -355,3 +355,97 @@ def test_an_interrupt_leaves_no_output(tmp_path, signum, status):
     assert stdout == ""
     assert stderr.count("\n") == 1 and "Traceback" not in stderr, stderr
     assert not out.exists()
+
+
+# Second campaign (an independent hostile run against the reshaped program) --------------
+
+
+def test_a_device_or_a_link_is_never_replaced(tmp_path):
+    fifo = tmp_path / "pipe.csv"
+    os.mkfifo(fifo)
+    link = tmp_path / "link.csv"
+    link.symlink_to(tmp_path / "missing" / "x.csv")
+    for target in (fifo, link, Path("/dev/null")):
+        status, out, err, _ = run("simulate", "--csv", str(target), "--force")
+        assert_refused(status, out, err, "not replaced")
+    assert fifo.is_fifo() and link.is_symlink()
+
+
+def test_an_output_folder_with_a_foreign_manifest_is_refused(tmp_path):
+    (tmp_path / "a" / ".waveabsorb-manifest.json").mkdir(parents=True)
+    assert_refused(*run("run", "--out", str(tmp_path / "a"))[:3], "not replaced")
+    assert sorted(p.name for p in (tmp_path / "a").iterdir()) == [".waveabsorb-manifest.json"]
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / ".waveabsorb-manifest.json").write_text('{"mine": true}')
+    assert_refused(*run("run", "--out", str(tmp_path / "b"), "--force")[:3], "manifest")
+    assert (tmp_path / "b" / ".waveabsorb-manifest.json").read_text() == '{"mine": true}'
+
+
+def test_a_one_bit_adc_and_a_broken_pipe(tmp_path):
+    path = config(tmp_path, FSS.format(extra="") + "[experiment.hardware]\nadc_bits = 1\n")
+    status, out, err, _ = run("experiment", path, "--json")
+    assert status == 0 and "internal error" not in err, err
+    json.loads(out)  # a one-bit A/D is a poor sensor, not a crash
+    pipe = subprocess.run(
+        f"{sys.executable} -m waveabsorb run --out {tmp_path / 'o'} | head -c 10",
+        shell=True, capture_output=True, text=True,
+    )  # fmt: skip
+    assert pipe.stderr == "", pipe.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (("loop", "--law", "rational", "--zeros=-1e300", "--poles=-1"), "--zeros"),
+        (("loop", "--gain-sweep", "0:20:10000", "--order", "64"), "--gain-sweep"),
+        (("exact", "--count", "100", "--gain", "1"), "--count"),
+    ],
+)
+def test_absurd_roots_and_unbounded_work_are_refused(args, fragment):
+    status, out, err, seconds = run(*args, "--json")
+    assert_refused(status, out, err, fragment)
+    assert seconds < 5
+
+
+def test_an_unresolvable_sampled_pole_is_not_called_undamped():
+    # At T = 3 s the top modes decay by hundreds of orders within one sample: their z ≈ 0
+    # has no angle to read. They are reported as not computable, never as ζ = 0.
+    status, out, err, _ = run("loop", "--ts", "3", "--cutoff", "0.5", "--json")
+    assert status == 0, err
+    top = json.loads(out)["modes"][-1]
+    assert top["damping_ratio"] is None and top["frequency_hz"] is None
+
+
+@pytest.mark.parametrize(
+    "line",
+    [
+        "noise_bandwidth_hz = 0.0001",
+        "adc_range_v = 1e-300",
+        "amplifier_gain = 1e300",
+        "sensor_gain_rad_per_v = 1e300",
+        "sample_rate_hz = 10000",
+    ],
+)
+def test_hardware_out_of_range_is_refused(tmp_path, line):
+    path = config(tmp_path, FSS.format(extra="") + f"[experiment.hardware]\n{line}\n")
+    status, out, err, seconds = run("experiment", path, "--json")
+    assert_refused(status, out, err, line.split(" =")[0])
+    assert seconds < 5
+
+
+def test_identify_is_scale_free_and_refuses_absurd_lines(tmp_path):
+    import numpy as np
+
+    t = np.arange(0.0, 30.0, 0.01)
+    x = np.exp(-0.004 * 2 * np.pi * t) * np.cos(2 * np.pi * t)
+    results = []
+    for scale in (1e-200, 1.0, 1e200):
+        path = tmp_path / f"d{scale:g}.csv"
+        path.write_text("\n".join(f"{a:.6f},{scale * b:.9e}" for a, b in zip(t, x, strict=True)))
+        status, out, err, _ = run("identify", str(path), "--json")
+        assert status == 0 and err == "", err
+        results.append(json.loads(out)["damping_ratio_envelope"])
+    assert max(results) - min(results) < 1e-9
+    wide = tmp_path / "wide.csv"
+    wide.write_text("0,1," + ",".join(["1"] * 5000) + "\n")
+    assert_refused(*run("identify", str(wide))[:3], "characters")

@@ -43,6 +43,11 @@ element beam take about 3 s and 300 MB): the higher modes of a
 fine mesh take time and memory (ARPACK keeps 2·count vectors) and say little."""
 
 
+MAX_MODE_WORK = 1_000_000
+"""count × DOFs of a shift-invert analysis beyond the dense range: the Lanczos basis holds
+2·count vectors of n_dof, and its orthogonalization costs count² · n_dof."""
+
+
 def default_mode_count(available: int) -> int:
     """min(:data:`DEFAULT_MODE_COUNT`, available)."""
     return min(DEFAULT_MODE_COUNT, int(available))
@@ -127,6 +132,12 @@ def _check_count(fe: FEModel, count: int | None) -> int:
         )
     if count > max(MAX_MODE_COUNT, min(fe.n_dof, DENSE_LIMIT)):
         raise ValueError(f"count = {count} modes is more than {MAX_MODE_COUNT} (a limit of time)")
+    if count > DENSE_LIMIT and count * fe.n_dof > MAX_MODE_WORK:
+        raise ValueError(
+            f"count = {count} modes of {fe.n_dof} degrees of freedom is too much work "
+            f"(count × DOFs at most {MAX_MODE_WORK:.0e}): ask for at most "
+            f"{MAX_MODE_WORK // fe.n_dof}"
+        )
     return int(count)
 
 

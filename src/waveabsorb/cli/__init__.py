@@ -119,8 +119,32 @@ class Interrupted(BaseException):
         self.status = EXIT_TERMINATED if signum == SIGTERM else EXIT_INTERRUPTED
 
 
+_DEFERRED: list[int] = []
+"""Signals received after the outputs started moving into place (then the work is done)."""
+
+
 def _raise_interrupted(signum, frame) -> None:
+    if _DEFERRED:  # committing or committed: finish quietly rather than leave half a report
+        _DEFERRED.append(signum)
+        return
     raise Interrupted(signum)
+
+
+def _defer_interrupts() -> None:
+    if not _DEFERRED:
+        _DEFERRED.append(0)
+
+
+def _interrupted_cause(exc: BaseException) -> Interrupted | None:
+    """The interrupt behind an exception a compiled callback wrapped (e.g. SystemError)."""
+    seen = exc
+    for _ in range(10):
+        seen = seen.__cause__ or seen.__context__
+        if seen is None:
+            return None
+        if isinstance(seen, Interrupted):
+            return seen
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -143,8 +167,12 @@ def main(argv: list[str] | None = None) -> int:
     import warnings
 
     from waveabsorb.cli.common import json_stdout
+    from waveabsorb.report.files import COMMIT_HOOKS
 
     args = sys.argv[1:] if argv is None else list(argv)
+    _DEFERRED.clear()
+    if _defer_interrupts not in COMMIT_HOOKS:
+        COMMIT_HOOKS.append(_defer_interrupts)
     previous = {}
     if threading.current_thread() is threading.main_thread():
         for signum in (signal.SIGINT, signal.SIGTERM):
@@ -170,10 +198,17 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(option_message(str(exc)))
     except FileExistsError as exc:
         return _fail(f"{exc.filename} exists; pass --force to overwrite it")
+    except BrokenPipeError:  # the reader went away (e.g. `| head`): nothing more to say
+        _silence_stdout()
+        return 0
     except OSError as exc:  # missing files, unwritable paths, a full disk
         detail = f"{exc.filename}: {exc.strerror}" if exc.filename and exc.strerror else exc
         return _fail(str(detail))
     except Exception as exc:
+        cause = _interrupted_cause(exc)
+        if cause is not None:  # an interrupt that surfaced through a compiled call
+            return _fail("terminated" if cause.status == EXIT_TERMINATED else "interrupted",
+                         cause.status)  # fmt: skip
         if os.environ.get("WAVEABSORB_DEBUG"):
             raise
         return _fail(f"internal error ({type(exc).__name__}: {exc}); please report it", 1)
@@ -183,6 +218,27 @@ def main(argv: list[str] | None = None) -> int:
     return result if isinstance(result, int) else 0
 
 
+def _silence_stdout() -> None:
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+
+
 def entry_point() -> None:
-    """The console script: exit with :func:`main`'s status."""
-    sys.exit(main())
+    """The console script: exit with :func:`main`'s status. Once the command has finished,
+    a late signal is ignored: the work is complete and the interpreter is only tearing
+    down."""
+    import signal
+
+    status = main()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, signal.SIG_IGN)
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        _silence_stdout()
+    sys.exit(status)

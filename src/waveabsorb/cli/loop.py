@@ -80,8 +80,9 @@ def loop(config, settings, gain_sweep, out_dir, force, as_json) -> None:
         f"phase margin {margin.phase_margin_deg:.3g} deg"
     )
     if study.sweep is not None:
+        bound = "≥ " if study.sweep.all_stable else ""  # every gain of the sweep is stable
         echo(
-            f"largest stable gain {study.sweep.max_stable_gain:.4g}; "
+            f"largest stable gain {bound}{study.sweep.max_stable_gain:.4g}; "
             f"largest stable mode-1 damping {study.sweep.max_stable_mode1_damping:.4g}"
         )
     if out_dir is not None:

@@ -107,7 +107,9 @@ def _summary(job, written: list[str]) -> None:
                 mode1.damping_ratio,
                 mode2.damping_ratio,
                 law.forced.reduction_db if law.forced.stable else "unstable",
-                law.sweep.max_stable_gain,
+                f"≥ {law.sweep.max_stable_gain:g}"
+                if law.sweep.all_stable
+                else law.sweep.max_stable_gain,
                 law.sweep.max_stable_mode1_damping,
             )
         )

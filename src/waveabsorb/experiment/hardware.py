@@ -40,10 +40,14 @@ from waveabsorb.beam.description import Real
 _SETTINGS = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=True)
 
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
-SAMPLE_RATE_HZ = (1.0, 10_000.0)
-"""Controller rates accepted (Hz): the runs record 60–120 s, so 10 kHz is about a million
-samples a run (seconds of emulation and tens of MB); the laws' filter needs far more than
-1 Hz anyway (its cutoff must lie below Nyquist, which is checked when the law is built)."""
+SAMPLE_RATE_HZ = (1.0, 2_000.0)
+"""Controller rates accepted (Hz): the runs record 60–120 s, so 2 kHz is a quarter of a
+million samples a run, and the whole experiment stays within seconds; the laws' filter needs
+far more than 1 Hz anyway (its cutoff must lie below Nyquist, checked when a law is built)."""
+VOLTS = (1e-6, 1e6)
+"""Ranges, limits and noise levels in volts."""
+GAIN_RANGE = (1e-6, 1e6)
+"""An amplifier's gain, a transducer's constant (in its own units, by magnitude)."""
 
 
 def _finite(model: BaseModel, names: tuple[str, ...]) -> None:
@@ -79,14 +83,14 @@ class Hardware(BaseModel):
     sample_rate_hz: Real = Field(100.0, ge=SAMPLE_RATE_HZ[0], le=SAMPLE_RATE_HZ[1])
     sensor_gain_rad_per_v: Real | None = None
     actuator_gain_nm_per_v: Real | None = None
-    noise_rms_v: Real = Field(0.02, ge=0)
+    noise_rms_v: Real = Field(0.02, ge=0, le=VOLTS[1])
     noise_bandwidth_hz: Real = Field(200.0, gt=0)
     adc_bits: int = Field(12, ge=1, le=32, strict=True)
-    adc_range_v: Real = Field(10.0, gt=0)
+    adc_range_v: Real = Field(10.0, ge=VOLTS[0])
     quantization: bool = Field(True, strict=True)
-    dac_limit_v: Real = Field(10.0, gt=0)
-    amplifier_gain: Real = Field(7.5, gt=0)
-    amplifier_limit_v: Real = Field(75.0, gt=0)
+    dac_limit_v: Real = Field(10.0, ge=VOLTS[0])
+    amplifier_gain: Real = Field(7.5, ge=GAIN_RANGE[0], le=GAIN_RANGE[1])
+    amplifier_limit_v: Real = Field(75.0, ge=VOLTS[0])
     sensor_filter_rad_s: Real | None = Field(None, gt=0)
 
     @model_validator(mode="after")
@@ -97,8 +101,19 @@ class Hardware(BaseModel):
              "noise_rms_v", "amplifier_gain", "sensor_filter_rad_s"),
         )  # fmt: skip
         for name in ("sensor_gain_rad_per_v", "actuator_gain_nm_per_v"):
-            if getattr(self, name) == 0.0:
-                raise ValueError(f"{name} must be nonzero")
+            value = getattr(self, name)
+            if value is not None and not GAIN_RANGE[0] * 1e-6 <= abs(value) <= GAIN_RANGE[1]:
+                raise ValueError(f"{name} must have a magnitude in [1e-12, 1e6] (got {value!r})")
+        for name in ("adc_range_v", "dac_limit_v", "amplifier_limit_v"):
+            value = getattr(self, name)
+            if math.isfinite(value) and value > VOLTS[1]:
+                raise ValueError(f"{name} must be at most {VOLTS[1]:g} V or inf (got {value!r})")
+        if self.noise_bandwidth_hz < 1e-3 * self.sample_rate_hz:
+            # The noise filter's warm-up is 20/bandwidth seconds: bounded by this.
+            raise ValueError(
+                f"noise_bandwidth_hz = {self.noise_bandwidth_hz:g} Hz is below 1/1000 of the "
+                f"sample rate ({self.sample_rate_hz:g} Hz)"
+            )
         if self.sensor_filter_rad_s is not None and (
             self.sensor_filter_rad_s >= math.pi * self.sample_rate_hz
         ):
@@ -144,8 +159,8 @@ class Wheel(BaseModel):
 
     model_config = _SETTINGS
 
-    inertia_kg_m2: Real = Field(0.01, gt=0)
-    rpm_per_v: Real = Field(300.0, gt=0)
+    inertia_kg_m2: Real = Field(0.01, gt=0, le=1e3)
+    rpm_per_v: Real = Field(300.0, gt=0, le=1e6)
     set_speed_v: Real = Field(5.0, ge=0)
     modulation_v: Real = Field(0.0015, gt=0)
 
@@ -170,8 +185,8 @@ class Hub(BaseModel):
 
     model_config = _SETTINGS
 
-    inertia_kg_m2: Real = Field(10.0, gt=0)
-    radius_m: Real = Field(0.3, ge=0)
+    inertia_kg_m2: Real = Field(10.0, gt=0, le=1e6)
+    radius_m: Real = Field(0.3, ge=0, le=100.0)
 
     @model_validator(mode="after")
     def _check(self) -> Hub:

@@ -361,6 +361,12 @@ def identify_decay(
     t, x = check_record(time_s, signal)
     if highpass_hz is not None:
         t, x = isolate(t, x, highpass_hz=highpass_hz)
+    # Fit a record of unit scale: damping is scale-free, and LAPACK's least squares fails
+    # (with diagnostics on stdout) on values near the ends of double's range.
+    scale = float(np.max(np.abs(x)))
+    if scale == 0.0:
+        raise ValueError("no decay: the signal is zero")
+    x = x / scale
     rough = frequency_hz(t, x, near_hz=mode_hz)
     fit = envelope_fit(t, x, frequency=rough)
     # A decay must be measurable: at least 1 % amplitude loss over the record.
@@ -387,7 +393,7 @@ def identify_decay(
         damping_ratio_log_decrement=zeta_log,
         damping_ratio_envelope=fit.damping_ratio,
         decay_rate_per_s=fit.decay_rate_per_s,
-        initial_amplitude=fit.initial_amplitude,
+        initial_amplitude=fit.initial_amplitude * scale,
         peaks_used=fit.points,
         samples=int(t.size),
         highpass_hz=highpass_hz,

@@ -38,6 +38,7 @@ def check_record(time_s, signal) -> tuple[np.ndarray, np.ndarray]:
 
 MAX_RECORD_BYTES = 128 << 20
 """Largest record file read (128 MiB)."""
+MAX_LINE_CHARACTERS = 1000
 MAX_RECORD_ROWS = 2_000_000
 """Longest record identified: two million samples take about 4 s and 600 MB."""
 
@@ -58,6 +59,12 @@ def read_record(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """
     text, name = read_input_text(path, MAX_RECORD_BYTES, "record file")
     lines = text.splitlines()
+    longest = max((len(line) for line in lines), default=0)
+    if longest > MAX_LINE_CHARACTERS:
+        raise ValueError(
+            f"{name}: a line of {longest} characters (at most {MAX_LINE_CHARACTERS}: a record "
+            "has a few numbers per line)"
+        )
     first = next((line for line in lines if line.strip()), None)
     if first is None:
         raise ValueError(f"{name}: the file is empty")

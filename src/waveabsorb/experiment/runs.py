@@ -249,6 +249,14 @@ def initial_condition(rig: Rig, rng: np.random.Generator) -> InitialCondition:
     )
 
 
+def _reduction_db(before: float, after: float) -> float:
+    """20 log10(before/after) in dB: inf if the response vanished (below the A/D's LSB),
+    NaN if there was nothing to reduce."""
+    if before == 0.0:
+        return math.nan
+    return math.inf if after == 0.0 else 20 * math.log10(before / after)
+
+
 def forced(rig: Rig, frequency_hz: float, rng: np.random.Generator) -> Forced:
     """Table 5: the wheel modulated at ``frequency_hz``; open loop in steady state, control
     on after ``FORCED_OPEN_S``; amplitudes by least-squares sinusoid over 20 s windows of
@@ -282,11 +290,12 @@ def forced(rig: Rig, frequency_hz: float, rng: np.random.Generator) -> Forced:
         records[law] = result
         rows.append(
             ForcedRow(
-                law, 20 * math.log10(before / after), result.saturation_events,
+                law, _reduction_db(before, after), result.saturation_events,
                 result.max_voltage_step_v,
             )
         )  # fmt: skip
-        amplitudes.append(ForcedAmplitude(law, gain, before, after, before / after))
+        ratio = before / after if after > 0 else math.inf
+        amplitudes.append(ForcedAmplitude(law, gain, before, after, ratio))
     return Forced(
         frequency_hz=frequency_hz,
         rows=tuple(rows),

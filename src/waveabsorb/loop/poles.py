@@ -80,6 +80,12 @@ def _match(open_poles: np.ndarray, candidates: np.ndarray) -> np.ndarray:
     return assignment
 
 
+RESOLVED_RADIUS = 1e-10
+"""A sampled pole closer than this to z = 0 (a mode that decays by ten orders within one
+sample) has no resolvable angle: the eigenvalue computation is accurate to ~1e-15·‖A‖ in
+absolute terms. Its frequency and damping are reported as not computable (NaN)."""
+
+
 @dataclass(frozen=True)
 class LoopAnalysis:
     """Poles, per-mode damping and the stability verdict of a closed loop.
@@ -216,11 +222,14 @@ def analyse(
         else:
             s = pole
         ref = s_reference[i]
+        resolved = not discrete or abs(pole) >= RESOLVED_RADIUS
         modes.append(
             ModeDamping(
                 mode=i + 1,
-                frequency_hz=float(abs(s) / (2 * np.pi)),
-                damping_ratio=float(-s.real / abs(s)) if abs(s) > 0 else 0.0,
+                frequency_hz=float(abs(s) / (2 * np.pi)) if resolved else np.nan,
+                damping_ratio=(float(-s.real / abs(s)) if abs(s) > 0 else 0.0)
+                if resolved
+                else np.nan,
                 open_loop_frequency_hz=float(abs(ref) / (2 * np.pi)),
                 open_loop_damping_ratio=float(-ref.real / abs(ref)) if abs(ref) > 0 else 0.0,
                 pole=complex(pole),

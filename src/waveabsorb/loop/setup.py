@@ -61,10 +61,21 @@ def _number(value, name: str) -> float:
     return float(value)
 
 
+MAX_ROOT_RAD_S = 1e10
+MAX_ROOTS = 64
+"""A rational law's roots: at most 64, each of magnitude ≤ 1e10 rad/s (the band's limit)."""
+
+
 def _roots(values, name: str) -> tuple[complex, ...]:
     roots = tuple(complex(v) for v in values)
-    if not all(np.isfinite(r) for r in roots):
-        raise ValueError(f"{name} must be finite (got {values!r})")
+    if len(roots) > MAX_ROOTS:
+        raise ValueError(f"{name} must list at most {MAX_ROOTS} roots (got {len(roots)})")
+    for r in roots:
+        if not (np.isfinite(r) and abs(r) <= MAX_ROOT_RAD_S):
+            raise ValueError(
+                f"{name} must be finite roots of magnitude at most {MAX_ROOT_RAD_S:g} rad/s "
+                f"(got {r})"
+            )
     return roots
 
 

@@ -22,6 +22,8 @@ if TYPE_CHECKING:
 
 MAX_SWEEP_POINTS = 10_000
 """Most gains a sweep may ask for (each is one eigenvalue problem)."""
+MAX_SWEEP_WORK = 1e9
+"""gains × states³ of a sweep: 10,000 gains of the 40-state FSS loop are 6e8 (about 2 s)."""
 
 
 @dataclass(frozen=True)
@@ -84,6 +86,14 @@ def loop_study(
     (False, ('mode 2',))
     """
     setup = build_loop(beam, settings, modal)
+    if gains is not None:
+        states = 2 * setup.plant.n_modes + setup.unit_controller.order
+        if len(gains) * states**3 > MAX_SWEEP_WORK:
+            raise ValueError(
+                f"gains: {len(gains)} gains of a {states}-state loop is too much work "
+                f"(gains × states³ at most {MAX_SWEEP_WORK:.0e}); ask for at most "
+                f"{int(MAX_SWEEP_WORK // states**3)} gains"
+            )
     analysis = analyse(setup.plant, setup.unit_controller, settings.gain)
     margin = margins(setup.plant, setup.controller)
     sweep = None if gains is None else gain_sweep(setup.plant, setup.unit_controller, gains)

@@ -18,6 +18,7 @@ import numpy as np
 from waveabsorb.controllers.laws import MAX_GAIN
 from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.loop.poles import (
+    RESOLVED_RADIUS,
     _keep_modes,
     _open_loop_poles,
     _unalias,
@@ -275,7 +276,12 @@ def _chunk(core: _Core, gains: np.ndarray) -> tuple[np.ndarray, ...]:
         stable = ~np.any(poles.real >= 0.0, axis=1)
     size = np.abs(s)
     damping = np.divide(-s.real, size, out=np.zeros(size.shape), where=size > 0)
-    return poles, stable, radius, damping, size / (2 * np.pi), mode_poles
+    frequency = size / (2 * np.pi)
+    if core.dt is not None:  # as analyse: a pole at z ≈ 0 has no resolvable angle
+        unresolved = np.abs(mode_poles) < RESOLVED_RADIUS
+        damping = np.where(unresolved, np.nan, damping)
+        frequency = np.where(unresolved, np.nan, frequency)
+    return poles, stable, radius, damping, frequency, mode_poles
 
 
 def batched_analysis(

@@ -24,9 +24,9 @@ from waveabsorb.beam.pairing import modal_assurance, pair_modes
 from waveabsorb.controllers.laws import ControlLaw, check_gain
 from waveabsorb.loop.exact import exact_closed_loop_response, mode_poles
 
-MAX_EXACT_MODES = 100
-"""Modes a truncation study may ask for: 100 take about 3 s (each is a root search and, for
-the pairing, a solve at every node of the mesh)."""
+MAX_EXACT_MODES = 50
+"""Modes a truncation study may ask for: 50 with a closed loop take a few seconds (each is a
+root search and, for the pairing, a solve at every node of the mesh)."""
 
 
 MAX_MODE_NODES = 500_000

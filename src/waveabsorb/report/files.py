@@ -25,6 +25,9 @@ from pathlib import Path
 
 MANIFEST = ".waveabsorb-manifest.json"
 """The record, in an output folder, of the files waveabsorb wrote there."""
+COMMIT_HOOKS: list = []
+"""Called (no arguments) when files start moving into place: from then on the outputs are
+complete, so a caller (the command line) defers interrupts instead of reporting failure."""
 
 
 def _umask() -> int:
@@ -53,6 +56,9 @@ def check_file(path: str | Path, force: bool) -> Path:
     target = _check_path(path, "file")
     if target.is_dir():
         raise ValueError(f"{target} is a folder, not a file name")
+    if target.is_symlink() or (target.exists() and not target.is_file()):
+        # A link, a device or a pipe: replacing it would destroy what it is (--force too).
+        raise ValueError(f"{target} is a link or a special file, not a regular file: not replaced")
     if target.exists() and not force:
         raise FileExistsError(errno.EEXIST, "exists", str(target))
     return target
@@ -95,6 +101,8 @@ def write_atomic(path: str | Path, data: str | bytes, *, force: bool = False) ->
             stream.write(_encode(data))
         mode = target.stat().st_mode & 0o777 if target.exists() else _new_file_mode()
         os.chmod(temporary, mode)
+        for hook in COMMIT_HOOKS:
+            hook()
         os.replace(temporary, target)
     except BaseException as exc:
         Path(temporary).unlink(missing_ok=True)
@@ -111,14 +119,22 @@ def _digest(path: Path) -> str | None:
         return None
 
 
-def _recorded(folder: Path) -> dict[str, str]:
-    """Name → SHA-256 of the files waveabsorb wrote into ``folder`` (empty if none)."""
-    try:
-        data = json.loads((folder / MANIFEST).read_text("utf-8"))
-        files = data["files"]
-        return {str(k): str(v) for k, v in files.items()} if isinstance(files, dict) else {}
-    except (OSError, ValueError, KeyError, TypeError):
+def _recorded(folder: Path) -> dict[str, str] | None:
+    """Name → SHA-256 of the files waveabsorb wrote into ``folder`` (empty if it wrote none);
+    ``None`` if a file of the manifest's name is there but is not waveabsorb's."""
+    path = folder / MANIFEST
+    if not path.exists() and not path.is_symlink():
         return {}
+    try:
+        if path.is_symlink() or not path.is_file():
+            return None
+        data = json.loads(path.read_text("utf-8"))
+        files = data["files"]
+        if data.get("written_by") != "waveabsorb" or not isinstance(files, dict):
+            return None
+        return {str(k): str(v) for k, v in files.items()}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
 
 
 def _check_names(names: Iterable[str]) -> list[str]:
@@ -155,12 +171,15 @@ def check_outputs(folder: str | Path, names: Iterable[str], force: bool) -> None
         raise ValueError(f"{target} exists and is not a folder")
     if not target.exists():
         return
-    for name in names:
-        if (target / name).is_dir() or (target / name).is_symlink():
-            raise ValueError(f"{target / name} is a folder or a link, not a file: not replaced")
+    for name in [*names, MANIFEST]:
+        path = target / name
+        if path.is_symlink() or (path.exists() and not path.is_file()):
+            raise ValueError(f"{path} is a folder, a link or a special file: not replaced")
+    ours = _recorded(target)
+    if ours is None:
+        raise ValueError(f"{target / MANIFEST} is not waveabsorb's manifest: not replaced")
     if force:
         return
-    ours = _recorded(target)
     for name in names:
         path = target / name
         if path.exists() and (name not in ours or _digest(path) != ours[name]):
@@ -199,8 +218,10 @@ def write_outputs(folder: str | Path, files: Mapping[str, bytes | str], force: b
             (staging / name).write_bytes(payload)
             os.chmod(staging / name, _new_file_mode())
             digests[name] = hashlib.sha256(payload).hexdigest()
+        for hook in COMMIT_HOOKS:
+            hook()
         _commit(target, staging, list(files))
-        record = _recorded(target) | digests
+        record = (_recorded(target) or {}) | digests
         manifest = json.dumps({"written_by": "waveabsorb", "files": record}, indent=1)
         write_atomic(target / MANIFEST, manifest + "\n", force=True)
     except BaseException as exc:

@@ -324,5 +324,7 @@ def run_document(job: MainJob) -> Document:
             "forced": forced_document(law.forced),
             "max_stable_gain": law.sweep.max_stable_gain,
             "max_stable_mode1_damping": law.sweep.max_stable_mode1_damping,
+            # True: max_stable_gain is only the top of the trade-off grid, a lower bound.
+            "all_sweep_gains_stable": law.sweep.all_stable,
         }
     return document
