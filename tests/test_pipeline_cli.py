@@ -210,7 +210,11 @@ def test_sampling_too_fast_for_the_controller_and_thesis_options(run_cli):
     assert status == 2 and "too short" in err
     assert run_cli("loop", "--ts", "1e-8", "--json")[0] == 0
     status, _, err = run_cli("loop", "--convention", "thesis", "--order", "9")
-    assert status == 2 and "do not apply" in err
+    assert status == 2 and "would be ignored: --order" in err
+    from waveabsorb.loop.setup import LoopSettings
+
+    with pytest.raises(ValueError, match="order does not apply"):
+        LoopSettings(convention="thesis", order=9)
 
 
 def test_run_on_a_hub_beam_reports_the_first_elastic_mode(run_json, tmp_path):

@@ -75,10 +75,35 @@ def _complex_list(text: str, name: str) -> tuple[complex, ...]:
         ) from None
 
 
+def _refuse_ignored(kwargs: dict) -> None:
+    """Options the user typed that the chosen law or convention would silently ignore."""
+    context = click.get_current_context(silent=True)
+    if context is None:
+        return
+
+    def typed(name: str) -> bool:
+        return context.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE
+
+    law, thesis = kwargs["law"], kwargs["convention"] == "thesis"
+    ignored = []
+    if typed("cutoff") and not law.endswith("-filter"):
+        ignored.append(f"--cutoff (law {law} has no filter)")
+    if law not in ("sqrt", "sqrt-filter") or kwargs["approximation"] == "thesis" or thesis:
+        why = "eq. 2.67 is fixed" if law in ("sqrt", "sqrt-filter") else f"law {law}"
+        ignored += [f"--{n} ({why})" for n in ("order", "band") if typed(n)]
+    if thesis and typed("plant_discretization"):
+        ignored.append("--plant-discretization (the thesis convention is Tustin)")
+    if kwargs["continuous"] and typed("ts"):
+        ignored.append("--ts (the loop is continuous)")
+    if ignored:
+        raise click.UsageError("these options would be ignored: " + "; ".join(ignored))
+
+
 def settings_from_options(kwargs: dict):
     """The validated :class:`~waveabsorb.loop.setup.LoopSettings` of the options."""
     from waveabsorb.loop.setup import LoopSettings
 
+    _refuse_ignored(kwargs)
     band = parse_range(kwargs.pop("band"), "--band", 2)
     continuous = kwargs.pop("continuous")
     ts = kwargs.pop("ts")

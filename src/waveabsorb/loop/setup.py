@@ -184,9 +184,10 @@ class LoopSettings:
             if getattr(self, name) != defaults[name]
         ]
         if ignored:
+            verb = "does" if len(ignored) == 1 else "do"
             raise ValueError(
                 "the thesis convention is BEAM.M literally (eq. 2.67, Tustin plant); "
-                f"{', '.join(ignored)} do not apply to it"
+                f"{', '.join(ignored)} {verb} not apply to it"
             )
 
     def with_(self, **changes) -> LoopSettings:
