@@ -81,6 +81,6 @@ def read_input_text(path, limit_bytes: int, what: str) -> tuple[str, str]:
         size = f"{limit_bytes >> 20} MiB" if limit_bytes >= 1 << 20 else f"{limit_bytes} bytes"
         raise ValueError(f"{source}: larger than {size}")
     try:
-        return data.decode("utf-8"), source
+        return data.decode("utf-8-sig"), source  # a byte-order mark is not content
     except UnicodeDecodeError as exc:
         raise ValueError(f"{source}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None

@@ -6,6 +6,7 @@ Every default and every list of choices is read from the library, where it lives
 from __future__ import annotations
 
 import functools
+import re
 
 import click
 
@@ -68,7 +69,10 @@ def _complex_list(text: str, name: str) -> tuple[complex, ...]:
     if not text.strip():
         return ()
     try:
-        return tuple(complex(item.strip().replace("i", "j")) for item in text.split(","))
+        # 2+3i is accepted for 2+3j; "inf" keeps its i.
+        return tuple(
+            complex(re.sub(r"(?<=[\d.])i$", "j", item.strip())) for item in text.split(",")
+        )
     except ValueError:
         raise click.BadParameter(
             f"{text!r} is not a comma-separated list", param_hint=name

@@ -18,6 +18,8 @@ def preset(name: str | None, list_names: bool, as_json: bool) -> None:
     NAME, or --list, the names of the presets (JSON: presets)."""
     from waveabsorb.config import parse_study, preset_names, preset_text
 
+    if list_names and name is not None:
+        raise click.UsageError("give a preset NAME or --list, not both")
     if list_names or name is None:
         names = preset_names()
         if as_json:
