@@ -323,6 +323,6 @@ def warm_up() -> None:
         np.array([1.0]), np.array([0.0]), np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1)),
         ("actuator",), ("sensor",),
     )  # fmt: skip
-    hardware = Hardware(sample_rate_hz=10.0, sensor_gain_rad_per_v=1.0, actuator_gain_nm_per_v=1.0)
-    controller = DiscreteController(np.zeros((1, 1)), [1.0], [1.0], [1.0], 0.1)
-    emulate(discretize_plant(plant, 0.1), controller, hardware, 2)
+    hardware = Hardware(sample_rate_hz=100.0, sensor_gain_rad_per_v=1.0, actuator_gain_nm_per_v=1.0)
+    controller = DiscreteController(np.zeros((1, 1)), [1.0], [1.0], [1.0], 0.01)
+    emulate(discretize_plant(plant, 0.01), controller, hardware, 2)

@@ -40,10 +40,11 @@ from waveabsorb.beam.description import Real
 _SETTINGS = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=True)
 
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
-SAMPLE_RATE_HZ = (1.0, 2_000.0)
+SAMPLE_RATE_HZ = (40.0, 2_000.0)
 """Controller rates accepted (Hz): the runs record 60–120 s, so 2 kHz is a quarter of a
-million samples a run, and the whole experiment stays within seconds; the laws' filter needs
-far more than 1 Hz anyway (its cutoff must lie below Nyquist, checked when a law is built)."""
+million samples a run, and the whole experiment stays within seconds; below 40 Hz the
+Nyquist frequency falls under the 14 Hz high-pass that isolates mode 2 (thesis §IV.B.2).
+The thesis ran 50–400 Hz."""
 VOLTS = (1e-6, 1e6)
 """Ranges, limits and noise levels in volts."""
 GAIN_RANGE = (1e-6, 1e6)
