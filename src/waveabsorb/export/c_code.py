@@ -92,6 +92,19 @@ def _float(value: float, single: bool) -> str:
     return text + ("f" if single else "")
 
 
+def _saturate_block(limit: str | None) -> str:
+    """The C lines that clip ``x`` at the literal ``limit`` before any state update.
+
+    Shared by the float and Q31 targets; the rule matches ``reference._commit``.
+    """
+    if limit is None:
+        return ""
+    return f"""    if (x > {limit} || x < -{limit}) {{
+        return x > 0 ? {limit} : -{limit}; /* saturated: no state update (anti-windup) */
+    }}
+"""
+
+
 def _provenance(stored: StoredController, vector: list[tuple[float, float]]) -> str:
     p = stored.sections.provenance
     lines = [
@@ -180,13 +193,7 @@ void {prefix}_reset({prefix}_state *state);
 
 #endif
 """
-    saturate = ""
-    if limit is not None:
-        lim = _float(limit, single)
-        saturate = f"""    if (x > {lim} || x < -{lim}) {{
-        return x > 0 ? {lim} : -{lim}; /* saturated: no state update (anti-windup) */
-    }}
-"""
+    saturate = _saturate_block(None if limit is None else _float(limit, single))
     source = f"""{comment}#include "{prefix}.h"
 
 const {real} {prefix}_coefficients[{prefix.upper()}_SECTIONS][5] = {{
@@ -266,12 +273,7 @@ double {prefix}_step({prefix}_state *state, double input);
 
 #endif
 """
-    saturate = ""
-    if limit_q is not None:
-        saturate = f"""    if (x > {limit_q} || x < -{limit_q}) {{
-        return x > 0 ? {limit_q} : -{limit_q}; /* saturated: no state update (anti-windup) */
-    }}
-"""
+    saturate = _saturate_block(None if limit_q is None else str(limit_q))
     source = f"""{comment}#include "{prefix}.h"
 
 const int32_t {prefix}_coefficients[{upper}_SECTIONS][5] = {{

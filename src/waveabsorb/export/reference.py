@@ -40,6 +40,20 @@ def f32(value):
     return _PACK.unpack(_PACK.pack(value))[0]
 
 
+def _commit(states, new, y, limit):
+    """Clip ``y`` at ``limit``, or else commit the ``new`` states; return the output.
+
+    Shared by both arithmetics: a saturated sample leaves every state as it was, the
+    same rule the generated C follows.
+    """
+    if limit is not None and (y > limit or y < -limit):
+        return limit if y > 0 else -limit
+    for state, (n0, n1) in zip(states, new, strict=True):
+        state[0] = n0
+        state[1] = n1
+    return y
+
+
 def step_float(coefficients, states, x, limit, single):
     """One sample through the cascade in float64 (``single`` false) or float32.
 
@@ -55,12 +69,7 @@ def step_float(coefficients, states, x, limit, single):
         n1 = r(r(b2 * x) - r(a2 * y))
         new.append((n0, n1))
         x = y
-    if limit is not None and (x > limit or x < -limit):
-        return limit if x > 0 else -limit
-    for state, (n0, n1) in zip(states, new, strict=True):
-        state[0] = n0
-        state[1] = n1
-    return x
+    return _commit(states, new, x, limit)
 
 
 def _saturate(value):
@@ -86,9 +95,4 @@ def step_q31(coefficients, fracs, states, x, limit):
         n1 = _saturate(_round_shift(b2 * x - a2 * y, frac))
         new.append((n0, n1))
         x = y
-    if limit is not None and (x > limit or x < -limit):
-        return limit if x > 0 else -limit
-    for state, (n0, n1) in zip(states, new, strict=True):
-        state[0] = n0
-        state[1] = n1
-    return x
+    return _commit(states, new, x, limit)
