@@ -27,7 +27,42 @@ JSON keys (dimensionless unless a unit is given):
   kappa_power_over_kappa_hinf     their ratio (3 for the thesis junction)
   kh_beam_m                       BEAM.M's kh = 0.182926 (N·m·s^½/rad)
   kh_relative_difference          (kappa_hinf − kh)/kh
+
+With any design option (--weight, --filter-cutoff, --ts, --sensor-offset-m, --order,
+--objective, --vary, --out): the weighted, fixed-part-aware design (docs/design.md):
+  sigma_bound, sigma_fit          weighted σ̄: per-frequency optimum, and the fitted controller's
+  fit_*                           the rational fit (method, order, errors, roots in the LHP)
+  search                          the objective's optimizer, value, evaluations, seed
+  controller                      the implemented C(s) (zeros_rad_s, poles_rad_s as [re, im])
+  set                             the model set and the damping on each loop
+  predicted                       stable (every loop of the set), mode1_damping (nominal),
+                                  gain_margin_db (nominal, from the loop's poles)
+  files                           DIR/controller.json with --out
 """
+_DESIGN_OPTIONS = ("weight", "filter_cutoff", "ts", "sensor_offset_m", "order", "objective",
+                   "vary", "out_dir", "damping_target", "modes", "gain_margin_db", "seed",
+                   "maxiter", "popsize")  # fmt: skip
+
+
+def parse_weight(text: str):
+    """``NAME=GAIN[:ZERO_RAD_S[:POLE_RAD_S]]`` with NAME ``reflected`` or ``effort``."""
+    from waveabsorb.waves.weighted import Weight
+
+    name, sep, spec = text.partition("=")
+    name = name.strip()
+    if not sep or name not in ("reflected", "effort"):
+        raise ValueError(f"--weight must be reflected=GAIN[:ZERO:POLE] or effort=… (got {text!r})")
+    parts = [p.strip() for p in spec.split(":")]
+    if len(parts) > 3:
+        raise ValueError(f"--weight {name}: at most GAIN:ZERO_RAD_S:POLE_RAD_S (got {spec!r})")
+    try:
+        values = [float(p) if p not in ("", "-") else None for p in parts]
+    except ValueError:
+        raise ValueError(f"--weight {name}: {spec!r} is not numbers") from None
+    values += [None] * (3 - len(values))
+    if values[0] is None or not values[0] > 0 or any(v is not None and not v > 0 for v in values):
+        raise ValueError(f"--weight {name}: weights must be positive (got {spec!r})")
+    return name, Weight(*values)
 
 
 @click.command(epilog=_KEYS_HELP)
@@ -60,14 +95,83 @@ JSON keys (dimensionless unless a unit is given):
     show_default=True,
     help="auto: the closed form where the junction has one, else the numerical design.",
 )
-@json_option
-def design(config, fmin_hz, fmax_hz, points, method, as_json) -> None:
+@click.option(
+    "--weight",
+    multiple=True,
+    metavar="NAME=GAIN[:ZERO:POLE]",
+    help="Weight W = GAIN(1+s/ZERO)/(1+s/POLE) (rad/s) on 'reflected' waves or "
+    "'effort' (repeatable; default reflected=1, no effort term).",
+)
+@click.option(
+    "--filter-cutoff",
+    type=float,
+    default=None,
+    help="Sensor filter cutoff (rad/s) in the fixed part [default: 30].",
+)
+@click.option("--ts", type=float, default=None, help="Sampling period T (s) [default: 0.01].")
+@click.option(
+    "--sensor-offset-m",
+    type=float,
+    default=None,
+    help="Sensor centre outboard of the actuator's (m); the FSS patch: 0.0498.",
+)
+@click.option("--order", type=int, default=None, help="Order of the fit, 1..32 [default: 4].")
+@click.option(
+    "--objective",
+    type=click.Choice(("none", "max-damping", "absorbed-power")),
+    default=None,
+    help="Search after the fit [default: none].",
+)
+@click.option(
+    "--vary",
+    multiple=True,
+    metavar="NAME=SPEC",
+    help="Model set (max-damping): corners of these specs and the nominal "
+    "[default: E×[0.85,1.05], tip mass×[0.9,1.1]].",
+)
+@click.option(
+    "--damping-target",
+    default=None,
+    metavar="Z1,Z2,…",
+    help="max-damping: ζ targets of modes 1..k [default: 0.037,0.01,0.01].",
+)
+@click.option("--modes", type=int, default=None, help="max-damping: modes 1..k [default: 3].")
+@click.option(
+    "--gain-margin-db",
+    type=float,
+    default=None,
+    help="max-damping: nominal gain margin (dB) [default: 6].",
+)
+@click.option("--seed", type=click.IntRange(min=0), default=None, help="Search seed [0].")
+@click.option("--maxiter", type=int, default=None, help="Search generations [60].")
+@click.option("--popsize", type=int, default=None, help="Search population factor [12].")
+@click.option("--out", "out_dir", default=None, help="Write DIR/controller.json.")
+@click.option("--force", is_flag=True, help="Replace a controller.json already in --out.")
+@json_option  # fmt: skip
+def design(config, fmin_hz, fmax_hz, points, method, as_json, force, **options) -> None:
     """H∞ wave-absorbing design at the root of the beam in CONFIG (default: the FSS beam).
 
     A clamped, pinned or hub root with the root moment actuator is the thesis junction
     (closed form, eq. 2.66); a free root is driven by the moment alone; a guided root holds
     the rotation, so a moment actuator cannot act there (error).
+
+    With design options: the weighted H∞ design of the closed-loop scattering with the
+    filter and the sample-and-hold inside it, the noncollocated sensor, a stable,
+    minimum-phase rational fit and an optional robust objective (docs/design.md).
     """
+    context = click.get_current_context()
+    typed = {
+        name
+        for name in (*_DESIGN_OPTIONS, "fmin_hz", "fmax_hz", "points")
+        if context.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE
+    }
+    if typed & set(_DESIGN_OPTIONS):
+        if context.get_parameter_source("method") == click.core.ParameterSource.COMMANDLINE:
+            raise click.UsageError(
+                "--method belongs to the closed-form design, not the weighted one"
+            )
+        _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json)
+        return
     from waveabsorb.config import load_study
     from waveabsorb.report.serialize import design_document
     from waveabsorb.waves.summary import root_design
@@ -80,3 +184,68 @@ def design(config, fmin_hz, fmax_hz, points, method, as_json) -> None:
         return
     rows = [(key, "—" if value is None else value) for key, value in document.items()]
     print_table(f"H∞ wave-absorbing design: {beam.name}", ["quantity", "value"], rows)
+
+
+def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) -> None:
+    from waveabsorb.config import load_study
+    from waveabsorb.report.files import check_outputs, write_outputs
+    from waveabsorb.report.serialize import dumps
+    from waveabsorb.report.serialize_design import controller_document, design_controller_document
+    from waveabsorb.robust.synthesis import DesignSpec, design_controller
+
+    fields = {}
+    for text in options["weight"]:
+        name, weight = parse_weight(text)
+        fields[name if name == "effort" else "reflected"] = weight
+    renames = {"filter_cutoff": "filter_cutoff_rad_s", "ts": "ts_s", "sensor_offset_m":
+               "sensor_offset_m", "order": "order", "objective": "objective", "modes": "modes",
+               "gain_margin_db": "gain_margin_db", "seed": "seed", "maxiter": "maxiter",
+               "popsize": "popsize"}  # fmt: skip
+    for option, field in renames.items():
+        if options[option] is not None:
+            fields[field] = options[option]
+    if "fmin_hz" in typed or "fmax_hz" in typed:
+        fields.update(fmin_hz=fmin_hz, fmax_hz=fmax_hz)
+    if "points" in typed:
+        fields["points"] = points
+    if options["vary"]:
+        fields["vary"] = tuple(options["vary"])
+    if options["damping_target"] is not None:
+        try:
+            fields["targets"] = tuple(float(v) for v in options["damping_target"].split(","))
+        except ValueError:
+            raise ValueError(
+                f"--damping-target must be comma-separated numbers "
+                f"(got {options['damping_target']!r})"
+            ) from None
+    out_dir = options["out_dir"]
+    if out_dir is not None:
+        check_outputs(out_dir, ["controller.json"], force)
+    spec = DesignSpec(**fields)
+    study = load_study(config)
+    result = design_controller(study.beam, spec, study.experiment)
+    files = []
+    if out_dir is not None:
+        files = write_outputs(out_dir, {"controller.json": dumps(controller_document(result))},
+                              force)  # fmt: skip
+    document = design_controller_document(result, files) | {"beam": study.beam.name}
+    if as_json:
+        print_json(document)
+        return
+    predicted = document["predicted"]
+    rows = [
+        ("junction", document["junction"]),
+        ("sensor_offset_m", spec.sensor_offset_m),
+        ("sigma_bound (per-frequency optimum)", document["sigma_bound"]),
+        ("sigma_fit (fitted controller)", document["sigma_fit"]),
+        ("fit_order", spec.order),
+        ("fit_max_relative_error", document["fit_max_relative_error"]),
+        ("objective", spec.objective),
+        ("worst damping ratios over the set", ", ".join(
+            "—" if z is None else f"{z:.4g}" for z in document["set"]["worst_damping_ratios"])),
+        ("predicted stable (whole set)", predicted["stable"]),
+        ("predicted mode1_damping (nominal)", predicted["mode1_damping"]),
+        ("predicted gain_margin_db (nominal)", predicted["gain_margin_db"]),
+        ("files", ", ".join(files) or "—"),
+    ]  # fmt: skip
+    print_table(f"Weighted wave design: {study.beam.name}", ["quantity", "value"], rows)

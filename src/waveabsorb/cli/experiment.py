@@ -30,13 +30,20 @@ thesis (Tables 3-5 as published), figures.
     "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Sensor-noise seed."
 )
 @click.option(
+    "--controller",
+    "controller_file",
+    default=None,
+    metavar="FILE.json",
+    help="Also run a designed controller ('waveabsorb design --out'), as the law 'designed'.",
+)
+@click.option(
     "--controller-c",
     "compiled",
     is_flag=True,
     help="Run the exported C controllers, compiled by the system compiler ($CC or cc).",
 )
 @json_option  # fmt: skip
-def experiment(config, out_dir, force, seed, compiled, as_json) -> None:
+def experiment(config, out_dir, force, seed, controller_file, compiled, as_json) -> None:
     """Free decay, initial-condition and forced responses on the emulated Flexible
     Spacecraft Simulator, next to the thesis' Tables 3, 4 and 5."""
     from waveabsorb.config import load_study
@@ -47,8 +54,14 @@ def experiment(config, out_dir, force, seed, compiled, as_json) -> None:
 
     if out_dir is not None:
         check_outputs(out_dir, EXPERIMENT_FIGURES, force)
+    designed = None
+    if controller_file is not None:
+        from waveabsorb.controllers.designed import load_controller
+
+        designed = load_controller(controller_file)
     study = load_study(config)
-    result = run_experiment(study.beam, study.experiment, seed=seed, compiled_controller=compiled)
+    result = run_experiment(study.beam, study.experiment, seed=seed, compiled_controller=compiled,
+                            designed=designed)  # fmt: skip
     files = []
     if out_dir is not None:
         # Every figure is rendered before the first is written.
@@ -75,10 +88,11 @@ def _tables(result, files: list[str]) -> None:
          for r, t in zip(result.free_decay.rows, thesis.free_decay, strict=True)],
     )  # fmt: skip
     released = result.initial_condition
+    published = (*thesis.initial_condition, *[None] * len(released.rows))
     rows = [
         (r.law, r.frequency_hz, r.damping_ratio, "yes" if r.mode2_growing else "no",
-         t.frequency_hz, t.damping_ratio)
-        for r, t in zip(released.rows, thesis.initial_condition, strict=True)
+         "" if t is None else t.frequency_hz, "" if t is None else t.damping_ratio)
+        for r, t in zip(released.rows, published[: len(released.rows)], strict=True)
     ]  # fmt: skip
     own = released.own_gain_row
     rows.append(
@@ -100,8 +114,11 @@ def _tables(result, files: list[str]) -> None:
             ["law", "gain", "initial/final amplitude", "reduction_db", "saturation_events",
              "max_voltage_step_v", "thesis ratio", "thesis reduction_db"],
             [(r.law, a.gain, a.amplitude_ratio, r.reduction_db, r.saturation_events,
-              r.max_voltage_step_v, t.amplitude_ratio, t.reduction_db)
-             for r, a, t in zip(run.rows, run.amplitudes, thesis.forced, strict=True)],
+              r.max_voltage_step_v, "" if t is None else t.amplitude_ratio,
+              "" if t is None else t.reduction_db)
+             for r, a, t in zip(run.rows, run.amplitudes,
+                                (*thesis.forced, *[None] * len(run.rows))[: len(run.rows)],
+                                strict=True)],
         )  # fmt: skip
     if files:
         echo("figures: " + ", ".join(files))

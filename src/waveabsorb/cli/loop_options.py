@@ -53,6 +53,9 @@ def law_options(func):
                      help="Rational law: zeros (rad/s), comma-separated, e.g. -1,-2+3j."),
         click.option("--poles", default="",
                      help="Rational law: poles (rad/s), comma-separated."),
+        click.option("--controller", "controller_file", default=None, metavar="FILE.json",
+                     help="A designed controller ('waveabsorb design --out'), in place of "
+                          "--law: the law 'designed'."),
     ]  # fmt: skip
 
     @functools.wraps(func)
@@ -90,6 +93,13 @@ def _refuse_ignored(kwargs: dict) -> None:
 
     law, thesis = kwargs["law"], kwargs["convention"] == "thesis"
     ignored = []
+    if kwargs.get("controller_file") is not None:
+        clash = [f"--{n}" for n in ("law", "zeros", "poles", "cutoff") if typed(n)]
+        if clash:
+            raise click.UsageError(
+                f"--controller replaces {', '.join(clash)} (its filter is in the file)"
+            )
+        law = "designed"
     if typed("cutoff") and not law.endswith("-filter"):
         ignored.append(f"--cutoff (law {law} has no filter)")
     if law not in ("sqrt", "sqrt-filter") or kwargs["approximation"] == "thesis" or thesis:
@@ -111,6 +121,17 @@ def settings_from_options(kwargs: dict):
     band = parse_range(kwargs.pop("band"), "--band", 2)
     continuous = kwargs.pop("continuous")
     ts = kwargs.pop("ts")
+    path = kwargs.pop("controller_file", None)
+    zeros = _complex_list(kwargs.pop("zeros"), "--zeros")
+    poles = _complex_list(kwargs.pop("poles"), "--poles")
+    rational_gain = 1.0
+    if path is not None:
+        from waveabsorb.controllers.designed import load_controller
+
+        designed = load_controller(path)
+        kwargs["law"] = "designed"
+        zeros, poles = designed.zeros_rad_s, designed.poles_rad_s
+        rational_gain = designed.gain
     return LoopSettings(
         law=kwargs.pop("law"),
         gain=kwargs.pop("gain"),
@@ -122,6 +143,7 @@ def settings_from_options(kwargs: dict):
         band_rad_s=band,
         plant_discretization=kwargs.pop("plant_discretization"),
         convention=kwargs.pop("convention"),
-        zeros_rad_s=_complex_list(kwargs.pop("zeros"), "--zeros"),
-        poles_rad_s=_complex_list(kwargs.pop("poles"), "--poles"),
+        zeros_rad_s=zeros,
+        poles_rad_s=poles,
+        rational_gain=rational_gain,
     )

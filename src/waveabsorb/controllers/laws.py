@@ -12,6 +12,7 @@ magnitude at a reference frequency ω_r (default: the beam's first natural frequ
 ``derivative-filter`` g κ ω_r^{-1/2} s F(s)
 ``integral``        g κ ω_r^{3/2} / s
 ``rational``        g · (user zeros, poles, gain)
+``designed``        g · (a controller file's zeros, poles, gain; filter included)
 ==================  =================================================
 
 F(s) = ω_c²/(s² + 2ζω_c s + ω_c²) with ζ = 0.707 is the sensor low-pass filter, R(s) a
@@ -40,7 +41,9 @@ from waveabsorb.waves.gain import kappa_hinf
 if TYPE_CHECKING:
     from waveabsorb.beam.description import Beam
 
-LawName = Literal["sqrt", "sqrt-filter", "derivative", "derivative-filter", "integral", "rational"]
+LawName = Literal[
+    "sqrt", "sqrt-filter", "derivative", "derivative-filter", "integral", "rational", "designed"
+]
 LAWS: tuple[str, ...] = (
     "sqrt",
     "sqrt-filter",
@@ -48,7 +51,11 @@ LAWS: tuple[str, ...] = (
     "derivative-filter",
     "integral",
     "rational",
+    "designed",
 )
+ROOT_LAWS: tuple[str, ...] = ("rational", "designed")
+"""Laws given by their roots: the user's (``rational``) or a controller file's (``designed``,
+see :mod:`waveabsorb.controllers.designed`)."""
 COMPARED_LAWS: tuple[str, ...] = ("sqrt-filter", "derivative-filter")
 """The two laws the thesis compares, in the simulation and in the lab."""
 SQRT_LAWS: tuple[str, ...] = ("sqrt", "sqrt-filter")
@@ -203,7 +210,7 @@ def make_law(
         ω_r (rad/s) for ``derivative*`` and ``integral`` (required by them): the beam's first
         elastic natural frequency in the waveabsorb convention.
     zeros_rad_s, poles_rad_s, rational_gain
-        The ``rational`` law's zeros, poles (rad/s) and leading gain.
+        The ``rational`` or ``designed`` law's zeros, poles (rad/s) and leading gain.
 
     Returns
     -------

@@ -79,6 +79,13 @@ class Rig:
     gains: dict[str, float] = field(default_factory=dict)
     stability_limits: dict[str, float] = field(default_factory=dict)
     compiled: bool = False
+    designed: object = None
+    """The continuous ``Zpk`` of the law ``designed`` (filter included), or ``None``."""
+
+    @property
+    def laws(self) -> tuple[str, ...]:
+        """The laws run: the thesis' two, and ``designed`` when a controller file is given."""
+        return (*LAWS, "designed") if self.designed is not None else LAWS
 
     @property
     def hardware(self) -> Hardware:
@@ -110,9 +117,19 @@ class Rig:
 
 
 def build_rig(
-    beam: Beam, settings: ExperimentSettings | None = None, *, compiled: bool = False
+    beam: Beam,
+    settings: ExperimentSettings | None = None,
+    *,
+    compiled: bool = False,
+    sweep: bool = True,
+    designed=None,
 ) -> Rig:
-    """Hub beam, all its modes, inputs (actuator, hub torque), outputs (sensor, tip, ψ)."""
+    """Hub beam, all its modes, inputs (actuator, hub torque), outputs (sensor, tip, ψ).
+
+    ``sweep = False`` skips the laws' gain sweeps (no gains: for a caller that only needs
+    the plants). ``designed`` (a :class:`~waveabsorb.controllers.designed.DesignedController`)
+    adds the law ``designed``, at its own gain factor 1 (its stability limit is swept too).
+    """
     from waveabsorb.loop.sweep import TRADE_OFF_GAINS, gain_sweep
 
     settings = ExperimentSettings() if settings is None else settings
@@ -132,21 +149,34 @@ def build_rig(
     rig = Rig(
         design_beam, hub_beam, modal, plant, settings, sg, ag,
         elastic.natural_frequencies_rad_s / (2 * math.pi), compiled=compiled,
+        designed=None if designed is None else designed.zpk,
     )  # fmt: skip
+    if not sweep:
+        return rig
     analysis_plant = rig.analysis_plant()
-    for law in LAWS:
-        sweep = gain_sweep(
+    for law in rig.laws:
+        swept = gain_sweep(
             analysis_plant,
             _controller_zpk(rig, law),
             np.linspace(*TRADE_OFF_GAINS[:2], TRADE_OFF_GAINS[2]),
         )
-        rig.stability_limits[law] = sweep.max_stable_gain
-        rig.gains[law] = GAIN_MARGIN * sweep.max_stable_gain
+        rig.stability_limits[law] = swept.max_stable_gain
+        rig.gains[law] = GAIN_MARGIN * swept.max_stable_gain
+    if designed is not None:
+        rig.gains["designed"] = 1.0  # as designed: its gain is in its roots' gain
     return rig
 
 
 def _controller_zpk(rig: Rig, law: str):
     dt = rig.hardware.dt
+    if law == "designed":
+        zpk = discretize_law(
+            make_law(rig.beam, "designed", zeros_rad_s=rig.designed.zeros,
+                     poles_rad_s=rig.designed.poles, rational_gain=rig.designed.gain), dt,
+        )  # fmt: skip
+        if rig.hardware.sensor_filter_rad_s is not None:
+            zpk = tustin(low_pass(rig.hardware.sensor_filter_rad_s), dt) * zpk
+        return zpk
     design = make_law(
         rig.beam, law, cutoff_rad_s=DEFAULT_CUTOFF_RAD_S,
         reference_rad_s=2 * math.pi * float(rig.elastic_frequencies_hz[0]),

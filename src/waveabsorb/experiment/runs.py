@@ -22,7 +22,6 @@ from waveabsorb.beam.description import Beam
 from waveabsorb.experiment.hardware import ExperimentSettings
 from waveabsorb.experiment.published import PUBLISHED, FreeDecayRow, Published
 from waveabsorb.experiment.rig import (
-    LAWS,
     TIP_DEFLECTION_M,
     Rig,
     build_rig,
@@ -209,20 +208,22 @@ def _decay_row(law: str, result, f1: float) -> ControlledDecayRow:
 
 def initial_condition(rig: Rig, rng: np.random.Generator) -> InitialCondition:
     """Table 4: release from a tip deflection with no control, √s+filter and
-    derivative+filter (both at the √s gain: the thesis' claim is about the same effort)."""
+    derivative+filter (both at the √s gain: the thesis' claim is about the same effort), and
+    a designed controller (law ``designed``) at its own gain 1, when the rig has one."""
     rate = rig.hardware.sample_rate_hz
     steps = round(CONTROLLED_S * rate)
     x0 = tip_deflection_state(rig, TIP_DEFLECTION_M)
     f1 = float(rig.elastic_frequencies_hz[0])
     gain = rig.gains["sqrt-filter"]
     rows, records, linear = [], {}, []
-    for law in ("none", *LAWS):
-        controller = None if law == "none" else rig.controller(law, gain)
+    for law in ("none", *rig.laws):
+        at = rig.gains["designed"] if law == "designed" else gain
+        controller = None if law == "none" else rig.controller(law, at)
         result = _emulate(rig, rate, steps, controller, initial_state=x0, rng=rng)
         records[law] = result
         rows.append(_decay_row(law, result, f1))
         if law != "none":
-            analysis = loop_analysis(rig, law, gain)
+            analysis = loop_analysis(rig, law, at)
             first = analysis.first_elastic_mode - 1  # after the hub's rigid rotation
             linear.append(
                 LinearCheck(
@@ -278,7 +279,7 @@ def forced(rig: Rig, frequency_hz: float, rng: np.random.Generator) -> Forced:
     x0 = steady_state(plant, 1, -torque, omega)
     rows, records, amplitudes = [], {}, []
     window = round(AMPLITUDE_WINDOW_S * rate)
-    for law in LAWS:
+    for law in rig.laws:
         gain = rig.gains[law]
         result = _emulate(
             rig, rate, steps, rig.controller(law, gain), disturbance=disturbance,
@@ -312,6 +313,7 @@ def run_experiment(
     *,
     seed: int = 0,
     compiled_controller: bool = False,
+    designed=None,
 ) -> ExperimentResult:
     """Every run of the thesis' experiment on the emulated rig.
 
@@ -326,6 +328,9 @@ def run_experiment(
     compiled_controller
         Run the exported controllers as C, compiled with the system compiler and loaded,
         instead of the Python ones (the same records to rounding).
+    designed
+        A :class:`~waveabsorb.controllers.designed.DesignedController` to run beside the
+        thesis' laws, as the law ``designed`` at its own gain (``None``: the thesis' two).
 
     Returns
     -------
@@ -344,7 +349,7 @@ def run_experiment(
         from waveabsorb.export.compiled import find_compiler
 
         find_compiler()  # before any work: refuse at once without a compiler
-    rig = build_rig(beam, settings, compiled=compiled_controller)
+    rig = build_rig(beam, settings, compiled=compiled_controller, designed=designed)
     rng = np.random.default_rng(seed)
     decay = free_decay(rig, rng)
     released = initial_condition(rig, rng)

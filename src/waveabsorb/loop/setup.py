@@ -36,6 +36,7 @@ from waveabsorb.controllers.laws import (
     DEFAULT_ORDER,
     LAWS,
     MAX_ORDER,
+    ROOT_LAWS,
     THESIS_LAWS,
     ControlLaw,
     _beam_m_law,
@@ -102,7 +103,8 @@ class LoopSettings:
     convention
         ``"waveabsorb"`` or ``"thesis"`` (module docstring).
     zeros_rad_s, poles_rad_s, rational_gain
-        The user's rational controller for ``law="rational"`` (rad/s).
+        The user's rational controller for ``law="rational"``, or a controller file's for
+        ``law="designed"`` (rad/s).
     outputs
         Plant outputs; the first must be the sensor the controller reads.
 
@@ -161,9 +163,14 @@ class LoopSettings:
                     f"below the filter's cutoff_rad_s = {cutoff:g} rad/s: sample faster or "
                     "lower the cutoff"
                 )
-        if self.law != "rational" and (self.zeros_rad_s or self.poles_rad_s):
+        if self.law not in ROOT_LAWS and (self.zeros_rad_s or self.poles_rad_s):
             raise ValueError(
                 f"zeros_rad_s and poles_rad_s belong to law 'rational' (the law is {self.law!r})"
+            )
+        if self.law == "designed" and not self.poles_rad_s:
+            raise ValueError(
+                "law 'designed' is read from a controller file: give --controller FILE.json "
+                "(written by 'waveabsorb design --out DIR')"
             )
         if self.law == "rational" and not self.poles_rad_s:
             raise ValueError(

@@ -94,15 +94,19 @@ def reflection_coefficient(
     medium: WaveMedium,
     omega_rad_s: float | np.ndarray,
     controller: Controller | None = None,
+    offset_m: float = 0.0,
 ) -> np.ndarray:
     """Power-wave reflection ``r = α_out/α_in`` of a propagating wave, ``(n,)`` complex.
 
     ``controller`` is the physical ``C(s)`` (see :data:`Controller`); ``None`` is the
-    uncontrolled junction (actuator inputs zero).
+    uncontrolled junction (actuator inputs zero). ``offset_m`` (m) puts the sensors that far
+    outboard of the actuator (:func:`~waveabsorb.waves.noncollocated.offset_four_block`).
     """
+    from waveabsorb.waves.noncollocated import offset_four_block
+
     omega = check_omega(omega_rad_s)
     s = check_s(1j * omega)
-    blocks = four_block(junction, s, medium)
+    blocks = offset_four_block(junction, s, medium, offset_m)
     c = _controller_values(controller, s, (junction.n_inputs, junction.n_outputs))
     h = loop_h_from_k(blocks, physical_to_normalized(junction, medium, s, c))
     scattering = closed_loop_scattering(blocks, h)
@@ -117,9 +121,11 @@ def absorbed_fraction(
     medium: WaveMedium,
     omega_rad_s: float | np.ndarray,
     controller: Controller | None = None,
+    offset_m: float = 0.0,
 ) -> np.ndarray:
     """Fraction ``1 − |r|²`` of the incident power that the junction absorbs, ``(n,)``."""
-    return 1.0 - np.abs(reflection_coefficient(junction, medium, omega_rad_s, controller)) ** 2
+    r = reflection_coefficient(junction, medium, omega_rad_s, controller, offset_m)
+    return 1.0 - np.abs(r) ** 2
 
 
 def half_differentiator(kappa: float) -> Controller:

@@ -1,0 +1,143 @@
+"""JSON of a controller design (``waveabsorb design`` with its design options) and of the
+controller file ``controller.json`` it writes (read back by
+:mod:`waveabsorb.controllers.designed`)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from waveabsorb.controllers.designed import FORMAT, VERSION, roots_to_json
+from waveabsorb.controllers.zpk import Zpk
+
+Document = dict[str, Any]
+
+
+def _number(value: float) -> float | None:
+    """A finite float, or None (JSON has no inf/NaN)."""
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def zpk_document(zpk: Zpk) -> Document:
+    """Zeros and poles as ``[re, im]`` pairs (rad/s), the leading gain."""
+    return {
+        "zeros_rad_s": roots_to_json(zpk.zeros),
+        "poles_rad_s": roots_to_json(zpk.poles),
+        "gain": float(zpk.gain),
+    }
+
+
+def _weight(weight) -> Document | None:
+    if weight is None:
+        return None
+    return {"gain": weight.gain, "zero_rad_s": weight.zero_rad_s, "pole_rad_s": weight.pole_rad_s}
+
+
+def predicted_document(design) -> Document:
+    """``predicted``: the nominal loop (mode 1, gain margin) and stability over the set."""
+    evaluation = design.evaluation
+    nominal = evaluation.damping_ratios[0]
+    return {
+        "stable": evaluation.all_stable,
+        "mode1_damping": _number(nominal[0]),
+        "gain_margin_db": _number(evaluation.gain_margin_db),
+    }
+
+
+def set_document(design) -> Document:
+    """The model set and the controller's damping on each of its loops."""
+    models, evaluation = design.models, design.evaluation
+    return {
+        "parameters": list(models.names),
+        "models": [
+            {
+                **{name: float(v) for name, v in zip(models.names, row, strict=True)},
+                "stable": bool(evaluation.stable[i]),
+                "damping_ratios": [_number(z) for z in evaluation.damping_ratios[i]],
+            }
+            for i, row in enumerate(models.values)
+        ],
+        "worst_damping_ratios": [_number(z) for z in evaluation.worst],
+        "targets": list(design.spec.targets),
+    }
+
+
+def controller_document(design) -> Document:
+    """The file ``controller.json``: the implemented controller and its design record."""
+    spec = design.spec
+    a, b, c, d = design.controller.state_space()
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "law": "designed",
+        "convention": "M = -C(s) theta (N·m/rad), continuous; sampled loops use matched "
+        "pole-zero at their T",
+        "controller": zpk_document(design.controller),
+        "state_space": {
+            "a": np.asarray(a).tolist(),
+            "b": np.asarray(b).tolist(),
+            "c": np.asarray(c).tolist(),
+            "d": np.asarray(d).tolist(),
+        },
+        "designed_part": zpk_document(design.designed_part),
+        "fixed_part": {
+            "filter_cutoff_rad_s": spec.filter_cutoff_rad_s,
+            "ts_s": spec.ts_s,
+            "delay_s": spec.delay_s,
+            "zero_order_hold": "exact (1 - e^{-sT})/(sT)",
+            "filter": "digital, matched pole-zero at ts_s (in the controller above)",
+        },
+        "design": design_record(design),
+        "predicted": predicted_document(design),
+    }
+
+
+def design_record(design) -> Document:
+    """The request and the steps' numbers (wave bound, fit, search)."""
+    spec, fit, search = design.spec, design.fit, design.search
+    return {
+        "junction": design.wave.junction.name,
+        "sensor_offset_m": spec.sensor_offset_m,
+        "frequency_min_hz": spec.fmin_hz,
+        "frequency_max_hz": spec.fmax_hz,
+        "points": spec.points,
+        "weights": {"reflected": _weight(spec.reflected), "effort": _weight(spec.effort)},
+        "sigma_bound": design.wave.sigma_max,
+        "sigma_fit": design.fit_sigma_max,
+        "fit_method": fit.method,
+        "fit_order": spec.order,
+        "fit_max_relative_error": fit.max_relative_error,
+        "fit_rms_relative_error": fit.rms_relative_error,
+        "fit_poles_in_lhp": fit.poles_in_lhp,
+        "fit_zeros_in_lhp": fit.zeros_in_lhp,
+        "root_band_rad_s": list(spec.root_band_rad_s),
+        "objective": spec.objective,
+        "search": None
+        if search is None
+        else {
+            "optimizer": search.optimizer,
+            "value": search.value,
+            "start_value": search.start_value,
+            "evaluations": search.evaluations,
+            "seed": search.seed,
+            "maxiter": spec.maxiter,
+            "popsize": spec.popsize,
+        },
+        "modes": spec.modes,
+        "gain_margin_db_required": spec.gain_margin_db,
+    }
+
+
+def design_controller_document(design, files: list[str]) -> Document:
+    """``waveabsorb design`` with its design options: the record, the set, the predictions."""
+    return {
+        "beam": None,
+        **design_record(design),
+        "controller": zpk_document(design.controller),
+        "set": set_document(design),
+        "predicted": predicted_document(design),
+        "files": files,
+    }
