@@ -52,8 +52,15 @@ def _steps(as_json: bool):
     help="Sensor filter cutoff (rad/s).",
 )
 @click.option("--force", is_flag=True, help="Overwrite figures already in --out.")
+@click.option(
+    "--controller",
+    "controller_file",
+    default=None,
+    metavar="FILE.json",
+    help="Also run a designed controller ('waveabsorb design --out'), as the law 'designed'.",
+)
 @json_option  # fmt: skip
-def run(config, out_dir, ts, cutoff, force, as_json) -> None:
+def run(config, out_dir, ts, cutoff, force, controller_file, as_json) -> None:
     """Modes, wave design, √s+filter and derivative+filter loops, Bode, 1-Hz forced
     response and gain trade-off, with figures written to --out."""
     from waveabsorb.config import load_study
@@ -62,6 +69,11 @@ def run(config, out_dir, ts, cutoff, force, as_json) -> None:
     from waveabsorb.report.serialize import run_document
 
     check_outputs(out_dir, FIGURES, force)
+    designed = None
+    if controller_file is not None:
+        from waveabsorb.controllers.designed import load_controller
+
+        designed = load_controller(controller_file)
     beam = load_study(config).beam
     with _steps(as_json) as progress:
 
@@ -69,7 +81,7 @@ def run(config, out_dir, ts, cutoff, force, as_json) -> None:
             if progress is not None:
                 progress.add_task(text, total=None)
 
-        job = main_job(beam, ts, cutoff, progress=step)
+        job = main_job(beam, ts, cutoff, progress=step, designed=designed)
         written = write_outputs(out_dir, job.figures, force)
     if as_json:
         print_json(run_document(job) | {"figures": written})

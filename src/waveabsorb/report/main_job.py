@@ -63,6 +63,7 @@ def main_job(
     cutoff_rad_s: float = DEFAULT_CUTOFF_RAD_S,
     *,
     progress: Callable[[str], None] | None = None,
+    designed=None,
 ) -> MainJob:
     """Run the whole pipeline on ``beam``.
 
@@ -76,6 +77,9 @@ def main_job(
         Sensor filter cutoff ω_c (rad/s), below π/T.
     progress
         Called with the name of each step as it starts (e.g. to draw a spinner).
+    designed
+        A :class:`~waveabsorb.controllers.designed.DesignedController` run beside the two
+        laws as ``designed`` (at its own gain 1; its filter is in it).
 
     Returns
     -------
@@ -106,7 +110,12 @@ def main_job(
             progress(text)
 
     # Settings first: a bad sampling period or cutoff fails before any work.
+    laws = LAWS if designed is None else (*LAWS, "designed")
     settings = [LoopSettings(law=law, cutoff_rad_s=cutoff_rad_s, dt=dt) for law in LAWS]
+    if designed is not None:
+        settings.append(LoopSettings(law="designed", dt=dt, zeros_rad_s=designed.zeros_rad_s,
+                                     poles_rad_s=designed.poles_rad_s,
+                                     rational_gain=designed.gain))  # fmt: skip
     step("modal analysis")
     modal = modal_analysis(assemble(beam))
     n_modes = default_mode_count(modal.n_modes)
@@ -125,13 +134,13 @@ def main_job(
     responses = [("open loop", plant_response(setups[0].plant, omega))]
     responses += [
         (f"closed, {law}", closed_loop_response(s.plant, s.controller, omega))
-        for law, s in zip(LAWS, setups, strict=True)
+        for law, s in zip(laws, setups, strict=True)
     ]
     series = [("open loop", forced[0].theta_open_rad)]
-    series += [(f"closed, {law}", f.theta_closed_rad) for law, f in zip(LAWS, forced, strict=True)]
+    series += [(f"closed, {law}", f.theta_closed_rad) for law, f in zip(laws, forced, strict=True)]
     curves = [
         (law, sweep.damping_ratios[:, sweep.first_elastic_mode - 1], sweep.stable)
-        for law, sweep in zip(LAWS, sweeps, strict=True)
+        for law, sweep in zip(laws, sweeps, strict=True)
     ]
     w = np.logspace(-4, 5, 600)
     candidates = [
@@ -162,7 +171,7 @@ def main_job(
         modes_above_nyquist=setups[0].modes_above_nyquist,
         design=design,
         laws=tuple(
-            LawResult(*parts) for parts in zip(LAWS, setups, analyses, forced, sweeps, strict=True)
+            LawResult(*parts) for parts in zip(laws, setups, analyses, forced, sweeps, strict=True)
         ),
         figures=pngs,
     )
