@@ -431,11 +431,9 @@ def fit_rational(
     lower, upper = parameter_bounds(order, low, high)
     best = None
     starts = []
-    for reach in (1.0, 3.0, 0.3):  # root frequencies over the band, wider, narrower
+    for reach in (1.0, 3.0):  # root frequencies over the band, and wider
         lo = max(omega[0] / reach, low * 1.01)
         hi = min(omega[-1] * reach, high / 1.01)
-        if reach < 1.0:
-            lo, hi = omega[0] ** 0.7 * omega[-1] ** 0.3, omega[0] ** 0.3 * omega[-1] ** 0.7
         spread = np.geomspace(max(lo, low * 1.01), min(hi, high / 1.01), 2 * order)
         for zeros_first in (True, False):
             starts.append((spread[0::2], spread[1::2]) if zeros_first else
@@ -459,7 +457,7 @@ def fit_rational(
                 residual, x0, jac=jacobian, args=(sign, turns),
                 method="trf", x_scale=1.0,
                 bounds=(lower, upper), xtol=1e-14, ftol=1e-14, gtol=1e-14,
-                max_nfev=100 * x0.size,
+                max_nfev=50 * x0.size,
             )  # fmt: skip
             if best is None or result.cost < best[0].cost:
                 best = (result, sign)
@@ -487,10 +485,13 @@ def fit_rational(
     )
 
 
-def parameter_bounds(order: int, low: float, high: float) -> tuple[np.ndarray, np.ndarray]:
-    """Box bounds of a parameter vector of :func:`sections_zpk` with roots in [low, high]."""
+def parameter_bounds(
+    order: int, low: float, high: float, pole_damping_min: float = POLE_DAMPING_MIN
+) -> tuple[np.ndarray, np.ndarray]:
+    """Box bounds of a parameter vector of :func:`sections_zpk`: each section's ω in
+    [low, high], zero ζ in :data:`DAMPING_BOUNDS`, pole ζ from ``pole_damping_min``."""
     zl, zu = _bounds(_sections(order), low, high)
-    pl, pu = _bounds(_sections(order), low, high, POLE_DAMPING_MIN)
+    pl, pu = _bounds(_sections(order), low, high, pole_damping_min)
     return np.concatenate([[-_LOG_BOUND], zl, pl]), np.concatenate([[_LOG_BOUND], zu, pu])
 
 

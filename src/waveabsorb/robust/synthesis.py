@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from waveabsorb.controllers.fit import (
+    DAMPING_BOUNDS,
     RationalFit,
     fit_rational,
     parameter_bounds,
@@ -258,7 +259,9 @@ def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit):
         return damping_score(at_one, spec.targets, bool(nominal.stable[0]))
 
     x0 = fit.parameters
-    lower, upper = parameter_bounds(spec.order, *spec.root_band_rad_s)
+    # Lightly damped controller poles are allowed here (unlike in the fit): every candidate's
+    # loops are checked for stability on the whole set, so a resonance cannot hide.
+    lower, upper = parameter_bounds(spec.order, *spec.root_band_rad_s, DAMPING_BOUNDS[0])
     bounds = [(max(lo, v - SEARCH_HALF_WIDTH), min(hi, v + SEARCH_HALF_WIDTH))
               for v, lo, hi in zip(x0, lower, upper, strict=True)]  # fmt: skip
     bounds[0] = (x0[0] - 2 * SEARCH_HALF_WIDTH, x0[0] + SEARCH_HALF_WIDTH)  # gain: mostly down

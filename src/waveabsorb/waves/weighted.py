@@ -258,6 +258,30 @@ def weighted_sigma(
     return largest_singular_value(a0 + bq @ h @ blocks.T)
 
 
+def _minimize(a0: np.ndarray, bq: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``argmin_H σ̄(a0 + bq H t)`` at one frequency.
+
+    Started at the Frobenius-norm optimum, a linear least squares in ``vec H`` (``vec(bq H t)
+    = (tᵀ ⊗ bq) vec H``), which is already the σ̄ optimum when the stacked matrix has one row
+    (the thesis junction without an effort weight); then refined by the Nelder–Mead search of
+    :func:`waveabsorb.waves.design._minimize_one` (σ̄ is convex in H but not smooth where
+    singular values meet). The better of the two is kept.
+    """
+    m, r = bq.shape[1], t.shape[0]
+    lhs = np.kron(t.T, bq)  # column-major vec
+    vec = np.linalg.lstsq(lhs, -a0.reshape(-1, order="F"), rcond=None)[0]
+    start = vec.reshape((m, r), order="F")
+
+    def value(h: np.ndarray) -> float:
+        return float(np.linalg.norm(a0 + bq @ h @ t, 2))
+
+    if a0.shape[0] == 1:  # a row: σ̄ is the Euclidean norm, least squares is exact
+        return start
+    scale = np.linalg.norm(bq, axis=0)[:, None] * np.linalg.norm(t, axis=1)[None, :]
+    refined, _ = _minimize_one(a0, bq, t, start * scale)
+    return refined if value(refined) <= value(start) else start
+
+
 def weighted_design(
     junction: Junction,
     medium: WaveMedium,
@@ -315,9 +339,8 @@ def weighted_design(
     a0, bq = _stacked(blocks, reflected.evaluate(s), wu)
     m, r = junction.n_inputs, junction.n_outputs
     h = np.empty((omega.size, m, r), dtype=complex)
-    guess = np.zeros((m, r), dtype=complex)
     for i in range(omega.size):
-        h[i], guess = _minimize_one(a0[i], bq[i], blocks.T[i], guess)
+        h[i] = _minimize(a0[i], bq[i], blocks.T[i])
     q = controllable_basis(blocks)
     qh = np.conj(np.swapaxes(q, 1, 2))
     total = normalized_to_physical(junction, medium, s, loop_k_from_h(blocks, h))

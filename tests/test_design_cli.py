@@ -1,0 +1,135 @@
+"""``waveabsorb design`` with its design options, controller files in every loop command, the
+law ``designed`` in the experiment, the objectives' searches, and bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from waveabsorb.cli import main
+from waveabsorb.config import default_beam
+from waveabsorb.controllers.designed import load_controller
+from waveabsorb.robust.synthesis import DesignSpec, design_controller
+
+
+@pytest.fixture(scope="module")
+def controller_file(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("design")
+    assert main(["design", "--order", "4", "--out", str(folder)]) == 0
+    return folder / "controller.json"
+
+
+def test_design_json_predicts_and_the_file_reads_back(run_json, tmp_path, controller_file):
+    payload = run_json("design", "--order", "4", "--out", str(tmp_path))
+    assert set(payload["predicted"]) == {"stable", "mode1_damping", "gain_margin_db"}
+    assert payload["files"] == [str(tmp_path / "controller.json")]
+    assert payload["fit_poles_in_lhp"] and payload["fit_zeros_in_lhp"]
+    assert payload["sigma_fit"] >= payload["sigma_bound"] - 1e-12
+    assert payload["sigma_bound"] == pytest.approx(1 / math.sqrt(2), abs=1e-9)
+    # the prediction is the emulated rig's linear loop, rebuilt from the file by the rig's
+    # own law machinery (make_law 'designed' → matched at the hub rate)
+    from waveabsorb.experiment.rig import build_rig, loop_analysis
+
+    designed = load_controller(tmp_path / "controller.json")
+    rig = build_rig(default_beam(), designed=designed)
+    analysis = loop_analysis(rig, "designed", 1.0)
+    first = analysis.first_elastic_mode - 1
+    predicted = payload["predicted"]
+    assert predicted["mode1_damping"] == pytest.approx(analysis.modes[first].damping_ratio,
+                                                       rel=1e-9)  # fmt: skip
+    assert predicted["stable"] is True and analysis.stable
+    assert predicted["gain_margin_db"] > 6.0
+    # the same design twice: the same file
+    assert json.loads((tmp_path / "controller.json").read_text()) == json.loads(
+        controller_file.read_text()
+    )
+
+
+def test_every_loop_command_takes_the_controller(run_json, run_cli, tmp_path, controller_file):
+    path = str(controller_file)
+    loop = run_json("loop", "--controller", path)
+    assert loop["law"] == "designed" and loop["stable"] is True
+    assert run_json("simulate", "--controller", path)["law"] == "designed"
+    exported = run_json("export", "--controller", path, "--target", "json", "--out",
+                        str(tmp_path / "export"))  # fmt: skip
+    assert exported["quantization"]["loop_stable"] is True
+    robust = run_json(
+        "robust",
+        "--controller",
+        path,
+        "--vary",
+        "youngs_modulus_pa=±5%",
+        "--samples",
+        "3",
+        "--scheduler",
+        "serial",
+        "--out",
+        str(tmp_path / "r"),
+    )
+    assert robust["valid"] == 3  # fmt: skip
+    status, _, err = run_cli("loop", "--controller", path, "--law", "sqrt")
+    assert status == 2 and err.count("\n") == 1 and "--controller replaces --law" in err
+
+
+def test_experiment_runs_the_designed_law(run_json, controller_file):
+    payload = run_json("experiment", "--controller", str(controller_file))
+    rows = {row["law"]: row for row in payload["initial_condition"]}
+    assert set(rows) == {"none", "sqrt-filter", "derivative-filter", "designed"}
+    identified = rows["designed"]["damping_ratio"]
+    linear = payload["initial_condition_linear"]["designed"]["mode1_damping_ratio"]
+    # identified from the emulated decay (noise, quantization on), near the linear loop's
+    assert identified == pytest.approx(linear, rel=0.1)
+    assert identified > 2 * rows["none"]["damping_ratio"]
+    assert "designed" in {row["law"] for row in payload["forced"]}
+    assert payload["gains"]["designed"] == 1.0
+
+
+def test_max_damping_search_is_reproducible_and_never_worse_than_its_start():
+    spec = DesignSpec(objective="max-damping", maxiter=1, popsize=2, seed=4, points=24)
+    first = design_controller(default_beam(), spec)
+    second = design_controller(default_beam(), spec)
+    for name in ("zeros", "poles", "gain"):
+        np.testing.assert_array_equal(getattr(first.controller, name),
+                                      getattr(second.controller, name))  # fmt: skip
+    assert first.search.value >= first.search.start_value
+    # the reported value is the score of the returned controller on the set
+    ratio = first.evaluation.damping_ratios / np.array(spec.targets)
+    expected = np.min(ratio) + 0.1 * np.mean(np.minimum(ratio, 1.0))
+    assert first.search.value == pytest.approx(expected, rel=1e-9)
+
+
+def test_absorbed_power_search_reduces_the_shortfall():
+    spec = DesignSpec(objective="absorbed-power", order=2, maxiter=3, points=20)
+    design = design_controller(default_beam(), spec)
+    assert design.search.value <= design.search.start_value
+
+
+def test_noncollocated_design_runs(run_json):
+    payload = run_json("design", "--order", "3", "--sensor-offset-m", "0.0498", "--points", "20")
+    assert payload["sensor_offset_m"] == 0.0498
+    assert payload["sigma_bound"] == pytest.approx(1 / math.sqrt(2), abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--weight", "reflected=0"], "positive"),
+        (["--weight", "effort=-1"], "positive"),
+        (["--weight", "effort=1:0"], "positive"),
+        (["--sensor-offset-m", "0.07"], "longer than the patch element"),
+        (["--sensor-offset-m", "-0.01"], "non-negative"),
+        (["--order", "0"], "order"),
+        (["--order", "33"], "order"),
+        (["--objective", "max-damping", "--gain-margin-db", "80", "--maxiter", "1",
+          "--popsize", "2"], "infeasible"),
+        (["--fmax-hz", "60", "--order", "4"], "Nyquist"),
+        (["--damping-target", "0.5,x"], "damping-target"),
+    ],
+)  # fmt: skip
+def test_bad_design_input_is_one_line_and_exit_2(run_cli, args, needle):
+    status, out, err = run_cli("design", *args)
+    assert status == 2, err
+    assert err.count("\n") == 1 and needle in err and out == ""
