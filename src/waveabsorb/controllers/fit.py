@@ -12,9 +12,9 @@ bounds keep each ω inside a root band (default: a decade beyond the grid each s
 sampled loop the caller keeps it below Nyquist, where matched pole–zero mapping is faithful)
 and ζ in [0.05, 20] for zeros, [0.3, 20] for poles (see :data:`POLE_DAMPING_MIN`). Nothing is
 ever multiplied out into a high-order polynomial. Several starts are refined and the best
-kept: vector fitting (:func:`_vector_fit`, a linear least-squares pole relocation) and root
-frequencies log-spaced over the band (zeros leading or lagging the poles), each with either
-sign of g; the result reports its own error and checks the root locations it claims.
+kept: vector fitting (:func:`~waveabsorb.controllers.fit_start.vector_fit`, a linear
+least-squares pole relocation) and root frequencies log-spaced over the band (zeros leading
+or lagging the poles), each with either sign of g; the result reports its own error and checks the root locations it claims.
 """
 
 from __future__ import annotations
@@ -24,14 +24,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from waveabsorb._checks import check_count
+from waveabsorb.controllers.fit_start import DAMPING_BOUNDS, section_start, vector_fit
 from waveabsorb.controllers.zpk import Zpk
 
 MAX_FIT_ORDER = 32
 """Largest fitted order (poles): beyond it the grid rarely determines the roots."""
 _LOG_BOUND = 60.0
 """Bound on log|g| (e^60 ≈ 1e26): keeps a diverging start finite."""
-DAMPING_BOUNDS = (0.05, 20.0)
-"""ζ of a fitted zero section: from an anti-resonance of Q = 10 to two real roots 1:1600."""
 POLE_DAMPING_MIN = 0.3
 """Least ζ of a fitted pole pair. Lower, a least-squares fit buys the phase lead a filter and
 a hold take away with a resonance of its own near the top of the root band, which the loop
@@ -162,121 +161,6 @@ def _z_derivatives(x: np.ndarray, z: np.ndarray, dt: float, degrees: list[int]) 
         else:
             columns.append(-d_sigma[0] / (z - sigma))
     return np.stack(columns, axis=1)
-
-
-def _vector_fit(s: np.ndarray, f: np.ndarray, order: int, iterations: int = 12):
-    """Poles and zeros of a biproper fit by vector fitting (Gustavsen & Semlyen 1999).
-
-    Pole–residue form ``f ≈ d + Σ rₙ/(s − aₙ)``; the poles are relocated by the weighted
-    linear least squares of ``σ f ≈ (d + Σ rₙ/(s − aₙ))`` with ``σ = 1 + Σ r̃ₙ/(s − aₙ)``,
-    the new poles the zeros of σ (eigenvalues of ``A − b r̃ᵀ``), unstable ones reflected.
-    Real basis for conjugate pairs; no polynomial is formed. Only a start for the
-    factored least squares (which enforces the bounds); ``None`` if it breaks down.
-    """
-    imag = np.geomspace(abs(s[0]), abs(s[-1]), max(order // 2, 1))
-    poles = list(np.concatenate([-imag / 100 + 1j * imag, -imag / 100 - 1j * imag]))[
-        : 2 * (order // 2)
-    ]
-    if order % 2:
-        poles.append(-float(np.sqrt(abs(s[0]) * abs(s[-1]))))
-    poles = np.array(poles, dtype=complex)
-
-    def basis(a: np.ndarray):
-        columns, blocks = [], []
-        done = np.zeros(a.size, bool)
-        for i, p in enumerate(a):
-            if done[i]:
-                continue
-            if abs(p.imag) > 0:
-                j = int(
-                    np.argmin(
-                        np.abs(a - np.conj(p)) + done * 1e300 + (np.arange(a.size) == i) * 1e300
-                    )
-                )
-                done[[i, j]] = True
-                p = complex(p.real, abs(p.imag))
-                columns += [
-                    1 / (s - p) + 1 / (s - np.conj(p)),
-                    1j / (s - p) - 1j / (s - np.conj(p)),
-                ]
-                blocks.append(p)
-            else:
-                done[i] = True
-                columns.append(1 / (s - p.real))
-                blocks.append(p.real)
-        return np.stack(columns, axis=1), blocks
-
-    def state(blocks):
-        n = sum(2 if isinstance(p, complex) else 1 for p in blocks)
-        a, b, k = np.zeros((n, n)), np.zeros(n), 0
-        for p in blocks:
-            if isinstance(p, complex):
-                a[k : k + 2, k : k + 2] = [[p.real, p.imag], [-p.imag, p.real]]
-                b[k : k + 2] = [2.0, 0.0]
-                k += 2
-            else:
-                a[k, k], b[k] = p, 1.0
-                k += 1
-        return a, b
-
-    try:
-        for _ in range(iterations):
-            phi, blocks = basis(poles)
-            n = phi.shape[1]
-            lhs = np.concatenate([phi, np.ones((s.size, 1)), -f[:, None] * phi], axis=1)
-            lhs = lhs / np.abs(f)[:, None]  # relative error
-            rhs = f / np.abs(f)
-            sol = np.linalg.lstsq(
-                np.concatenate([lhs.real, lhs.imag]),
-                np.concatenate([rhs.real, rhs.imag]),
-                rcond=None,
-            )[0]
-            a, b = state(blocks)
-            new = np.linalg.eigvals(a - np.outer(b, sol[n + 1 :]))
-            poles = np.where(new.real > 0, -np.conj(new), new)
-        phi, blocks = basis(poles)
-        n = phi.shape[1]
-        lhs = np.concatenate([phi, np.ones((s.size, 1))], axis=1) / np.abs(f)[:, None]
-        rhs = f / np.abs(f)
-        sol = np.linalg.lstsq(
-            np.concatenate([lhs.real, lhs.imag]), np.concatenate([rhs.real, rhs.imag]), rcond=None
-        )[0]
-        a, b = state(blocks)
-        d = sol[n]
-        if d == 0 or not np.isfinite(d):
-            return None
-        zeros = np.linalg.eigvals(a - np.outer(b, sol[:n]) / d)
-    except np.linalg.LinAlgError:
-        return None
-    return np.linalg.eigvals(a), zeros
-
-
-def _section_start(roots: np.ndarray, degrees: list[int], low: float, high: float) -> np.ndarray:
-    """Section parameters of given roots (reflected into the LHP, clipped to the bounds)."""
-    r = np.where(roots.real > 0, -np.conj(roots), roots)
-    r = np.where(r.real == 0, r - 1e-3 * np.abs(r) - 1e-9, r)
-    pairs = sorted([x for x in r if x.imag > 0], key=abs)
-    reals = sorted([x.real for x in r if x.imag == 0 or abs(x.imag) < 1e-12 * abs(x)], key=abs)
-    x = []
-    for degree in degrees:
-        if degree == 2 and pairs:
-            p = pairs.pop(0)
-            w, zeta = abs(p), -p.real / abs(p)
-        elif degree == 2 and len(reals) >= 2:
-            a, b = -reals.pop(0), -reals.pop(0)
-            w, zeta = np.sqrt(a * b), (a + b) / (2 * np.sqrt(a * b))
-        elif degree == 2:
-            w, zeta = (abs(pairs.pop(0)) if pairs else -reals.pop(0)), 1.0
-        else:
-            w = -reals.pop(0) if reals else abs(pairs.pop(0))
-            zeta = None
-        w = float(np.clip(w, low * 1.01, high / 1.01))
-        x.append(np.log(w))
-        if zeta is not None:
-            x.append(
-                np.log(float(np.clip(zeta, DAMPING_BOUNDS[0] * 1.01, DAMPING_BOUNDS[1] / 1.01)))
-            )
-    return np.array(x)
 
 
 def _bounds(
@@ -438,14 +322,14 @@ def fit_rational(
         for zeros_first in (True, False):
             starts.append((spread[0::2], spread[1::2]) if zeros_first else
                           (spread[1::2], spread[0::2]))  # fmt: skip
-    fitted = _vector_fit(s, target, order)  # a start only (for dt: the shape in s)
+    fitted = vector_fit(s, target, order)  # a start only (for dt: the shape in s)
     seeds = [np.concatenate([[0.0], _initial(zf, degrees), _initial(pf, degrees)])
              for zf, pf in starts]  # fmt: skip
     if fitted is not None:
         vp, vz = fitted
         if vz.size == order:
-            seeds.insert(0, np.concatenate([[0.0], _section_start(vz, degrees, low, high),
-                                            _section_start(vp, degrees, low, high)]))  # fmt: skip
+            seeds.insert(0, np.concatenate([[0.0], section_start(vz, degrees, low, high),
+                                            section_start(vp, degrees, low, high)]))  # fmt: skip
     for seed in seeds:
         for sign in (1.0, -1.0):
             x0 = seed.copy()
