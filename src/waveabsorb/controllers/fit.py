@@ -14,7 +14,8 @@ and ζ in [0.05, 20] for zeros, [0.3, 20] for poles (see :data:`POLE_DAMPING_MIN
 ever multiplied out into a high-order polynomial. Several starts are refined and the best
 kept: vector fitting (:func:`~waveabsorb.controllers.fit_start.vector_fit`, a linear
 least-squares pole relocation) and root frequencies log-spaced over the band (zeros leading
-or lagging the poles), each with either sign of g; the result reports its own error and checks the root locations it claims.
+or lagging the poles), each with either sign of g; the result reports its own error and
+checks the root locations it claims.
 """
 
 from __future__ import annotations
