@@ -39,6 +39,7 @@ nav:
   - Tutorial: tutorial.md
   - Chapters:
       - Waves and the H∞ design: waves.md
+      - Weighted design, noncollocated sensor: design.md
       - The exact beam: exact.md
       - The experiment, emulated: experiment.md
       - Limits: limits.md

@@ -14,7 +14,8 @@ Then the acceptance-target design (ζ1 0.037, ζ2,3 0.01) runs on the emulated e
 (noise and quantization on) on every beam of the set, its mode-1 ζ identified from the decay.
 Writes docs/images/design_tradeoff.png and prints the numbers (JSON) quoted in docs/design.md.
 
-    python benchmarks/design_tradeoff.py [--quick] [--order=4] [--maxiter=60]
+    python benchmarks/design_tradeoff.py [--quick] [--order=4] [--maxiter=60] [--ratios=1,3.7]
+        [--no-figure]
 """
 
 from __future__ import annotations
@@ -36,7 +37,10 @@ QUICK = "--quick" in sys.argv
 ORDER = int(next((a.split("=")[1] for a in sys.argv if a.startswith("--order=")), 4))
 MAXITER = int(next((a.split("=")[1] for a in sys.argv if a.startswith("--maxiter=")), 60))
 MAXITER = 5 if QUICK else MAXITER
+RATIOS = next((a.split("=")[1] for a in sys.argv if a.startswith("--ratios=")), None)
 OUT = Path(__file__).resolve().parents[1] / "docs" / "images" / "design_tradeoff.png"
+if "--no-figure" in sys.argv:
+    OUT = None
 
 
 def sweep(models, controller, gains):
@@ -82,6 +86,8 @@ def main() -> None:
     results = {"sqrt_filter": sweep(models, sqrt_filter, gains)}
     results["wave_design"] = sweep(models, base.controller, gains)
     ratios = (1.0, 2.0, 3.7, 8.0, 20.0, 80.0) if not QUICK else (3.7,)
+    if RATIOS is not None:
+        ratios = tuple(float(r) for r in RATIOS.split(","))
     searched = []
     acceptance = None
     for ratio in ratios:
@@ -131,7 +137,8 @@ def main() -> None:
         "worst": acceptance.evaluation.worst.tolist(),
         "gain_margin_db": acceptance.evaluation.gain_margin_db,
     }
-    figure(results, base, acceptance, models)
+    if OUT is not None:
+        figure(results, base, acceptance, models)
     results["seconds"] = time.perf_counter() - t0
     print(json.dumps(results, indent=1, default=float))
 

@@ -5,6 +5,8 @@
 * :mod:`~waveabsorb.waves.design`: closed loop and the numerical H∞ design.
 * :mod:`~waveabsorb.waves.power`: power waves and the absorbed fraction of incident power.
 * :mod:`~waveabsorb.waves.gain`: the closed-form gain of eq. (2.66).
+* :mod:`~waveabsorb.waves.weighted`: the weighted design with a fixed part (filter, hold).
+* :mod:`~waveabsorb.waves.noncollocated`: the sensor offset from the actuator.
 """
 
 from __future__ import annotations
@@ -12,11 +14,14 @@ from __future__ import annotations
 import importlib
 
 _HOME = {
+    "FixedPart": "weighted",
     "FourBlock": "junction",
     "HinfDesign": "design",
     "Junction": "junction",
     "PowerOptimum": "power",
     "WaveMedium": "basis",
+    "Weight": "weighted",
+    "WeightedDesign": "weighted",
     "absorbed_fraction": "power",
     "closed_loop_scattering": "design",
     "eigen_decomposition": "basis",
@@ -28,6 +33,8 @@ _HOME = {
     "half_differentiator": "power",
     "hinf_design": "design",
     "kappa_hinf": "gain",
+    "offset_analysis": "noncollocated",
+    "offset_four_block": "noncollocated",
     "passive_end": "junction",
     "power_optimal_gain": "power",
     "power_waves": "power",
@@ -39,6 +46,7 @@ _HOME = {
     "thesis_junction": "junction",
     "wave_basis": "basis",
     "wave_generator": "basis",
+    "weighted_design": "weighted",
 }
 __all__ = sorted(_HOME)
 

@@ -103,8 +103,10 @@ class OffsetAnalysis:
     reflection_collocated, reflection_offset
         Power-wave reflection ``r(ω)`` with the sensor collocated and offset, ``(n,)``.
     sensor_phase_deg
-        Phase (deg) of the offset sensor's incoming-wave response relative to the collocated
-        one's (first sensor, the propagating wave ``a = [1, i]``), ``(n,)``.
+        Phase (deg) of the offset loop's actuator-to-sensor response ``G`` relative to the
+        collocated one's (first actuator and sensor): the lag the propagation over ``d``
+        adds to the loop, ``(n,)``. (The response to an incoming wave with the actuator off
+        is a standing wave, real up to sign: it carries no such phase.)
     active_frequency_hz
         Lowest grid frequency (Hz) where ``|r| > 1`` (the junction puts power into the
         waves), refined between grid points; ``None`` if it absorbs on the whole grid.
@@ -155,11 +157,10 @@ def offset_analysis(
     controller = half_differentiator(kappa)
     r0 = reflection_coefficient(junction, medium, omega, controller)
     r1 = reflection_coefficient(junction, medium, omega, controller, offset_m=d)
-    wave = np.array([1.0, 1j])
     s = 1j * omega
-    t0 = four_block(junction, s, medium).T[:, 0, :] @ wave
-    t1 = offset_four_block(junction, s, medium, d).T[:, 0, :] @ wave
-    phase = np.degrees(np.unwrap(np.angle(t1 / t0)))
+    g0 = four_block(junction, s, medium).G[:, 0, 0]
+    g1 = offset_four_block(junction, s, medium, d).G[:, 0, 0]
+    phase = np.degrees(np.unwrap(np.angle(g1 / g0)))
     excess = np.abs(r1) - 1.0
     active = np.flatnonzero(excess > 0.0)
     if active.size == 0:
