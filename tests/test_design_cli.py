@@ -133,3 +133,15 @@ def test_bad_design_input_is_one_line_and_exit_2(run_cli, args, needle):
     status, out, err = run_cli("design", *args)
     assert status == 2, err
     assert err.count("\n") == 1 and needle in err and out == ""
+
+
+def test_run_shows_the_designed_law_beside_sqrt_and_derivative(run_json, tmp_path,
+                                                                controller_file):  # fmt: skip
+    payload = run_json("run", "--controller", str(controller_file), "--out", str(tmp_path))
+    assert {"sqrt-filter", "derivative-filter", "designed"} <= set(payload)
+    assert payload["designed"]["stable"] is True
+    # the same loop as 'loop --controller' (both the clamped beam, gain 1)
+    loop = run_json("loop", "--controller", str(controller_file))
+    assert payload["designed"]["modes"][0]["damping_ratio"] == pytest.approx(
+        loop["modes"][0]["damping_ratio"], rel=1e-12
+    )

@@ -13,7 +13,8 @@ initial_condition (law, frequency_hz, damping_ratio, mode2_growing),
 initial_condition_gain, initial_condition_derivative_own_gain, initial_condition_linear,
 forced_frequency_hz, forced and forced_1hz (law, reduction_db, saturation_events,
 max_voltage_step_v), forced_amplitudes and forced_1hz_amplitudes, wheel_torque_amplitude_nm,
-thesis (Tables 3-5 as published), figures.
+thesis (Tables 3-5 as published), figures. With --controller, the law 'designed' (at its
+own gain 1) joins initial_condition, initial_condition_linear, forced and forced_1hz.
 """
 
 

@@ -12,7 +12,7 @@ _KEYS_HELP = """\b
 JSON keys: beam, ts_s, cutoff_rad_s, frequencies_hz, modes_above_nyquist, design (as
 'waveabsorb design'), and per law (sqrt-filter, derivative-filter): stable, unstable,
 rigid_modes, modes (the first two elastic modes), forced (as 'waveabsorb simulate'),
-max_stable_gain, max_stable_mode1_damping; figures.
+max_stable_gain, max_stable_mode1_damping; with --controller also 'designed'; figures.
 """
 
 
