@@ -90,12 +90,14 @@ def main() -> None:
         ratios = tuple(float(r) for r in RATIOS.split(","))
     searched = []
     acceptance = None
+    previous = None  # each search starts from the last one's result: a continuation
     for ratio in ratios:
         spec = DesignSpec(
             objective="max-damping", targets=(0.01 * ratio, 0.01, 0.01),
             maxiter=MAXITER, popsize=12 if not QUICK else 5, seed=0, order=ORDER,
         )  # fmt: skip
-        d = design_controller(beam, spec)
+        d = design_controller(beam, spec, start=previous)
+        previous = d.search.parameters
         worst = d.evaluation.worst
         point = {
             "target_ratio": ratio,

@@ -165,6 +165,8 @@ class SearchResult:
     evaluations: int
     seed: int
     start_value: float
+    parameters: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    """The found ``[log|g|, sections…]`` (:func:`~waveabsorb.controllers.fit.sections_zpk`)."""
 
 
 @dataclass(frozen=True)
@@ -239,7 +241,7 @@ def damping_score(
     return -float(np.min(ratio) + 0.1 * np.mean(np.minimum(ratio, 1.0)))
 
 
-def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit):
+def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=None):
     from scipy.optimize import differential_evolution
 
     probe = 10 ** (spec.gain_margin_db / 20.0) if spec.gain_margin_db != 6.0 else GAIN_MARGIN_PROBE
@@ -265,7 +267,10 @@ def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit):
     bounds = [(max(lo, v - SEARCH_HALF_WIDTH), min(hi, v + SEARCH_HALF_WIDTH))
               for v, lo, hi in zip(x0, lower, upper, strict=True)]  # fmt: skip
     bounds[0] = (x0[0] - 2 * SEARCH_HALF_WIDTH, x0[0] + SEARCH_HALF_WIDTH)  # gain: mostly down
-    start = objective(x0)
+    if start is not None:  # a previous search's result (e.g. along a trade-off curve)
+        lo, hi = np.array(bounds).T
+        x0 = np.clip(np.asarray(start, dtype=float), lo, hi)
+    start_value = objective(x0)
     result = differential_evolution(
         objective, bounds, x0=x0, seed=spec.seed, maxiter=spec.maxiter, popsize=spec.popsize,
         tol=1e-10, polish=False, updating="immediate",
@@ -277,7 +282,7 @@ def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit):
             f"of {spec.gain_margin_db:g} dB (try a larger --order, a smaller set or margin)"
         )
     search = SearchResult("max-damping", "scipy differential_evolution", -float(result.fun),
-                          count[0], spec.seed, -start)  # fmt: skip
+                          count[0], spec.seed, -start_value, result.x.copy())  # fmt: skip
     return sections_zpk(result.x, spec.order, fit.sign), search
 
 
@@ -307,11 +312,13 @@ def _absorbed_power(spec: DesignSpec, wave: WeightedDesign, fit: RationalFit):
     )
     x = result.x if result.fun <= start else fit.parameters
     value = min(float(result.fun), start)
-    search = SearchResult("absorbed-power", "scipy Nelder-Mead", value, count[0], 0, start)
+    search = SearchResult("absorbed-power", "scipy Nelder-Mead", value, count[0], 0, start, x)
     return sections_zpk(x, spec.order, fit.sign), search
 
 
-def design_controller(beam, spec: DesignSpec, experiment=None) -> ControllerDesign:
+def design_controller(
+    beam, spec: DesignSpec, experiment=None, start: np.ndarray | None = None
+) -> ControllerDesign:
     """Run the design of :class:`DesignSpec` for ``beam`` (module docstring).
 
     Parameters
@@ -322,6 +329,10 @@ def design_controller(beam, spec: DesignSpec, experiment=None) -> ControllerDesi
         The request.
     experiment
         The experiment's settings (hub, hardware; default: the thesis').
+    start
+        ``max-damping``: the search's starting parameters instead of the fit's (e.g. a
+        previous :attr:`SearchResult.parameters`, to follow a trade-off curve), clipped to
+        the search box.
 
     Returns
     -------
@@ -364,7 +375,7 @@ def design_controller(beam, spec: DesignSpec, experiment=None) -> ControllerDesi
         )
     designed, search = fit.zpk, None
     if spec.objective == "max-damping":
-        designed, search = _max_damping(spec, models, fit)
+        designed, search = _max_damping(spec, models, fit, start)
     elif spec.objective == "absorbed-power":
         designed, search = _absorbed_power(spec, wave, fit)
     controller = _total(designed, spec.filter_cutoff_rad_s)
