@@ -244,7 +244,9 @@ def damping_score(
 def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=None):
     from scipy.optimize import differential_evolution
 
-    probe = 10 ** (spec.gain_margin_db / 20.0) if spec.gain_margin_db != 6.0 else GAIN_MARGIN_PROBE
+    probe = 10 ** (spec.gain_margin_db / 20.0)
+    if spec.gain_margin_db == 6.0:  # "6 dB" as the thesis' rule means it: half the limit
+        probe = GAIN_MARGIN_PROBE
     count = [0]
 
     def objective(x: np.ndarray) -> float:
@@ -316,6 +318,19 @@ def _absorbed_power(spec: DesignSpec, wave: WeightedDesign, fit: RationalFit):
     return sections_zpk(x, spec.order, fit.sign), search
 
 
+def _patch_junction(root: str):
+    """The root junction the patch makes, with its sensor reading an angle (θ, as the loop's
+    plant does): a clamped, pinned or hub root is the thesis junction (see
+    :func:`~waveabsorb.waves.junction.root_junction`)."""
+    from waveabsorb.waves.junction import free_moment_junction, thesis_junction
+
+    if root in ("clamped", "pinned", "hub"):
+        return thesis_junction("angle")
+    if root == "free":
+        return free_moment_junction("angle")
+    raise ValueError(f"a {root} root holds the rotation: the patch's moment cannot act there")
+
+
 def design_controller(
     beam, spec: DesignSpec, experiment=None, start: np.ndarray | None = None
 ) -> ControllerDesign:
@@ -339,7 +354,6 @@ def design_controller(
     ControllerDesign
     """
     from waveabsorb.waves.basis import WaveMedium
-    from waveabsorb.waves.junction import root_junction
     from waveabsorb.waves.noncollocated import check_offset
     from waveabsorb.waves.weighted import weighted_sigma
 
@@ -348,17 +362,7 @@ def design_controller(
     lengths = beam.element_lengths_m
     element = float(sum(lengths[beam.patch.start_node : beam.patch.end_node]))
     offset = check_offset(spec.sensor_offset_m, element)
-    root = "clamped" if beam.root == "hub" else beam.root
-    junction = root_junction(root)
-    junction = type(junction)(
-        junction.name,
-        junction.boundary_rows,
-        junction.actuator_columns,
-        junction.actuators,
-        junction.sensor_rows,
-        (True,),
-        ("angle",),
-    )  # fmt: skip  — the FSS piezo sensor reads an angle (θ), as the loop's plant does
+    junction = _patch_junction(beam.root)
     medium = WaveMedium.from_beam(beam)
     wave = weighted_design(
         junction, medium, spec.omega_rad_s, reflected=spec.reflected, effort=spec.effort,
