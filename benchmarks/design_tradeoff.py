@@ -15,7 +15,7 @@ Then the acceptance-target design (ζ1 0.037, ζ2,3 0.01) runs on the emulated e
 Writes docs/images/design_tradeoff.png and prints the numbers (JSON) quoted in docs/design.md.
 
     python benchmarks/design_tradeoff.py [--quick] [--order=4] [--maxiter=60] [--ratios=1,3.7]
-        [--no-figure]
+        [--no-figure] [--figure-from=RUN.json [--extra=OTHER_RUN.json]]
 """
 
 from __future__ import annotations
@@ -38,6 +38,8 @@ ORDER = int(next((a.split("=")[1] for a in sys.argv if a.startswith("--order="))
 MAXITER = int(next((a.split("=")[1] for a in sys.argv if a.startswith("--maxiter=")), 60))
 MAXITER = 5 if QUICK else MAXITER
 RATIOS = next((a.split("=")[1] for a in sys.argv if a.startswith("--ratios=")), None)
+FROM = next((a.split("=", 1)[1] for a in sys.argv if a.startswith("--figure-from=")), None)
+EXTRA = next((a.split("=", 1)[1] for a in sys.argv if a.startswith("--extra=")), None)
 OUT = Path(__file__).resolve().parents[1] / "docs" / "images" / "design_tradeoff.png"
 if "--no-figure" in sys.argv:
     OUT = None
@@ -76,7 +78,24 @@ def reflection(junction, medium, omega, zd, dt):
     return np.abs(reflection_coefficient(junction, medium, omega, lambda s: values))
 
 
+def redraw() -> None:
+    """The figure again from a saved run (``--figure-from=RUN.json``), with another run's
+    searched points (``--extra=RUN.json``, e.g. another order) added."""
+    from waveabsorb.controllers.zpk import Zpk
+
+    results = json.loads(Path(FROM).read_text())
+    base = design_controller(wa.fss(), DesignSpec())
+    spec = results["acceptance_design"]
+    acceptance = Zpk([complex(*z) for z in spec["zeros_rad_s"]],
+                     [complex(*p) for p in spec["poles_rad_s"]], spec["gain"])  # fmt: skip
+    extra = None if EXTRA is None else json.loads(Path(EXTRA).read_text())
+    figure(results, base, acceptance, base.models, extra)
+
+
 def main() -> None:
+    if FROM is not None:
+        redraw()
+        return
     t0 = time.perf_counter()
     beam = wa.fss()
     base = design_controller(beam, DesignSpec())
@@ -140,12 +159,12 @@ def main() -> None:
         "gain_margin_db": acceptance.evaluation.gain_margin_db,
     }
     if OUT is not None:
-        figure(results, base, acceptance, models)
+        figure(results, base, acceptance.controller, models)
     results["seconds"] = time.perf_counter() - t0
     print(json.dumps(results, indent=1, default=float))
 
 
-def figure(results, base, acceptance, models) -> None:
+def figure(results, base, acceptance, models, extra=None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -175,11 +194,13 @@ def figure(results, base, acceptance, models) -> None:
     junction = base.wave.junction
     medium = WaveMedium.from_beam(beam)
     omega = 2 * np.pi * np.geomspace(0.1, 49.0, 300)
-    sqrt_gain = next(r["gain"] for r in results["sqrt_filter"] if r["gain"] >= 5.43)
+    from waveabsorb.experiment.rig import build_rig
+
+    sqrt_gain = build_rig(beam).gains["sqrt-filter"]  # the experiment's (6 dB) gain
     for label, c in (
         (f"√s+filter × {sqrt_gain:.3g}", make_law(beam, "sqrt-filter").rational * sqrt_gain),
         ("wave design × 1", base.controller),
-        ("searched (ζ targets 0.037/0.01)", acceptance.controller),
+        ("searched (ζ targets 0.037/0.01)", acceptance),
     ):
         r = reflection(junction, medium, omega, discrete_controller(c, models.dt), models.dt)
         ax.semilogx(omega / (2 * np.pi), r, label=label)
@@ -197,6 +218,11 @@ def figure(results, base, acceptance, models) -> None:
     pts = [p for p in results["searched"] if p["all_stable"]]
     ax.plot([p["worst_mode1"] for p in pts], [min(p["worst_mode2"], p["worst_mode3"]) for p in pts],
             "k^", label=f"fixed order {ORDER}, searched over the set")  # fmt: skip
+    if extra is not None:
+        pts = [p for p in extra["searched"] if p["all_stable"]]
+        ax.plot([p["worst_mode1"] for p in pts],
+                [min(p["worst_mode2"], p["worst_mode3"]) for p in pts], "rv",
+                label="fixed order 6, searched over the set")  # fmt: skip
     ax.axvline(0.037, color="red", lw=0.8)
     ax.axhline(0.01, color="red", lw=0.8)
     ax.axhline(0.0036, color="grey", lw=0.8, ls=":")
