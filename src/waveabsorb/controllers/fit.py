@@ -238,7 +238,8 @@ def fit_rational(
     weights
         Positive per-frequency weights of the residual, ``(n,)`` (default 1).
     root_band_rad_s
-        ``(low, high)``: every root's ω within it (default: a decade beyond the grid).
+        ``(low, high)``: each section's ω within it (default: a decade beyond the grid; a
+        section with ζ > 1 has one real root beyond ω).
     dt
         Sampling period (s) of a matched-pole–zero implementation, or ``None``.
 
