@@ -277,15 +277,18 @@ def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=Non
         objective, bounds, x0=x0, seed=spec.seed, maxiter=spec.maxiter, popsize=spec.popsize,
         tol=1e-10, polish=False, updating="immediate",
     )  # fmt: skip
-    if result.fun >= 0.0:
+    # The population holds the start, but in DE's unit-cube scaling: keep the start itself
+    # when nothing beat it (not a rounding of it).
+    best_x, best = (result.x, float(result.fun)) if result.fun < start_value else (x0, start_value)
+    if best >= 0.0:
         raise ValueError(
             "objective max-damping is infeasible: no controller of order "
             f"{spec.order} found stable on every model of the set with a nominal gain margin "
             f"of {spec.gain_margin_db:g} dB (try a larger --order, a smaller set or margin)"
         )
-    search = SearchResult("max-damping", "scipy differential_evolution", -float(result.fun),
-                          count[0], spec.seed, -start_value, result.x.copy())  # fmt: skip
-    return sections_zpk(result.x, spec.order, fit.sign), search
+    search = SearchResult("max-damping", "scipy differential_evolution", -best, count[0],
+                          spec.seed, -start_value, np.array(best_x, dtype=float))  # fmt: skip
+    return sections_zpk(best_x, spec.order, fit.sign), search
 
 
 def _absorbed_power(spec: DesignSpec, wave: WeightedDesign, fit: RationalFit):
