@@ -154,6 +154,14 @@ class DesignSpec:
         omega = self.omega_rad_s
         return float(omega[0] / 10.0), float(min(omega[-1] * 10.0, 0.8 * math.pi / self.ts_s))
 
+    @property
+    def search_root_band_rad_s(self) -> tuple[float, float]:
+        """The search's root band (rad/s): as the fit's, but up to 0.98 × Nyquist. The search
+        judges each candidate on the sampled loops themselves, so a root near Nyquist (where
+        matched mapping is no longer faithful to the continuous response) is judged by what
+        it does, and it is what reaches the modes just below Nyquist."""
+        return self.root_band_rad_s[0], float(0.98 * math.pi / self.ts_s)
+
 
 @dataclass(frozen=True)
 class SearchResult:
@@ -265,7 +273,7 @@ def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=Non
     x0 = fit.parameters
     # Lightly damped controller poles are allowed here (unlike in the fit): every candidate's
     # loops are checked for stability on the whole set, so a resonance cannot hide.
-    lower, upper = parameter_bounds(spec.order, *spec.root_band_rad_s, DAMPING_BOUNDS[0])
+    lower, upper = parameter_bounds(spec.order, *spec.search_root_band_rad_s, DAMPING_BOUNDS[0])
     bounds = [(max(lo, v - SEARCH_HALF_WIDTH), min(hi, v + SEARCH_HALF_WIDTH))
               for v, lo, hi in zip(x0, lower, upper, strict=True)]  # fmt: skip
     bounds[0] = (x0[0] - 2 * SEARCH_HALF_WIDTH, x0[0] + SEARCH_HALF_WIDTH)  # gain: mostly down
