@@ -114,6 +114,7 @@ def design_record(design) -> Document:
         "fit_poles_in_lhp": fit.poles_in_lhp,
         "fit_zeros_in_lhp": fit.zeros_in_lhp,
         "root_band_rad_s": list(spec.root_band_rad_s),
+        "search_root_band_rad_s": list(spec.search_root_band_rad_s),
         "objective": spec.objective,
         "search": None
         if search is None
