@@ -15,7 +15,8 @@ Then the acceptance-target design (ζ1 0.037, ζ2,3 0.01) runs on the emulated e
 Writes docs/images/design_tradeoff.png and prints the numbers (JSON) quoted in docs/design.md.
 
     python benchmarks/design_tradeoff.py [--quick] [--order=4] [--maxiter=60] [--ratios=1,3.7]
-        [--no-figure] [--figure-from=RUN.json [--extra=OTHER_RUN.json]]
+        [--no-figure] [--figure-from=RUN.json [--extra=OTHER_RUN.json]] [--fit-top=0.8]
+        [--seed=0]
 """
 
 from __future__ import annotations
@@ -38,6 +39,8 @@ ORDER = int(next((a.split("=")[1] for a in sys.argv if a.startswith("--order="))
 MAXITER = int(next((a.split("=")[1] for a in sys.argv if a.startswith("--maxiter=")), 60))
 MAXITER = 5 if QUICK else MAXITER
 RATIOS = next((a.split("=")[1] for a in sys.argv if a.startswith("--ratios=")), None)
+FIT_TOP = float(next((a.split("=")[1] for a in sys.argv if a.startswith("--fit-top=")), 0.8))
+SEED = int(next((a.split("=")[1] for a in sys.argv if a.startswith("--seed=")), 0))
 FROM = next((a.split("=", 1)[1] for a in sys.argv if a.startswith("--figure-from=")), None)
 EXTRA = next((a.split("=", 1)[1] for a in sys.argv if a.startswith("--extra=")), None)
 OUT = Path(__file__).resolve().parents[1] / "docs" / "images" / "design_tradeoff.png"
@@ -113,7 +116,8 @@ def main() -> None:
     for ratio in ratios:
         spec = DesignSpec(
             objective="max-damping", targets=(0.01 * ratio, 0.01, 0.01),
-            maxiter=MAXITER, popsize=12 if not QUICK else 5, seed=0, order=ORDER,
+            maxiter=MAXITER, popsize=12 if not QUICK else 5, seed=SEED, order=ORDER,
+            fit_root_top=FIT_TOP,
         )  # fmt: skip
         d = design_controller(beam, spec, start=previous)
         previous = d.search.parameters

@@ -84,6 +84,9 @@ class DesignSpec:
         The model set's ``NAME=SPEC`` texts (``None``: the default set).
     seed, maxiter, popsize
         The search's seed and size.
+    fit_root_top
+        Top of the fit's root band as a fraction of Nyquist (0.8: matched mapping faithful;
+        up to 0.98).
     """
 
     fmin_hz: float = 0.3
@@ -104,6 +107,7 @@ class DesignSpec:
     seed: int = 0
     maxiter: int = 60
     popsize: int = 12
+    fit_root_top: float = 0.8
 
     def __post_init__(self) -> None:
         from waveabsorb._checks import check_count, check_positive
@@ -134,6 +138,8 @@ class DesignSpec:
         check_count(self.seed, "seed", 0)
         check_count(self.maxiter, "maxiter", 1, 10_000)
         check_count(self.popsize, "popsize", 2, 200)
+        if not 0.1 <= self.fit_root_top <= 0.98:
+            raise ValueError(f"fit_root_top must lie in [0.1, 0.98] (got {self.fit_root_top!r})")
         FixedPart(self.filter_cutoff_rad_s, ts_s=self.ts_s, delay_s=self.delay_s)
 
     @property
@@ -149,10 +155,11 @@ class DesignSpec:
     @property
     def root_band_rad_s(self) -> tuple[float, float]:
         """Where the designed part's roots may lie (rad/s): a decade below the band, and up
-        to a decade above it but below 0.8 × Nyquist, where matched pole–zero mapping keeps
-        a root's response (a root beyond Nyquist aliases)."""
+        to a decade above it but below ``fit_root_top`` × Nyquist (0.8: where matched
+        pole–zero mapping keeps a root's response; a root beyond Nyquist aliases)."""
         omega = self.omega_rad_s
-        return float(omega[0] / 10.0), float(min(omega[-1] * 10.0, 0.8 * math.pi / self.ts_s))
+        top = self.fit_root_top * math.pi / self.ts_s
+        return float(omega[0] / 10.0), float(min(omega[-1] * 10.0, top))
 
     @property
     def search_root_band_rad_s(self) -> tuple[float, float]:
