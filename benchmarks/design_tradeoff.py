@@ -15,7 +15,7 @@ Then the acceptance-target design (ζ1 0.037, ζ2,3 0.01) runs on the emulated e
 Writes docs/images/design_tradeoff.png and prints the numbers (JSON) quoted in docs/design.md.
 
     python benchmarks/design_tradeoff.py [--quick] [--order=4] [--maxiter=60] [--ratios=1,3.7]
-        [--no-figure] [--figure-from=RUN.json [--extra=OTHER_RUN.json]] [--fit-top=0.8]
+        [--no-figure] [--figure-from=RUN.json [--extra='RUN.json:LABEL;…']] [--fit-top=0.8]
         [--seed=0]
 """
 
@@ -91,7 +91,10 @@ def redraw() -> None:
     spec = results["acceptance_design"]
     acceptance = Zpk([complex(*z) for z in spec["zeros_rad_s"]],
                      [complex(*p) for p in spec["poles_rad_s"]], spec["gain"])  # fmt: skip
-    extra = None if EXTRA is None else json.loads(Path(EXTRA).read_text())
+    extra = []  # "FILE:LABEL;FILE:LABEL"
+    for item in [] if EXTRA is None else EXTRA.split(";"):
+        path, _, label = item.partition(":")
+        extra.append((json.loads(Path(path).read_text()), label or path))
     figure(results, base, acceptance, base.models, extra)
 
 
@@ -210,7 +213,8 @@ def figure(results, base, acceptance, models, extra=None) -> None:
         ax.semilogx(omega / (2 * np.pi), r, label=label)
     ax.axhline(1 / np.sqrt(2), color="grey", lw=0.8, ls=":")
     ax.set_xlabel("frequency (Hz)")
-    ax.set_ylabel("|r(ω)| (power-wave reflection)")
+    ax.set_yscale("log")
+    ax.set_ylabel("|r(ω)| (power-wave reflection; > 1: the junction feeds the waves)")
     ax.set_title("Reflected wave, sampled controller with its hold")
     ax.legend(fontsize=8)
     ax = axes[2]
@@ -222,11 +226,11 @@ def figure(results, base, acceptance, models, extra=None) -> None:
     pts = [p for p in results["searched"] if p["all_stable"]]
     ax.plot([p["worst_mode1"] for p in pts], [min(p["worst_mode2"], p["worst_mode3"]) for p in pts],
             "k^", label=f"fixed order {ORDER}, searched over the set")  # fmt: skip
-    if extra is not None:
-        pts = [p for p in extra["searched"] if p["all_stable"]]
+    for (run, label), marker in zip(extra or [], ("rv", "gD", "m<"), strict=False):
+        pts = [p for p in run["searched"] if p["all_stable"]]
         ax.plot([p["worst_mode1"] for p in pts],
-                [min(p["worst_mode2"], p["worst_mode3"]) for p in pts], "rv",
-                label="fixed order 6, searched over the set")  # fmt: skip
+                [min(p["worst_mode2"], p["worst_mode3"]) for p in pts], marker,
+                label=label)  # fmt: skip
     ax.axvline(0.037, color="red", lw=0.8)
     ax.axhline(0.01, color="red", lw=0.8)
     ax.axhline(0.0036, color="grey", lw=0.8, ls=":")
