@@ -164,6 +164,9 @@ def main() -> None:
         "gain": acceptance.controller.gain,
         "worst": acceptance.evaluation.worst.tolist(),
         "gain_margin_db": acceptance.evaluation.gain_margin_db,
+        "search_parameters": acceptance.search.parameters.tolist(),
+        "order": ORDER,
+        "fit_root_top": FIT_TOP,
     }
     if OUT is not None:
         figure(results, base, acceptance.controller, models)

@@ -145,3 +145,21 @@ def test_run_shows_the_designed_law_beside_sqrt_and_derivative(run_json, tmp_pat
     assert payload["designed"]["modes"][0]["damping_ratio"] == pytest.approx(
         loop["modes"][0]["damping_ratio"], rel=1e-12
     )
+
+
+def test_the_shipped_controller_file_predicts_what_it_records():
+    """docs/controllers/fss_order6_max_damping.json (docs/design.md §6): its recorded
+    predictions are what the current code computes from its roots."""
+    from pathlib import Path
+
+    from waveabsorb.robust.models import evaluate_on_set, model_set
+
+    path = Path(__file__).parents[1] / "docs" / "controllers" / "fss_order6_max_damping.json"
+    document = json.loads(path.read_text())
+    designed = load_controller(path)
+    evaluation = evaluate_on_set(model_set(default_beam(), None, 0.01), designed.zpk, 3)
+    predicted = document["predicted"]
+    assert evaluation.all_stable is predicted["stable"] is True
+    assert evaluation.damping_ratios[0, 0] == pytest.approx(predicted["mode1_damping"], rel=1e-9)
+    assert evaluation.gain_margin_db == pytest.approx(predicted["gain_margin_db"], rel=1e-9)
+    assert np.all(evaluation.worst[:2] >= [0.037, 0.01])  # modes 1 and 2 on every beam
