@@ -60,6 +60,12 @@ MAX_ELEMENTS = 20_000
 MAX_LUMPED = 1e12
 """Largest lumped mass (kg), rotary inertia (kg·m²) or hub inertia accepted. Ratios to the
 beam's own mass are not limited: a massless beam with a tip mass is well posed."""
+MAX_ROOT_STIFFNESS = 1e18
+"""Largest root spring (N/m or N·m/rad): 10¹⁸ is ≥ 10¹² times EI/L (or EI/L³) of every beam in
+the ranges above, i.e. a clamp to within rounding; a stiffer spring only spoils conditioning."""
+SPRING_CONSTRAINT = {"root_rotational_stiffness_nm_per_rad": ("clamped", "guided"),
+                     "root_translational_stiffness_n_per_m": ("clamped", "pinned")}  # fmt: skip
+"""Root conditions whose constraint each root spring replaces (θ₀ = 0, w₀ = 0)."""
 TRANSDUCER_GAIN = (1e-12, 1e6)
 """|sensor_gain_rad_per_v| and |actuator_gain_nm_per_v| (rad/V, N·m/V)."""
 
@@ -67,6 +73,7 @@ TRANSDUCER_GAIN = (1e-12, 1e6)
 NonNegative = Annotated[Real, Field(ge=0.0)]
 Positive = Annotated[Real, Field(gt=0.0)]
 Lumped = Annotated[Real, Field(ge=0.0, le=MAX_LUMPED)]
+Spring = Annotated[Real, Field(gt=0.0, le=MAX_ROOT_STIFFNESS)]
 
 Boundary = Literal["clamped", "pinned", "free", "guided"]
 """End condition: ``clamped`` (w = θ = 0), ``pinned`` (w = 0), ``free``, ``guided`` (θ = 0)."""
@@ -141,6 +148,11 @@ class Beam(BaseModel):
         Rotary inertia J (kg·m²) and rim radius R (m) of the hub; required iff
         ``root = "hub"``. The beam's own mR² terms come out of the assembly, so J is the
         hub alone.
+    root_rotational_stiffness_nm_per_rad, root_translational_stiffness_n_per_m
+        A compliant root: a rotational spring k_θ (N·m/rad) that replaces the root's θ₀ = 0
+        (``clamped`` or ``guided`` root), a translational spring k_w (N/m) that replaces its
+        w₀ = 0 (``clamped`` or ``pinned``). ``None``: the constraint is rigid. A clamped root
+        with k_θ → ∞ is the clamp, with k_θ → 0 the pin.
     damping_ratio
         Modal damping ratio ζ: one value for every mode, or a list per mode (mode 1 first).
     patch
@@ -164,6 +176,8 @@ class Beam(BaseModel):
     tip: Boundary = "free"
     hub_inertia_kg_m2: Annotated[Lumped, Field(gt=0.0)] | None = None
     hub_radius_m: NonNegative | None = None
+    root_rotational_stiffness_nm_per_rad: Spring | None = None
+    root_translational_stiffness_n_per_m: Spring | None = None
     lumped_masses: tuple[LumpedMass, ...] = Field((), max_length=MAX_ELEMENTS + 1)
     damping_ratio: Real | tuple[Real, ...] = Field(0.0)
     patch: Patch | None = None
@@ -190,6 +204,12 @@ class Beam(BaseModel):
                 f"hub_inertia_kg_m2 and hub_radius_m apply only to root = 'hub' "
                 f"(root is {self.root!r})"
             )
+        for key, roots in SPRING_CONSTRAINT.items():
+            if getattr(self, key) is not None and self.root not in roots:
+                raise ValueError(
+                    f"{key} replaces the {'θ₀' if 'rotational' in key else 'w₀'} = 0 of a "
+                    f"{' or '.join(roots)} root (root is {self.root!r})"
+                )
         self._check_scales()
         zetas = np.atleast_1d(np.asarray(self.damping_ratio, dtype=float))
         if zetas.size == 0 or np.any(zetas < 0.0) or np.any(zetas >= 1.0):
@@ -298,6 +318,14 @@ class Beam(BaseModel):
             rows = [[r[0] * radius + r[1]] for r in rows]
             return 1 - int(np.linalg.matrix_rank(np.array(rows))) if rows else 1
         return 2 - (int(np.linalg.matrix_rank(np.array(rows))) if rows else 0)
+
+    @property
+    def root_springs(self) -> tuple[float, float]:
+        """(k_w in N/m, k_θ in N·m/rad) of the root; 0.0 where the root has no spring."""
+        return (
+            float(self.root_translational_stiffness_n_per_m or 0.0),
+            float(self.root_rotational_stiffness_nm_per_rad or 0.0),
+        )
 
     @property
     def n_elements(self) -> int:

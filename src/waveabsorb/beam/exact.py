@@ -46,6 +46,17 @@ __all__ = [
 SUPPORTED_ENDS = ("clamped", "pinned", "free", "guided")
 """End conditions of the exact model (others, e.g. a rigid hub, raise ValueError)."""
 
+# The condition left at the root once its springs (k_w, k_θ) take over w₀ = 0 or θ₀ = 0.
+_ROOT_WITH_SPRINGS = {
+    (root, kw, kt): root for root in SUPPORTED_ENDS for kw in (False, True) for kt in (False, True)
+} | {
+    ("clamped", False, True): "pinned",
+    ("clamped", True, False): "guided",
+    ("clamped", True, True): "free",
+    ("guided", False, True): "free",
+    ("pinned", True, False): "free",
+}
+
 DEFAULT_FIT_MODES = (1, 6)
 """Elastic modes at which the Rayleigh damping matches the beam's ζ by default."""
 
@@ -146,6 +157,8 @@ def exact_beam(
     patch = None
     if beam.patch is not None:
         patch = (nodes.index(beam.patch.start_node), nodes.index(beam.patch.end_node))
+    translational, rotational = beam.root_springs
+    root = _ROOT_WITH_SPRINGS[beam.root, translational > 0.0, rotational > 0.0]
     model = ExactBeam(
         node_positions_m=positions,
         beam_nodes=nodes,
@@ -153,9 +166,11 @@ def exact_beam(
         linear_density_kg_m=beam.linear_density_kg_m,
         node_mass_kg=mass,
         node_inertia_kg_m2=inertia,
-        root=beam.root,
+        root=root,
         tip=beam.tip,
         patch_nodes=patch,
+        root_translational_stiffness_n_per_m=translational,
+        root_rotational_stiffness_nm_per_rad=rotational,
     )
     if isinstance(damping, str):
         if damping == "none":

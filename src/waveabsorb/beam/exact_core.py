@@ -59,6 +59,11 @@ class ExactBeam:
         ``(start, end)`` kept-node indices of the actuator/sensor patch, or ``None``.
     rayleigh_alpha_per_s, rayleigh_tau_s
         Rayleigh damping α (1/s, mass-proportional) and τ (s, stiffness-proportional).
+    root_translational_stiffness_n_per_m, root_rotational_stiffness_nm_per_rad
+        Grounded springs on the root's w₀ (N/m) and θ₀ (N·m/rad), 0 for none; a spring on
+        a DOF the ``root`` condition holds is refused. They are part of D₀ (so the damped
+        D(s) = (1 + τs)(D₀ + springs) keeps ζₙ = α/2ωₙ + τωₙ/2 exact: the springs carry the
+        stiffness-proportional damping of the continuum).
     """
 
     node_positions_m: np.ndarray
@@ -72,6 +77,8 @@ class ExactBeam:
     patch_nodes: tuple[int, int] | None
     rayleigh_alpha_per_s: float = 0.0
     rayleigh_tau_s: float = 0.0
+    root_translational_stiffness_n_per_m: float = 0.0
+    root_rotational_stiffness_nm_per_rad: float = 0.0
 
     def __post_init__(self) -> None:
         x = np.asarray(self.node_positions_m, dtype=float)
@@ -95,6 +102,14 @@ class ExactBeam:
         for name in ("root", "tip"):
             if getattr(self, name) not in _CONSTRAINED:
                 raise ValueError(f"{name} must be one of {list(_CONSTRAINED)}")
+        for local, name in enumerate(
+            ("root_translational_stiffness_n_per_m", "root_rotational_stiffness_nm_per_rad")
+        ):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} must be non-negative and finite (got {value!r})")
+            if value > 0.0 and local in _CONSTRAINED[self.root]:
+                raise ValueError(f"{name}: the {self.root} root already holds that DOF")
 
     # Geometry ---------------------------------------------------------------------------
     @property
@@ -205,6 +220,8 @@ class ExactBeam:
         upper = seg[:, :, :2, 2:].copy()
         diag[:, :, 0, 0] += sigma2[:, None] * self.node_mass_kg
         diag[:, :, 1, 1] += sigma2[:, None] * self.node_inertia_kg_m2
+        diag[:, 0, 0, 0] += self.root_translational_stiffness_n_per_m
+        diag[:, 0, 1, 1] += self.root_rotational_stiffness_nm_per_rad
         for dof in self.constrained_dofs:
             node, local = divmod(dof, 2)
             diag[:, node, local, :] = 0.0

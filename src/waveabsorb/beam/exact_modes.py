@@ -82,6 +82,11 @@ def rigid_body_modes(beam: ExactBeam) -> int:
             rows.append([1.0, x])
         if end in ("clamped", "guided"):
             rows.append([0.0, 1.0])
+    # A root spring stores energy in any rigid motion that moves its DOF: it restrains it.
+    if beam.root_translational_stiffness_n_per_m > 0.0:
+        rows.append([1.0, beam.node_positions_m[0]])
+    if beam.root_rotational_stiffness_nm_per_rad > 0.0:
+        rows.append([0.0, 1.0])
     rank = np.linalg.matrix_rank(np.array(rows)) if rows else 0
     return 2 - int(rank)
 

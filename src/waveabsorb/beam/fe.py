@@ -9,6 +9,9 @@ A rigid-hub root is a constraint transformation q_full = T q: the root node's tw
 follow the hub angle ψ (w₀ = Rψ, θ₀ = ψ), and ψ takes θ₀'s place as the first reduced DOF,
 so K = TᵀK_fT and M = TᵀM_fT + Jψ̈ keep half-bandwidth 3. Each full DOF follows at most one
 reduced DOF with one coefficient, stored as ``reduced_index``/``reduced_coefficient``.
+
+A compliant root keeps the DOF its spring restrains (θ₀ for k_θ, w₀ for k_w) and adds the
+spring to K's diagonal there (energy ½k_θθ₀², ½k_w w₀²) instead of deleting the DOF.
 """
 
 from __future__ import annotations
@@ -209,13 +212,23 @@ def stiffness_factor(fe: FEModel, vectors: np.ndarray) -> np.ndarray:
     d_start = theta[:-1] - chord
     d_end = theta[1:] - chord
     scale = np.sqrt(fe.beam.flexural_rigidity_n_m2 / h)
-    return np.vstack([scale * (2.0 * d_start + d_end), scale * np.sqrt(3.0) * d_end])
+    rows = [scale * (2.0 * d_start + d_end), scale * np.sqrt(3.0) * d_end]
+    # Root springs: their energy ½k q² is the square of √k q, one row each.
+    rows += [np.sqrt(k) * full[dof][None] for dof, k in _root_springs(fe.beam) if k > 0.0]
+    return np.vstack(rows)
+
+
+def _root_springs(beam: Beam) -> tuple[tuple[int, float], ...]:
+    """(full DOF, stiffness) of the root springs: w₀ (N/m) and θ₀ (N·m/rad); 0.0 = none."""
+    translational, rotational = beam.root_springs
+    return ((0, translational), (1, rotational))
 
 
 def _dof_map(beam: Beam) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Reduced index and factor of every full DOF, and the free DOFs (module docstring)."""
     n_full = 2 * (beam.n_elements + 1)
-    root = (0, 1) if beam.root == "hub" else _CONSTRAINED[beam.root]
+    sprung = {dof for dof, k in _root_springs(beam) if k > 0.0}
+    root = (0, 1) if beam.root == "hub" else tuple(set(_CONSTRAINED[beam.root]) - sprung)
     constrained = [*root, *(n_full - 2 + c for c in _CONSTRAINED[beam.tip])]
     free = np.setdiff1d(np.arange(n_full), constrained)
     if beam.root == "hub":
@@ -243,7 +256,10 @@ def assemble(beam: Beam) -> FEModel:
     dofs = 2 * np.arange(n_el)[:, None] + local[None, :]  # (n_el, 4)
     rows = np.broadcast_to(dofs[:, :, None], (n_el, 4, 4)).ravel()
     cols = np.broadcast_to(dofs[:, None, :], (n_el, 4, 4)).ravel()
-    k_vals = ke.ravel()
+    springs = [(dof, k) for dof, k in _root_springs(beam) if k > 0.0]
+    rows = np.concatenate([rows, [dof for dof, _ in springs]]).astype(np.intp)
+    cols = np.concatenate([cols, [dof for dof, _ in springs]]).astype(np.intp)
+    k_vals = np.concatenate([ke.ravel(), [k for _, k in springs]])
     m_vals = me.ravel()
 
     lumped_dofs = []
@@ -267,10 +283,11 @@ def assemble(beam: Beam) -> FEModel:
 
     stiffness = _banded_lower(*reduce(rows, cols, k_vals), free.size)
     ld = np.asarray(lumped_dofs, dtype=np.intp)
+    elements = rows.size - len(springs)  # the mass has no spring terms
     mass = _banded_lower(
         *reduce(
-            np.concatenate([rows, ld]),
-            np.concatenate([cols, ld]),
+            np.concatenate([rows[:elements], ld]),
+            np.concatenate([cols[:elements], ld]),
             np.concatenate([m_vals, np.asarray(lumped_vals, dtype=float)]),
         ),
         free.size,

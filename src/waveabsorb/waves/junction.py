@@ -13,6 +13,13 @@ With ``Y = P_a a + P_b b`` (:func:`~waveabsorb.waves.basis.wave_basis`) the boun
 ``S = −(E P_b)⁻¹ E P_a`` and ``B = (E P_b)⁻¹ F``; the sensors ``T = C(P_a + P_b S)``,
 ``G = C P_b B``. No case has a hand-typed formula.
 
+A compliant end adds grounded springs k_θ (N·m/rad) and k_w (N/m) to the force-type rows: the
+applied moment becomes ``−M = M_act − k_θ θ`` and the applied force ``Q = F_act − k_w w``, so
+the moment row reads ``(a/EI)M − (a k_θ/EI)·θ̇/s`` and the shear row ``(a/EI)Q + (a k_w/EI)·ẇ/s``
+(``E`` depends on s). A spring is a physical controller ``C = k`` in parallel with the actuator:
+it reflects, absorbs nothing, and under a controller C(s) the junction absorbs what the rigid
+one would under C(s) + k_θ. k → ∞ turns the row into θ̇ = 0 (ẇ = 0): the clamped end.
+
 Physical sign at a root end: the moment applied by the actuator (work-conjugate to θ) is
 ``−M(0)`` and the applied force (work-conjugate to w) is ``+Q(0)``, because the power the
 actuators put into the beam is ``−(Q ẇ − M θ̇)`` at x = 0. :attr:`Junction.applied_signs`
@@ -64,6 +71,9 @@ class Junction:
         Per sensor: ``True`` when it reads w or θ (the row is divided by s).
     sensors
         Sensor names, for messages and documentation.
+    rotational_stiffness_nm_per_rad, translational_stiffness_n_per_m
+        Grounded springs on θ and w (module docstring); each needs its force-type row
+        (``moment``, ``shear``) among the prescribed ones. 0: none.
     """
 
     name: str
@@ -73,6 +83,8 @@ class Junction:
     sensor_rows: np.ndarray
     integrated: tuple[bool, ...]
     sensors: tuple[str, ...] = field(default=())
+    rotational_stiffness_nm_per_rad: float = 0.0
+    translational_stiffness_n_per_m: float = 0.0
 
     def __post_init__(self) -> None:
         e = np.asarray(self.boundary_rows, dtype=complex)
@@ -91,6 +103,16 @@ class Junction:
             raise ValueError(
                 f"sensor_rows has {c.shape[0]} rows for {len(self.integrated)} sensor flags"
             )
+        for column, name in ((2, "rotational_stiffness_nm_per_rad"),
+                             (3, "translational_stiffness_n_per_m")):  # fmt: skip
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} must be non-negative and finite (got {value!r})")
+            if value > 0.0 and not np.any(e[:, column] != 0.0):
+                raise ValueError(
+                    f"{name}: junction {self.name!r} does not prescribe the "
+                    f"{STATE_NAMES[column]} its spring would act on"
+                )
         object.__setattr__(self, "boundary_rows", e)
         object.__setattr__(self, "actuator_columns", f)
         object.__setattr__(self, "sensor_rows", c)
@@ -109,6 +131,21 @@ class Junction:
     def applied_signs(self) -> np.ndarray:
         """Per input, the sign from ``(EI/a)u`` to the physical applied moment or force."""
         return np.array([_APPLIED_SIGN[kind] for kind in self.actuators])
+
+    def boundary_rows_at(self, s: np.ndarray, medium: WaveMedium) -> tuple[np.ndarray, np.ndarray]:
+        """``E(s)`` ``(n, 2, 4)`` and ``F(s)`` ``(n, 2, m)``: the rows with the springs' terms
+        (module docstring), each row divided by its largest entry so that a stiff spring
+        (k → ∞, the clamp) stays well conditioned."""
+        e = np.broadcast_to(self.boundary_rows, (s.size, 2, 4)).copy()
+        f = np.broadcast_to(self.actuator_columns, (s.size, 2, self.n_inputs)).copy()
+        scale = 1.0 / (medium.moment_scale * s)  # (a/EI)/s: from k·(rate) to the row's units
+        k_theta, k_w = self.rotational_stiffness_nm_per_rad, self.translational_stiffness_n_per_m
+        for row in range(2):
+            # (a/EI)M − (a k_θ/EI) θ̇/s and (a/EI)Q + (a k_w/EI) ẇ/s
+            e[:, row, 1] -= self.boundary_rows[row, 2] * k_theta * scale
+            e[:, row, 0] += self.boundary_rows[row, 3] * k_w * scale
+        size = np.maximum(np.abs(e).max(axis=2, keepdims=True), 1.0)
+        return e / size, f / size
 
     def sensor_units(self) -> tuple[str, ...]:
         return tuple(_UNITS.get(name, "") for name in self.sensors)
@@ -223,7 +260,29 @@ def passive_end(kind: str) -> Junction:
     return end_junction(f"{kind} end", prescribed[kind])
 
 
-def root_junction(root: str) -> Junction:
+def with_springs(junction: Junction, translational_n_per_m: float, rotational_nm_per_rad: float):
+    """The junction with grounded root springs (k_w N/m, k_θ N·m/rad; 0 for none). A
+    translational spring frees ẇ: the velocity row becomes the shear row it acts on."""
+    from dataclasses import replace
+
+    e = np.array(junction.boundary_rows)
+    f = np.array(junction.actuator_columns)
+    if translational_n_per_m > 0.0:
+        held = np.flatnonzero(e[:, 0] != 0.0)
+        if held.size:
+            e[held[0]] = [0.0, 0.0, 0.0, 1.0]
+            f[held[0]] = 0.0
+    return replace(
+        junction,
+        name=junction.name + " with root springs",
+        boundary_rows=e,
+        actuator_columns=f,
+        translational_stiffness_n_per_m=float(translational_n_per_m),
+        rotational_stiffness_nm_per_rad=float(rotational_nm_per_rad),
+    )
+
+
+def root_junction(root: str, springs: tuple[float, float] = (0.0, 0.0)) -> Junction:
     """The actuated junction the FSS patch makes at a beam root of the given kind.
 
     A clamped or pinned root with the moment actuator is the thesis junction (the actuator
@@ -232,7 +291,12 @@ def root_junction(root: str) -> Junction:
     A beam clamped to a rigid hub is designed as clamped: the hub's inertia makes its rim a
     clamp for the travelling waves above the hub's own rigid-body frequency (zero for a free
     hub), which is every frequency the design concerns.
+
+    ``springs`` (k_w N/m, k_θ N·m/rad) makes the root compliant (:func:`with_springs`): the
+    rotational spring acts in parallel with the moment actuator.
     """
+    if any(k > 0.0 for k in springs):
+        return with_springs(root_junction(root), *springs)
     if root in ("clamped", "pinned", "hub"):
         return thesis_junction()
     if root == "free":
@@ -274,8 +338,9 @@ def four_block(junction: Junction, s: complex | np.ndarray, medium: WaveMedium) 
     s = check_s(s)
     basis = wave_basis(s, medium)
     incoming, outgoing = basis[:, :, :2], basis[:, :, 2:]
-    e_out = junction.boundary_rows @ outgoing
-    e_in = junction.boundary_rows @ incoming
+    rows, columns = junction.boundary_rows_at(s, medium)
+    e_out = rows @ outgoing
+    e_in = rows @ incoming
     # Conditioning is judged on the column-scaled matrix: P's columns scale with powers of p.
     scaled = e_out / np.linalg.norm(outgoing, axis=1)[:, None, :]
     if np.any(np.linalg.cond(scaled) > 1e12):
@@ -284,9 +349,7 @@ def four_block(junction: Junction, s: complex | np.ndarray, medium: WaveMedium) 
             "waves (prescribe one of ẇ/Q and one of θ̇/M)"
         )
     scatter = -np.linalg.solve(e_out, e_in)
-    inputs = np.linalg.solve(
-        e_out, np.broadcast_to(junction.actuator_columns, (s.size, 2, junction.n_inputs))
-    )
+    inputs = np.linalg.solve(e_out, columns)
     for k, kind in enumerate(junction.actuators):
         if not np.all(np.linalg.norm(inputs[:, :, k], axis=1) > 0.0):
             raise ValueError(

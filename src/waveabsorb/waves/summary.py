@@ -7,6 +7,12 @@ closed-form controller is evaluated through the wave machinery on the frequency 
 (X, σ̄ and the absorbed fractions are computed, not asserted) and no optimizer runs. At
 other roots, or on request, the numerical design minimizes σ̄ at every grid frequency
 (SciPy's optimizers, imported only then).
+
+A compliant root (``root_rotational_stiffness_nm_per_rad``) puts its spring k_θ in parallel
+with the actuator (:func:`~waveabsorb.waves.junction.with_springs`). The wave impedance the
+H∞ optimum asks of the root is unchanged, so the optimal controller is κ√s − k_θ: κ keeps its
+value (2.66) but the law κ√s alone absorbs less, by a spring-dominated margin below
+ω ≈ (k_θ/κ)² — the absorbed fractions reported are those of κ√s on the compliant root.
 """
 
 from __future__ import annotations
@@ -171,7 +177,7 @@ def root_design(
             f"(the root is {beam.root!r})"
         )
     medium = WaveMedium.from_beam(beam)
-    junction = root_junction(beam.root)
+    junction = root_junction(beam.root, beam.root_springs)
     closed_form = kappa_hinf(beam) if has_closed_form else None
     if method == "numerical" or not has_closed_form:
         used = "numerical"
@@ -180,11 +186,17 @@ def root_design(
         used = "closed-form"
         kappa, exponent = closed_form, 0.5
         x_opt, sigma = _evaluate(junction, medium, omega, kappa)
-        power_kappa = POWER_OPTIMUM_FACTOR * kappa
-        power_fraction = absorbed_fraction(
-            junction, medium, omega, half_differentiator(power_kappa)
-        )
-        power = (power_kappa, float(np.min(power_fraction)))
+        if any(k > 0.0 for k in beam.root_springs):  # 3κ holds only for the rigid junction
+            from waveabsorb.waves.power import power_optimal_gain
+
+            found = power_optimal_gain(junction, medium, omega, _power_family(0.5))
+            power = (float(found.kappa), float(found.worst_fraction))
+        else:
+            power_kappa = POWER_OPTIMUM_FACTOR * kappa
+            power_fraction = absorbed_fraction(
+                junction, medium, omega, half_differentiator(power_kappa)
+            )
+            power = (power_kappa, float(np.min(power_fraction)))
 
     family = _power_family(exponent)
     fraction_hinf = absorbed_fraction(junction, medium, omega, lambda z: kappa * family(z))
