@@ -24,6 +24,7 @@ LAYERS = (
     "export",
     "experiment",
     "robust",
+    "calibrate",  # model updating to measured modes (beam, experiment, robust's names)
     "config",  # TOML → Beam and the experiment's settings (pydantic data)
     "report",
     "cli",

@@ -13,10 +13,12 @@ from signal import SIGTERM
 import click
 
 from waveabsorb.cli.approximation import approximation
+from waveabsorb.cli.calibrate import calibrate
 from waveabsorb.cli.design import design
 from waveabsorb.cli.exact import exact
 from waveabsorb.cli.experiment import experiment
 from waveabsorb.cli.export import export
+from waveabsorb.cli.frf import frf
 from waveabsorb.cli.identify import identify
 from waveabsorb.cli.loop import loop
 from waveabsorb.cli.modes import modes
@@ -46,6 +48,8 @@ cli.add_command(experiment)
 cli.add_command(identify)
 cli.add_command(export)
 cli.add_command(robust)
+cli.add_command(frf)
+cli.add_command(calibrate)
 
 
 #: Library argument names and the option that sets each, one spelling for every command.
@@ -77,6 +81,9 @@ OPTION_OF_ARGUMENT = {
     "scheduler": "--scheduler",
     "resume": "--resume",
     "grid": "--grid",
+    "segment_s": "--segment-s",
+    "band_hz": "--band",
+    "noise_percent": "--noise-percent",
 }
 # Where a library message names an argument: at its start, before " = " or " must", or,
 # for names with an underscore (never ordinary words), anywhere.

@@ -45,6 +45,11 @@ def hub_variant(beam: Beam, settings: ExperimentSettings) -> Beam:
         return beam
     if beam.root != "clamped":
         raise ValueError(f"the experiment needs a clamped or hub root (got {beam.root!r})")
+    if any(k > 0.0 for k in beam.root_springs):
+        raise ValueError(
+            "the experiment's hub model has no compliant clamp: root springs "
+            "(root_*_stiffness_*) are supported on a fixed root only"
+        )
     data = beam.model_dump(exclude_none=True)
     data.update(
         root="hub",

@@ -106,3 +106,36 @@ def sweep_figure(
         fig, axis, "gain factor (1 = κ√s design)", "mode-1 damping ratio",
         title + " (hollow: unstable)",
     )  # fmt: skip
+
+
+def frf_figure(
+    frequency_hz: np.ndarray,
+    measured: np.ndarray,
+    fitted: np.ndarray,
+    coherence: np.ndarray,
+    *,
+    title: str,
+    modes_hz: Sequence[float] = (),
+) -> bytes:
+    """Measured H1 against the fitted modal model: magnitude (dB), phase (deg), coherence."""
+    fig, (ax_mag, ax_phase, ax_coh) = _figure(3, sharex=True, figsize=(7.5, 8))
+    keep = frequency_hz > 0.0
+    f = frequency_hz[keep]
+    ax_mag.semilogy(f, np.abs(measured[keep]), label="measured H1", color="0.4")
+    ax_mag.semilogy(f, np.abs(fitted[keep]), label="modal fit", color="C3")
+    ax_phase.plot(f, np.degrees(np.angle(measured[keep])), color="0.4")
+    ax_phase.plot(f, np.degrees(np.angle(fitted[keep])), color="C3")
+    ax_coh.plot(f, coherence[keep], color="C0")
+    for value in modes_hz:
+        for axis in (ax_mag, ax_phase, ax_coh):
+            axis.axvline(value, color="grey", linestyle=":")
+    ax_mag.set_ylabel("|H| (output/input)")
+    ax_phase.set_ylabel("phase (deg)")
+    ax_coh.set_ylabel("coherence γ²")
+    ax_coh.set_ylim(0.0, 1.05)
+    ax_coh.set_xlabel("frequency (Hz)")
+    ax_mag.set_title(title)
+    ax_mag.legend(loc="best", fontsize="small")
+    for axis in (ax_mag, ax_phase, ax_coh):
+        axis.grid(True, alpha=0.3)
+    return _png(fig)

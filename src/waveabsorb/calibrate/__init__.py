@@ -1,0 +1,1 @@
+"""Calibration: fit the beam model to measured modes (after the experiment and robust layers)."""

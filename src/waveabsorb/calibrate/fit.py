@@ -1,0 +1,359 @@
+"""Calibration of a beam to measured natural frequencies by bounded nonlinear least squares.
+
+The residual of measured mode i is ``rᵢ = √wᵢ·(f_model,ᵢ/f_measured,ᵢ − 1)`` (relative, so a
+0.95 Hz and a 17 Hz mode count alike), the model frequencies come from the exact
+(distributed-parameter) model — no mesh error, ~30 ms per evaluation — and modes are
+paired by number (elastic mode i of the model with measured mode i). Parameters are fitted
+as xⱼ = ln(pⱼ/pⱼ⁰): scale-free, positive by construction, bounds are ln(bound/pⱼ⁰).
+:func:`scipy.optimize.least_squares` (trust-region reflective, bounded) minimizes ½Σrᵢ².
+
+Uncertainty is linearized at the optimum from the Jacobian J = ∂r/∂x:
+cov(x) = σ²·(JᵀJ)⁺ with σ² either the *stated noise* (``noise_percent``: the relative
+standard deviation of a frequency of unit weight) or, without it, the *residual variance*
+Σrᵢ²/(m − n) (needs more data than parameters). The standard error of pⱼ is pⱼ·√cov(x)ⱼⱼ.
+
+Identifiability is judged on the singular values sₖ of J (columns in log parameters, so
+they compare): where sₖ < s_max/:data:`CONDITION_LIMIT`, the data move that combination of
+parameters (the right singular vector) 10³ times less than the best-determined one; its
+parameters are named as inseparable and their values are not reported as determined.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from waveabsorb.beam.description import Beam
+from waveabsorb.calibrate.measured import MeasuredMode
+from waveabsorb.calibrate.parameters import (
+    DAMPING,
+    beam_data,
+    frequency_parameters,
+    start_value,
+    with_values,
+)
+
+CONDITION_LIMIT = 1e3
+"""Largest ratio s_max/s_min of the weighted Jacobian's singular values for which every
+fitted parameter counts as determined: at 0.1 % frequency noise a direction 10³ times
+weaker is known to ±100 %, i.e. not at all."""
+MEMBERSHIP = 0.2
+"""A parameter belongs to a weak direction if its share of the singular vector exceeds this."""
+DEFAULT_BOUND_FACTOR = 100.0
+"""Without --bounds a parameter may move a factor 100 either way from its start."""
+DIFF_STEP = 1e-6
+"""Finite-difference step in ln p: exact-model frequencies are accurate to ~1e-14, so the
+Jacobian is accurate to ~1e-8."""
+
+
+@dataclass(frozen=True)
+class FittedParameter:
+    """A fitted parameter: value and standard error (its unit), start and bounds; ``determined``
+    is False where the data cannot separate it from another (then the value is arbitrary)."""
+
+    name: str
+    value: float
+    standard_error: float
+    start: float
+    lower: float
+    upper: float
+    determined: bool
+
+
+@dataclass(frozen=True)
+class ModeRow:
+    """Measured against calibrated model: frequencies (Hz), the relative residual, weight."""
+
+    mode: int
+    measured_hz: float
+    model_hz: float
+    residual: float
+    weight: float
+    start_model_hz: float
+
+
+@dataclass(frozen=True)
+class DampingRow:
+    """A measured damping ratio against the model's before and after the calibration."""
+
+    mode: int
+    measured: float
+    start_model: float
+    model: float
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Result of :func:`calibrate` (see the module docstring for every statistic)."""
+
+    parameters: tuple[FittedParameter, ...]
+    correlation: np.ndarray
+    identifiable: bool
+    reason: str
+    condition_number: float
+    singular_values: tuple[float, ...]
+    unseparated: tuple[tuple[str, ...], ...]
+    error_scale: str
+    residual_variance: float
+    modes: tuple[ModeRow, ...]
+    damping: tuple[DampingRow, ...]
+    cost: float
+    evaluations: int
+    success: bool
+    beam: Beam
+
+    def vary_specs(self) -> tuple[str, ...]:
+        """``--vary`` specs for ``waveabsorb robust`` from the fit: lognormal(value, se/value)
+        (the fit is linear in ln p), for each determined parameter with a standard error."""
+        return tuple(
+            f"{p.name}=lognormal({p.value:.6g},{p.standard_error / p.value:.4g})"
+            for p in self.parameters
+            if p.determined and np.isfinite(p.standard_error) and p.standard_error > 0.0
+        )
+
+
+def model_frequencies_hz(beam: Beam, modes: int) -> np.ndarray:
+    """The first ``modes`` elastic natural frequencies (Hz) of the exact, undamped model."""
+    from waveabsorb.beam.exact import exact_beam, natural_frequencies, rigid_body_modes
+
+    model = exact_beam(beam, damping="none")
+    rigid = rigid_body_modes(model)
+    return natural_frequencies(model, rigid + modes)[rigid:] / (2.0 * np.pi)
+
+
+def _check_request(beam: Beam, measured, fit, bounds) -> tuple[list[str], bool]:
+    valid = frequency_parameters(beam)
+    if not fit:
+        raise ValueError(f"fit: name at least one parameter (valid: {', '.join(valid)})")
+    if len(set(fit)) != len(fit):
+        raise ValueError(f"fit: a parameter is named twice ({', '.join(fit)})")
+    for name in fit:
+        if name not in (*valid, DAMPING):
+            raise ValueError(
+                f"fit: unknown parameter {name!r} (valid: {', '.join([*valid, DAMPING])})"
+            )
+    for name in bounds:
+        if name not in fit:
+            raise ValueError(f"bounds: {name!r} is not a fitted parameter (--fit {name})")
+    names = [n for n in fit if n != DAMPING]
+    damping = DAMPING in fit
+    if damping and any(m.damping_ratio is None for m in measured):
+        raise ValueError("fit damping_ratio needs a damping_ratio for every measured mode")
+    if len(measured) < len(names):
+        raise ValueError(
+            f"the measured file has {len(measured)} frequencies for {len(names)} fitted "
+            f"parameters ({', '.join(names)}): at least as many data as parameters"
+        )
+    if beam.root == "hub":
+        raise ValueError("calibrate uses the exact model, which has no hub: give the clamped beam")
+    return names, damping
+
+
+def _start_and_bounds(beam, names, bounds) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    start = np.array([start_value(beam, n) for n in names])
+    low, high = start / DEFAULT_BOUND_FACTOR, start * DEFAULT_BOUND_FACTOR
+    for k, name in enumerate(names):
+        if not start[k] > 0.0:
+            raise ValueError(
+                f"fit {name}: its start is {start[k]:g}; a fit in ln p needs a positive "
+                "start value in the config"
+            )
+        if name in bounds:
+            low[k], high[k] = bounds[name]
+            if not (0.0 < low[k] < high[k]):
+                raise ValueError(f"bounds {name}={low[k]:g}:{high[k]:g} needs 0 < LO < HI")
+            if not low[k] <= start[k] <= high[k]:
+                raise ValueError(
+                    f"bounds {name}={low[k]:g}:{high[k]:g} exclude the start {start[k]:g}"
+                )
+    return start, low, high
+
+
+def calibrate(
+    beam: Beam,
+    measured: Sequence[MeasuredMode],
+    fit: Sequence[str],
+    *,
+    bounds: Mapping[str, tuple[float, float]] | None = None,
+    noise_percent: float | None = None,
+) -> Calibration:
+    """Fit beam parameters to measured natural frequencies (and damping ratios).
+
+    Parameters
+    ----------
+    beam
+        The nominal beam (the start); its root must be clamped, pinned, guided or free.
+    measured
+        Measured modes (:func:`~waveabsorb.calibrate.measured.read_measured`).
+    fit
+        Config keys to fit (:func:`~waveabsorb.calibrate.parameters.frequency_parameters`),
+        and/or ``damping_ratio`` (set per mode to the measured ratios).
+    bounds
+        ``{name: (low, high)}`` in the parameter's unit; default a factor 100 around the start.
+    noise_percent
+        Stated relative standard deviation (%) of a measured frequency of unit weight; the
+        standard errors then scale with it instead of with the residual variance.
+
+    Returns
+    -------
+    Calibration
+    """
+    from scipy.optimize import least_squares
+
+    bounds = dict(bounds or {})
+    names, damping = _check_request(beam, measured, fit, bounds)
+    if noise_percent is not None and not (np.isfinite(noise_percent) and noise_percent > 0.0):
+        raise ValueError(f"noise_percent must be positive (got {noise_percent!r})")
+    start, low, high = _start_and_bounds(beam, names, bounds)
+    data = beam_data(beam)
+    numbers = np.array([m.mode for m in measured])
+    target = np.array([m.frequency_hz for m in measured])
+    root_weight = np.sqrt([m.weight for m in measured])
+    count = int(numbers.max())
+    calls = [0]
+
+    def beam_at(x: np.ndarray) -> Beam:
+        return with_values(data, dict(zip(names, start * np.exp(x), strict=True)))
+
+    def residuals(x: np.ndarray) -> np.ndarray:
+        calls[0] += 1
+        model = model_frequencies_hz(beam_at(x), count)[numbers - 1]
+        return root_weight * (model / target - 1.0)
+
+    start_hz = model_frequencies_hz(beam, count)[numbers - 1]
+    if names:
+        solution = least_squares(
+            residuals, np.zeros(len(names)), bounds=(np.log(low / start), np.log(high / start)),
+            method="trf", diff_step=DIFF_STEP, x_scale=1.0,
+        )  # fmt: skip
+        x, jac, r = solution.x, solution.jac, solution.fun
+        success, cost = bool(solution.success), float(solution.cost)
+    else:
+        x, jac, r = np.zeros(0), np.zeros((len(measured), 0)), residuals(np.zeros(0))
+        success, cost = True, float(0.5 * r @ r)
+    values = start * np.exp(x)
+    updates = dict(zip(names, values, strict=True))
+    if damping:
+        updates[DAMPING] = _damping_list(beam, measured)
+    fitted_beam = with_values(data, updates)
+    model_hz = model_frequencies_hz(fitted_beam, count)[numbers - 1]
+    stats = _statistics(names, jac, r, noise_percent)
+    parameters = tuple(
+        FittedParameter(n, float(v), float(v * se), float(s), float(lo), float(hi), ok)
+        for n, v, se, s, lo, hi, ok in zip(
+            names,
+            values,
+            stats["log_errors"],
+            start,
+            low,
+            high,
+            stats["determined"],
+            strict=True,
+        )
+    )
+    rows = tuple(
+        ModeRow(int(m.mode), m.frequency_hz, float(f), float(f / m.frequency_hz - 1.0),
+                m.weight, float(f0))
+        for m, f, f0 in zip(measured, model_hz, start_hz, strict=True)
+    )  # fmt: skip
+    damping_rows = tuple(
+        DampingRow(
+            m.mode,
+            m.damping_ratio,
+            float(beam.damping_ratios(m.mode)[-1]),
+            float(fitted_beam.damping_ratios(m.mode)[-1]),
+        )
+        for m in measured
+        if m.damping_ratio is not None
+    )
+    return Calibration(
+        parameters=parameters,
+        correlation=stats["correlation"],
+        identifiable=stats["identifiable"],
+        reason=stats["reason"],
+        condition_number=stats["condition"],
+        singular_values=stats["singular"],
+        unseparated=stats["unseparated"],
+        error_scale=stats["error_scale"],
+        residual_variance=stats["variance"],
+        modes=rows,
+        damping=damping_rows,
+        cost=cost,
+        evaluations=calls[0],
+        success=success,
+        beam=fitted_beam,
+    )
+
+
+def _damping_list(beam: Beam, measured: Sequence[MeasuredMode]) -> list[float]:
+    """Per-mode ζ: the measured ratios where measured, the configured ones elsewhere (as many
+    modes as the FE model has, so every later use finds its mode)."""
+    count = 2 * (beam.n_elements + 1)
+    if isinstance(beam.damping_ratio, tuple):
+        count = max(count, len(beam.damping_ratio))
+        zeta = list(beam.damping_ratios(len(beam.damping_ratio)))
+        zeta += [zeta[-1]] * (count - len(zeta))
+    else:
+        zeta = [float(beam.damping_ratio)] * count
+    for m in measured:
+        zeta[m.mode - 1] = float(m.damping_ratio)
+    return zeta
+
+
+def _statistics(names, jac: np.ndarray, r: np.ndarray, noise_percent) -> dict:
+    """Covariance, correlation and identifiability from the Jacobian (module docstring)."""
+    n, m = len(names), r.size
+    if n == 0:
+        return dict(log_errors=np.zeros(0), determined=[], correlation=np.zeros((0, 0)),
+                    identifiable=True, reason="no frequency parameters fitted",
+                    condition=1.0, singular=(), unseparated=(), error_scale="none",
+                    variance=float("nan"))  # fmt: skip
+    _, singular, vt = np.linalg.svd(jac, full_matrices=False)
+    condition = float(singular[0] / singular[-1]) if singular[-1] > 0.0 else float("inf")
+    weak = singular < singular[0] / CONDITION_LIMIT
+    groups = []
+    for k in np.flatnonzero(weak):
+        share = vt[k] ** 2
+        members = tuple(names[j] for j in np.flatnonzero(share > MEMBERSHIP))
+        if members and members not in groups:
+            groups.append(members)
+    unseparated = {name for group in groups for name in group}
+    determined = [name not in unseparated for name in names]
+    if noise_percent is not None:
+        variance, scale = (noise_percent / 100.0) ** 2, f"stated noise ({noise_percent:g} %)"
+    elif m > n:
+        variance, scale = float(r @ r) / (m - n), "residual variance"
+    else:
+        variance, scale = float("nan"), "none: as many data as parameters (give noise_percent)"
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inverse = np.where(singular > 0.0, 1.0 / singular**2, np.inf)
+        covariance = (vt.T * inverse) @ vt
+        log_errors = np.sqrt(variance * np.diag(covariance))
+        deviation = np.sqrt(np.diag(covariance))
+        correlation = covariance / np.outer(deviation, deviation)
+    log_errors = np.where(determined, log_errors, np.inf)
+    if not np.all(np.isfinite(correlation)):  # an exactly null direction: from its vectors
+        correlation = _correlation_from_vectors(singular, vt)
+    if groups:
+        reason = (
+            f"condition number {condition:.3g} > {CONDITION_LIMIT:g}: the data cannot tell "
+            + "; ".join(
+                " and ".join(g) + " apart" if len(g) > 1 else f"{g[0]} (no effect)" for g in groups
+            )
+        )
+    else:
+        reason = f"condition number {condition:.3g} ≤ {CONDITION_LIMIT:g}"
+    return dict(log_errors=log_errors, determined=determined, correlation=correlation,
+                identifiable=not groups, reason=reason, condition=condition,
+                singular=tuple(float(s) for s in singular), unseparated=tuple(groups),
+                error_scale=scale, variance=variance)  # fmt: skip
+
+
+def _correlation_from_vectors(singular: np.ndarray, vt: np.ndarray) -> np.ndarray:
+    """Correlation dominated by the weakest direction when JᵀJ is exactly singular."""
+    floor = max(singular[0] * 1e-16, 1e-300)
+    covariance = (vt.T / np.maximum(singular, floor) ** 2) @ vt
+    deviation = np.sqrt(np.diag(covariance))
+    return covariance / np.outer(deviation, deviation)

@@ -1,0 +1,235 @@
+"""Frequency-response estimation from a measured input/output record, and its modal fit.
+
+* H1 = P_xy/P_xx and the coherence γ² = |P_xy|²/(P_xx P_yy) by Welch averaging
+  (:func:`scipy.signal.csd`, :func:`scipy.signal.welch`: Hann segments, half overlap, mean
+  removed). H1 is unbiased by noise on the output; noise on the input biases it low.
+* The resonances in a band: natural frequency, damping ratio and residue of each mode by
+  the least-squares rational fit in pole-residue form of
+  :mod:`waveabsorb.experiment.rational_fit`, weighted by the coherence.
+
+The record is a CSV file with a header row naming its columns; the first column is time
+(s), uniformly sampled.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from waveabsorb._checks import read_input_text
+from waveabsorb.experiment.rational_fit import PoleResidueFit, vector_fit
+from waveabsorb.experiment.records import MAX_RECORD_BYTES, MAX_RECORD_ROWS, check_record
+
+MIN_SEGMENTS = 4
+"""Welch segments at least: fewer gives a coherence of ~1 whatever the noise."""
+DEFAULT_SEGMENTS = 8
+MAX_MODES = 20
+
+
+@dataclass(frozen=True)
+class FittedMode:
+    """One fitted resonance: the pole p = −ζωₙ + jωₙ√(1 − ζ²) and its residue r (the
+    response's unit per input unit × rad/s)."""
+
+    mode: int
+    frequency_hz: float
+    damping_ratio: float
+    residue_real: float
+    residue_imag: float
+
+
+@dataclass(frozen=True)
+class FrfEstimate:
+    """H1, coherence and the modal fit of a record.
+
+    Attributes
+    ----------
+    frequency_hz, h1, coherence
+        Welch frequencies (Hz) from 0 to Nyquist, H1 (output unit per input unit) and γ²,
+        each ``(nfreq,)``.
+    band_hz
+        The fitted band (Hz).
+    fitted
+        The fitted model's response on ``frequency_hz`` inside the band (NaN outside).
+    modes
+        The fitted resonances, ascending.
+    segment_s, segments
+        Welch segment length (s) and the number of averaged segments.
+    mean_coherence_in_band, fit_relative_error
+        Mean γ² in the band; ‖H1 − fit‖/‖H1‖ over the band (coherence-weighted).
+    """
+
+    input_name: str
+    output_name: str
+    sample_rate_hz: float
+    frequency_hz: np.ndarray
+    h1: np.ndarray
+    coherence: np.ndarray
+    band_hz: tuple[float, float]
+    fitted: np.ndarray
+    modes: tuple[FittedMode, ...]
+    segment_s: float
+    segments: int
+    mean_coherence_in_band: float
+    fit_relative_error: float
+    model: PoleResidueFit
+
+
+def read_columns(path: str | Path, names: tuple[str, ...]) -> tuple[np.ndarray, ...]:
+    """Time (the first column, s) and the named columns of a CSV record with a header row.
+
+    Raises
+    ------
+    ValueError
+        No header, an unknown column (the file's columns are listed), a cell that is not a
+        number (its line is named), or a record :func:`check_record` refuses.
+    """
+    text, source = read_input_text(path, MAX_RECORD_BYTES, "record file")
+    lines = [line for line in text.splitlines() if line.strip()]
+    if len(lines) < 2:
+        raise ValueError(f"{source}: needs a header row and data rows")
+    header = [cell.strip() for cell in lines[0].split(",")]
+    if all(_is_number(cell) for cell in header):
+        raise ValueError(f"{source}: the first row must name the columns (e.g. time,force,tip)")
+    for name in names:
+        if name not in header[1:]:
+            raise ValueError(f"{source}: no column {name!r} (columns: {', '.join(header[1:])})")
+    if len(lines) - 1 > MAX_RECORD_ROWS:
+        raise ValueError(f"{source}: more than {MAX_RECORD_ROWS} rows (decimate the record)")
+    wanted = [0, *(header.index(name) for name in names)]
+    try:
+        data = np.loadtxt(lines[1:], delimiter=",", usecols=wanted, ndmin=2, comments=None)
+    except ValueError:
+        for number, line in enumerate(lines[1:], start=2):
+            cells = line.split(",")
+            try:
+                [float(cells[k]) for k in wanted]
+            except (ValueError, IndexError):
+                raise ValueError(
+                    f"{source}: line {number} is not numbers ({line[:40]!r})"
+                ) from None
+        raise
+    columns = [data[:, k] for k in range(data.shape[1])]
+    for k, column in enumerate(columns[1:], start=1):
+        try:
+            check_record(columns[0], column)
+        except ValueError as exc:
+            raise ValueError(f"{source}: column {header[wanted[k]]!r}: {exc}") from None
+    return tuple(columns)
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def estimate_frf(
+    time_s: np.ndarray,
+    input_signal: np.ndarray,
+    output_signal: np.ndarray,
+    *,
+    segment_s: float | None = None,
+    band_hz: tuple[float, float] | None = None,
+    modes: int = 2,
+    names: tuple[str, str] = ("input", "output"),
+) -> FrfEstimate:
+    """H1, coherence and a modal fit of the resonances in a band.
+
+    Parameters
+    ----------
+    time_s, input_signal, output_signal
+        The record, ``(n,)`` each, uniformly sampled.
+    segment_s
+        Welch segment length (s); default: an eighth of the record. The frequency
+        resolution is 1/segment_s Hz: take several points per half-power bandwidth 2ζf.
+    band_hz
+        (low, high) band of the fit (Hz); default: from the second bin to 0.8 × Nyquist.
+    modes
+        Number of resonances (pole pairs) in the band.
+
+    Returns
+    -------
+    FrfEstimate
+    """
+    from scipy.signal import csd, welch
+
+    t, x = check_record(time_s, input_signal)
+    _, y = check_record(time_s, output_signal)
+    rate = 1.0 / float(np.mean(np.diff(t)))
+    duration = t[-1] - t[0]
+    if (
+        isinstance(modes, bool)
+        or not isinstance(modes, int | np.integer)
+        or not (1 <= modes <= MAX_MODES)
+    ):
+        raise ValueError(f"modes must be an integer in 1..{MAX_MODES} (got {modes!r})")
+    if segment_s is None:
+        segment_s = duration / DEFAULT_SEGMENTS
+    if not (np.isfinite(segment_s) and 0.0 < segment_s):
+        raise ValueError(f"segment_s must be positive (got {segment_s!r})")
+    per_segment = round(segment_s * rate)
+    segments = int((t.size - per_segment) // (per_segment // 2) + 1) if per_segment else 0
+    if per_segment < 16 or segments < MIN_SEGMENTS:
+        raise ValueError(
+            f"segment_s = {segment_s:g} s gives {segments} Welch segments of {per_segment} "
+            f"samples in {duration:.4g} s (need ≥ {MIN_SEGMENTS} of ≥ 16): shorten it"
+        )
+    options = dict(fs=rate, window="hann", nperseg=per_segment, noverlap=per_segment // 2)
+    frequency, pxy = csd(x, y, **options)
+    _, pxx = welch(x, **options)
+    _, pyy = welch(y, **options)
+    if not np.all(pxx[1:] > 0.0):
+        raise ValueError(f"the input {names[0]!r} has no power at some frequencies")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h1 = pxy / pxx
+        coherence = np.where(pxx * pyy > 0.0, np.abs(pxy) ** 2 / (pxx * pyy), 0.0)
+    nyquist = rate / 2.0
+    if band_hz is None:
+        band_hz = (frequency[1], 0.8 * nyquist)
+    low, high = (float(v) for v in band_hz)
+    if not (0.0 < low < high <= nyquist):
+        raise ValueError(
+            f"band_hz must satisfy 0 < low < high ≤ Nyquist = {nyquist:g} Hz (got {band_hz})"
+        )
+    inside = (frequency >= low) & (frequency <= high)
+    omega = 2.0 * np.pi * frequency[inside]
+    model = vector_fit(omega, h1[inside], int(modes), weights=coherence[inside])
+    fitted = np.full(frequency.shape, np.nan + 0j)
+    fitted[inside] = model.evaluate(omega)
+    weight = np.sqrt(coherence[inside])
+    error = np.linalg.norm(weight * (h1[inside] - fitted[inside])) / np.linalg.norm(
+        weight * h1[inside]
+    )
+    found = []
+    for k, (pole, residue) in enumerate(zip(model.poles_rad_s, model.residues, strict=True)):
+        wn = abs(pole)
+        found.append(
+            FittedMode(
+                k + 1,
+                float(wn / (2 * np.pi)),
+                float(-pole.real / wn),
+                float(residue.real),
+                float(residue.imag),
+            )
+        )
+    return FrfEstimate(
+        input_name=names[0],
+        output_name=names[1],
+        sample_rate_hz=rate,
+        frequency_hz=frequency,
+        h1=h1,
+        coherence=coherence,
+        band_hz=(low, high),
+        fitted=fitted,
+        modes=tuple(found),
+        segment_s=per_segment / rate,
+        segments=segments,
+        mean_coherence_in_band=float(np.mean(coherence[inside])),
+        fit_relative_error=float(error),
+        model=model,
+    )
