@@ -43,9 +43,11 @@ def calibration_document(result: Calibration, updated_config: str | None) -> Doc
     names = [p.name for p in result.parameters]
     return {
         "parameters": {
+            # A parameter the data cannot separate has no value worth reporting (it is
+            # wherever the optimizer stopped along the unseen direction).
             p.name: {
-                "value": p.value,
-                "standard_error": p.standard_error,
+                "value": p.value if p.determined else None,
+                "standard_error": p.standard_error if p.determined else None,
                 "start": p.start,
                 "relative_change": p.value / p.start - 1.0 if p.start else None,
                 "lower_bound": p.lower,
