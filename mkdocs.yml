@@ -41,6 +41,7 @@ nav:
       - Waves and the H∞ design: waves.md
       - The exact beam: exact.md
       - The experiment, emulated: experiment.md
+      - Calibration: calibration.md
       - Limits: limits.md
   - API reference:
       - Facade (waveabsorb): api/facade.md

@@ -132,7 +132,7 @@ GOOD = "mode,frequency_hz\n1,0.95\n2,17.0\n"
 def test_bad_input_one_line_exit_2(run_cli, tmp_path, text, args, message):
     measured = _write(tmp_path, "measured.csv", text)
     out = tmp_path / "updated.toml"
-    status, stdout, stderr = run_cli(
+    status, _, stderr = run_cli(
         "calibrate", "preset:fss", "--measured", measured, *args, "--out", str(out)
     )
     assert status == 2

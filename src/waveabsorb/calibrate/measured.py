@@ -70,7 +70,8 @@ def check_modes(rows: list[dict[str, object]], source: str) -> tuple[MeasuredMod
         frequency = values["frequency_hz"]
         if not (math.isfinite(frequency) and frequency > 0.0):
             raise ValueError(
-                f"{source}: mode {int(mode)}: a natural frequency must be positive (got {frequency:g} Hz)"
+                f"{source}: mode {int(mode)}: a natural frequency must be positive "
+                f"(got {frequency:g} Hz)"
             )
         zeta = values.get("damping_ratio")
         if zeta is not None and not (math.isfinite(zeta) and 0.0 <= zeta < 1.0):
