@@ -182,3 +182,23 @@ def test_inseparable_cli_refuses_to_write(run_cli, tmp_path):
 def test_measured_toml_unknown_key():
     with pytest.raises(ValueError, match="unknown column 'freq'"):
         parse_measured("[[modes]]\nmode = 1\nfreq = 1.0\n", "m.toml")
+
+
+def test_on_hub_calibration_feeds_the_experiment_rig(run_json, tmp_path):
+    out = tmp_path / "clamp.toml"
+    doc = run_json(
+        "calibrate", "preset:fss", "--measured", "preset:fss-table3", "--noise-percent", "0.5",
+        "--fit", "youngs_modulus_pa", "--fit", "root_rotational_stiffness_nm_per_rad",
+        "--on-hub", "--out", str(out),
+    )  # fmt: skip
+    assert doc["model"] == "fe" and doc["identifiable"] is True
+    assert all(abs(r["residual"]) < 1e-6 for r in doc["modes"])
+    from waveabsorb.config import load_study
+    from waveabsorb.experiment.rig import build_rig
+
+    study = load_study(str(out))
+    assert study.beam.root == "clamped" and study.beam.root_rotational_stiffness_nm_per_rad
+    rig = build_rig(study.beam, study.experiment)
+    np.testing.assert_allclose(rig.elastic_frequencies_hz[:2], [0.95, 17.0], rtol=1e-6)
+    loop = run_json("loop", str(out))
+    assert loop

@@ -119,3 +119,29 @@ def test_design_on_a_compliant_root_keeps_kappa_and_loses_power():
     assert compliant.kappa_hinf == rigid.kappa_hinf
     assert compliant.absorbed_fraction_hinf < rigid.absorbed_fraction_hinf
     assert compliant.absorbed_fraction_power <= rigid.absorbed_fraction_power + 1e-12
+
+
+HUB = {"root": "hub", "hub_inertia_kg_m2": 10.0, "hub_radius_m": 0.3}
+
+
+def test_compliant_clamp_to_a_hub():
+    rigid = _fe_hz(_beam(**HUB), 5)
+    stiff = _fe_hz(_beam(**HUB, root_rotational_stiffness_nm_per_rad=1e12,
+                         root_translational_stiffness_n_per_m=1e14), 5)  # fmt: skip
+    np.testing.assert_allclose(stiff, rigid, rtol=1e-6, atol=1e-9)
+    # A hub too heavy to move is the ground: the same springs on a fixed root.
+    springs = {"root_rotational_stiffness_nm_per_rad": 36.0,
+               "root_translational_stiffness_n_per_m": 1e5}  # fmt: skip
+    heavy = _fe_hz(_beam(**HUB | {"hub_inertia_kg_m2": 1e9}, **springs), 5)
+    ground = _fe_hz(_beam(**springs), 4)
+    assert heavy[0] == 0.0  # the rigid rotation survives: the springs ride on the hub
+    np.testing.assert_allclose(heavy[1:], ground, rtol=1e-6)
+    # The hub's inputs and outputs stay on ψ, not on the beam's freed root rotation.
+    from waveabsorb.plant.modal import input_vector, output_vector
+
+    fe = assemble(_beam(**HUB, root_rotational_stiffness_nm_per_rad=36.0))
+    torque = input_vector(fe, "hub_torque")
+    angle, _ = output_vector(fe, "hub")
+    assert torque[0] == 1.0 and np.count_nonzero(torque) == 1
+    np.testing.assert_array_equal(angle, torque)
+    assert fe.dof(0, "theta") == 1  # θ₀ is its own DOF now

@@ -63,8 +63,8 @@ beam's own mass are not limited: a massless beam with a tip mass is well posed."
 MAX_ROOT_STIFFNESS = 1e18
 """Largest root spring (N/m or N·m/rad): 10¹⁸ is ≥ 10¹² times EI/L (or EI/L³) of every beam in
 the ranges above, i.e. a clamp to within rounding; a stiffer spring only spoils conditioning."""
-SPRING_CONSTRAINT = {"root_rotational_stiffness_nm_per_rad": ("clamped", "guided"),
-                     "root_translational_stiffness_n_per_m": ("clamped", "pinned")}  # fmt: skip
+SPRING_CONSTRAINT = {"root_rotational_stiffness_nm_per_rad": ("clamped", "guided", "hub"),
+                     "root_translational_stiffness_n_per_m": ("clamped", "pinned", "hub")}  # fmt: skip
 """Root conditions whose constraint each root spring replaces (θ₀ = 0, w₀ = 0)."""
 TRANSDUCER_GAIN = (1e-12, 1e6)
 """|sensor_gain_rad_per_v| and |actuator_gain_nm_per_v| (rad/V, N·m/V)."""
@@ -152,7 +152,8 @@ class Beam(BaseModel):
         A compliant root: a rotational spring k_θ (N·m/rad) that replaces the root's θ₀ = 0
         (``clamped`` or ``guided`` root), a translational spring k_w (N/m) that replaces its
         w₀ = 0 (``clamped`` or ``pinned``). ``None``: the constraint is rigid. A clamped root
-        with k_θ → ∞ is the clamp, with k_θ → 0 the pin.
+        with k_θ → ∞ is the clamp, with k_θ → 0 the pin. At a ``hub`` root they make the
+        clamp to the hub's rim compliant (θ₀ − ψ and w₀ − Rψ instead of 0).
     damping_ratio
         Modal damping ratio ζ: one value for every mode, or a list per mode (mode 1 first).
     patch

@@ -214,7 +214,12 @@ def stiffness_factor(fe: FEModel, vectors: np.ndarray) -> np.ndarray:
     scale = np.sqrt(fe.beam.flexural_rigidity_n_m2 / h)
     rows = [scale * (2.0 * d_start + d_end), scale * np.sqrt(3.0) * d_end]
     # Root springs: their energy ½k q² is the square of √k q, one row each.
-    rows += [np.sqrt(k) * full[dof][None] for dof, k in _root_springs(fe.beam) if k > 0.0]
+    anchors = _support(fe.beam)  # ψ is reduced DOF 0 at a hub root
+    rows += [
+        np.sqrt(k) * (full[dof] - anchors[dof] * vectors[0])[None]
+        for dof, k in _root_springs(fe.beam)
+        if k > 0.0
+    ]
     return np.vstack(rows)
 
 
@@ -224,22 +229,53 @@ def _root_springs(beam: Beam) -> tuple[tuple[int, float], ...]:
     return ((0, translational), (1, rotational))
 
 
+def _support(beam: Beam) -> tuple[float, float]:
+    """Where each root spring is anchored, per unit reduced DOF 0: the hub rim (w = Rψ,
+    θ = ψ) for a hub root, the ground (0, 0) otherwise."""
+    return (float(beam.hub_radius_m), 1.0) if beam.root == "hub" else (0.0, 0.0)
+
+
 def _dof_map(beam: Beam) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Reduced index and factor of every full DOF, and the free DOFs (module docstring)."""
+    """Reduced index and factor of every full DOF, and the free DOFs (module docstring).
+
+    At a hub root ψ is reduced DOF 0; w₀ = Rψ and θ₀ = ψ unless a spring frees them (then
+    they are DOFs of their own). ψ is listed in ``free_dofs`` as θ₀."""
     n_full = 2 * (beam.n_elements + 1)
     sprung = {dof for dof, k in _root_springs(beam) if k > 0.0}
-    root = (0, 1) if beam.root == "hub" else tuple(set(_CONSTRAINED[beam.root]) - sprung)
-    constrained = [*root, *(n_full - 2 + c for c in _CONSTRAINED[beam.tip])]
+    hub = beam.root == "hub"
+    root = (0, 1) if hub else tuple(_CONSTRAINED[beam.root])
+    constrained = [*(set(root) - sprung), *(n_full - 2 + c for c in _CONSTRAINED[beam.tip])]
     free = np.setdiff1d(np.arange(n_full), constrained)
-    if beam.root == "hub":
-        free = np.concatenate([[1], free])  # ψ is listed as θ₀, which equals it
+    if hub:
+        free = np.concatenate([[1], free])  # ψ first, listed as θ₀
     index = np.full(n_full, -1, dtype=np.intp)
-    index[free] = np.arange(free.size)
-    coefficient = (index >= 0).astype(float)
-    if beam.root == "hub":
-        index[0] = 0
-        coefficient[0] = beam.hub_radius_m  # w₀ = Rψ
+    coefficient = np.zeros(n_full)
+    own = free[1:] if hub else free
+    index[own] = np.arange(free.size - own.size, free.size)
+    coefficient[own] = 1.0
+    if hub:
+        for dof, factor in zip((0, 1), _support(beam), strict=True):
+            if dof not in sprung:  # rigidly on the hub: follows ψ
+                index[dof], coefficient[dof] = 0, factor
     return index, coefficient, free
+
+
+def _spring_triplets(beam: Beam, index: np.ndarray) -> tuple[list, list, list]:
+    """Reduced (row, col, value) of the springs' energy ½k(q − aψ)², a the anchor factor."""
+    rows, cols, vals = [], [], []
+    anchors = _support(beam)
+    for dof, k in _root_springs(beam):
+        if k <= 0.0:
+            continue
+        q, a = int(index[dof]), anchors[dof]
+        rows += [q]
+        cols += [q]
+        vals += [k]
+        if a != 0.0:  # the hub end of the spring: +k a² on ψ, −k a coupling
+            rows += [0, q]
+            cols += [0, 0]
+            vals += [k * a * a, -k * a]
+    return rows, cols, vals
 
 
 def assemble(beam: Beam) -> FEModel:
@@ -247,6 +283,7 @@ def assemble(beam: Beam) -> FEModel:
 
     Lumped masses add to the translational and rotational diagonal of their node. A hub
     root adds the hub inertia J to ψ; the beam's mR² terms come from the transformation.
+    Root springs add ½k(q − anchor)² (anchor 0, or the hub rim).
     """
     n_el = beam.n_elements
     ke = element_stiffness(beam.flexural_rigidity_n_m2, beam.lengths_m)
@@ -256,11 +293,6 @@ def assemble(beam: Beam) -> FEModel:
     dofs = 2 * np.arange(n_el)[:, None] + local[None, :]  # (n_el, 4)
     rows = np.broadcast_to(dofs[:, :, None], (n_el, 4, 4)).ravel()
     cols = np.broadcast_to(dofs[:, None, :], (n_el, 4, 4)).ravel()
-    springs = [(dof, k) for dof, k in _root_springs(beam) if k > 0.0]
-    rows = np.concatenate([rows, [dof for dof, _ in springs]]).astype(np.intp)
-    cols = np.concatenate([cols, [dof for dof, _ in springs]]).astype(np.intp)
-    k_vals = np.concatenate([ke.ravel(), [k for _, k in springs]])
-    m_vals = me.ravel()
 
     lumped_dofs = []
     lumped_vals = []
@@ -271,9 +303,6 @@ def assemble(beam: Beam) -> FEModel:
     full_to_free, coefficient, free = _dof_map(beam)
     if free.size == 0:
         raise ValueError("beam has no free degrees of freedom")
-    if beam.root == "hub":
-        lumped_dofs.append(1)  # θ₀ = ψ: the hub's own rotary inertia
-        lumped_vals.append(beam.hub_inertia_kg_m2)
 
     def reduce(r, c, v):
         factor = coefficient[r] * coefficient[c]
@@ -281,17 +310,20 @@ def assemble(beam: Beam) -> FEModel:
         keep = (r >= 0) & (c >= 0)
         return r[keep], c[keep], (factor * np.asarray(v))[keep]
 
-    stiffness = _banded_lower(*reduce(rows, cols, k_vals), free.size)
+    def joined(parts, extra):
+        r, c, v = (np.concatenate([p, np.asarray(e)]) for p, e in zip(parts, extra, strict=True))
+        return r.astype(np.intp), c.astype(np.intp), v
+
+    springs = _spring_triplets(beam, full_to_free)
+    stiffness = _banded_lower(*joined(reduce(rows, cols, ke.ravel()), springs), free.size)
     ld = np.asarray(lumped_dofs, dtype=np.intp)
-    elements = rows.size - len(springs)  # the mass has no spring terms
-    mass = _banded_lower(
-        *reduce(
-            np.concatenate([rows[:elements], ld]),
-            np.concatenate([cols[:elements], ld]),
-            np.concatenate([m_vals, np.asarray(lumped_vals, dtype=float)]),
-        ),
-        free.size,
+    hub_inertia = ([0], [0], [beam.hub_inertia_kg_m2]) if beam.root == "hub" else ([], [], [])
+    element_and_lumped = reduce(
+        np.concatenate([rows, ld]),
+        np.concatenate([cols, ld]),
+        np.concatenate([me.ravel(), np.asarray(lumped_vals, dtype=float)]),
     )
+    mass = _banded_lower(*joined(element_and_lumped, hub_inertia), free.size)
     hub = beam.root == "hub"
     return FEModel(
         beam=beam,

@@ -20,7 +20,7 @@ parameters are named as inseparable and their values are not reported as determi
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -103,6 +103,7 @@ class Calibration:
     evaluations: int
     success: bool
     beam: Beam
+    model: str
 
     def vary_specs(self) -> tuple[str, ...]:
         """``--vary`` specs for ``waveabsorb robust`` from the fit: lognormal(value, se/value)
@@ -114,13 +115,25 @@ class Calibration:
         )
 
 
-def model_frequencies_hz(beam: Beam, modes: int) -> np.ndarray:
-    """The first ``modes`` elastic natural frequencies (Hz) of the exact, undamped model."""
+MODELS = ("exact", "fe")
+
+
+def model_frequencies_hz(beam: Beam, modes: int, model: str = "exact") -> np.ndarray:
+    """The first ``modes`` elastic natural frequencies (Hz) of the undamped beam: the exact
+    model, or (``model="fe"``) the finite elements of the beam's own mesh (which also
+    model a hub root)."""
+    if model == "fe":
+        from waveabsorb.beam.fe import assemble
+        from waveabsorb.beam.modal import modal_analysis
+
+        rigid = beam.rigid_body_modes
+        omega = modal_analysis(assemble(beam), count=rigid + modes).natural_frequencies_rad_s
+        return omega[rigid:] / (2.0 * np.pi)
     from waveabsorb.beam.exact import exact_beam, natural_frequencies, rigid_body_modes
 
-    model = exact_beam(beam, damping="none")
-    rigid = rigid_body_modes(model)
-    return natural_frequencies(model, rigid + modes)[rigid:] / (2.0 * np.pi)
+    exact = exact_beam(beam, damping="none")
+    rigid = rigid_body_modes(exact)
+    return natural_frequencies(exact, rigid + modes)[rigid:] / (2.0 * np.pi)
 
 
 def _check_request(beam: Beam, measured, fit, bounds) -> tuple[list[str], bool]:
@@ -146,8 +159,6 @@ def _check_request(beam: Beam, measured, fit, bounds) -> tuple[list[str], bool]:
             f"the measured file has {len(measured)} frequencies for {len(names)} fitted "
             f"parameters ({', '.join(names)}): at least as many data as parameters"
         )
-    if beam.root == "hub":
-        raise ValueError("calibrate uses the exact model, which has no hub: give the clamped beam")
     return names, damping
 
 
@@ -178,6 +189,8 @@ def calibrate(
     *,
     bounds: Mapping[str, tuple[float, float]] | None = None,
     noise_percent: float | None = None,
+    model: str = "exact",
+    mount: Callable[[Beam], Beam] | None = None,
 ) -> Calibration:
     """Fit beam parameters to measured natural frequencies (and damping ratios).
 
@@ -195,6 +208,13 @@ def calibrate(
     noise_percent
         Stated relative standard deviation (%) of a measured frequency of unit weight; the
         standard errors then scale with it instead of with the residual variance.
+    model
+        ``"exact"`` (default; no mesh error) or ``"fe"`` (the config's mesh; needed for a
+        hub root).
+    mount
+        Maps each candidate beam to the structure that was measured (e.g. the beam on the
+        experiment's hub, :func:`waveabsorb.experiment.rig.hub_variant`); the fitted
+        parameters stay those of the unmounted beam.
 
     Returns
     -------
@@ -204,6 +224,11 @@ def calibrate(
 
     bounds = dict(bounds or {})
     names, damping = _check_request(beam, measured, fit, bounds)
+    if model not in MODELS:
+        raise ValueError(f"model must be one of {MODELS} (got {model!r})")
+    mounted = (lambda b: b) if mount is None else mount
+    if model == "exact" and mounted(beam).root == "hub":
+        raise ValueError("the exact model has no hub: calibrate a hub root with model 'fe'")
     if noise_percent is not None and not (np.isfinite(noise_percent) and noise_percent > 0.0):
         raise ValueError(f"noise_percent must be positive (got {noise_percent!r})")
     start, low, high = _start_and_bounds(beam, names, bounds)
@@ -219,10 +244,10 @@ def calibrate(
 
     def residuals(x: np.ndarray) -> np.ndarray:
         calls[0] += 1
-        model = model_frequencies_hz(beam_at(x), count)[numbers - 1]
-        return root_weight * (model / target - 1.0)
+        found = model_frequencies_hz(mounted(beam_at(x)), count, model)[numbers - 1]
+        return root_weight * (found / target - 1.0)
 
-    start_hz = model_frequencies_hz(beam, count)[numbers - 1]
+    start_hz = model_frequencies_hz(mounted(beam), count, model)[numbers - 1]
     if names:
         solution = least_squares(
             residuals, np.zeros(len(names)), bounds=(np.log(low / start), np.log(high / start)),
@@ -238,7 +263,7 @@ def calibrate(
     if damping:
         updates[DAMPING] = _damping_list(beam, measured)
     fitted_beam = with_values(data, updates)
-    model_hz = model_frequencies_hz(fitted_beam, count)[numbers - 1]
+    model_hz = model_frequencies_hz(mounted(fitted_beam), count, model)[numbers - 1]
     stats = _statistics(names, jac, r, noise_percent)
     parameters = tuple(
         FittedParameter(n, float(v), float(v * se), float(s), float(lo), float(hi), ok)
@@ -284,6 +309,7 @@ def calibrate(
         evaluations=calls[0],
         success=success,
         beam=fitted_beam,
+        model=model,
     )
 
 

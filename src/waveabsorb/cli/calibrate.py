@@ -10,7 +10,7 @@ _KEYS_HELP = """\b
 JSON keys: parameters ({NAME: {value, standard_error, start, relative_change, lower_bound,
 upper_bound}}), correlation ({NAME: {NAME: r}}), identifiable, identifiability_reason,
 condition_number, singular_values, unseparated, error_scale, residual_variance, modes
-(mode, measured_hz, model_hz, residual, weight), damping, cost, evaluations, success, vary
+(mode, measured_hz, model_hz, residual, weight), damping, model, cost, evaluations, success, vary
 (specs for robust --vary), updated_config (its path, or null).
 """
 
@@ -39,10 +39,23 @@ def _bounds(texts: tuple[str, ...]) -> dict[str, tuple[float, float]]:
     help="Relative standard deviation (%) of a measured frequency; standard errors scale with "
     "it [default: with the residual variance].",
 )  # fmt: skip
+@click.option(
+    "--model",
+    type=click.Choice(["exact", "fe"]),
+    default=None,
+    help="Model of the frequencies [default: exact; fe with --on-hub].",
+)
+@click.option(
+    "--on-hub", is_flag=True,
+    help="The modes were measured on the experiment's hub ([experiment.hub]): fit the beam "
+    "as mounted there (finite elements of the config's mesh).",
+)  # fmt: skip
 @click.option("--out", "out_path", default=None, help="Write the calibrated config (TOML) here.")
 @click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
 @json_option  # fmt: skip
-def calibrate(config, measured, fit, bounds, noise_percent, out_path, force, as_json) -> None:
+def calibrate(
+    config, measured, fit, bounds, noise_percent, model, on_hub, out_path, force, as_json
+) -> None:
     """Fit beam parameters (config keys) to measured natural frequencies by bounded
     least squares on the exact model; standard errors, correlation, identifiability."""
     from waveabsorb.calibrate.fit import calibrate as run_calibration
@@ -55,9 +68,21 @@ def calibrate(config, measured, fit, bounds, noise_percent, out_path, force, as_
         check_file(out_path, force)
     study = load_study(config)
     modes = load_measured(measured)
+    mount = None
+    if on_hub:
+        from waveabsorb.experiment.rig import hub_variant
+
+        if model == "exact":
+            raise ValueError("--on-hub needs --model fe (the exact model has no hub)")
+        model = "fe"
+
+        def mount(beam):
+            return hub_variant(beam, study.experiment)
+
     result = run_calibration(
-        study.beam, modes, list(fit), bounds=_bounds(bounds), noise_percent=noise_percent
-    )
+        study.beam, modes, list(fit), bounds=_bounds(bounds), noise_percent=noise_percent,
+        model=model or "exact", mount=mount,
+    )  # fmt: skip
     written = None
     if out_path is not None:
         if not result.identifiable:
@@ -75,7 +100,7 @@ def calibrate(config, measured, fit, bounds, noise_percent, out_path, force, as_
           100 * (p.value / p.start - 1)) for p in result.parameters],
     )  # fmt: skip
     print_table(
-        "Measured and model natural frequencies (exact model)",
+        f"Measured and model natural frequencies ({result.model} model)",
         ["mode", "measured_hz", "start model_hz", "model_hz", "residual"],
         [(r.mode, r.measured_hz, r.start_model_hz, r.model_hz, r.residual) for r in result.modes],
     )  # fmt: skip

@@ -45,11 +45,6 @@ def hub_variant(beam: Beam, settings: ExperimentSettings) -> Beam:
         return beam
     if beam.root != "clamped":
         raise ValueError(f"the experiment needs a clamped or hub root (got {beam.root!r})")
-    if any(k > 0.0 for k in beam.root_springs):
-        raise ValueError(
-            "the experiment's hub model has no compliant clamp: root springs "
-            "(root_*_stiffness_*) are supported on a fixed root only"
-        )
     data = beam.model_dump(exclude_none=True)
     data.update(
         root="hub",
@@ -126,9 +121,7 @@ def build_rig(
     hub_beam = hub_variant(beam, settings)
     fe = assemble(hub_beam)
     modal = modal_analysis(fe, min(fe.n_dof, MAX_RIG_MODES))
-    plant = modal_plant(
-        modal, inputs=("actuator", "hub_torque"), outputs=("sensor", "tip", "theta:0")
-    )
+    plant = modal_plant(modal, inputs=("actuator", "hub_torque"), outputs=("sensor", "tip", "hub"))
     elastic = elastic_part(plant)
     hardware = settings.hardware
     sg = hardware.sensor_gain_rad_per_v or beam.patch.sensor_gain_rad_per_v

@@ -12,7 +12,8 @@ Inputs and outputs are named by strings:
 
 * inputs: ``"actuator"`` (the patch moment pair), ``"moment:N"``, ``"force:N"``,
   ``"hub_torque"`` (a torque on a rigid hub root);
-* outputs: ``"sensor"`` (rotation difference across the patch), ``"theta:N"``, ``"w:N"``,
+* outputs: ``"sensor"`` (rotation difference across the patch), ``"hub"`` (the hub angle ψ),
+  ``"theta:N"``, ``"w:N"``,
   ``"tip"`` (w at the last node); append ``"_rate"`` to the kind for its time derivative
   (``"sensor_rate"``, ``"theta_rate:N"``).
 """
@@ -151,7 +152,9 @@ def input_vector(fe: FEModel, name: str) -> np.ndarray:
         # A torque on the rigid hub (e.g. the momentum wheel's reaction) acts on ψ alone.
         if fe.beam.root != "hub":
             raise ValueError(f"input 'hub_torque' needs root = 'hub' (root is {fe.beam.root!r})")
-        return fe.load_vector({(0, "theta"): 1.0})
+        vec = np.zeros(fe.n_dof)
+        vec[0] = 1.0  # ψ is reduced DOF 0 (θ₀ too, unless a compliant clamp frees it)
+        return vec
     kind, node = _parse(name, ("actuator", "moment", "force"))
     if kind == "actuator":
         patch = _patch(fe)
@@ -167,8 +170,13 @@ def output_vector(fe: FEModel, name: str) -> tuple[np.ndarray, bool]:
     head, sep, tail = name.partition(":")
     rate = head.endswith("_rate")
     base = head.removesuffix("_rate") + sep + tail
-    kind, node = _parse(base, ("sensor", "theta", "w", "tip"))
-    if kind == "sensor":
+    kind, node = _parse(base, ("sensor", "theta", "w", "tip", "hub"))
+    if kind == "hub":  # the hub angle ψ, reduced DOF 0
+        if fe.beam.root != "hub" or node is not None:
+            raise ValueError(f"output {name!r} needs root = 'hub' and no node")
+        vec = np.zeros(fe.n_dof)
+        vec[0] = 1.0
+    elif kind == "sensor":
         patch = _patch(fe)
         vec = fe.load_vector({(patch.end_node, "theta"): 1.0, (patch.start_node, "theta"): -1.0})
     elif kind == "tip":

@@ -77,6 +77,7 @@ def calibration_document(result: Calibration, updated_config: str | None) -> Doc
             for row in result.modes
         ],
         "damping": jsonable(result.damping),
+        "model": result.model,
         "cost": result.cost,
         "evaluations": result.evaluations,
         "success": result.success,
