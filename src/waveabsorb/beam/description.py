@@ -63,8 +63,10 @@ beam's own mass are not limited: a massless beam with a tip mass is well posed."
 MAX_ROOT_STIFFNESS = 1e18
 """Largest root spring (N/m or N·m/rad): 10¹⁸ is ≥ 10¹² times EI/L (or EI/L³) of every beam in
 the ranges above, i.e. a clamp to within rounding; a stiffer spring only spoils conditioning."""
-SPRING_CONSTRAINT = {"root_rotational_stiffness_nm_per_rad": ("clamped", "guided", "hub"),
-                     "root_translational_stiffness_n_per_m": ("clamped", "pinned", "hub")}  # fmt: skip
+SPRING_CONSTRAINT = {
+    "root_rotational_stiffness_nm_per_rad": ("clamped", "guided", "hub"),
+    "root_translational_stiffness_n_per_m": ("clamped", "pinned", "hub"),
+}
 """Root conditions whose constraint each root spring replaces (θ₀ = 0, w₀ = 0)."""
 TRANSDUCER_GAIN = (1e-12, 1e6)
 """|sensor_gain_rad_per_v| and |actuator_gain_nm_per_v| (rad/V, N·m/V)."""
