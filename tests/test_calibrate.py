@@ -202,3 +202,14 @@ def test_on_hub_calibration_feeds_the_experiment_rig(run_json, tmp_path):
     np.testing.assert_allclose(rig.elastic_frequencies_hz[:2], [0.95, 17.0], rtol=1e-6)
     loop = run_json("loop", str(out))
     assert loop
+    # The fit's standard errors seed a robustness campaign: robust reads its vary specs.
+    from waveabsorb.robust.uncertainty import parse_uncertain
+
+    settings = {"gain": 1.0, "cutoff_rad_s": 30.0, "ts_s": 0.01, "delay_s": 0.0}
+    specs = [parse_uncertain(text, study.beam, settings) for text in doc["vary"]]
+    assert [u.name for u in specs] == ["youngs_modulus_pa", "root_rotational_stiffness_nm_per_rad"]
+    stiffness = doc["parameters"]["root_rotational_stiffness_nm_per_rad"]
+    assert specs[1].first == pytest.approx(stiffness["value"], rel=1e-5)
+    assert specs[1].second == pytest.approx(
+        stiffness["standard_error"] / stiffness["value"], rel=1e-3
+    )

@@ -53,13 +53,18 @@ _BEAM_RANGES = {
     "rotary_inertia_kg_m2": (0.0, math.inf),
     "sensor_gain_rad_per_v": (-math.inf, math.inf),
     "actuator_gain_nm_per_v": (-math.inf, math.inf),
+    "root_rotational_stiffness_nm_per_rad": _POSITIVE,
+    "root_translational_stiffness_n_per_m": _POSITIVE,
 }
 BEAM_KEYS = (
     "youngs_modulus_pa", "second_moment_m4", "mass_per_length_kg_m", "density_kg_m3",
     "area_m2", "length_m", "damping_ratio", "hub_inertia_kg_m2", "hub_radius_m",
+    "root_rotational_stiffness_nm_per_rad", "root_translational_stiffness_n_per_m",
 )  # fmt: skip
 _OPEN_AT_LOW = {"youngs_modulus_pa", "second_moment_m4", "mass_per_length_kg_m", "density_kg_m3",
-                "area_m2", "length_m", "hub_inertia_kg_m2", "cutoff_rad_s", "ts_s"}  # fmt: skip
+                "area_m2", "length_m", "hub_inertia_kg_m2", "cutoff_rad_s", "ts_s",
+                "root_rotational_stiffness_nm_per_rad",
+                "root_translational_stiffness_n_per_m"}  # fmt: skip
 _OPEN_AT_HIGH = {"damping_ratio"}
 
 
