@@ -94,6 +94,16 @@ def test_thesis_table3_fit_within_half_a_percent():
     assert all(spec.count("lognormal(") == 1 for spec in result.vary_specs())
 
 
+def test_a_parameter_stopped_by_its_bound_is_said():
+    result = calibrate(
+        wa.fss(), load_measured("preset:fss-table3"), ["second_moment_m4"],
+        bounds={"second_moment_m4": (8e-12, 9e-12)},
+    )  # fmt: skip
+    assert result.at_bounds == ("second_moment_m4",)
+    assert "stopped at a bound" in result.reason
+    assert result.parameters[0].value == pytest.approx(8e-12)
+
+
 def test_compliant_root_fit_of_table3():
     result = calibrate(
         wa.fss(), load_measured("preset:fss-table3"),

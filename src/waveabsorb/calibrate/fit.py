@@ -104,6 +104,7 @@ class Calibration:
     success: bool
     beam: Beam
     model: str
+    at_bounds: tuple[str, ...] = ()
 
     def vary_specs(self) -> tuple[str, ...]:
         """``--vary`` specs for ``waveabsorb robust`` from the fit: lognormal(value, se/value)
@@ -265,6 +266,13 @@ def calibrate(
     fitted_beam = with_values(data, updates)
     model_hz = model_frequencies_hz(mounted(fitted_beam), count, model)[numbers - 1]
     stats = _statistics(names, jac, r, noise_percent)
+    # A parameter stopped by its bound is not a fit: its standard error means nothing.
+    at_bounds = tuple(
+        n for n, v, lo, hi in zip(names, values, low, high, strict=True)
+        if v <= lo * (1 + 1e-6) or v >= hi * (1 - 1e-6)
+    )  # fmt: skip
+    if at_bounds:
+        stats["reason"] += f"; {', '.join(at_bounds)} stopped at a bound (widen --bounds)"
     parameters = tuple(
         FittedParameter(n, float(v), float(v * se), float(s), float(lo), float(hi), ok)
         for n, v, se, s, lo, hi, ok in zip(
@@ -310,6 +318,7 @@ def calibrate(
         success=success,
         beam=fitted_beam,
         model=model,
+        at_bounds=at_bounds,
     )
 
 

@@ -9,7 +9,7 @@ from waveabsorb.cli.common import echo, json_option, parse_range, print_json, pr
 _KEYS_HELP = """\b
 JSON keys: parameters ({NAME: {value, standard_error, start, relative_change, lower_bound,
 upper_bound}}), correlation ({NAME: {NAME: r}}), identifiable, identifiability_reason,
-condition_number, singular_values, unseparated, error_scale, residual_variance, modes
+condition_number, singular_values, unseparated, at_bounds, error_scale, residual_variance, modes
 (mode, measured_hz, model_hz, residual, weight), damping, model, cost, evaluations, success, vary
 (specs for robust --vary), updated_config (its path, or null).
 """

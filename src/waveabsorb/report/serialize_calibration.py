@@ -64,6 +64,7 @@ def calibration_document(result: Calibration, updated_config: str | None) -> Doc
         "condition_number": result.condition_number,
         "singular_values": np.asarray(result.singular_values),
         "unseparated": [list(group) for group in result.unseparated],
+        "at_bounds": list(result.at_bounds),
         "error_scale": result.error_scale,
         "residual_variance": result.residual_variance,
         "modes": [
