@@ -145,3 +145,18 @@ def test_compliant_clamp_to_a_hub():
     assert torque[0] == 1.0 and np.count_nonzero(torque) == 1
     np.testing.assert_array_equal(angle, torque)
     assert fe.dof(0, "theta") == 1  # θ₀ is its own DOF now
+
+
+def test_frequencies_near_a_guess_equal_the_full_search():
+    from waveabsorb.beam.exact_modes import natural_frequencies_near
+
+    nominal = _exact_hz(_beam()) * 2 * np.pi
+    changed = exact_beam(
+        _beam(youngs_modulus_pa=71e9 * 1.03, root_rotational_stiffness_nm_per_rad=50.0),
+        damping="none",
+    )
+    np.testing.assert_allclose(
+        natural_frequencies_near(changed, nominal), natural_frequencies(changed, 4), rtol=1e-13
+    )
+    # Guesses that do not isolate the modes (here: mode 2 guessed at mode 1) are refused.
+    assert natural_frequencies_near(changed, nominal[[0, 0]] * [1.0, 1.5]) is None

@@ -250,6 +250,68 @@ def natural_frequencies(beam: ExactBeam, count: int) -> np.ndarray:
     return result
 
 
+def natural_frequencies_near(
+    beam: ExactBeam, guesses_rad_s: np.ndarray, spread: float = 0.05
+) -> np.ndarray | None:
+    """The elastic natural frequencies next to known ones (e.g. of a slightly changed beam),
+    or ``None`` where the guesses do not isolate them.
+
+    Each guess ωₖ of elastic mode k (ascending, ``(n,)``) is bracketed by ωₖ(1 ± spread),
+    clipped halfway to its neighbours; the Wittrick–Williams count at the two ends must
+    prove exactly mode k inside (and no segment pole), and Brent's method refines it, as in
+    :func:`natural_frequencies` — without its bisection from zero, and with a vectorized
+    Illinois step for all modes at once instead of Brent per mode. Returns the first
+    ``rigid + n`` frequencies (rigid modes as 0) like :func:`natural_frequencies`.
+    """
+    guess = np.asarray(guesses_rad_s, dtype=float)
+    if guess.ndim != 1 or guess.size == 0 or np.any(guess <= 0.0) or np.any(np.diff(guess) <= 0):
+        return None
+    rigid = rigid_body_modes(beam)
+    middle = np.sqrt(guess[1:] * guess[:-1])
+    lo = np.maximum(guess * (1.0 - spread), np.concatenate([[0.0], middle]))
+    hi = np.minimum(guess * (1.0 + spread), np.concatenate([middle, [np.inf]]))
+    beam = subdivided(beam, float(hi.max()))
+    ends = np.concatenate([lo, hi])
+    counts = mode_count(beam, ends)
+    poles = _segment_poles_count(beam, ends)
+    modes = rigid + np.arange(1, guess.size + 1)
+    n = guess.size
+    if not (np.all(counts[:n] == modes - 1) and np.all(counts[n:] == modes)):
+        return None
+    if not np.all(poles[:n] == poles[n:]):
+        return None
+    # All modes at once: a vectorized Illinois (regula falsi) iteration on det D₀, scaled per
+    # mode by its value at the bracket ends (sign and log-magnitude: never overflows).
+    sign, log = log_determinant(beam, ends)
+    offset = np.maximum(log[:n], log[n:])
+    a, b = lo.copy(), hi.copy()
+    fa, fb = sign[:n] * np.exp(log[:n] - offset), sign[n:] * np.exp(log[n:] - offset)
+    if np.any(fa == 0.0) or np.any(fb == 0.0) or np.any(np.sign(fa) == np.sign(fb)):
+        return None
+    for _ in range(_BISECTION_STEPS):
+        open_ = np.abs(b - a) > 4.0 * np.finfo(float).eps * b
+        if not np.any(open_):
+            break
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = np.where(open_, b - fb * (b - a) / (fb - fa), b)
+        c = np.where(np.isfinite(c), c, 0.5 * (a + b))  # equal end values: bisect
+        sign_c, log_c = log_determinant(beam, c)
+        fc = sign_c * np.exp(log_c - offset)
+        crossed = np.sign(fc) != np.sign(fb)
+        # Illinois: the root lies between b and c (c's end moves) or between a and c (a is
+        # kept and its value halved, so that a stuck end cannot slow the step to linear).
+        a, fa = (
+            np.where(open_ & crossed, b, a),
+            np.where(open_ & crossed, fb, np.where(open_, fa / 2.0, fa)),
+        )
+        b, fb = np.where(open_, c, b), np.where(open_, fc, fb)
+        exact = open_ & (fc == 0.0)
+        a, fa = np.where(exact, c, a), np.where(exact, fc, fa)
+    result = np.zeros(rigid + n)
+    result[rigid:] = b
+    return result
+
+
 def nodal_shapes(beam: ExactBeam, frequencies_rad_s: np.ndarray) -> np.ndarray:
     """Null vectors of D₀(ωₙ) at given natural frequencies, ``(n_dof, n_modes)``.
 

@@ -119,10 +119,13 @@ class Calibration:
 MODELS = ("exact", "fe")
 
 
-def model_frequencies_hz(beam: Beam, modes: int, model: str = "exact") -> np.ndarray:
+def model_frequencies_hz(
+    beam: Beam, modes: int, model: str = "exact", near_hz: np.ndarray | None = None
+) -> np.ndarray:
     """The first ``modes`` elastic natural frequencies (Hz) of the undamped beam: the exact
     model, or (``model="fe"``) the finite elements of the beam's own mesh (which also
-    model a hub root)."""
+    model a hub root). ``near_hz``: the frequencies of a nearby beam (the last evaluation),
+    which the exact model refines directly where the count proves them isolated."""
     if model == "fe":
         from waveabsorb.beam.fe import assemble
         from waveabsorb.beam.modal import modal_analysis
@@ -134,6 +137,12 @@ def model_frequencies_hz(beam: Beam, modes: int, model: str = "exact") -> np.nda
 
     exact = exact_beam(beam, damping="none")
     rigid = rigid_body_modes(exact)
+    if near_hz is not None:
+        from waveabsorb.beam.exact_modes import natural_frequencies_near
+
+        found = natural_frequencies_near(exact, 2.0 * np.pi * np.asarray(near_hz))
+        if found is not None:
+            return found[rigid:] / (2.0 * np.pi)
     return natural_frequencies(exact, rigid + modes)[rigid:] / (2.0 * np.pi)
 
 
@@ -243,10 +252,13 @@ def calibrate(
     def beam_at(x: np.ndarray) -> Beam:
         return with_values(data, dict(zip(names, start * np.exp(x), strict=True)))
 
+    last: list[np.ndarray | None] = [None]  # the previous evaluation's frequencies (Hz)
+
     def residuals(x: np.ndarray) -> np.ndarray:
         calls[0] += 1
-        found = model_frequencies_hz(mounted(beam_at(x)), count, model)[numbers - 1]
-        return root_weight * (found / target - 1.0)
+        every = model_frequencies_hz(mounted(beam_at(x)), count, model, near_hz=last[0])
+        last[0] = every
+        return root_weight * (every[numbers - 1] / target - 1.0)
 
     start_hz = model_frequencies_hz(mounted(beam), count, model)[numbers - 1]
     if names:
