@@ -223,3 +223,58 @@ def test_on_hub_calibration_feeds_the_experiment_rig(run_json, tmp_path):
     assert specs[1].second == pytest.approx(
         stiffness["standard_error"] / stiffness["value"], rel=1e-3
     )
+
+
+def test_mac_pairing_finds_a_mode_the_test_missed():
+    # "Measured": modes 1, 3 and 4 of a perturbed FSS beam, labelled 1, 2, 3 (mode 2 was
+    # missed), with their shapes at five DOFs, scaled by −2 (scale and sign are arbitrary).
+    from waveabsorb.calibrate.shapes import model_modes
+
+    beam = wa.fss()
+    names = ["youngs_modulus_pa", "lumped_masses[0].mass_kg"]
+    true = [71e9 * 0.9, 0.4672 * 1.1]
+    truth = with_values(beam_data(beam), dict(zip(names, true, strict=True)))
+    dofs = ["w:2", "w:4", "w:6", "tip", "theta:8"]
+    hz, shapes = model_modes(truth, 4, "exact", dofs)
+    rows = "".join(
+        f"[[modes]]\nmode = {label}\nfrequency_hz = {float(hz[k])!r}\n"
+        f"shape = {[float(v) for v in -2.0 * shapes[:, k]]}\n"
+        for label, k in ((1, 0), (2, 2), (3, 3))
+    )
+    measured = parse_measured(f"shape_dofs = {json.dumps(dofs)}\n" + rows, "m.toml")
+    result = calibrate(beam, measured, names)
+    assert [r.model_mode for r in result.modes] == [1, 3, 4]
+    assert all(r.mac > 0.999 for r in result.modes)
+    np.testing.assert_allclose([p.value for p in result.parameters], true, rtol=1e-6)
+    # Paired by label instead, the same frequencies cannot be fitted.
+    by_number = calibrate(beam, [MeasuredMode(m.mode, m.frequency_hz, None, 1.0)
+                                 for m in measured], names)  # fmt: skip
+    assert max(abs(r.residual) for r in by_number.modes) > 0.05
+    # The FE model's shapes at the same DOFs are the exact ones (MAC 1).
+    _, fe_shapes = model_modes(truth, 4, "fe", dofs)
+    cos = np.abs(np.sum(shapes * fe_shapes, 0)) / np.linalg.norm(shapes, axis=0)
+    np.testing.assert_allclose(cos / np.linalg.norm(fe_shapes, axis=0), 1.0, atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ('shape_dofs = ["w:2"]\n[[modes]]\nmode = 1\nfrequency_hz = 1.0\n', "needs a shape"),
+        ("[[modes]]\nmode = 1\nfrequency_hz = 1.0\nshape = [1.0]\n", "needs shape_dofs"),
+        ('shape_dofs = ["w:2", "tip"]\n[[modes]]\nmode = 1\nfrequency_hz = 1.0\nshape = [1.0]\n',
+         "must list 2 numbers"),
+        ('shape_dofs = ["w:2"]\n[[modes]]\nmode = 1\nfrequency_hz = 1.0\nshape = [0.0]\n',
+         "not all zero"),
+    ],
+)  # fmt: skip
+def test_bad_shapes(text, message):
+    with pytest.raises(ValueError, match=message):
+        parse_measured(text, "m.toml")
+
+
+def test_unknown_shape_dof_is_refused():
+    measured = parse_measured(
+        'shape_dofs = ["v:2"]\n[[modes]]\nmode = 1\nfrequency_hz = 1.0\nshape = [1.0]\n', "m"
+    )
+    with pytest.raises(ValueError, match="'v:2' is not w:N, theta:N or tip"):
+        calibrate(wa.fss(), measured, ["youngs_modulus_pa"])

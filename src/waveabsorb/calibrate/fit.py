@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from waveabsorb.beam.description import Beam
-from waveabsorb.calibrate.measured import MeasuredMode
+from waveabsorb.calibrate.measured import MAX_MODE, MeasuredMode
 from waveabsorb.calibrate.parameters import (
     DAMPING,
     beam_data,
@@ -35,6 +35,7 @@ from waveabsorb.calibrate.parameters import (
     start_value,
     with_values,
 )
+from waveabsorb.calibrate.shapes import MODELS, SPARE_MODES, model_modes, pair_by_mac, shape_nodes
 from waveabsorb.calibrate.statistics import jacobian_statistics
 
 DEFAULT_BOUND_FACTOR = 100.0
@@ -60,7 +61,8 @@ class FittedParameter:
 
 @dataclass(frozen=True)
 class ModeRow:
-    """Measured against calibrated model: frequencies (Hz), the relative residual, weight."""
+    """Measured against calibrated model: frequencies (Hz), the relative residual, weight;
+    the model mode it is paired with (by number, or by MAC when shapes were measured)."""
 
     mode: int
     measured_hz: float
@@ -68,6 +70,8 @@ class ModeRow:
     residual: float
     weight: float
     start_model_hz: float
+    model_mode: int
+    mac: float | None = None
 
 
 @dataclass(frozen=True)
@@ -112,34 +116,12 @@ class Calibration:
         )
 
 
-MODELS = ("exact", "fe")
-
-
 def model_frequencies_hz(
     beam: Beam, modes: int, model: str = "exact", near_hz: np.ndarray | None = None
 ) -> np.ndarray:
-    """The first ``modes`` elastic natural frequencies (Hz) of the undamped beam: the exact
-    model, or (``model="fe"``) the finite elements of the beam's own mesh (which also
-    model a hub root). ``near_hz``: the frequencies of a nearby beam (the last evaluation),
-    which the exact model refines directly where the count proves them isolated."""
-    if model == "fe":
-        from waveabsorb.beam.fe import assemble
-        from waveabsorb.beam.modal import modal_analysis
-
-        rigid = beam.rigid_body_modes
-        omega = modal_analysis(assemble(beam), count=rigid + modes).natural_frequencies_rad_s
-        return omega[rigid:] / (2.0 * np.pi)
-    from waveabsorb.beam.exact import exact_beam, natural_frequencies, rigid_body_modes
-
-    exact = exact_beam(beam, damping="none")
-    rigid = rigid_body_modes(exact)
-    if near_hz is not None:
-        from waveabsorb.beam.exact_modes import natural_frequencies_near
-
-        found = natural_frequencies_near(exact, 2.0 * np.pi * np.asarray(near_hz))
-        if found is not None:
-            return found[rigid:] / (2.0 * np.pi)
-    return natural_frequencies(exact, rigid + modes)[rigid:] / (2.0 * np.pi)
+    """The first ``modes`` elastic natural frequencies (Hz) of the undamped beam
+    (:func:`waveabsorb.calibrate.shapes.model_modes`)."""
+    return model_modes(beam, modes, model, near_hz=near_hz)[0]
 
 
 def _check_request(beam: Beam, measured, fit, bounds) -> tuple[list[str], bool]:
@@ -242,7 +224,12 @@ def calibrate(
     numbers = np.array([m.mode for m in measured])
     target = np.array([m.frequency_hz for m in measured])
     root_weight = np.sqrt([m.weight for m in measured])
-    count = int(numbers.max())
+    dofs = measured[0].shape_dofs
+    shapes = None
+    if dofs:
+        shape_nodes(dofs, beam)  # names checked before any model is built
+        shapes = np.column_stack([m.shape for m in measured])
+    count = min(int(numbers.max()) + (SPARE_MODES if dofs else 0), MAX_MODE)
     calls = [0]
 
     def beam_at(x: np.ndarray) -> Beam:
@@ -250,13 +237,21 @@ def calibrate(
 
     last: list[np.ndarray | None] = [None]  # the previous evaluation's frequencies (Hz)
 
+    def paired(candidate: Beam, near=None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Model frequencies of the measured modes, their model mode indices, MACs."""
+        every, at_dofs = model_modes(mounted(candidate), count, model, dofs, near)
+        last[0] = every
+        if shapes is None:
+            return every[numbers - 1], numbers - 1, None
+        index, macs = pair_by_mac(shapes, at_dofs, numbers)
+        return every[index], index, macs
+
     def residuals(x: np.ndarray) -> np.ndarray:
         calls[0] += 1
-        every = model_frequencies_hz(mounted(beam_at(x)), count, model, near_hz=last[0])
-        last[0] = every
-        return root_weight * (every[numbers - 1] / target - 1.0)
+        return root_weight * (paired(beam_at(x), last[0])[0] / target - 1.0)
 
-    start_hz = model_frequencies_hz(mounted(beam), count, model)[numbers - 1]
+    start_hz = paired(beam)[0]
+    last[0] = None
     if names:
         solution = least_squares(
             residuals, np.zeros(len(names)), bounds=(np.log(low / start), np.log(high / start)),
@@ -272,7 +267,7 @@ def calibrate(
     if damping:
         updates[DAMPING] = _damping_list(beam, measured)
     fitted_beam = with_values(data, updates)
-    model_hz = model_frequencies_hz(mounted(fitted_beam), count, model)[numbers - 1]
+    model_hz, model_index, macs = paired(fitted_beam)
     stats = jacobian_statistics(names, jac, r, noise_percent)
     # A parameter stopped by its bound is not a fit: its standard error means nothing.
     at_bounds = tuple(
@@ -296,8 +291,9 @@ def calibrate(
     )
     rows = tuple(
         ModeRow(int(m.mode), m.frequency_hz, float(f), float(f / m.frequency_hz - 1.0),
-                m.weight, float(f0))
-        for m, f, f0 in zip(measured, model_hz, start_hz, strict=True)
+                m.weight, float(f0), int(k) + 1, None if macs is None else float(macs[i]))
+        for i, (m, f, f0, k) in enumerate(zip(measured, model_hz, start_hz, model_index,
+                                              strict=True))
     )  # fmt: skip
     damping_rows = tuple(
         DampingRow(

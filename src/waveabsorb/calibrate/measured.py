@@ -9,6 +9,11 @@ CSV with a header row ``mode,frequency_hz[,damping_ratio][,weight]``::
 or the same as TOML, an array of tables ``[[modes]]`` with those keys. ``mode`` is the
 elastic mode number (1 = the lowest non-rigid mode); ``weight`` (default 1) multiplies the
 squared relative residual of that frequency, e.g. 1/σ² for a relative uncertainty σ.
+
+Measured mode shapes (TOML only) pair the modes by MAC instead of by number: a top-level
+``shape_dofs = ["w:7", "w:8", ...]`` names where the shape was measured (``w:N``,
+``theta:N`` at beam node N, ``tip``) and each mode gives ``shape = [...]`` there (any
+scale, any sign). ``mode`` is then only a label.
 """
 
 from __future__ import annotations
@@ -21,6 +26,8 @@ from pathlib import Path
 from waveabsorb._checks import read_input_text
 
 COLUMNS = ("mode", "frequency_hz", "damping_ratio", "weight")
+SHAPE = "shape"
+MAX_SHAPE_DOFS = 1000
 REQUIRED = ("mode", "frequency_hz")
 MAX_BYTES = 1 << 20
 MAX_MODE = 50
@@ -35,9 +42,13 @@ class MeasuredMode:
     frequency_hz: float
     damping_ratio: float | None
     weight: float
+    shape: tuple[float, ...] | None = None
+    shape_dofs: tuple[str, ...] = ()
 
 
-def check_modes(rows: list[dict[str, object]], source: str) -> tuple[MeasuredMode, ...]:
+def check_modes(
+    rows: list[dict[str, object]], source: str, shape_dofs: tuple[str, ...] = ()
+) -> tuple[MeasuredMode, ...]:
     """Validate rows of ``{column: value}`` (see the module docstring) into measured modes.
 
     Raises
@@ -50,7 +61,7 @@ def check_modes(rows: list[dict[str, object]], source: str) -> tuple[MeasuredMod
         raise ValueError(f"{source}: no measured modes")
     found = []
     for number, row in enumerate(rows, start=1):
-        unknown = [key for key in row if key not in COLUMNS]
+        unknown = [key for key in row if key not in (*COLUMNS, SHAPE)]
         if unknown:
             raise ValueError(
                 f"{source}: unknown column {unknown[0]!r} (columns: {', '.join(COLUMNS)})"
@@ -59,7 +70,11 @@ def check_modes(rows: list[dict[str, object]], source: str) -> tuple[MeasuredMod
             if row.get(key) is None:
                 raise ValueError(f"{source}: row {number} has no {key}")
         try:
-            values = {k: None if v is None else float(v) for k, v in row.items()}  # type: ignore[arg-type]
+            values = {
+                k: None if v is None else float(v)  # type: ignore[arg-type]
+                for k, v in row.items()
+                if k != SHAPE
+            }
         except (TypeError, ValueError):
             raise ValueError(f"{source}: row {number} is not numbers ({row})") from None
         mode = values["mode"]
@@ -84,12 +99,31 @@ def check_modes(rows: list[dict[str, object]], source: str) -> tuple[MeasuredMod
             raise ValueError(
                 f"{source}: mode {int(mode)}: weight must be positive (got {weight:g})"
             )
-        found.append(MeasuredMode(int(mode), frequency, zeta, weight))
+        shape = _check_shape(row.get(SHAPE), shape_dofs, f"{source}: mode {int(mode)}")
+        found.append(MeasuredMode(int(mode), frequency, zeta, weight, shape, shape_dofs))
     numbers = [m.mode for m in found]
     if len(set(numbers)) != len(numbers):
         twice = next(n for n in numbers if numbers.count(n) > 1)
         raise ValueError(f"{source}: mode {twice} is listed twice")
     return tuple(sorted(found, key=lambda m: m.mode))
+
+
+def _check_shape(shape, dofs: tuple[str, ...], where: str) -> tuple[float, ...] | None:
+    """A measured shape: one finite number per shape DOF, not all zero; ``None`` if absent."""
+    if shape is None:
+        if dofs:
+            raise ValueError(f"{where}: shape_dofs is given, so every mode needs a shape")
+        return None
+    if not dofs:
+        raise ValueError(f"{where}: a shape needs shape_dofs (where it was measured)")
+    if not isinstance(shape, list) or len(shape) != len(dofs):
+        raise ValueError(f"{where}: shape must list {len(dofs)} numbers, one per shape_dofs")
+    if any(isinstance(v, bool) or not isinstance(v, int | float) for v in shape):
+        raise ValueError(f"{where}: shape must be numbers")
+    values = tuple(float(v) for v in shape)
+    if not all(math.isfinite(v) for v in values) or not any(values):
+        raise ValueError(f"{where}: shape must be finite and not all zero")
+    return values
 
 
 def parse_measured(text: str, source: str) -> tuple[MeasuredMode, ...]:
@@ -99,13 +133,20 @@ def parse_measured(text: str, source: str) -> tuple[MeasuredMode, ...]:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"{source}: malformed TOML: {exc}") from None
-        extra = [key for key in data if key != "modes"]
+        extra = [key for key in data if key not in ("modes", "shape_dofs")]
         if extra:
-            raise ValueError(f"{source}: unknown table {extra[0]!r} (only [[modes]])")
+            raise ValueError(f"{source}: unknown key {extra[0]!r} (only [[modes]], shape_dofs)")
         rows = data["modes"]
         if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
             raise ValueError(f"{source}: modes must be an array of tables [[modes]]")
-        return check_modes(rows, source)
+        dofs = data.get("shape_dofs", [])
+        if not isinstance(dofs, list) or not all(isinstance(d, str) for d in dofs):
+            raise ValueError(f"{source}: shape_dofs must be a list of names such as 'w:7'")
+        if len(dofs) > MAX_SHAPE_DOFS or len(set(dofs)) != len(dofs):
+            raise ValueError(
+                f"{source}: shape_dofs must be at most {MAX_SHAPE_DOFS} distinct names"
+            )
+        return check_modes(rows, source, tuple(dofs))
     lines = [line.strip() for line in text.splitlines() if line.strip()]
     lines = [line for line in lines if not line.startswith("#")]
     if not lines:

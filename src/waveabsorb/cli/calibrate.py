@@ -9,9 +9,9 @@ from waveabsorb.cli.common import echo, json_option, parse_range, print_json, pr
 _KEYS_HELP = """\b
 JSON keys: parameters ({NAME: {value, standard_error, start, relative_change, lower_bound,
 upper_bound}}), correlation ({NAME: {NAME: r}}), identifiable, identifiability_reason,
-condition_number, singular_values, unseparated, at_bounds, error_scale, residual_variance, modes
-(mode, measured_hz, model_hz, residual, weight), damping, model, cost, evaluations, success, vary
-(specs for robust --vary), updated_config (its path, or null).
+condition_number, singular_values, unseparated, at_bounds, error_scale, residual_variance,
+modes (mode, measured_hz, model_hz, residual, weight, model_mode, mac), damping, model, cost,
+evaluations, success, vary (specs for robust --vary), updated_config (its path, or null).
 """
 
 
@@ -101,8 +101,9 @@ def calibrate(
     )  # fmt: skip
     print_table(
         f"Measured and model natural frequencies ({result.model} model)",
-        ["mode", "measured_hz", "start model_hz", "model_hz", "residual"],
-        [(r.mode, r.measured_hz, r.start_model_hz, r.model_hz, r.residual) for r in result.modes],
+        ["mode", "model mode", "MAC", "measured_hz", "start model_hz", "model_hz", "residual"],
+        [(r.mode, r.model_mode, "" if r.mac is None else r.mac, r.measured_hz,
+          r.start_model_hz, r.model_hz, r.residual) for r in result.modes],
     )  # fmt: skip
     echo(("identifiable: " if result.identifiable else "NOT identifiable: ") + result.reason)
     if written:

@@ -74,6 +74,8 @@ def calibration_document(result: Calibration, updated_config: str | None) -> Doc
                 "model_hz": row.model_hz,
                 "residual": row.residual,
                 "weight": row.weight,
+                "model_mode": row.model_mode,
+                "mac": row.mac,
             }
             for row in result.modes
         ],
