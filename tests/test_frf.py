@@ -56,6 +56,18 @@ def test_two_modes_recovered(seed):
     assert estimate.fit_relative_error < 0.1
 
 
+def test_stability_chart_keeps_the_physical_poles():
+    t, u, y = _record(0)
+    estimate = estimate_frf(t, u, y, segment_s=40.0, band_hz=(2.0, 20.0), stability_orders=5)
+    assert [o.order for o in estimate.stability] == [1, 2, 3, 4, 5]
+    for order in estimate.stability[2:]:  # from order 3 on, both modes are stable poles
+        f = np.array(order.frequency_hz)
+        stable = np.array(order.stable)
+        for true in FREQUENCIES_HZ:
+            near = np.abs(f / true - 1.0) < 0.005
+            assert np.any(near & stable), (order.order, true)
+
+
 def test_coherence_falls_with_noise():
     t, u, y = _record(0, noise=0.05)
     _, _, noisy = _record(0, noise=1.0)
@@ -85,13 +97,15 @@ def test_cli(run_cli, tmp_path):
     out = tmp_path / "figs"
     status, stdout, stderr = run_cli(
         "frf", str(path), "--input", "force", "--output", "tip", "--segment-s", "40",
-        "--band", "2:20", "--out", str(out), "--json",
+        "--band", "2:20", "--stability", "3", "--out", str(out), "--json",
     )  # fmt: skip
     assert status == 0, stderr
     doc = json.loads(stdout)
     assert [round(m["frequency_hz"], 1) for m in doc["modes"]] == [5.0, 12.0]
     assert doc["mean_coherence_in_band"] > 0.5 and len(doc["coherence"]) == len(doc["h1_real"])
     assert (out / "frf.png").read_bytes()[:4] == b"\x89PNG"
+    assert (out / "stability.png").read_bytes()[:4] == b"\x89PNG"
+    assert [o["order"] for o in doc["stability"]] == [1, 2, 3]
     status, _, stderr = run_cli("frf", str(path), "--input", "force", "--output", "velocity")
     assert status == 2 and "no column 'velocity' (columns: force, tip)" in stderr
     status, _, stderr = run_cli("frf", str(path), "--input", "force", "--output", "tip",

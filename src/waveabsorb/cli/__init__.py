@@ -84,6 +84,7 @@ OPTION_OF_ARGUMENT = {
     "segment_s": "--segment-s",
     "band_hz": "--band",
     "noise_percent": "--noise-percent",
+    "stability_orders": "--stability",
 }
 # Where a library message names an argument: at its start, before " = " or " must", or,
 # for names with an underscore (never ordinary words), anywhere.

@@ -9,10 +9,11 @@ from waveabsorb.cli.common import echo, json_option, parse_range, print_json, pr
 _KEYS_HELP = """\b
 JSON keys: file, input, output, sample_rate_hz, segment_s, segments, band_hz, modes (mode,
 frequency_hz, damping_ratio, residue_real, residue_imag), mean_coherence_in_band,
-fit_relative_error, residual_constant, residual_mass_line, frequency_hz, h1_real, h1_imag,
-coherence, figures.
+fit_relative_error, residual_constant, residual_mass_line, stability (order, frequency_hz,
+damping_ratio, stable), frequency_hz, h1_real, h1_imag, coherence, figures.
 """
 FIGURE = "frf.png"
+CHART = "stability.png"
 
 
 @click.command(epilog=_KEYS_HELP)
@@ -24,10 +25,16 @@ FIGURE = "frf.png"
 )
 @click.option("--band", default=None, metavar="LO:HI", help="Fitted band (Hz) [default: all].")
 @click.option("--modes", type=int, default=2, show_default=True, help="Resonances in the band.")
+@click.option(
+    "--stability", "stability", type=int, default=None, metavar="N",
+    help=f"Also fit 1…N pole pairs: a stability chart ({CHART} with --out, JSON 'stability').",
+)  # fmt: skip
 @click.option("--out", "out_dir", default=None, help=f"Folder for {FIGURE} [default: none].")
 @click.option("--force", is_flag=True, help="Overwrite the figure already in --out.")
 @json_option  # fmt: skip
-def frf(record, input_name, output_name, segment_s, band, modes, out_dir, force, as_json):
+def frf(
+    record, input_name, output_name, segment_s, band, modes, stability, out_dir, force, as_json
+):
     """H1 frequency response and coherence (Welch), and natural frequencies, damping
     ratios and residues of the resonances in a band (least-squares pole-residue fit).
     RECORD.csv has a header row; its first column is time (s)."""
@@ -36,23 +43,31 @@ def frf(record, input_name, output_name, segment_s, band, modes, out_dir, force,
     from waveabsorb.report.serialize_calibration import frf_document
 
     band_hz = parse_range(band, "--band", 2) if band is not None else None
+    names = [FIGURE] + ([CHART] if stability is not None else [])
     if out_dir is not None:
-        check_outputs(out_dir, [FIGURE], force)
+        check_outputs(out_dir, names, force)
     time_s, x, y = read_columns(record, (input_name, output_name))
     estimate = estimate_frf(
         time_s, x, y, segment_s=segment_s, band_hz=band_hz, modes=modes,
-        names=(input_name, output_name),
+        names=(input_name, output_name), stability_orders=stability,
     )  # fmt: skip
     files = []
     if out_dir is not None:
-        from waveabsorb.report.figures import frf_figure
+        from waveabsorb.report.figures import frf_figure, stability_figure
 
         png = frf_figure(
             estimate.frequency_hz, estimate.h1, estimate.fitted, estimate.coherence,
             title=f"{output_name}/{input_name}: H1 and modal fit",
             modes_hz=[m.frequency_hz for m in estimate.modes],
         )  # fmt: skip
-        files = write_outputs(out_dir, {FIGURE: png}, force)
+        pngs = {FIGURE: png}
+        if stability is not None:
+            pngs[CHART] = stability_figure(
+                estimate.frequency_hz, estimate.h1,
+                [(o.order, o.frequency_hz, o.stable) for o in estimate.stability],
+                title=f"{output_name}/{input_name}: stability chart",
+            )  # fmt: skip
+        files = write_outputs(out_dir, pngs, force)
     if as_json:
         print_json(frf_document(record, estimate, files))
         return

@@ -26,6 +26,21 @@ MIN_SEGMENTS = 4
 """Welch segments at least: fewer gives a coherence of ~1 whatever the noise."""
 DEFAULT_SEGMENTS = 8
 MAX_MODES = 20
+STABLE_FREQUENCY = 0.01
+STABLE_DAMPING = 0.05
+"""A pole is stable at order n when order n − 1 has one within 1 % in frequency and 5 % in
+damping ratio (the usual stability-chart tolerances)."""
+
+
+@dataclass(frozen=True)
+class StabilityOrder:
+    """The poles of the fit with ``order`` pole pairs: frequency (Hz), damping ratio, and
+    whether each is stable (reproduced by the order below)."""
+
+    order: int
+    frequency_hz: tuple[float, ...]
+    damping_ratio: tuple[float, ...]
+    stable: tuple[bool, ...]
 
 
 @dataclass(frozen=True)
@@ -75,6 +90,7 @@ class FrfEstimate:
     mean_coherence_in_band: float
     fit_relative_error: float
     model: PoleResidueFit
+    stability: tuple[StabilityOrder, ...] = ()
 
 
 def read_columns(path: str | Path, names: tuple[str, ...]) -> tuple[np.ndarray, ...]:
@@ -137,6 +153,7 @@ def estimate_frf(
     band_hz: tuple[float, float] | None = None,
     modes: int = 2,
     names: tuple[str, str] = ("input", "output"),
+    stability_orders: int | None = None,
 ) -> FrfEstimate:
     """H1, coherence and a modal fit of the resonances in a band.
 
@@ -151,6 +168,9 @@ def estimate_frf(
         (low, high) band of the fit (Hz); default: from the second bin to 0.8 × Nyquist.
     modes
         Number of resonances (pole pairs) in the band.
+    stability_orders
+        Also fit 1 … this many pole pairs and mark the poles each order reproduces from the
+        one below (a stability chart: physical modes stay, computational ones wander).
 
     Returns
     -------
@@ -232,4 +252,34 @@ def estimate_frf(
         mean_coherence_in_band=float(np.mean(coherence[inside])),
         fit_relative_error=float(error),
         model=model,
+        stability=_stability(omega, h1[inside], coherence[inside], stability_orders),
     )
+
+
+def _stability(omega, h, weights, orders: int | None) -> tuple[StabilityOrder, ...]:
+    """Fits of 1 … ``orders`` pole pairs, each pole marked stable against the order below."""
+    if orders is None:
+        return ()
+    if (
+        isinstance(orders, bool)
+        or not isinstance(orders, int | np.integer)
+        or not (1 <= orders <= MAX_MODES)
+    ):
+        raise ValueError(f"stability_orders must be an integer in 1..{MAX_MODES} (got {orders!r})")
+    found: list[StabilityOrder] = []
+    previous_f, previous_z = np.zeros(0), np.zeros(0)
+    for order in range(1, int(orders) + 1):
+        if omega.size < 4 * order + 2:
+            break
+        poles = vector_fit(omega, h, order, weights=weights).poles_rad_s
+        f = np.abs(poles) / (2 * np.pi)
+        z = -poles.real / np.abs(poles)
+        stable = [
+            bool(np.any((np.abs(previous_f / fk - 1) < STABLE_FREQUENCY)
+                        & (np.abs(previous_z / zk - 1) < STABLE_DAMPING)))
+            for fk, zk in zip(f, z, strict=True)
+        ]  # fmt: skip
+        found.append(StabilityOrder(order, tuple(map(float, f)), tuple(map(float, z)),
+                                    tuple(stable)))  # fmt: skip
+        previous_f, previous_z = f, z
+    return tuple(found)

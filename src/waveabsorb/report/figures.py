@@ -139,3 +139,27 @@ def frf_figure(
     for axis in (ax_mag, ax_phase, ax_coh):
         axis.grid(True, alpha=0.3)
     return _png(fig)
+
+
+def stability_figure(
+    frequency_hz: np.ndarray,
+    measured: np.ndarray,
+    orders: Sequence[tuple[int, Sequence[float], Sequence[bool]]],
+    *,
+    title: str,
+) -> bytes:
+    """Stability chart: the poles of each model order (stable: filled) over |H1|."""
+    fig, axis = _figure(1, figsize=(7.5, 4.5))
+    keep = frequency_hz > 0.0
+    twin = axis.twinx()
+    twin.semilogy(frequency_hz[keep], np.abs(measured[keep]), color="0.7", label="|H1|")
+    twin.set_ylabel("|H1|")
+    for order, frequencies, stable in orders:
+        f = np.asarray(frequencies)
+        s = np.asarray(stable, dtype=bool)
+        axis.plot(f[s], np.full(s.sum(), order), "o", color="C3", markersize=5)
+        axis.plot(f[~s], np.full((~s).sum(), order), "o", mfc="none", color="C0", markersize=5)
+    axis.plot([], [], "o", color="C3", label="stable pole")
+    axis.plot([], [], "o", mfc="none", color="C0", label="new or moving pole")
+    axis.set_xlim(frequency_hz[keep][0], frequency_hz[keep][-1])
+    return _finish(fig, axis, "frequency (Hz)", "model order (pole pairs)", title)

@@ -29,6 +29,7 @@ def frf_document(file: str, estimate: FrfEstimate, figures: list[str]) -> Docume
         "fit_relative_error": estimate.fit_relative_error,
         "residual_constant": estimate.model.constant,
         "residual_mass_line": estimate.model.mass_line,
+        "stability": jsonable(estimate.stability),
         "frequency_hz": estimate.frequency_hz,
         "h1_real": estimate.h1.real,
         "h1_imag": estimate.h1.imag,
