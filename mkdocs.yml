@@ -53,4 +53,5 @@ nav:
       - Loop: api/loop.md
       - Simulate: api/simulate.md
       - Experiment: api/experiment.md
+      - Calibration: api/calibrate.md
       - Report: api/report.md

@@ -22,6 +22,8 @@ and each name loads only the layer it lives in:
 ``emulate``                 the lab's sampled loop with noise, A/D, D/A, saturation
 ``run_experiment``          the thesis' experiment (Tables 3–5) on the emulator
 ``identify_decay``          damping of a measured free decay
+``estimate_frf``            H1, coherence and modal fit of a measured input/output record
+``calibrate_beam``          beam parameters fitted to measured natural frequencies
 ``main_job``                everything ``waveabsorb run`` computes
 ``export_controller``       the digital controller as C99, JSON or Python, with its report
 ==========================  ===========================================================
@@ -59,6 +61,8 @@ _HOME = {
     "emulate": "experiment.emulator",
     "run_experiment": "experiment.runs",
     "identify_decay": "experiment.identify",
+    "estimate_frf": "experiment.frf",
+    "calibrate_beam": ("calibrate.fit", "calibrate"),  # the bare name is the subpackage
     "main_job": "report.main_job",
     "export_controller": "export.targets",
 }
@@ -67,8 +71,10 @@ __all__ = [
     "LoopSettings",
     "analyse",
     "build_loop",
+    "calibrate_beam",
     "design",
     "emulate",
+    "estimate_frf",
     "exact_beam",
     "export_controller",
     "forced_response",
@@ -106,11 +112,13 @@ def __dir__() -> list[str]:
 if TYPE_CHECKING:  # for type checkers and IDEs; never executed
     from waveabsorb.beam.exact import exact_beam as exact_beam
     from waveabsorb.beam.modal import modal_analysis as modal_analysis
+    from waveabsorb.calibrate.fit import calibrate as calibrate_beam
     from waveabsorb.config import default_beam as fss
     from waveabsorb.config import load_beam as load_beam
     from waveabsorb.config import load_study as load_study
     from waveabsorb.controllers.laws import make_law as make_law
     from waveabsorb.experiment.emulator import emulate as emulate
+    from waveabsorb.experiment.frf import estimate_frf as estimate_frf
     from waveabsorb.experiment.identify import identify_decay as identify_decay
     from waveabsorb.experiment.runs import run_experiment as run_experiment
     from waveabsorb.export.targets import export_controller as export_controller

@@ -207,6 +207,21 @@ def calibrate(
     Returns
     -------
     Calibration
+
+    Examples
+    --------
+    The FSS beam fitted to the thesis' Table 3 (0.95 Hz, 17.0 Hz) by its second moment of
+    area and tip mass (on the exact clamped model):
+
+    >>> import waveabsorb as wa
+    >>> from waveabsorb.calibrate.measured import load_measured
+    >>> result = wa.calibrate_beam(wa.fss(), load_measured("preset:fss-table3"),
+    ...                            ["second_moment_m4", "lumped_masses[0].mass_kg"],
+    ...                            noise_percent=0.5)
+    >>> [round(row.model_hz, 4) for row in result.modes], result.identifiable
+    ([0.95, 17.0], True)
+    >>> [round(p.value / p.start - 1, 3) for p in result.parameters]  # relative changes
+    [-0.082, 0.048]
     """
     from scipy.optimize import least_squares
 

@@ -175,6 +175,21 @@ def estimate_frf(
     Returns
     -------
     FrfEstimate
+
+    Examples
+    --------
+    A 5 Hz resonance (ζ = 0.02) driven by white noise, discretized by the bilinear map,
+    which moves the pole to 2f_s·atan(πf/f_s)/2π = 4.959 Hz:
+
+    >>> import numpy as np, waveabsorb as wa
+    >>> from scipy.signal import bilinear, lfilter
+    >>> fs, w = 100.0, 2 * np.pi * 5.0
+    >>> b, a = bilinear([1.0], [1.0, 2 * 0.02 * w, w**2], fs)
+    >>> u = np.random.default_rng(0).standard_normal(20000)
+    >>> est = wa.estimate_frf(np.arange(u.size) / fs, u, lfilter(b, a, u), segment_s=40.0,
+    ...                       band_hz=(2.0, 10.0), modes=1)
+    >>> round(est.modes[0].frequency_hz, 3), round(est.modes[0].damping_ratio, 3)
+    (4.959, 0.02)
     """
     from scipy.signal import csd, welch
 
