@@ -20,7 +20,7 @@ SPRING_START_FACTOR = 100.0
 """An unset root spring starts at 100·EI/L (N·m/rad) or 100·EI/L³ (N/m): stiff enough that
 the clamp is nearly rigid, soft enough that the frequencies feel it (−2 % on the FSS mode 1)."""
 _PATH = re.compile(r"^lumped_masses\[(\d+)\]\.(mass_kg|rotary_inertia_kg_m2)$")
-_NOT_FREQUENCY = ("hub_inertia_kg_m2", "hub_radius_m")  # the exact model has no hub
+_HUB = ("hub_inertia_kg_m2", "hub_radius_m")
 
 
 def frequency_parameters(beam: Beam) -> list[str]:
@@ -31,7 +31,7 @@ def frequency_parameters(beam: Beam) -> list[str]:
         if n not in LOOP_PARAMETERS
         and not n.startswith("patch.")
         and n != DAMPING
-        and n not in _NOT_FREQUENCY
+        and (n not in _HUB or beam.root == "hub")  # a hub root's own (FE model)
     ]
     names += [key for key, roots in SPRING_CONSTRAINT.items() if beam.root in roots]
     return names
