@@ -165,3 +165,27 @@ def test_design_map_of_gain_and_cutoff(run_json, tmp_path):
     assert document["samples"] == 15
     assert any(path.endswith("design_map.png") for path in document["figures"])
     assert 0 < document["probability_unstable"] < 1  # the map crosses the stability edge
+
+
+@pytest.mark.parametrize(
+    "settings",
+    [LoopSettings(), LoopSettings(gain=9.0, dt=0.005), LoopSettings(law="derivative-filter"),
+     LoopSettings(dt=None)],
+    ids=["nominal", "near-limit-200Hz", "derivative", "continuous"],
+)  # fmt: skip
+def test_the_campaigns_compiled_loop_gain_is_the_librarys(settings):
+    # The campaign's margins read a compiled L(e^{jωT}); the reference is the library's
+    # NumPy loop gain (complex division, a different order of operations), and the
+    # margins found from each must agree: same crossings, values to rounding.
+    from waveabsorb.loop.frequency import loop_gain, margins, margins_of, search_grid
+    from waveabsorb.robust.kernels import loop_gain_function
+
+    setup = build_loop(default_beam(), settings)
+    grid = search_grid(setup.plant)
+    compiled = loop_gain_function(setup.plant, setup.controller)
+    reference = loop_gain(setup.plant, setup.controller, grid)
+    assert np.max(np.abs(compiled(grid) - reference) / np.abs(reference)) < 1e-12
+    ours, theirs = margins_of(compiled, grid), margins(setup.plant, setup.controller)
+    assert ours.gain_margin_db == pytest.approx(theirs.gain_margin_db, abs=1e-9)
+    assert ours.phase_margin_deg == pytest.approx(theirs.phase_margin_deg, abs=1e-9)
+    assert ours.phase_crossover_rad_s == pytest.approx(theirs.phase_crossover_rad_s, rel=1e-9)

@@ -110,18 +110,40 @@ def margins(
     >>> round(m.gain_margin_db, 1), round(m.phase_margin_deg, 1)
     (20.7, 48.8)
     """
-    discrete = isinstance(plant, DiscreteModalPlant)
-    if discrete:
-        top = np.pi / plant.dt * (1 - 1e-9)
-    else:
-        omega_n = plant.natural_frequencies_rad_s
-        top = omega_max_rad_s or 10.0 * float(omega_n.max())
-    bottom = top * 1e-6
-    grid = np.logspace(np.log10(bottom), np.log10(top), points)
 
     def gain(w):
         return loop_gain(plant, controller, w)
 
+    return margins_of(gain, search_grid(plant, omega_max_rad_s, points))
+
+
+def search_grid(
+    plant: ModalPlant | DiscreteModalPlant, omega_max_rad_s: float | None = None, points: int = 6000
+) -> np.ndarray:
+    """The log grid :func:`margins` searches, rad/s ``(points,)``: six decades below the top
+    (π/T for a discrete plant, else ``omega_max_rad_s`` or 10× the highest mode)."""
+    if isinstance(plant, DiscreteModalPlant):
+        top = np.pi / plant.dt * (1 - 1e-9)
+    else:
+        omega_n = plant.natural_frequencies_rad_s
+        top = omega_max_rad_s or 10.0 * float(omega_n.max())
+    return np.logspace(np.log10(top * 1e-6), np.log10(top), points)
+
+
+def margins_of(gain, grid: np.ndarray) -> Margins:
+    """Margins of a loop given by its response: the core of :func:`margins`.
+
+    Parameters
+    ----------
+    gain
+        ``gain(omega_rad_s) -> L`` for a 1-D array of frequencies, complex, same shape.
+    grid
+        Increasing frequencies (rad/s) whose neighbours bracket the crossings.
+
+    Returns
+    -------
+    Margins
+    """
     values = gain(grid)
     imag, mag = values.imag, np.abs(values) - 1.0
     phase_brackets = np.flatnonzero(np.sign(imag[:-1]) != np.sign(imag[1:]))

@@ -66,6 +66,27 @@ class DiscreteModalPlant:
         b = self.input_blocks.reshape(2 * n, -1).copy()
         return read_only(a, b, self.output.copy(), self.feedthrough.copy())
 
+    @cached_property
+    def siso_sections(self) -> tuple[np.ndarray, ...] | None:
+        """Each mode's SISO response as (slope·z + offset) / ((z − φ₁₁)(z − φ₂₂) − φ₁₂φ₂₁).
+
+        Returns ``(p11, p12, p21, p22, slope, offset)``, each ``(n_modes,)``, for a plant with
+        one input and one output (``None`` otherwise): c·adj(zI − Φᵢ)·γᵢ is linear in z, so
+        the response is a sum of scalars, read by :meth:`evaluate` and by compiled kernels.
+        """
+        if self.output.shape[0] != 1 or self.input_blocks.shape[2] != 1:
+            return None
+        phi = self.blocks
+        p11, p12, p21, p22 = phi[:, 0, 0], phi[:, 0, 1], phi[:, 1, 0], phi[:, 1, 1]
+        c = self.output[0].reshape(self.n_modes, 2)
+        g = self.input_blocks[:, :, 0]
+        slope = c[:, 0] * g[:, 0] + c[:, 1] * g[:, 1]
+        offset = (
+            -c[:, 0] * p22 * g[:, 0] + c[:, 0] * p12 * g[:, 1]
+            + c[:, 1] * p21 * g[:, 0] - c[:, 1] * p11 * g[:, 1]
+        )  # fmt: skip
+        return read_only(p11.copy(), p12.copy(), p21.copy(), p22.copy(), slope, offset)
+
     def evaluate(self, z) -> np.ndarray:
         """Transfer matrix at complex ``z``, shape ``(len(z), n_out, n_in)``, via 2×2 inverses."""
         z = np.atleast_1d(np.asarray(z, dtype=complex))
@@ -74,15 +95,8 @@ class DiscreteModalPlant:
         p11, p12, p21, p22 = phi[:, 0, 0], phi[:, 0, 1], phi[:, 1, 0], phi[:, 1, 1]
         zz = z[:, None]
         det = (zz - p11) * (zz - p22) - p12 * p21
-        if self.output.shape[0] == 1 and self.input_blocks.shape[2] == 1:
-            # SISO: c·adj(zI − Φ)·γ is linear in z, so the sum is over scalars.
-            c = self.output[0].reshape(self.n_modes, 2)
-            g = self.input_blocks[:, :, 0]
-            slope = c[:, 0] * g[:, 0] + c[:, 1] * g[:, 1]
-            offset = (
-                -c[:, 0] * p22 * g[:, 0] + c[:, 0] * p12 * g[:, 1]
-                + c[:, 1] * p21 * g[:, 0] - c[:, 1] * p11 * g[:, 1]
-            )  # fmt: skip
+        if (sections := self.siso_sections) is not None:
+            slope, offset = sections[4], sections[5]
             siso = ((slope * zz + offset) / det).sum(axis=1) + self.feedthrough[0, 0]
             return siso[:, None, None]
         inv = np.empty((z.size, self.n_modes, 2, 2), dtype=complex)

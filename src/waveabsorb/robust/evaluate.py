@@ -92,9 +92,10 @@ def evaluate_chunk(campaign: Campaign, first: int, values: np.ndarray) -> dict[s
     from waveabsorb.beam.fe import assemble
     from waveabsorb.beam.modal import modal_analysis
     from waveabsorb.controllers.zpk import Zpk
-    from waveabsorb.loop.frequency import margins
+    from waveabsorb.loop.frequency import margins_of, search_grid
     from waveabsorb.loop.poles import analyse
     from waveabsorb.loop.setup import build_loop
+    from waveabsorb.robust.kernels import loop_gain_function
 
     n = values.shape[0]
     modes = campaign.modes
@@ -119,7 +120,8 @@ def evaluate_chunk(campaign: Campaign, first: int, values: np.ndarray) -> dict[s
             if delays[i]:
                 controller = controller * Zpk([], [0.0] * int(delays[i]), 1.0, settings.dt)
             analysis = analyse(setup.plant, controller)
-            margin = margins(setup.plant, controller)
+            gain = loop_gain_function(setup.plant, controller)
+            margin = margins_of(gain, search_grid(setup.plant))
         except ValueError as exc:
             reason[i] = str(exc).splitlines()[0][:200]
             continue
