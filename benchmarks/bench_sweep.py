@@ -5,16 +5,21 @@ to 40 (the stability limit, about 10.86, is refined by bisection in both routes)
 per-gain route is the previous ``gain_sweep``, kept below as the baseline: it closes the
 loop, recomputes the open-loop poles and the rigid-mode check and matches poles to modes in
 Python at every gain. The batched route is today's ``gain_sweep``: the gain-independent
-work once, the closed-loop matrices of all gains as one stack, one ``numpy.linalg.eigvals``
-call. Prints µs per gain for both, their ratio, the floor (``eigvals`` alone on the same
-stack), and checks that both routes give identical verdicts, the same damping and the same
-largest stable gain, here and for the thesis convention (8 modes, Tustin plant with
-feedthrough; 81 gains from 0 to 400).
+work once, then, for a sweep of ``TRACK_MIN_GAINS`` gains or more, the poles tracked from
+gain to gain (:mod:`waveabsorb.loop.tracking`, O(n²) per gain), else the closed-loop
+matrices of all gains as one stack and one ``numpy.linalg.eigvals`` call. Prints µs per
+gain for both, their ratio, the floor of the stacked route (``eigvals`` alone on the
+stack), and checks that both routes give identical verdicts, the same largest stable gain
+and the same damping (to 1e-9: a light mode's damping amplifies rounding in |z| by
+1/(ζωT), and two eigenvalue algorithms round differently), here and for the thesis
+convention (8 modes, Tustin plant with feedthrough; 81 gains from 0 to 400).
 
 Run: ``python benchmarks/bench_sweep.py``.
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 
@@ -23,6 +28,7 @@ from waveabsorb.config import default_beam
 from waveabsorb.loop.assembly import close_loop
 from waveabsorb.loop.setup import LoopSettings, build_loop
 from waveabsorb.loop.sweep import SweepResult, gain_sweep
+from waveabsorb.loop.sweep_core import TRACK_LOAD_GAINS, TRACK_MIN_GAINS
 
 GAINS = np.linspace(0.0, 40.0, 1000)
 THESIS_GAINS = np.linspace(0.0, 400.0, 81)
@@ -39,8 +45,8 @@ def _same(new: SweepResult, old: SweepResult) -> bool:
         np.array_equal(new.stable, old.stable)
         and new.max_stable_gain == old.max_stable_gain
         and abs(new.max_stable_mode1_damping - old.max_stable_mode1_damping)
-        <= 1e-12 * abs(old.max_stable_mode1_damping)
-        and _relative(new.damping_ratios, old.damping_ratios) <= 1e-12
+        <= 1e-9 * abs(old.max_stable_mode1_damping)
+        and _relative(new.damping_ratios, old.damping_ratios) <= 1e-9
     )
 
 
@@ -48,6 +54,10 @@ def main() -> None:
     # The repository root is on the path once _timing is imported (above).
     from tests.references.per_gain_sweep import per_gain_sweep
 
+    start = time.perf_counter()
+    import waveabsorb.loop.tracking  # noqa: F401  (the steady state of a working session)
+
+    load = time.perf_counter() - start
     beam = default_beam()
     setup = build_loop(beam, LoopSettings())
     plant, controller = setup.plant, setup.unit_controller
@@ -63,8 +73,11 @@ def main() -> None:
     print(f"{'route':40s} {'µs per gain':>12s}")
     print(f"{'per gain (analyse at every gain)':40s} {t_old / n * 1e6:12.1f}")
     print(f"{'batched gain_sweep':40s} {t_new / n * 1e6:12.1f}")
-    print(f"{'floor: numpy.linalg.eigvals on the stack':40s} {t_eig / n * 1e6:12.1f}")
+    print(f"{'stacked route floor: eigvals on the stack':40s} {t_eig / n * 1e6:12.1f}")
     print(f"ratio per gain / batched: {t_old / t_new:.1f}x (target ≥ 5x)")
+    print(f"(once per process: loading the compiled tracker {load:.2f} s; a sweep in a fresh "
+          f"process tracks from {TRACK_LOAD_GAINS} gains, after the load from "
+          f"{TRACK_MIN_GAINS})")  # fmt: skip
     print(
         f"identical verdicts: {np.array_equal(new.stable, old.stable)}; largest stable gain "
         f"{new.max_stable_gain:.9f} (per gain {old.max_stable_gain:.9f}); max relative "

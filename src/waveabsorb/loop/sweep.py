@@ -7,7 +7,10 @@ state matrices of all gains are assembled as one stack with the arithmetic of
 the algebraic loop 1 + g·D_c·D_p solved exactly), so each matrix equals the one
 :func:`waveabsorb.loop.poles.analyse` builds bit for bit; their eigenvalues come from one
 ``numpy.linalg.eigvals`` call per chunk, and the per-gain work (verdict, spectral radius,
-nearest-first mode matching, s = ln(z)/T and its unaliasing) is vectorized over the gains."""
+nearest-first mode matching, s = ln(z)/T and its unaliasing) is vectorized over the gains.
+A long ``gain_sweep`` (``TRACK_MIN_GAINS`` gains or more) instead tracks the poles from gain
+to gain (:mod:`waveabsorb.loop.tracking`): O(n²) per gain, each gain's roots checked against
+tr A(g) and tr A(g)², and any gain that fails the check solved by ``eigvals``."""
 
 from __future__ import annotations
 
@@ -17,12 +20,12 @@ import numpy as np
 
 from waveabsorb.controllers.laws import MAX_GAIN
 from waveabsorb.controllers.zpk import Zpk
-from waveabsorb.loop.poles import (
-    RESOLVED_RADIUS,
-    _keep_modes,
-    _open_loop_poles,
-    _unalias,
-    _uncoupled_rigid_modes,
+from waveabsorb.loop.poles import RESOLVED_RADIUS, _unalias
+from waveabsorb.loop.sweep_core import (
+    _assemble,
+    _Core,
+    _core,
+    _tracked,
 )
 from waveabsorb.plant.modal import ModalPlant
 from waveabsorb.plant.sampled import DiscreteModalPlant
@@ -110,101 +113,6 @@ class BatchedAnalysis:
     first_elastic_mode: int = 1
 
 
-@dataclass(frozen=True)
-class _Core:
-    """The gain-independent part of a loop: realizations (sensor row only), the open-loop
-    poles the modes are matched to, and the rigid modes set aside (outermost first)."""
-
-    a_plant: np.ndarray
-    b_plant: np.ndarray
-    c_sensor: np.ndarray
-    d_sensor: float
-    a_ctrl: np.ndarray
-    b_ctrl: np.ndarray
-    c_ctrl: np.ndarray
-    d_ctrl: float
-    open_poles: np.ndarray
-    scale: np.ndarray
-    reference_imag: np.ndarray | None
-    dt: float | None
-    set_aside: tuple[np.ndarray, ...]
-    rigid_modes: tuple[int, ...]
-    first_elastic_mode: int
-
-
-def _core(plant: ModalPlant | DiscreteModalPlant, controller: Zpk) -> _Core:
-    """Everything of the loop that the gain does not change, computed once."""
-    discrete = isinstance(plant, DiscreteModalPlant)
-    if discrete != controller.is_discrete:
-        raise ValueError("plant and controller must both be continuous or both discrete")
-    if discrete and abs(plant.dt - controller.dt) > 1e-12 * plant.dt:
-        raise ValueError(f"plant dt = {plant.dt} differs from controller dt = {controller.dt}")
-    n_modes = plant.n_modes
-    set_aside = []  # as analyse recurses: the rigid modes it sets aside, level by level
-    rigid = _uncoupled_rigid_modes(plant)
-    while rigid.any() and not rigid.all():
-        set_aside.append(rigid)
-        plant = _keep_modes(plant, ~rigid)
-        rigid = _uncoupled_rigid_modes(plant)
-    ap, bp, cp, dp = plant.state_space()
-    if bp.shape[1] != 1:
-        raise ValueError("feedback expects a single-input plant (the actuator)")
-    ac, bc, cc, dc = controller.state_space()
-    open_poles, s_reference = _open_loop_poles(plant)
-    zoh = discrete and plant.method == "zoh"
-    rigid_modes = tuple(int(k) + 1 for k in np.flatnonzero(set_aside[0])) if set_aside else ()
-    first = next(k for k in range(1, n_modes + 1) if k not in rigid_modes)
-    return _Core(
-        ap,
-        bp[:, 0],
-        cp[0],
-        float(dp[0, 0]),
-        ac,
-        bc[:, 0],
-        cc[0],
-        float(dc[0, 0]),
-        open_poles,
-        np.maximum(np.abs(open_poles), 1e-12),
-        s_reference.imag if zoh else None,
-        plant.dt if discrete else None,
-        tuple(set_aside),
-        rigid_modes,
-        first,
-    )
-
-
-def _outer(column: np.ndarray, rows: np.ndarray, out: np.ndarray, plus=None) -> None:
-    """``out = plus + column @ row`` for each row of ``rows`` ``(k, m)`` (``out``: ``(k, n,
-    m)``). A product with an inner dimension of one is one rounded multiplication; ``+ 0.0``
-    turns −0 into +0 as the matrix product's accumulation does, so the bits equal
-    ``feedback``'s."""
-    np.multiply(column[None, :, None], rows[:, None, :], out=out)
-    out += 0.0
-    if plus is not None:
-        out += plus
-
-
-def _assemble(core: _Core, gains: np.ndarray) -> np.ndarray:
-    """The closed-loop state matrices ``(k, n + m, n + m)``, each equal bit for bit to
-    ``close_loop(plant, controller, g).a`` (the same operations as ``feedback``)."""
-    gain_c = gains[:, None] * core.c_ctrl  # close_loop: C_c and D_c scaled by g
-    gain_d = gains * core.d_ctrl
-    loop = 1.0 + gain_d * core.d_sensor
-    if np.any(np.abs(loop) < 1e-12):
-        raise ValueError("the loop is ill-posed: 1 + D_c·D_p = 0")
-    kx = -(gain_d[:, None] * core.c_sensor + 0.0) / loop[:, None]
-    kc = -gain_c / loop[:, None]
-    n, m = core.a_plant.shape[0], core.a_ctrl.shape[0]
-    a = np.empty((gains.size, n + m, n + m))
-    _outer(core.b_plant, kx, a[:, :n, :n], core.a_plant)
-    _outer(core.b_plant, kc, a[:, :n, n:])
-    y_x = core.c_sensor + (core.d_sensor * kx + 0.0)
-    y_c = core.d_sensor * kc + 0.0
-    _outer(core.b_ctrl, y_x, a[:, n:, :n])
-    _outer(core.b_ctrl, y_c, a[:, n:, n:], core.a_ctrl)
-    return a
-
-
 def _assign(cost: np.ndarray) -> np.ndarray:
     """Per gain, the greedy nearest-first assignment of ``_match``: each mode (row) gets the
     free candidate (column) of the globally smallest remaining cost. ``cost`` is
@@ -225,12 +133,17 @@ def _assign(cost: np.ndarray) -> np.ndarray:
     return nearest
 
 
-def _evaluate(core: _Core, gains: np.ndarray) -> BatchedAnalysis:
-    """The loop at each of ``gains`` (1-D, finite), in chunks that fit ``_CHUNK_BYTES``."""
+def _evaluate(core: _Core, gains: np.ndarray, track: bool = False) -> BatchedAnalysis:
+    """The loop at each of ``gains`` (1-D, finite), in chunks that fit ``_CHUNK_BYTES``;
+    with ``track`` (sorted gains) the poles come from :func:`_tracked` when it applies."""
     size = core.a_plant.shape[0] + core.a_ctrl.shape[0]
     per_gain = 8 * size * size + 16 * core.open_poles.size * size
     step = max(1, _CHUNK_BYTES // per_gain)
-    parts = [_chunk(core, gains[k : k + step]) for k in range(0, max(gains.size, 1), step)]
+    tracked = _tracked(core, gains) if track else None
+    parts = [
+        _chunk(core, gains[k : k + step], None if tracked is None else tracked[k : k + step])
+        for k in range(0, max(gains.size, 1), step)
+    ]
     poles, stable, radius, damping, frequency, mode_poles = (
         np.concatenate(arrays) for arrays in zip(*parts, strict=True)
     )
@@ -251,9 +164,13 @@ def _expand(values: np.ndarray, rigid: np.ndarray, fill) -> np.ndarray:
     return full
 
 
-def _chunk(core: _Core, gains: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Poles, verdicts, radii and per-mode damping, frequency and pole of a few gains."""
-    poles = np.linalg.eigvals(_assemble(core, gains)).astype(complex)  # one LAPACK call
+def _chunk(
+    core: _Core, gains: np.ndarray, poles: np.ndarray | None = None
+) -> tuple[np.ndarray, ...]:
+    """Poles, verdicts, radii and per-mode damping, frequency and pole of a few gains (the
+    poles solved here unless given)."""
+    if poles is None:
+        poles = np.linalg.eigvals(_assemble(core, gains)).astype(complex)  # one LAPACK call
     if not np.all(np.isfinite(poles)):
         raise ValueError(
             "the closed loop's poles could not be computed (non-finite values): the model's "
@@ -368,7 +285,7 @@ def gain_sweep(
     def at(g: float) -> BatchedAnalysis:
         return _evaluate(core, np.array([g]))
 
-    batch = _evaluate(core, gains)
+    batch = _evaluate(core, gains, track=True)
     damping = batch.damping_ratios.copy()
     stable = batch.stable.copy()
     if stable.all():
