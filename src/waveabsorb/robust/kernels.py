@@ -5,7 +5,7 @@ A campaign spends most of each design in its gain margin: the loop gain L = C·G
 6000 points of :func:`~waveabsorb.loop.frequency.search_grid`, then at the crossings'
 refinement steps. NumPy evaluates the modal sum through a dozen (points × modes)
 temporaries; one compiled pass over the points, modes and controller roots computes the
-same sums in the same order without them (about 10× less time per design). The margins
+same sums in the same order without them (about 8× less time for the grid). The margins
 themselves come from the library's :func:`~waveabsorb.loop.frequency.margins_of`, so a
 campaign and ``waveabsorb loop`` find the same crossings.
 """
@@ -34,13 +34,16 @@ def _sampled_loop_gain(omega, dt, p11, p12, p21, p22, slope, offset, d, zeros, p
             scale = 1.0 / (det_re * det_re + det_im * det_im)
             re += (num_re * det_re + num_im * det_im) * scale
             im += (num_im * det_re - num_re * det_im) * scale
+        # The controller as one quotient of its factors' products (one complex division,
+        # not one per pole): on the unit circle each factor of a sampled controller is
+        # at most |z| + |root|, far from overflow.
         z = complex(x, y)
-        c = k + 0.0j
+        num, den = k + 0.0j, 1.0 + 0.0j
         for zero in zeros:
-            c *= z - zero
+            num *= z - zero
         for pole in poles:
-            c /= z - pole
-        out[i] = c * complex(re + d.real, im + d.imag)
+            den *= z - pole
+        out[i] = num * complex(re + d.real, im + d.imag) / den
     return out
 
 
