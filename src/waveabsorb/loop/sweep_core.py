@@ -12,7 +12,7 @@ import numpy as np
 from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.loop.poles import _keep_modes, _open_loop_poles, _uncoupled_rigid_modes
 from waveabsorb.plant.modal import ModalPlant
-from waveabsorb.plant.sampled import DiscreteModalPlant
+from waveabsorb.plant.sampled import DiscreteModalPlant, modal_sections
 
 TRACK_MIN_GAINS = 200
 """Shortest sweep that tracks its poles (:mod:`waveabsorb.loop.tracking`), once the compiled
@@ -133,14 +133,7 @@ def _modal_sections(core: _Core) -> tuple[np.ndarray, ...] | None:
     off.reshape(n, 2, n, 2)[k, :, k, :] = 0.0
     if np.any(off):
         return None
-    p11, p12, p21, p22 = blocks[:, 0, 0], blocks[:, 0, 1], blocks[:, 1, 0], blocks[:, 1, 1]
-    c, g = core.c_sensor.reshape(n, 2), core.b_plant.reshape(n, 2)
-    slope = c[:, 0] * g[:, 0] + c[:, 1] * g[:, 1]
-    offset = (
-        -c[:, 0] * p22 * g[:, 0] + c[:, 0] * p12 * g[:, 1]
-        + c[:, 1] * p21 * g[:, 0] - c[:, 1] * p11 * g[:, 1]
-    )  # fmt: skip
-    return p11, p12, p21, p22, slope, offset
+    return modal_sections(blocks, core.c_sensor.reshape(n, 2), core.b_plant.reshape(n, 2))
 
 
 def _tracked(core: _Core, gains: np.ndarray) -> np.ndarray | None:

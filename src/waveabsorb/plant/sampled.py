@@ -76,16 +76,8 @@ class DiscreteModalPlant:
         """
         if self.output.shape[0] != 1 or self.input_blocks.shape[2] != 1:
             return None
-        phi = self.blocks
-        p11, p12, p21, p22 = phi[:, 0, 0], phi[:, 0, 1], phi[:, 1, 0], phi[:, 1, 1]
         c = self.output[0].reshape(self.n_modes, 2)
-        g = self.input_blocks[:, :, 0]
-        slope = c[:, 0] * g[:, 0] + c[:, 1] * g[:, 1]
-        offset = (
-            -c[:, 0] * p22 * g[:, 0] + c[:, 0] * p12 * g[:, 1]
-            + c[:, 1] * p21 * g[:, 0] - c[:, 1] * p11 * g[:, 1]
-        )  # fmt: skip
-        return read_only(p11.copy(), p12.copy(), p21.copy(), p22.copy(), slope, offset)
+        return read_only(*modal_sections(self.blocks, c, self.input_blocks[:, :, 0]))
 
     def evaluate(self, z) -> np.ndarray:
         """Transfer matrix at complex ``z``, shape ``(len(z), n_out, n_in)``, via 2×2 inverses."""
@@ -114,6 +106,32 @@ class DiscreteModalPlant:
         if omega.size == 0:
             raise ValueError("omega_rad_s must not be empty")
         return self.evaluate(np.exp(1j * omega * self.dt))
+
+
+def modal_sections(blocks: np.ndarray, c: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Per-mode ``(p11, p12, p21, p22, slope, offset)`` of SISO 2×2 blocks: c·adj(zI − Φ)·γ =
+    slope·z + offset.
+
+    Parameters
+    ----------
+    blocks
+        Φᵢ ``(n_modes, 2, 2)`` (or the continuous Aᵢ, with s for z).
+    c, g
+        Each mode's output row and input column, ``(n_modes, 2)``.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Six arrays ``(n_modes,)``.
+    """
+    p11, p12 = blocks[:, 0, 0].copy(), blocks[:, 0, 1].copy()
+    p21, p22 = blocks[:, 1, 0].copy(), blocks[:, 1, 1].copy()
+    slope = c[:, 0] * g[:, 0] + c[:, 1] * g[:, 1]
+    offset = (
+        -c[:, 0] * p22 * g[:, 0] + c[:, 0] * p12 * g[:, 1]
+        + c[:, 1] * p21 * g[:, 0] - c[:, 1] * p11 * g[:, 1]
+    )  # fmt: skip
+    return p11, p12, p21, p22, slope, offset
 
 
 def _continuous_blocks(plant: ModalPlant) -> tuple[np.ndarray, np.ndarray]:
