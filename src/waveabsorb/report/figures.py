@@ -1,7 +1,9 @@
-"""Figures in the style of the thesis, rendered to PNG bytes (Agg backend).
+"""Figures in the style of the thesis, rendered to PNG bytes (Agg backend) or SVG text.
 
-Each function takes plain arrays and returns the PNG as ``bytes``, so the caller decides
-where (and whether, atomically) to write it.
+Each function takes plain arrays and returns the PNG as ``bytes`` (``fmt="png"``) or the SVG
+as ``str`` (``fmt="svg"``, text kept as text: small, searchable, sharp in print), so the
+caller decides where (and whether, atomically) to write it. A closed loop that is unstable
+is drawn in red with the offending modes in its label, never like a stable one.
 """
 
 from __future__ import annotations
@@ -24,20 +26,45 @@ def _figure(rows: int = 1, *, figsize: tuple[float, float], sharex: bool = False
     return fig, axes
 
 
+UNSTABLE_COLOR = "#c62828"
+
+
 def _png(fig) -> bytes:
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
     return buffer.getvalue()
 
 
-def _finish(fig, axis, xlabel: str, ylabel: str, title: str) -> bytes:
+def _svg(fig) -> str:
+    from matplotlib import rc_context
+
+    buffer = io.StringIO()
+    with rc_context({"svg.fonttype": "none", "svg.hashsalt": "waveabsorb"}):
+        fig.savefig(buffer, format="svg", bbox_inches="tight", metadata={"Date": None})
+    text = buffer.getvalue()
+    return text[text.index("<svg") :]  # inline in HTML: no XML prolog or doctype
+
+
+def render(fig, fmt: str = "png") -> bytes | str:
+    """The figure as PNG bytes or SVG text."""
+    if fmt not in ("png", "svg"):
+        raise ValueError(f"fmt must be 'png' or 'svg' (got {fmt!r})")
+    return _png(fig) if fmt == "png" else _svg(fig)
+
+
+def unstable_label(label: str, unstable: Sequence[str]) -> str:
+    """A series label that says the loop is unstable, naming the offending poles."""
+    return f"{label} — UNSTABLE ({', '.join(unstable)})"
+
+
+def _finish(fig, axis, xlabel: str, ylabel: str, title: str, fmt: str = "png"):
     """Labels, grid and legend of a single-axis figure, rendered."""
     axis.set_xlabel(xlabel)
     axis.set_ylabel(ylabel)
     axis.set_title(title)
     axis.grid(True, alpha=0.3)
     axis.legend(loc="best", fontsize="small")
-    return _png(fig)
+    return render(fig, fmt)
 
 
 def bode_figure(
@@ -46,12 +73,18 @@ def bode_figure(
     *,
     title: str,
     nyquist_rad_s: float | None = None,
-) -> bytes:
-    """Magnitude (dB) and phase (deg) of several complex responses against ω (thesis Fig. 9)."""
+    unstable: Sequence[str] = (),
+    fmt: str = "png",
+):
+    """Magnitude (dB) and phase (deg) of several complex responses against ω (thesis Fig. 9);
+    the labels in ``unstable`` are drawn red and dashed (no steady state exists)."""
     fig, (ax_mag, ax_phase) = _figure(2, sharex=True, figsize=(7.5, 6))
     for label, response in responses:
-        ax_mag.semilogx(omega_rad_s, 20 * np.log10(np.abs(response)), label=label)
-        ax_phase.semilogx(omega_rad_s, np.degrees(np.unwrap(np.angle(response))), label=label)
+        style = {"color": UNSTABLE_COLOR, "linestyle": "--"} if label in unstable else {}
+        ax_mag.semilogx(omega_rad_s, 20 * np.log10(np.abs(response)), label=label, **style)
+        ax_phase.semilogx(
+            omega_rad_s, np.degrees(np.unwrap(np.angle(response))), label=label, **style
+        )
     if nyquist_rad_s is not None:
         for axis in (ax_mag, ax_phase):
             axis.axvline(nyquist_rad_s, color="grey", linestyle=":", label="Nyquist")
@@ -62,7 +95,7 @@ def bode_figure(
     ax_mag.legend(loc="best", fontsize="small")
     for axis in (ax_mag, ax_phase):
         axis.grid(True, which="both", alpha=0.3)
-    return _png(fig)
+    return render(fig, fmt)
 
 
 def time_response_figure(
@@ -71,12 +104,23 @@ def time_response_figure(
     *,
     title: str,
     ylabel: str,
-) -> bytes:
-    """Signals against time (thesis Fig. 10 style)."""
+    unstable: Sequence[str] = (),
+    fmt: str = "png",
+):
+    """Signals against time (thesis Fig. 10 style). The labels in ``unstable`` are responses
+    of unstable loops: drawn red, and the axis is scaled to the other series (so that the
+    growth shows as leaving the plot, not as a squashed picture of the stable ones)."""
     fig, axis = _figure(figsize=(7.5, 4))
+    steady = []
     for label, values in series:
-        axis.plot(time_s, values, label=label, linewidth=0.9)
-    return _finish(fig, axis, "time (s)", ylabel, title)
+        if label in unstable:
+            axis.plot(time_s, values, label=label, linewidth=0.9, color=UNSTABLE_COLOR)
+        else:
+            axis.plot(time_s, values, label=label, linewidth=0.9)
+            steady.append(np.max(np.abs(values)))
+    if unstable and steady and max(steady) > 0:
+        axis.set_ylim(-1.5 * max(steady), 1.5 * max(steady))
+    return _finish(fig, axis, "time (s)", ylabel, title, fmt)
 
 
 def approximation_figure(
@@ -85,10 +129,13 @@ def approximation_figure(
     alpha: float,
     *,
     title: str,
-) -> bytes:
+    fmt: str = "png",
+):
     """Bode plot of rational approximations against the ideal s^α (thesis Fig. 4)."""
     ideal = (1j * omega_rad_s) ** alpha
-    return bode_figure(omega_rad_s, [(f"s^{alpha:g} (ideal)", ideal), *approximations], title=title)
+    return bode_figure(
+        omega_rad_s, [(f"s^{alpha:g} (ideal)", ideal), *approximations], title=title, fmt=fmt
+    )
 
 
 def sweep_figure(
@@ -96,7 +143,8 @@ def sweep_figure(
     curves: Sequence[tuple[str, np.ndarray, np.ndarray]],
     *,
     title: str,
-) -> bytes:
+    fmt: str = "png",
+):
     """Mode-1 damping ratio against gain factor; unstable gains drawn hollow."""
     fig, axis = _figure(figsize=(7.5, 4))
     for label, damping, stable in curves:
@@ -104,5 +152,5 @@ def sweep_figure(
         axis.plot(gains[~stable], damping[~stable], "o", mfc="none", color=line.get_color())
     return _finish(
         fig, axis, "gain factor (1 = κ√s design)", "mode-1 damping ratio",
-        title + " (hollow: unstable)",
+        title + " (hollow: unstable)", fmt,
     )  # fmt: skip

@@ -55,6 +55,8 @@ class MainJob:
     design: RootDesign
     laws: tuple[LawResult, ...]
     figures: dict[str, bytes]
+    figures_svg: dict[str, str]
+    """The same figures as SVG text, by name without extension (for the HTML report)."""
 
 
 def main_job(
@@ -122,13 +124,21 @@ def main_job(
     sweeps = [gain_sweep(s.plant, s.unit_controller, gains) for s in setups]
     step("figures")
     omega = np.logspace(0, np.log10(np.pi / dt), 400)
+    unstable = {law: a.unstable for law, a in zip(LAWS, analyses, strict=True) if not a.stable}
+
+    def name(law: str) -> str:
+        # An unstable loop's curves say so, naming the modes that grow (issue 13).
+        label = f"closed, {law}"
+        return figures.unstable_label(label, unstable[law]) if law in unstable else label
+
+    marked = [name(law) for law in unstable]
     responses = [("open loop", plant_response(setups[0].plant, omega))]
     responses += [
-        (f"closed, {law}", closed_loop_response(s.plant, s.controller, omega))
+        (name(law), closed_loop_response(s.plant, s.controller, omega))
         for law, s in zip(LAWS, setups, strict=True)
     ]
     series = [("open loop", forced[0].theta_open_rad)]
-    series += [(f"closed, {law}", f.theta_closed_rad) for law, f in zip(LAWS, forced, strict=True)]
+    series += [(name(law), f.theta_closed_rad) for law, f in zip(LAWS, forced, strict=True)]
     curves = [
         (law, sweep.damping_ratios[:, sweep.first_elastic_mode - 1], sweep.stable)
         for law, sweep in zip(LAWS, sweeps, strict=True)
@@ -138,22 +148,26 @@ def main_job(
         ("Oustaloup n=6, 0.1–1000 rad/s", fractional.oustaloup(0.5, (0.1, 1e3), 6)),
         ("thesis eq. 2.67 (unscaled)", fractional.thesis_sqrt()),
     ]
-    pngs = {
-        "bode.png": figures.bode_figure(
-            omega, responses, title=f"θ/M, T = {dt:g} s (thesis Fig. 9)", nyquist_rad_s=np.pi / dt
+    drawings = {
+        "bode.png": lambda fmt: figures.bode_figure(
+            omega, responses, title=f"θ/M, T = {dt:g} s (thesis Fig. 9)",
+            nyquist_rad_s=np.pi / dt, unstable=marked, fmt=fmt,
         ),
-        "forced_response.png": figures.time_response_figure(
+        "forced_response.png": lambda fmt: figures.time_response_figure(
             forced[0].time_s, series, ylabel="θ (rad)",
             title=f"Response to 0.05 sin(2π·{DISTURBANCE_HZ:g}t) N·m (thesis Fig. 10)",
+            unstable=marked, fmt=fmt,
         ),
-        "gain_sweep.png": figures.sweep_figure(
-            gains, curves, title=f"Mode-1 damping vs gain, T = {dt:g} s"
+        "gain_sweep.png": lambda fmt: figures.sweep_figure(
+            gains, curves, title=f"Mode-1 damping vs gain, T = {dt:g} s", fmt=fmt
         ),
-        "approximation.png": figures.approximation_figure(
+        "approximation.png": lambda fmt: figures.approximation_figure(
             w, [(n, tf.frequency_response(w)) for n, tf in candidates], 0.5,
-            title="Rational estimates of √s (thesis Fig. 4)",
+            title="Rational estimates of √s (thesis Fig. 4)", fmt=fmt,
         ),
     }  # fmt: skip
+    pngs = {file: draw("png") for file, draw in drawings.items()}
+    svgs = {file.removesuffix(".png"): draw("svg") for file, draw in drawings.items()}
     return MainJob(
         beam_name=beam.name,
         dt=dt,
@@ -165,4 +179,5 @@ def main_job(
             LawResult(*parts) for parts in zip(LAWS, setups, analyses, forced, sweeps, strict=True)
         ),
         figures=pngs,
+        figures_svg=svgs,
     )
