@@ -26,6 +26,7 @@ LAYERS = (
     "robust",
     "config",  # TOML → Beam and the experiment's settings (pydantic data)
     "report",
+    "explore",  # the local web app: parses the page's settings, serves report-layer JSON
     "cli",
     "__main__",
     "__init__",  # the facade names every layer

@@ -16,11 +16,13 @@ from waveabsorb.cli.approximation import approximation
 from waveabsorb.cli.design import design
 from waveabsorb.cli.exact import exact
 from waveabsorb.cli.experiment import experiment
+from waveabsorb.cli.explore import explore
 from waveabsorb.cli.export import export
 from waveabsorb.cli.identify import identify
 from waveabsorb.cli.loop import loop
 from waveabsorb.cli.modes import modes
 from waveabsorb.cli.preset import preset
+from waveabsorb.cli.report import report
 from waveabsorb.cli.robust import robust
 from waveabsorb.cli.run import run
 from waveabsorb.cli.simulate import simulate
@@ -46,6 +48,8 @@ cli.add_command(experiment)
 cli.add_command(identify)
 cli.add_command(export)
 cli.add_command(robust)
+cli.add_command(report)
+cli.add_command(explore)
 
 
 #: Library argument names and the option that sets each, one spelling for every command.
@@ -77,6 +81,7 @@ OPTION_OF_ARGUMENT = {
     "scheduler": "--scheduler",
     "resume": "--resume",
     "grid": "--grid",
+    "port": "--port",
 }
 # Where a library message names an argument: at its start, before " = " or " must", or,
 # for names with an underscore (never ordinary words), anywhere.

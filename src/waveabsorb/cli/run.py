@@ -12,7 +12,8 @@ _KEYS_HELP = """\b
 JSON keys: beam, ts_s, cutoff_rad_s, frequencies_hz, modes_above_nyquist, design (as
 'waveabsorb design'), and per law (sqrt-filter, derivative-filter): stable, unstable,
 rigid_modes, modes (the first two elastic modes), forced (as 'waveabsorb simulate'),
-max_stable_gain, max_stable_mode1_damping; figures.
+max_stable_gain, max_stable_mode1_damping; figures; report (report.html and report.json,
+as 'waveabsorb report').
 """
 
 
@@ -39,7 +40,7 @@ def _steps(as_json: bool):
     "out_dir",
     default="waveabsorb-out",
     show_default=True,
-    help="Folder for the figures (PNG).",
+    help="Folder for the figures (PNG) and the report (report.html, report.json).",
 )
 @click.option(
     "--ts", type=float, default=DEFAULT_DT_S, show_default=True, help="Sampling period T (s)."
@@ -55,13 +56,19 @@ def _steps(as_json: bool):
 @json_option  # fmt: skip
 def run(config, out_dir, ts, cutoff, force, as_json) -> None:
     """Modes, wave design, √s+filter and derivative+filter loops, Bode, 1-Hz forced
-    response and gain trade-off, with figures written to --out."""
+    response and gain trade-off, with figures and the HTML report written to --out."""
+    from waveabsorb.cli.report import REPORT_FILES
     from waveabsorb.config import load_study
+    from waveabsorb.loop.setup import LoopSettings
     from waveabsorb.report.files import check_outputs, write_outputs
+    from waveabsorb.report.full_report import build_report
+    from waveabsorb.report.html import report_html
     from waveabsorb.report.main_job import FIGURES, main_job
-    from waveabsorb.report.serialize import run_document
+    from waveabsorb.report.serialize import dumps, run_document
+    from waveabsorb.report.serialize_report import report_document
 
-    check_outputs(out_dir, FIGURES, force)
+    check_outputs(out_dir, (*FIGURES, *REPORT_FILES), force)
+    settings = LoopSettings(dt=ts, cutoff_rad_s=cutoff)  # the √s+filter loop, checked early
     beam = load_study(config).beam
     with _steps(as_json) as progress:
 
@@ -70,11 +77,17 @@ def run(config, out_dir, ts, cutoff, force, as_json) -> None:
                 progress.add_task(text, total=None)
 
         job = main_job(beam, ts, cutoff, progress=step)
-        written = write_outputs(out_dir, job.figures, force)
+        built = build_report(beam, settings, job=job, progress=step)
+        files = dict(job.figures)
+        files["report.html"] = report_html(built)
+        files["report.json"] = dumps(report_document(built))
+        written = write_outputs(out_dir, files, force)
+    figures, reports = written[: len(job.figures)], written[len(job.figures) :]
     if as_json:
-        print_json(run_document(job) | {"figures": written})
+        print_json(run_document(job) | {"figures": figures, "report": reports})
         return
-    _summary(job, written)
+    _summary(job, figures)
+    echo("report: " + ", ".join(reports))
 
 
 def _summary(job, written: list[str]) -> None:

@@ -27,6 +27,11 @@ def _figure(rows: int = 1, *, figsize: tuple[float, float], sharex: bool = False
 
 
 UNSTABLE_COLOR = "#c62828"
+_NO_METADATA = {"Creator": None, "Date": None, "Format": None, "Type": None}
+_NAMESPACES = (
+    ' xmlns:xlink="http://www.w3.org/1999/xlink"',
+    ' xmlns="http://www.w3.org/2000/svg"',
+)
 
 
 def _png(fig) -> bytes:
@@ -40,9 +45,14 @@ def _svg(fig) -> str:
 
     buffer = io.StringIO()
     with rc_context({"svg.fonttype": "none", "svg.hashsalt": "waveabsorb"}):
-        fig.savefig(buffer, format="svg", bbox_inches="tight", metadata={"Date": None})
+        fig.savefig(buffer, format="svg", bbox_inches="tight", metadata=_NO_METADATA)
     text = buffer.getvalue()
-    return text[text.index("<svg") :]  # inline in HTML: no XML prolog or doctype
+    # Inline in HTML: no XML prolog or doctype, and no namespace declarations (HTML's parser
+    # knows SVG's), so that the report names no URL at all.
+    text = text[text.index("<svg") :]
+    for declaration in _NAMESPACES:
+        text = text.replace(declaration, "")
+    return text
 
 
 def render(fig, fmt: str = "png") -> bytes | str:

@@ -173,9 +173,7 @@ def explore_update(
         np.array([_open_pole(m.open_loop_frequency_hz, m.open_loop_damping_ratio)
                   for m in analysis.modes]) * settings.dt
     )  # fmt: skip
-    folded = tuple(
-        m.mode for m in analysis.modes if 2 * np.pi * m.open_loop_frequency_hz > nyquist
-    )
+    folded = tuple(m.mode for m in analysis.modes if 2 * np.pi * m.open_loop_frequency_hz > nyquist)
     mode1 = analysis.modes[analysis.first_elastic_mode - 1].damping_ratio
     stable = analysis.stable
     return ExploreUpdate(

@@ -81,7 +81,7 @@ function drawZPlane(doc) {
 }
 
 function drawDamping(doc) {
-  const modes = doc.modes.map((m) => "mode " + m.mode);
+  const modes = doc.modes.map((m) => m.mode);
   const closed = doc.modes.map((m) => m.damping_ratio);
   const need = doc.requirements.min_mode1_damping;
   Plotly.react("damping", [
@@ -89,8 +89,8 @@ function drawDamping(doc) {
       marker: { color: GREY } },
     { type: "bar", x: modes, y: closed, name: "closed loop",
       marker: { color: closed.map((z) => (z !== null && z > 0 ? BLUE : RED)) } },
-  ], layout("Damping ratio per mode (red: unstable)", "", "damping ratio ζ", {
-    barmode: "group",
+  ], layout("Damping ratio per mode (red: unstable)", "mode", "damping ratio ζ", {
+    barmode: "group", xaxis: { title: { text: "mode" }, dtick: 1 },
     shapes: need > 0 ? [{ type: "rect", xref: "x", x0: -0.5, x1: 0.5, y0: 0, y1: need,
       fillcolor: RED, opacity: 0.15, line: { width: 0 } }] : [],
   }));

@@ -1,0 +1,29 @@
+"""``waveabsorb explore``: the interactive design explorer in the browser (127.0.0.1 only)."""
+
+from __future__ import annotations
+
+import click
+
+from waveabsorb.cli.common import config_argument, echo
+from waveabsorb.explore.server import DEFAULT_PORT
+
+
+@click.command()
+@config_argument
+@click.option(
+    "--port",
+    type=int,
+    default=DEFAULT_PORT,
+    show_default=True,
+    help="Port on 127.0.0.1 (0: any free port).",
+)
+@click.option("--no-browser", is_flag=True, help="Do not open a browser tab.")
+def explore(config, port, no_browser) -> None:
+    """Serve the design explorer on http://127.0.0.1:PORT/ until Ctrl-C: law, gain, filter,
+    modes, sampling, approximation and disturbance, with live Bode, z-plane, damping,
+    forced response and gain trade-off, design requirements, controller export and report."""
+    from waveabsorb.config import load_study
+    from waveabsorb.explore.server import serve
+
+    beam = load_study(config).beam
+    serve(beam, port, open_browser=not no_browser, echo=echo)

@@ -1,0 +1,197 @@
+"""The contents of the HTML report (``waveabsorb report``, and ``run``'s report.html).
+
+One function, :func:`build_report`, computes everything the report shows with the
+library's own functions: the main job (both laws, thesis Figs. 4, 9 and 10), the user's
+loop (pole map, damping per mode, margins, Bode, forced response, gain trade-off), the beam
+against its exact model, the wave design with the absorbed power against frequency, the
+√s approximation error and, for the built-in beam, the emulated experiment beside the
+thesis' Tables 3–5. :mod:`waveabsorb.report.html` lays it out.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from waveabsorb.simulate.responses import BEAM_M_DISTURBANCE_HZ
+
+if TYPE_CHECKING:
+    from waveabsorb.beam.description import Beam
+    from waveabsorb.controllers.fractional import ApproximationComparison
+    from waveabsorb.experiment.runs import ExperimentResult
+    from waveabsorb.loop.setup import LoopSettings
+    from waveabsorb.loop.study import LoopStudy
+    from waveabsorb.loop.truncation import TruncationReport
+    from waveabsorb.report.main_job import MainJob
+    from waveabsorb.simulate.explore import ExploreUpdate
+
+EXACT_MODES = 8
+"""Exact modes compared with the FE mesh (the FSS mesh has 16; above 8 its error is large)."""
+POWER_POINTS = 200
+
+
+@dataclass(frozen=True)
+class Report:
+    """Everything the HTML report shows (figures as SVG text, by name)."""
+
+    beam_name: str
+    builtin: bool
+    job: MainJob
+    loop: ExploreUpdate
+    study: LoopStudy
+    truncation: TruncationReport
+    approximations: tuple[ApproximationComparison, ...]
+    power_frequency_hz: np.ndarray
+    absorbed_hinf: np.ndarray
+    absorbed_power: np.ndarray
+    experiment: ExperimentResult | None
+    figures: dict[str, str]
+
+
+def build_report(
+    beam: Beam,
+    settings: LoopSettings,
+    *,
+    disturbance_hz: float = BEAM_M_DISTURBANCE_HZ,
+    job: MainJob | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> Report:
+    """Compute the report of ``beam`` with the user's loop ``settings``.
+
+    Parameters
+    ----------
+    beam
+        The beam (with a patch).
+    settings
+        The loop studied in the report's "closed loop" section (sampled); the main job's
+        comparison of the two laws uses its sampling period and cutoff.
+    disturbance_hz
+        Frequency of BEAM.M's disturbance for the user's loop (Hz).
+    job
+        The main job, when the caller has run it already (``waveabsorb run``).
+    progress
+        Called with the name of each step as it starts.
+
+    Returns
+    -------
+    Report
+    """
+    from waveabsorb.beam.fe import assemble
+    from waveabsorb.beam.modal import modal_analysis
+    from waveabsorb.config import default_beam
+    from waveabsorb.controllers.fractional import compare_approximations
+    from waveabsorb.loop.study import loop_study
+    from waveabsorb.loop.truncation import truncation_report
+    from waveabsorb.report.main_job import main_job
+    from waveabsorb.simulate.explore import explore_update
+
+    def step(text: str) -> None:
+        if progress is not None:
+            progress(text)
+
+    if settings.dt is None:
+        raise ValueError("dt must be set: the report studies the sampled loop")
+    modal = modal_analysis(assemble(beam))
+    if job is None:
+        job = main_job(beam, settings.dt, settings.cutoff_rad_s, progress=progress)
+    step("your loop")
+    update = explore_update(beam, settings, disturbance_hz=disturbance_hz, modal=modal)
+    study = loop_study(beam, settings, modal=modal)
+    step("exact beam")
+    truncation = truncation_report(beam, min(EXACT_MODES, modal.n_modes))
+    approximations = compare_approximations(0.5, settings.band_rad_s, settings.order)
+    frequency_hz, hinf, power = _absorption(beam, job)
+    builtin = beam == default_beam()
+    experiment = None
+    if builtin:
+        from waveabsorb.experiment.runs import run_experiment
+
+        step("emulated experiment")
+        experiment = run_experiment(beam)
+    step("report figures")
+    figures = _figures(update, truncation, approximations, frequency_hz, hinf, power, job)
+    return Report(
+        beam_name=beam.name,
+        builtin=builtin,
+        job=job,
+        loop=update,
+        study=study,
+        truncation=truncation,
+        approximations=approximations,
+        power_frequency_hz=frequency_hz,
+        absorbed_hinf=hinf,
+        absorbed_power=power,
+        experiment=experiment,
+        figures=figures,
+    )
+
+
+def _absorption(beam: Beam, job: MainJob) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Absorbed fraction of incident power with κ_H∞ and κ_power, over the design band ×10."""
+    from waveabsorb.waves.basis import WaveMedium
+    from waveabsorb.waves.junction import root_junction
+    from waveabsorb.waves.power import absorbed_fraction
+
+    design = job.design
+    medium = WaveMedium.from_beam(beam)
+    junction = root_junction(beam.root)
+    low, high = design.frequency_min_hz / 10, design.frequency_max_hz * 10
+    frequency = np.logspace(np.log10(low), np.log10(high), POWER_POINTS)
+    omega = 2 * np.pi * frequency
+    alpha = design.controller_exponent
+
+    def law(kappa: float):
+        return lambda s: kappa * np.asarray(s, dtype=complex) ** alpha
+
+    hinf = absorbed_fraction(junction, medium, omega, law(design.kappa_hinf))
+    power = absorbed_fraction(junction, medium, omega, law(design.kappa_power))
+    return frequency, hinf, power
+
+
+def _figures(update, truncation, approximations, frequency_hz, hinf, power, job) -> dict:
+    from waveabsorb.report import figures, report_figures
+
+    settings, analysis = update.settings, update.analysis
+    name = f"closed, {settings.law} gain {settings.gain:g}"
+    marked = () if analysis.stable else (figures.unstable_label(name, analysis.unstable),)
+    closed_name = marked[0] if marked else name
+    forced = update.forced
+    sweep = update.sweep
+    design = job.design
+    return {
+        "pole_map": report_figures.pole_map(
+            analysis, update.open_poles, update.folded_modes,
+            title=f"Closed-loop poles, z-plane, T = {settings.dt:g} s",
+        ),
+        "damping": report_figures.damping_bars(
+            analysis, title=f"Damping per mode, {settings.law} gain {settings.gain:g}"
+        ),
+        "loop_bode": figures.bode_figure(
+            update.omega_rad_s,
+            [("open loop", update.open_loop), (closed_name, update.closed_loop)],
+            title=f"θ/M (rad/(N·m)), T = {settings.dt:g} s",
+            nyquist_rad_s=np.pi / settings.dt, unstable=marked, fmt="svg",
+        ),
+        "loop_forced": figures.time_response_figure(
+            forced.time_s,
+            [("open loop", forced.theta_open_rad), (closed_name, forced.theta_closed_rad)],
+            title=f"Response to 0.05 sin(2π·{forced.frequency_hz:g}t) N·m",
+            ylabel="θ (rad)", unstable=marked, fmt="svg",
+        ),
+        "loop_trade_off": figures.sweep_figure(
+            sweep.gains,
+            [(settings.law, sweep.damping_ratios[:, sweep.first_elastic_mode - 1],
+              sweep.stable)],
+            title=f"Mode-1 damping vs gain (current {settings.gain:g})", fmt="svg",
+        ),
+        "absorbed_power": report_figures.absorbed_power(
+            frequency_hz,
+            [(f"κ_H∞ = {design.kappa_hinf:.4g}", hinf),
+             (f"κ_power = {design.kappa_power:.4g}", power)],
+        ),
+        "approximation_error": report_figures.approximation_errors(approximations),
+        "fe_exact": report_figures.fe_against_exact(truncation),
+    }  # fmt: skip
