@@ -42,6 +42,7 @@ nav:
       - The exact beam: exact.md
       - The experiment, emulated: experiment.md
       - Limits: limits.md
+      - The report and the explorer: explore.md
   - API reference:
       - Facade (waveabsorb): api/facade.md
       - Configuration: api/config.md
@@ -53,3 +54,4 @@ nav:
       - Simulate: api/simulate.md
       - Experiment: api/experiment.md
       - Report: api/report.md
+      - Explorer: api/explore.md

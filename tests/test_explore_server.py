@@ -18,7 +18,7 @@ from waveabsorb.explore.server import BackgroundServer
 from waveabsorb.simulate.explore import Requirements, explore_update
 
 with warnings.catch_warnings():  # Starlette 1.x prefers httpx2 for its test client; httpx works
-    warnings.simplefilter("ignore", DeprecationWarning)
+    warnings.simplefilter("ignore")
     from starlette.testclient import TestClient
 
 PORT = 8765
@@ -162,3 +162,14 @@ def test_parse_request_defaults_are_the_command_lines():
     request = parse_request({})
     assert request.settings == wa.LoopSettings()
     assert request.disturbance_hz == 1.0
+
+
+def test_explore_command_refuses_a_bad_or_taken_port(run_cli):
+    status, _, err = run_cli("explore", "--port", "70000", "--no-browser")
+    assert status == 2 and "--port must be in 0..65535" in err and err.count("\n") == 1
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen(1)
+        port = str(taken.getsockname()[1])
+        status, _, err = run_cli("explore", "--port", port, "--no-browser")
+    assert status == 2 and err.count("\n") == 1

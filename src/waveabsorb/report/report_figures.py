@@ -20,7 +20,7 @@ def pole_map(analysis: LoopAnalysis, open_poles_z: np.ndarray, folded: Sequence[
              title: str) -> str:  # fmt: skip
     """Closed-loop poles in the z-plane with the unit circle; open-loop poles as crosses,
     the modes above Nyquist (whose sampled poles fold back) circled, unstable poles red."""
-    fig, axis = _figure(figsize=(6, 6))
+    fig, axis = _figure(figsize=(8.5, 5.5))
     t = np.linspace(0, 2 * np.pi, 400)
     axis.plot(np.cos(t), np.sin(t), color="0.4", linewidth=0.8, label="unit circle")
     axis.plot(open_poles_z.real, open_poles_z.imag, "x", color="0.5", label="open-loop poles")
@@ -41,7 +41,7 @@ def pole_map(analysis: LoopAnalysis, open_poles_z: np.ndarray, folded: Sequence[
     axis.set_ylabel("Im z")
     axis.set_title(title)
     axis.grid(True, alpha=0.3)
-    axis.legend(loc="lower left", fontsize="small")
+    axis.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small")
     return render(fig, "svg")
 
 
@@ -56,6 +56,10 @@ def damping_bars(analysis: LoopAnalysis, *, title: str) -> str:
     axis.bar(modes + 0.2, np.abs(np.nan_to_num(closed)), width=0.4, color=colors,
              label="closed loop (red: unstable, |ζ| shown)")  # fmt: skip
     axis.set_yscale("log")
+    shown = np.concatenate([open_z, np.abs(np.nan_to_num(closed))])
+    shown = shown[shown > 0]
+    if shown.size:  # bars on a log axis start at its bottom: put it below the smallest
+        axis.set_ylim(shown.min() / 2, shown.max() * 2)
     axis.set_xticks(modes)
     axis.set_xlabel("mode")
     axis.set_ylabel("damping ratio ζ")

@@ -91,7 +91,8 @@ function drawDamping(doc) {
       marker: { color: closed.map((z) => (z !== null && z > 0 ? BLUE : RED)) } },
   ], layout("Damping ratio per mode (red: unstable)", "mode", "damping ratio ζ", {
     barmode: "group", xaxis: { title: { text: "mode" }, dtick: 1 },
-    shapes: need > 0 ? [{ type: "rect", xref: "x", x0: -0.5, x1: 0.5, y0: 0, y1: need,
+    shapes: need > 0 ? [{ type: "rect", xref: "x", x0: doc.first_elastic_mode - 0.5,
+      x1: doc.first_elastic_mode + 0.5, y0: 0, y1: need,
       fillcolor: RED, opacity: 0.15, line: { width: 0 } }] : [],
   }));
 }
