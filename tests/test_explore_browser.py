@@ -78,3 +78,12 @@ def test_explorer_in_chromium(run_json, tmp_path):
         print(f"explorer screenshot: {shot}")
         assert shot.stat().st_size > 10_000
         assert errors == [], errors
+
+        # A refused setting: the library's message on the page, no stale verdict.
+        page.locator("#ts_s").fill("0")
+        page.locator("#ts_s").press("Enter")
+        page.wait_for_function(
+            "document.getElementById('error').textContent.includes('dt (sampling period)')",
+            timeout=SETTLE_MS,
+        )
+        assert page.locator("#verdict").inner_text().startswith("settings refused")

@@ -173,3 +173,31 @@ def test_explore_command_refuses_a_bad_or_taken_port(run_cli):
         port = str(taken.getsockname()[1])
         status, _, err = run_cli("explore", "--port", port, "--no-browser")
     assert status == 2 and err.count("\n") == 1
+
+
+def test_explore_command_serves_until_interrupted():
+    import json
+    import signal
+    import subprocess
+    import sys
+
+    process = subprocess.Popen(
+        [sys.executable, "-m", "waveabsorb", "explore", "--port", "0", "--no-browser", "--json"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        text = ""
+        while not text.endswith("}\n"):  # the one document, indented over several lines
+            line = process.stdout.readline()
+            assert line, process.stderr.read()
+            text += line
+        announced = json.loads(text)
+        assert announced["host"] == "127.0.0.1" and announced["url"].startswith("http://127.0.0.1:")
+        page = httpx.get(announced["url"], timeout=30)
+        assert page.status_code == 200 and "waveabsorb explore" in page.text
+    finally:
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=30)
+    assert process.returncode == 130 and err.strip().endswith("interrupted"), err

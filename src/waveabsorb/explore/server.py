@@ -79,12 +79,15 @@ class BackgroundServer:
         self.sock.close()
 
 
-def serve(beam: Beam, port: int = DEFAULT_PORT, *, open_browser: bool = True, echo=print) -> None:
-    """Serve the explorer on 127.0.0.1:``port`` until interrupted, opening a browser tab."""
+def serve(
+    beam: Beam, port: int = DEFAULT_PORT, *, open_browser: bool = True, announce=print
+) -> None:
+    """Serve the explorer on 127.0.0.1:``port`` until interrupted, opening a browser tab;
+    ``announce`` is called with the page's URL once the port is bound."""
     sock = bind(port)
     url = f"http://{HOST}:{sock.getsockname()[1]}/"
     server = make_server(beam, sock)
-    echo(f"waveabsorb explore: {url} (Ctrl-C to stop)")
+    announce(url)
     if open_browser:
         import webbrowser
 

@@ -208,8 +208,9 @@ FIGURE_NOTES = [
      "eq. 2.67 is not scaled: its magnitude is far below √s; BEAM.M's gain factor absorbs "
      "that. The project scales its approximation to √ω at the band centre."],
     ["Fig. 9 (Bode, 100 Hz)", "section 7",
-     "the project samples the plant by zero-order hold (exact for a sampled loop), BEAM.M "
-     "by Tustin; the resonances agree below Nyquist, the phase near Nyquist differs."],
+     "the project samples the plant by zero-order hold (exact for a sampled loop) and "
+     "scales √s; BEAM.M uses Tustin, which warps frequencies towards Nyquist, and eq. 2.67 "
+     "unscaled ('waveabsorb loop --convention thesis' reproduces its choices)."],
     ["Fig. 10 (1-Hz response)", "section 7",
      "same record (20/f s); the derivative loop is unstable through mode 2 at gain 1 in this "
      "model, which the thesis reports only as mode-2 excitation in the lab."],

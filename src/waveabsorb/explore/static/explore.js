@@ -191,6 +191,9 @@ async function update() {
     if (response.status === 409) return;  // a newer request of ours is queued
     if (!response.ok) {
       document.getElementById("error").textContent = doc.error;
+      const v = document.getElementById("verdict");
+      v.textContent = "settings refused (plots show the last valid design)";
+      v.className = "";
       document.body.dataset.settled = asked;
     } else {
       document.getElementById("error").textContent = "";
