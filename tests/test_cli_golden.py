@@ -24,6 +24,8 @@ ADDED = {
     # run says whether its largest stable gain is only the top of its grid (a lower bound).
     "run.sqrt-filter": {"all_sweep_gains_stable"},
     "run.derivative-filter": {"all_sweep_gains_stable"},
+    # run writes the HTML report too (issue 13): its two files.
+    "run": {"report"},
 }
 #: Keys whose recorded values came from the numerical H∞ optimizer and are now the closed
 #: form evaluated on the grid. The optimizer was accurate to ~1e-8 in κ (its own tests

@@ -214,7 +214,7 @@ def test_quick_start_runs_twice(tmp_path):
     names = sorted(p.name for p in (tmp_path / "waveabsorb-out").iterdir())
     assert names == [
         ".waveabsorb-manifest.json", "approximation.png", "bode.png", "forced_response.png",
-        "gain_sweep.png",
+        "gain_sweep.png", "report.html", "report.json",
     ]  # fmt: skip
 
 

@@ -12,9 +12,9 @@ REPORT_FILES = ("report.html", "report.json")
 _KEYS_HELP = """\b
 JSON keys: beam, run (as 'waveabsorb run --json'), loop (as 'waveabsorb loop --json'),
 loop_forced (as 'waveabsorb simulate'), loop_folded_modes, loop_max_stable_gain, exact
-(as 'waveabsorb exact'), approximation, absorbed_power (frequency_hz,
-fraction_kappa_hinf, fraction_kappa_power), experiment (built-in beam, as
-'waveabsorb experiment'); files.
+(as 'waveabsorb exact'; null where it does not cover the ends), approximation,
+absorbed_power (frequency_hz, fraction_kappa_hinf, fraction_kappa_power), experiment
+(built-in beam, as 'waveabsorb experiment'); files.
 """
 
 

@@ -153,10 +153,14 @@ def sweep_figure(
     curves: Sequence[tuple[str, np.ndarray, np.ndarray]],
     *,
     title: str,
+    current_gain: float | None = None,
     fmt: str = "png",
 ):
-    """Mode-1 damping ratio against gain factor; unstable gains drawn hollow."""
+    """Mode-1 damping ratio against gain factor; unstable gains drawn hollow; the design's
+    own gain (``current_gain``) as a vertical line."""
     fig, axis = _figure(figsize=(7.5, 4))
+    if current_gain is not None:
+        axis.axvline(current_gain, color="0.3", linestyle="--", label=f"gain {current_gain:g}")
     for label, damping, stable in curves:
         line = axis.plot(gains, damping, label=label)[0]
         axis.plot(gains[~stable], damping[~stable], "o", mfc="none", color=line.get_color())

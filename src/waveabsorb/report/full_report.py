@@ -42,7 +42,8 @@ class Report:
     job: MainJob
     loop: ExploreUpdate
     study: LoopStudy
-    truncation: TruncationReport
+    truncation: TruncationReport | None
+    """``None`` where the exact model does not cover the beam's end conditions (a hub)."""
     approximations: tuple[ApproximationComparison, ...]
     power_frequency_hz: np.ndarray
     absorbed_hinf: np.ndarray
@@ -79,6 +80,7 @@ def build_report(
     -------
     Report
     """
+    from waveabsorb.beam.exact import SUPPORTED_ENDS
     from waveabsorb.beam.fe import assemble
     from waveabsorb.beam.modal import modal_analysis
     from waveabsorb.config import default_beam
@@ -101,7 +103,9 @@ def build_report(
     update = explore_update(beam, settings, disturbance_hz=disturbance_hz, modal=modal)
     study = loop_study(beam, settings, modal=modal)
     step("exact beam")
-    truncation = truncation_report(beam, min(EXACT_MODES, modal.n_modes))
+    truncation = None
+    if beam.root in SUPPORTED_ENDS and beam.tip in SUPPORTED_ENDS:
+        truncation = truncation_report(beam, min(EXACT_MODES, modal.n_modes))
     approximations = compare_approximations(0.5, settings.band_rad_s, settings.order)
     frequency_hz, hinf, power = _absorption(beam, job)
     builtin = beam == default_beam()
@@ -161,7 +165,8 @@ def _figures(update, truncation, approximations, frequency_hz, hinf, power, job)
     forced = update.forced
     sweep = update.sweep
     design = job.design
-    return {
+    drawn = {} if truncation is None else {"fe_exact": report_figures.fe_against_exact(truncation)}
+    return drawn | {
         "pole_map": report_figures.pole_map(
             analysis, update.open_poles, update.folded_modes,
             title=f"Closed-loop poles, z-plane, T = {settings.dt:g} s",
@@ -185,7 +190,7 @@ def _figures(update, truncation, approximations, frequency_hz, hinf, power, job)
             sweep.gains,
             [(settings.law, sweep.damping_ratios[:, sweep.first_elastic_mode - 1],
               sweep.stable)],
-            title=f"Mode-1 damping vs gain (current {settings.gain:g})", fmt="svg",
+            title="Mode-1 damping vs gain", current_gain=settings.gain, fmt="svg",
         ),
         "absorbed_power": report_figures.absorbed_power(
             frequency_hz,
@@ -193,5 +198,4 @@ def _figures(update, truncation, approximations, frequency_hz, hinf, power, job)
              (f"κ_power = {design.kappa_power:.4g}", power)],
         ),
         "approximation_error": report_figures.approximation_errors(approximations),
-        "fe_exact": report_figures.fe_against_exact(truncation),
     }  # fmt: skip

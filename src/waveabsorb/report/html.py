@@ -75,18 +75,31 @@ def _verdict(analysis) -> str:
 
 def _beam(report: Report) -> str:
     t = report.truncation
+    job = report.job
+    head = (
+        "<h2>1. The beam and its modes</h2>\n"
+        f"<p>{job.frequencies_hz.size} modes retained; at T = {job.dt:g} s, "
+        f"{job.modes_above_nyquist} of them lie above the Nyquist frequency "
+        f"{0.5 / job.dt:g} Hz and fold back in the sampled loop.</p>\n"
+    )
+    if t is None:
+        rows = [[str(k + 1), _g(f, 5)] for k, f in enumerate(job.frequencies_hz)]
+        return (
+            head
+            + _table(["mode", "FE (Hz)"], rows)
+            + (
+                "<p>The exact (dynamic-stiffness) model does not cover this beam's end "
+                "conditions: no exact comparison.</p>\n"
+            )
+        )
     rows = [
         [str(k + 1), _g(fe, 5), _g(ex, 5), _g(err, 2)]
         for k, (fe, ex, err) in enumerate(
             zip(t.fe_frequencies_hz, t.frequencies_hz, t.relative_error, strict=True)
         )
     ]
-    job = report.job
     return (
-        "<h2>1. The beam and its modes</h2>\n"
-        f"<p>{job.frequencies_hz.size} modes retained; at T = {job.dt:g} s, "
-        f"{job.modes_above_nyquist} of them lie above the Nyquist frequency "
-        f"{0.5 / job.dt:g} Hz and fold back in the sampled loop.</p>\n"
+        head
         + _table(["mode", "FE (Hz)", "exact (Hz)", "FE/exact − 1"], rows)
         + _figure(report.figures["fe_exact"], "FE natural frequencies against the exact "
                   "(dynamic-stiffness) beam; the mesh's error grows with the mode number.")

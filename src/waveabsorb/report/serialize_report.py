@@ -36,7 +36,7 @@ def report_document(report: Report) -> Document:
         "loop_forced": forced_document(loop.forced),
         "loop_folded_modes": list(loop.folded_modes),
         "loop_max_stable_gain": loop.sweep.max_stable_gain,
-        "exact": exact_document(report.truncation),
+        "exact": None if report.truncation is None else exact_document(report.truncation),
         "approximation": approximation_document(0.5, settings.band_rad_s, report.approximations),
         "absorbed_power": {
             "frequency_hz": report.power_frequency_hz,
