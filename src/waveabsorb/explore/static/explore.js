@@ -167,10 +167,14 @@ function draw(doc) {
     " dB, phase margin " + fmt(doc.phase_margin_deg) + " deg, max stable gain " +
     fmt(doc.trade_off.max_stable_gain);
   const r = doc.requirements;
-  verdict(r.damping_met, document.getElementById("damping-requirement"),
-    "ζ1 = " + fmt(r.mode1_damping) + " ≥ " + r.min_mode1_damping);
-  verdict(r.margin_met, document.getElementById("margin-requirement"),
-    "GM = " + fmt(doc.gain_margin_db) + " dB ≥ " + r.min_gain_margin_db + " dB");
+  const unstable = "the loop is unstable (" + doc.unstable.join(", ") + ")";
+  verdict(r.damping_met, document.getElementById("damping-requirement"), doc.stable
+    ? "ζ1 = " + fmt(r.mode1_damping) + (r.damping_met ? " ≥ " : " < ") + r.min_mode1_damping
+    : unstable);
+  verdict(r.margin_met, document.getElementById("margin-requirement"), doc.stable
+    ? "GM = " + fmt(doc.gain_margin_db) + (r.margin_met ? " dB ≥ " : " dB < ") +
+      r.min_gain_margin_db + " dB"
+    : unstable);
   drawTable(doc); drawBode(doc); drawZPlane(doc); drawDamping(doc); drawTradeOff(doc);
   drawForced(doc);
   document.body.dataset.settled = query();
