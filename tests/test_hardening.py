@@ -208,8 +208,8 @@ def test_native_chatter_on_stdout_goes_to_stderr_under_json():
 
 
 def test_quick_start_runs_twice(tmp_path):
-    first = run("run", cwd=tmp_path)
-    second = run("run", cwd=tmp_path)
+    first = run("run", cwd=tmp_path, timeout=60)
+    second = run("run", cwd=tmp_path, timeout=60)
     assert first[0] == 0 and second[0] == 0, second[2]
     names = sorted(p.name for p in (tmp_path / "waveabsorb-out").iterdir())
     assert names == [
