@@ -43,6 +43,7 @@ nav:
       - The experiment, emulated: experiment.md
       - Calibration: calibration.md
       - Limits: limits.md
+      - The report and the explorer: explore.md
   - API reference:
       - Facade (waveabsorb): api/facade.md
       - Configuration: api/config.md
@@ -55,3 +56,4 @@ nav:
       - Experiment: api/experiment.md
       - Calibration: api/calibrate.md
       - Report: api/report.md
+      - Explorer: api/explore.md

@@ -27,6 +27,7 @@ LAYERS = (
     "calibrate",  # model updating to measured modes (beam, experiment, robust's names)
     "config",  # TOML → Beam and the experiment's settings (pydantic data)
     "report",
+    "explore",  # the local web app: parses the page's settings, serves report-layer JSON
     "cli",
     "__main__",
     "__init__",  # the facade names every layer
