@@ -39,6 +39,7 @@ def main() -> None:
     parser.add_argument("--samples", type=int, default=10_000)
     args = parser.parse_args()
     serial_n = max(200, args.samples // 20)
+    campaign(50, "serial")  # warm: Numba's cached kernels and the imports, once per process
     t_serial, _ = campaign(serial_n, "serial")
     per_design = t_serial / serial_n
     t_cluster, summary = campaign(args.samples, "processes")
