@@ -42,7 +42,9 @@ nav:
       - Weighted design, noncollocated sensor: design.md
       - The exact beam: exact.md
       - The experiment, emulated: experiment.md
+      - Calibration: calibration.md
       - Limits: limits.md
+      - The report and the explorer: explore.md
   - API reference:
       - Facade (waveabsorb): api/facade.md
       - Configuration: api/config.md
@@ -53,4 +55,6 @@ nav:
       - Loop: api/loop.md
       - Simulate: api/simulate.md
       - Experiment: api/experiment.md
+      - Calibration: api/calibrate.md
       - Report: api/report.md
+      - Explorer: api/explore.md

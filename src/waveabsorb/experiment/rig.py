@@ -138,9 +138,7 @@ def build_rig(
     hub_beam = hub_variant(beam, settings)
     fe = assemble(hub_beam)
     modal = modal_analysis(fe, min(fe.n_dof, MAX_RIG_MODES))
-    plant = modal_plant(
-        modal, inputs=("actuator", "hub_torque"), outputs=("sensor", "tip", "theta:0")
-    )
+    plant = modal_plant(modal, inputs=("actuator", "hub_torque"), outputs=("sensor", "tip", "hub"))
     elastic = elastic_part(plant)
     hardware = settings.hardware
     sg = hardware.sensor_gain_rad_per_v or beam.patch.sensor_gain_rad_per_v
