@@ -1,0 +1,332 @@
+"""A planar structure: nodes, members (beams carrying bending and axial waves), supports,
+joints, lumped masses and controlled joints.
+
+Plain frozen dataclasses, validated once on construction; every error is a ``ValueError``
+naming the node or member. SI units, the unit in every field name. A member's local x
+axis runs from its ``start`` node to its ``end`` node; its DOFs at each end are the axial
+displacement u, the transverse displacement w (local y) and the rotation θ (counter-
+clockwise, the same in local and global axes).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+SUPPORTS = ("clamped", "pinned", "free")
+"""``clamped``: u = v = θ = 0; ``pinned``: u = v = 0; ``free``: no constraint."""
+JOINTS = ("rigid", "pinned")
+"""``rigid``: the members at the node share one rotation; ``pinned``: each member end turns
+on its own (a hinge); translations are shared either way."""
+ACTUATOR_KINDS = ("moment", "force")
+"""``moment``: a moment on the member end's rotation, sensing the rotation at the sensor
+point; ``force``: a force along the member axis at its end, sensing the axial displacement
+there (an active strut end)."""
+MAX_ELEMENTS_PER_MEMBER = 2000
+MAX_MEMBERS = 5000
+
+
+def _positive(value: object, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"{what} must be a number (got {value!r})")
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(f"{what} must be positive and finite (got {value!r})")
+    return float(value)
+
+
+def _finite(value: object, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"{what} must be a number (got {value!r})")
+    if not math.isfinite(value):
+        raise ValueError(f"{what} must be finite (got {value!r})")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class Node:
+    """A point of the structure at (x_m, y_m) (m) with its support and joint kind."""
+
+    id: str
+    x_m: float
+    y_m: float
+    support: str = "free"
+    joint: str = "rigid"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.id, str) or not self.id or len(self.id) > 100:
+            raise ValueError(f"node id must be a non-empty string (got {self.id!r})")
+        object.__setattr__(self, "x_m", _finite(self.x_m, f"node {self.id!r} x_m"))
+        object.__setattr__(self, "y_m", _finite(self.y_m, f"node {self.id!r} y_m"))
+        if self.support not in SUPPORTS:
+            raise ValueError(f"node {self.id!r}: support must be one of {SUPPORTS}")
+        if self.joint not in JOINTS:
+            raise ValueError(f"node {self.id!r}: joint must be one of {JOINTS}")
+
+
+@dataclass(frozen=True)
+class Member:
+    """A uniform Euler–Bernoulli beam with axial rigidity between two nodes.
+
+    Attributes
+    ----------
+    youngs_modulus_pa, second_moment_m4, area_m2, density_kg_m3
+        E (Pa), I (m⁴), A (m²), ρ (kg/m³): EI (N·m²), EA (N), ρA (kg/m).
+    elements
+        Finite elements of this member in the FE model (the exact model needs none).
+    id
+        A name; ``"START-END"`` by default.
+    """
+
+    start: str
+    end: str
+    youngs_modulus_pa: float
+    second_moment_m4: float
+    area_m2: float
+    density_kg_m3: float
+    elements: int = 8
+    id: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.id:
+            object.__setattr__(self, "id", f"{self.start}-{self.end}")
+        for name in ("youngs_modulus_pa", "second_moment_m4", "area_m2", "density_kg_m3"):
+            object.__setattr__(self, name, _positive(getattr(self, name), f"member {self.id!r} {name}"))
+        if isinstance(self.elements, bool) or not isinstance(self.elements, int):
+            raise ValueError(f"member {self.id!r} elements must be an integer")
+        if not 1 <= self.elements <= MAX_ELEMENTS_PER_MEMBER:
+            raise ValueError(
+                f"member {self.id!r} elements must be in 1..{MAX_ELEMENTS_PER_MEMBER} "
+                f"(got {self.elements})"
+            )
+
+    @property
+    def flexural_rigidity_n_m2(self) -> float:
+        return self.youngs_modulus_pa * self.second_moment_m4
+
+    @property
+    def axial_rigidity_n(self) -> float:
+        return self.youngs_modulus_pa * self.area_m2
+
+    @property
+    def linear_density_kg_m(self) -> float:
+        return self.density_kg_m3 * self.area_m2
+
+
+@dataclass(frozen=True)
+class NodeMass:
+    """A rigid lumped mass (kg) with rotary inertia (kg·m²) at a node."""
+
+    node: str
+    mass_kg: float
+    rotary_inertia_kg_m2: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("mass_kg", "rotary_inertia_kg_m2"):
+            value = _finite(getattr(self, name), f"lumped mass at {self.node!r} {name}")
+            if value < 0.0:
+                raise ValueError(f"lumped mass at {self.node!r} {name} must be ≥ 0 (got {value})")
+            object.__setattr__(self, name, value)
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """A controlled joint: an actuator on ``member``'s end at ``node``.
+
+    ``sensor_offset_m`` = 0 is a collocated sensor; > 0 puts it on the member that far from
+    the node (a noncollocated sensor). ``gain`` is the controller gain κ (N·m·s^½/rad for a
+    moment, N·s/m for a force); ``None``: designed from the joint's scattering problem.
+    """
+
+    node: str
+    member: str
+    kind: str = "moment"
+    sensor_offset_m: float = 0.0
+    gain: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in ACTUATOR_KINDS:
+            raise ValueError(f"actuator at node {self.node!r}: kind must be one of {ACTUATOR_KINDS}")
+        offset = _finite(self.sensor_offset_m, f"actuator at node {self.node!r} sensor_offset_m")
+        if offset < 0.0:
+            raise ValueError(f"actuator at node {self.node!r}: sensor_offset_m must be ≥ 0")
+        object.__setattr__(self, "sensor_offset_m", offset)
+        if self.gain is not None:
+            object.__setattr__(self, "gain", _positive(self.gain, f"actuator at {self.node!r} gain"))
+
+
+@dataclass(frozen=True)
+class Structure:
+    """A validated planar frame or truss (see the module docstring).
+
+    Raises
+    ------
+    ValueError
+        Duplicate ids, a member to an unknown node or of zero length, a node on no member,
+        a structure in several pieces, a lumped mass or actuator on an unknown node, an
+        actuator on a node that is not an end of its member; the message names them.
+    """
+
+    name: str
+    nodes: tuple[Node, ...]
+    members: tuple[Member, ...]
+    lumped_masses: tuple[NodeMass, ...] = ()
+    actuators: tuple[Actuator, ...] = ()
+    _index: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        for name in ("nodes", "members", "lumped_masses", "actuators"):
+            object.__setattr__(self, name, tuple(getattr(self, name)))
+        if not self.nodes:
+            raise ValueError(f"structure {self.name!r} has no nodes")
+        if not self.members:
+            raise ValueError(f"structure {self.name!r} has no members")
+        if len(self.members) > MAX_MEMBERS:
+            raise ValueError(f"structure has {len(self.members)} members (at most {MAX_MEMBERS})")
+        index = {}
+        for k, node in enumerate(self.nodes):
+            if node.id in index:
+                raise ValueError(f"node id {node.id!r} is given twice")
+            index[node.id] = k
+        self._index.update(index)
+        ids = set()
+        for member in self.members:
+            if member.id in ids:
+                raise ValueError(f"member id {member.id!r} is given twice")
+            ids.add(member.id)
+            for end in (member.start, member.end):
+                if end not in index:
+                    raise ValueError(f"member {member.id!r} ends at unknown node {end!r}")
+            if member.start == member.end or self.member_length_m(member) == 0.0:
+                raise ValueError(f"member {member.id!r} has zero length")
+        used = {n for m in self.members for n in (m.start, m.end)}
+        for node in self.nodes:
+            if node.id not in used:
+                raise ValueError(f"node {node.id!r} is not connected to any member")
+        self._check_connected()
+        for lumped in self.lumped_masses:
+            if lumped.node not in index:
+                raise ValueError(f"lumped mass at unknown node {lumped.node!r}")
+        for actuator in self.actuators:
+            if actuator.node not in index:
+                raise ValueError(f"actuator at unknown node {actuator.node!r}")
+            member = self.member(actuator.member)
+            if actuator.node not in (member.start, member.end):
+                raise ValueError(
+                    f"actuator at node {actuator.node!r}: member {member.id!r} does not end "
+                    f"there (it joins {member.start!r} and {member.end!r})"
+                )
+            if actuator.sensor_offset_m >= self.member_length_m(member):
+                raise ValueError(
+                    f"actuator at node {actuator.node!r}: sensor_offset_m "
+                    f"{actuator.sensor_offset_m:g} m is not inside member {member.id!r}"
+                )
+
+    def _check_connected(self) -> None:
+        neighbours: dict[str, set[str]] = {n.id: set() for n in self.nodes}
+        for m in self.members:
+            neighbours[m.start].add(m.end)
+            neighbours[m.end].add(m.start)
+        seen, todo = {self.nodes[0].id}, [self.nodes[0].id]
+        while todo:
+            for other in neighbours[todo.pop()] - seen:
+                seen.add(other)
+                todo.append(other)
+        apart = [n.id for n in self.nodes if n.id not in seen]
+        if apart:
+            raise ValueError(
+                f"node {apart[0]!r} is not connected to node {self.nodes[0].id!r} "
+                f"(the structure is in pieces)"
+            )
+
+    # Look-ups -----------------------------------------------------------------------
+    def node(self, node_id: str) -> Node:
+        try:
+            return self.nodes[self._index[node_id]]
+        except KeyError:
+            raise ValueError(f"unknown node {node_id!r}") from None
+
+    def node_number(self, node_id: str) -> int:
+        self.node(node_id)
+        return self._index[node_id]
+
+    def member(self, member_id: str) -> Member:
+        for member in self.members:
+            if member.id == member_id:
+                return member
+        raise ValueError(f"unknown member {member_id!r}")
+
+    def member_number(self, member_id: str) -> int:
+        return self.members.index(self.member(member_id))
+
+    def member_length_m(self, member: Member) -> float:
+        a, b = self.node(member.start), self.node(member.end)
+        return math.hypot(b.x_m - a.x_m, b.y_m - a.y_m)
+
+    def direction(self, member: Member) -> tuple[float, float]:
+        """cos and sin of the angle of the member's local x axis."""
+        a, b = self.node(member.start), self.node(member.end)
+        length = self.member_length_m(member)
+        return (b.x_m - a.x_m) / length, (b.y_m - a.y_m) / length
+
+    @property
+    def rigid_body_modes(self) -> int:
+        """Rigid-body motions the supports leave free (0, 1, 2 or 3); mechanisms of pinned
+        joints are not counted here (the FE stiffness shows them)."""
+        import numpy as np
+
+        rows = []
+        for node in self.nodes:
+            # planar rigid motion: u = a − c·y, v = b + c·x, θ = c
+            if node.support in ("clamped", "pinned"):
+                rows += [[1.0, 0.0, -node.y_m], [0.0, 1.0, node.x_m]]
+            if node.support == "clamped" and node.joint == "rigid":
+                rows.append([0.0, 0.0, 1.0])
+        return 3 - (int(np.linalg.matrix_rank(np.array(rows))) if rows else 0)
+
+    def require_supported(self) -> None:
+        """Raise ValueError if the supports leave a rigid-body motion free."""
+        free = self.rigid_body_modes
+        if free:
+            raise ValueError(
+                f"structure {self.name!r} is not supported: its supports leave {free} "
+                "rigid-body motion(s) free; give a node support = 'clamped' or two 'pinned'"
+            )
+
+
+def with_sensor_nodes(structure: Structure) -> tuple[Structure, tuple[str, ...]]:
+    """The structure with a node inserted at each offset sensor, and each actuator's sensor node.
+
+    A member carrying an offset sensor is split in two at the sensor point (elements shared
+    in proportion, at least one each); a collocated sensor's node is the actuator's node.
+    """
+    members = list(structure.members)
+    nodes = list(structure.nodes)
+    sensors = []
+    actuators = []
+    for k, actuator in enumerate(structure.actuators):
+        if actuator.sensor_offset_m == 0.0:
+            sensors.append(actuator.node)
+            actuators.append(actuator)
+            continue
+        member = next(m for m in members if m.id == actuator.member)
+        length = structure.member_length_m(member)
+        far = member.end if actuator.node == member.start else member.start
+        a, b = structure.node(actuator.node), structure.node(far)
+        t = actuator.sensor_offset_m / length
+        sensor = Node(f"{actuator.node}~s{k}", a.x_m + t * (b.x_m - a.x_m), a.y_m + t * (b.y_m - a.y_m))
+        nodes.append(sensor)
+        near_elements = min(max(1, round(member.elements * t)), max(1, member.elements - 1))
+        near = replace(member, start=actuator.node, end=sensor.id, elements=near_elements, id=member.id)
+        rest = replace(
+            member,
+            start=sensor.id,
+            end=far,
+            elements=max(1, member.elements - near_elements),
+            id=f"{member.id}~{k}",
+        )
+        members[members.index(member)] = near
+        members.append(rest)
+        sensors.append(sensor.id)
+        actuators.append(actuator)
+    split = Structure(structure.name, tuple(nodes), tuple(members), structure.lumped_masses, tuple(actuators))
+    return split, tuple(sensors)

@@ -1,0 +1,192 @@
+"""The exact (distributed-parameter) model of a frame: member dynamic stiffness, assembled.
+
+Each member is one uniform beam carrying bending and axial waves, with no mesh. Its local
+6×6 dynamic stiffness ``f = D(s) d`` on ``[u, w, θ]`` at both ends (forces applied to the
+member) is
+
+* bending: ``(EI/L³)·S·D̂(q)·S`` from :func:`waveabsorb.beam.exact_segment.unit_segment_stiffness`
+  with q = −s²ρAL⁴/EI (power series at low |q|, decaying exponentials above: no overflow);
+* axial: ``(EA/L)·[[z coth z, −z csch z], [−z csch z, z coth z]]``, z = sL/c, c = √(E/ρ),
+  written with e^(−2z) (Re z ≥ 0; both entries are even in z) so nothing overflows, and as
+  its series 1 + z²/3, 1 − z²/6 where |z| is tiny.
+
+These are rotated to global axes and summed over the joint DOFs of
+:mod:`waveabsorb.structure.dofs` by one sparse assembly operator (a product per batch of
+frequencies, no Python loop over members). The matrices equal K + s²M + O(s⁴) of the FE
+model, with the same signs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from waveabsorb.beam.exact_segment import unit_segment_stiffness
+from waveabsorb.structure.description import Structure
+from waveabsorb.structure.dofs import JointDofs, joint_dofs
+
+CHUNK = 1024
+"""Frequencies per batch of dense global matrices (bounds memory: 1024 × n² complex)."""
+_AXIAL_SERIES = 1e-3
+"""|z| below which the axial entries are their series (error z⁴/45 < 1e-13)."""
+
+
+def axial_entries(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``z coth z`` and ``z csch z`` for complex z, overflow-free, any shape."""
+    z = np.asarray(z, dtype=complex)
+    z = np.where(z.real < 0.0, -z, z)  # both even in z: take Re z ≥ 0
+    small = np.abs(z) < _AXIAL_SERIES
+    safe = np.where(small, 1.0, z)
+    e2 = np.exp(-2.0 * safe)
+    denominator = -np.expm1(-2.0 * safe)
+    coth = safe * (1.0 + e2) / denominator
+    csch = safe * 2.0 * np.exp(-safe) / denominator
+    z2 = z * z
+    return np.where(small, 1.0 + z2 / 3.0, coth), np.where(small, 1.0 - z2 / 6.0, csch)
+
+
+@dataclass(frozen=True)
+class ExactFrame:
+    """The exact model of a structure (see the module docstring).
+
+    Attributes
+    ----------
+    structure
+        The description.
+    joints
+        Joint DOF numbering; the global matrix is ``(n_dof, n_dof)`` over free joint DOFs.
+    """
+
+    structure: Structure
+    joints: JointDofs
+
+    @cached_property
+    def _properties(self) -> dict[str, np.ndarray]:
+        members = self.structure.members
+        return {
+            "ei": np.array([m.flexural_rigidity_n_m2 for m in members]),
+            "ea": np.array([m.axial_rigidity_n for m in members]),
+            "rho_a": np.array([m.linear_density_kg_m for m in members]),
+            "length": self.joints.lengths_m,
+        }
+
+    @cached_property
+    def _lumped(self) -> np.ndarray:
+        """Diagonal lumped mass/inertia over the joint DOFs, ``(n_dof,)``."""
+        out = np.zeros(self.joints.n_dof)
+        for lumped in self.structure.lumped_masses:
+            dof = self.joints.node_dofs[self.structure.node_number(lumped.node)]
+            for d, value in zip(dof, (lumped.mass_kg, lumped.mass_kg, lumped.rotary_inertia_kg_m2), strict=True):
+                if d >= 0:
+                    out[d] += value
+        return out
+
+    @cached_property
+    def _assembly(self):
+        """Sparse operator from the stacked local member matrices ``(n_m·36,)`` to the flat
+        global matrix ``(n·n,)``, the rotation to global axes folded in: entry (I, J) of
+        TᵀDT is Σ_ab T[a, I] D[a, b] T[b, J]. Entries on removed DOFs are dropped."""
+        from scipy.sparse import coo_array
+
+        n = self.joints.n_dof
+        dofs = self.joints.member_dofs
+        t = self.joints.transformation()
+        n_m = dofs.shape[0]
+        # weight[m, a, b, i, j] = T[m, a, i] T[m, b, j]
+        weight = t[:, :, None, :, None] * t[:, None, :, None, :]
+        m, a, b, i, j = np.nonzero(weight)
+        rows, cols = dofs[m, i], dofs[m, j]
+        keep = (rows >= 0) & (cols >= 0)
+        target = rows[keep] * n + cols[keep]
+        source = ((m * 6 + a) * 6 + b)[keep]
+        return coo_array(
+            (weight[m, a, b, i, j][keep], (target, source)), shape=(n * n, n_m * 36)
+        ).tocsr()
+
+    @property
+    def n_dof(self) -> int:
+        return self.joints.n_dof
+
+    @cached_property
+    def _distinct(self) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """Properties of the distinct members (a truss repeats a few), and each member's one."""
+        p = self._properties
+        table = np.column_stack([p["ei"], p["ea"], p["rho_a"], p["length"]])
+        unique, inverse = np.unique(table, axis=0, return_inverse=True)
+        keys = ("ei", "ea", "rho_a", "length")
+        return {k: unique[:, i] for i, k in enumerate(keys)}, inverse.ravel()
+
+    def member_stiffness(self, s: np.ndarray) -> np.ndarray:
+        """Local member dynamic stiffness ``(nfreq, n_members, 6, 6)`` at complex s (rad/s)."""
+        distinct, inverse = self._distinct
+        return self._stiffness(distinct, s)[:, inverse]
+
+    @staticmethod
+    def _stiffness(p: dict[str, np.ndarray], s: np.ndarray) -> np.ndarray:
+        s = np.asarray(s, dtype=complex)[:, None]
+        length = p["length"]
+        q = -(s * s) * (p["rho_a"] * length**4 / p["ei"])
+        bending = unit_segment_stiffness(q)
+        scale = np.stack([np.ones_like(length), length, np.ones_like(length), length], axis=-1)
+        bending *= (p["ei"] / length**3)[:, None, None] * scale[:, :, None] * scale[:, None, :]
+        z = s * length * np.sqrt(p["rho_a"] / p["ea"])
+        coth, csch = axial_entries(z)
+        axial = p["ea"] / length
+        out = np.zeros((s.shape[0], length.size, 6, 6), dtype=complex)
+        bend = (1, 2, 4, 5)
+        for i, a in enumerate(bend):
+            for j, b in enumerate(bend):
+                out[:, :, a, b] = bending[:, :, i, j]
+        out[:, :, 0, 0] = out[:, :, 3, 3] = axial * coth
+        out[:, :, 0, 3] = out[:, :, 3, 0] = -axial * csch
+        return out
+
+    def dynamic_stiffness(self, s: np.ndarray) -> np.ndarray:
+        """Global dynamic stiffness D(s) over the free joint DOFs, ``(nfreq, n, n)``."""
+        s = np.atleast_1d(np.asarray(s, dtype=complex))
+        n = self.n_dof
+        local = self.member_stiffness(s).reshape(s.size, -1)
+        # frequency on the last axis for the sparse product; real and imaginary parts
+        # separately (SciPy's real kernel is about twice as fast)
+        real = self._assembly @ np.ascontiguousarray(local.real.T)
+        imag = self._assembly @ np.ascontiguousarray(local.imag.T)
+        out = (real + 1j * imag).T.reshape(s.size, n, n)
+        idx = np.arange(n)
+        out[:, idx, idx] += (s * s)[:, None] * self._lumped
+        return out
+
+    def solve(self, s: np.ndarray, loads: np.ndarray, extra=None) -> np.ndarray:
+        """d(s) = (D(s) + E(s))⁻¹ f for load columns ``(n_dof, k)``; returns ``(nfreq, n_dof, k)``.
+
+        ``extra``, if given, is a callable returning added matrices ``(nfreq, n, n)``
+        (controllers) at the same s.
+        """
+        s = np.atleast_1d(np.asarray(s, dtype=complex))
+        loads = np.asarray(loads, dtype=float)
+        out = np.empty((s.size, self.n_dof, loads.shape[1]), dtype=complex)
+        for start in range(0, s.size, CHUNK):
+            part = s[start : start + CHUNK]
+            matrix = self.dynamic_stiffness(part)
+            if extra is not None:
+                matrix += extra(part)
+            rhs = np.broadcast_to(loads, (part.size, *loads.shape))
+            out[start : start + CHUNK] = np.linalg.solve(matrix, rhs)
+        return out
+
+    def frequency_response(
+        self, omega_rad_s: np.ndarray, inputs: np.ndarray, outputs: np.ndarray
+    ) -> np.ndarray:
+        """Exact response at ω (rad/s) from input load vectors ``(n_dof, n_in)`` to output
+        selection vectors ``(n_dof, n_out)``: ``(nfreq, n_out, n_in)``."""
+        omega = np.atleast_1d(np.asarray(omega_rad_s, dtype=float))
+        if omega.ndim != 1 or omega.size == 0 or not np.all(np.isfinite(omega)):
+            raise ValueError("omega_rad_s must be a non-empty 1-D array of finite values")
+        x = self.solve(1j * omega, inputs)
+        return np.einsum("do,fdi->foi", np.asarray(outputs, dtype=float), x)
+
+
+def exact_frame(structure: Structure) -> ExactFrame:
+    """The exact model of ``structure``."""
+    return ExactFrame(structure, joint_dofs(structure))

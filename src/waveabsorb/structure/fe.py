@@ -1,0 +1,201 @@
+"""Finite-element model of a planar frame: axial + Euler–Bernoulli frame elements, sparse.
+
+Each member is divided into its ``elements`` equal elements. An element has the local DOFs
+``[u₁, w₁, θ₁, u₂, w₂, θ₂]``: linear axial shape functions (EA/h stiffness, ρAh/6·[[2, 1],
+[1, 2]] consistent mass) and the beam's Hermite-cubic bending matrices
+(:func:`waveabsorb.beam.fe.element_stiffness`, :func:`~waveabsorb.beam.fe.element_mass`),
+rotated to global axes by the member's direction cosines and summed into SciPy sparse
+matrices. Joint DOFs come first (numbered by :mod:`waveabsorb.structure.dofs`), then the
+interior nodes of each member in member order, three DOFs each.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from waveabsorb.beam.fe import element_mass, element_stiffness
+from waveabsorb.structure.description import Structure
+from waveabsorb.structure.dofs import JointDofs, joint_dofs
+
+_AXIAL = (0, 3)
+_BENDING = (1, 2, 4, 5)
+
+
+def frame_element_matrices(member, lengths_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Local stiffness and consistent mass of frame elements, each ``(n, 6, 6)``."""
+    h = np.asarray(lengths_m, dtype=float)
+    n = h.size
+    k = np.zeros((n, 6, 6))
+    m = np.zeros((n, 6, 6))
+    axial_k = member.axial_rigidity_n / h
+    axial_m = member.linear_density_kg_m * h / 6.0
+    for i, a in enumerate(_AXIAL):
+        for j, b in enumerate(_AXIAL):
+            k[:, a, b] = axial_k * (1.0 if i == j else -1.0)
+            m[:, a, b] = axial_m * (2.0 if i == j else 1.0)
+    kb = element_stiffness(member.flexural_rigidity_n_m2, h)
+    mb = element_mass(member.linear_density_kg_m, h)
+    index = np.ix_(range(n), _BENDING, _BENDING)
+    k[index] = kb
+    m[index] = mb
+    return k, m
+
+
+@dataclass(frozen=True)
+class FrameFE:
+    """Assembled FE model of a structure.
+
+    Attributes
+    ----------
+    structure
+        The description it was built from.
+    stiffness, mass
+        K and M of the free DOFs, SciPy CSC sparse arrays ``(n_dof, n_dof)``.
+    joints
+        The joint DOF numbering (the first ``joints.n_dof`` FE DOFs).
+    member_nodes
+        For each member, ``(elements + 1, 3)`` FE DOF numbers of its nodes from start to
+        end in global ``[U, V, Θ]`` (−1: fixed).
+    """
+
+    structure: Structure
+    stiffness: object
+    mass: object
+    joints: JointDofs
+    member_nodes: tuple[np.ndarray, ...]
+
+    @property
+    def n_dof(self) -> int:
+        return int(self.stiffness.shape[0])
+
+    def joint_vector(self, joint_vector: np.ndarray) -> np.ndarray:
+        """A load/selection vector over the joint DOFs, padded to all FE DOFs."""
+        joint_vector = np.asarray(joint_vector, dtype=float)
+        out = np.zeros((self.n_dof, *joint_vector.shape[1:]))
+        out[: self.joints.n_dof] = joint_vector
+        return out
+
+
+def assemble_frame(structure: Structure) -> FrameFE:
+    """Sparse K and M of ``structure`` (see the module docstring).
+
+    Lumped masses add m to U and V and the rotary inertia to Θ of their node (at a pinned
+    joint: to the first member end's rotation).
+    """
+    from scipy.sparse import coo_array
+
+    joints = joint_dofs(structure)
+    counter = joints.n_dof
+    rows, cols, k_vals, m_vals = [], [], [], []
+    member_nodes = []
+    for m, member in enumerate(structure.members):
+        n_el = member.elements
+        nodes = np.empty((n_el + 1, 3), dtype=np.intp)
+        nodes[0] = joints.member_dofs[m, :3]
+        nodes[-1] = joints.member_dofs[m, 3:]
+        interior = n_el - 1
+        nodes[1:-1] = counter + np.arange(3 * interior).reshape(interior, 3)
+        counter += 3 * interior
+        member_nodes.append(nodes)
+        h = np.full(n_el, joints.lengths_m[m] / n_el)
+        ke, me = frame_element_matrices(member, h)
+        c, s = joints.rotations[m, 0]
+        t = np.zeros((6, 6))
+        for block in (0, 3):
+            t[block : block + 2, block : block + 2] = [[c, s], [-s, c]]
+            t[block + 2, block + 2] = 1.0
+        kg = t.T @ ke @ t
+        mg = t.T @ me @ t
+        dofs = np.concatenate([nodes[:-1], nodes[1:]], axis=1)  # (n_el, 6)
+        r = np.broadcast_to(dofs[:, :, None], (n_el, 6, 6)).ravel()
+        cc = np.broadcast_to(dofs[:, None, :], (n_el, 6, 6)).ravel()
+        keep = (r >= 0) & (cc >= 0)
+        rows.append(r[keep])
+        cols.append(cc[keep])
+        k_vals.append(kg.ravel()[keep])
+        m_vals.append(mg.ravel()[keep])
+    lumped_rows, lumped_vals = [], []
+    for lumped in structure.lumped_masses:
+        dof = joints.node_dofs[structure.node_number(lumped.node)]
+        for d, value in zip(dof, (lumped.mass_kg, lumped.mass_kg, lumped.rotary_inertia_kg_m2), strict=True):
+            if d >= 0 and value > 0.0:
+                lumped_rows.append(d)
+                lumped_vals.append(value)
+    if counter == 0:
+        raise ValueError(f"structure {structure.name!r} has no free degrees of freedom")
+    r = np.concatenate(rows)
+    cc = np.concatenate(cols)
+    stiffness = coo_array((np.concatenate(k_vals), (r, cc)), shape=(counter, counter)).tocsc()
+    lr = np.asarray(lumped_rows, dtype=np.intp)
+    mass = coo_array(
+        (
+            np.concatenate([*m_vals, np.asarray(lumped_vals, dtype=float)]),
+            (np.concatenate([r, lr]), np.concatenate([cc, lr])),
+        ),
+        shape=(counter, counter),
+    ).tocsc()
+    return FrameFE(structure, stiffness, mass, joints, tuple(member_nodes))
+
+
+@dataclass(frozen=True)
+class FrameModes:
+    """Undamped modes of the FE model.
+
+    Attributes
+    ----------
+    natural_frequencies_rad_s
+        ωₙ (rad/s), ascending, ``(k,)``.
+    shapes
+        Mass-normalized mode shapes ``(n_dof, k)`` (ΦᵀMΦ = I), in m/√kg and rad/√kg.
+    """
+
+    fe: FrameFE
+    natural_frequencies_rad_s: np.ndarray
+    shapes: np.ndarray
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return self.natural_frequencies_rad_s / (2.0 * np.pi)
+
+
+DENSE_EIGEN_LIMIT = 800
+"""Up to this many DOFs the generalized eigenproblem is solved densely (LAPACK)."""
+
+
+def frame_modes(fe: FrameFE, count: int) -> FrameModes:
+    """The lowest ``count`` modes: dense ``eigh`` for small models, else ARPACK ``eigsh`` in
+    shift-invert mode about σ slightly below zero (so that K − σM is positive definite).
+
+    Raises
+    ------
+    ValueError
+        If ``count`` is not in 1..n_dof − 1 (ARPACK) or 1..n_dof, or if the structure is not
+        supported (a zero or negative eigenvalue: a rigid-body mode or a mechanism).
+    """
+    import scipy.linalg
+    import scipy.sparse.linalg
+
+    if isinstance(count, bool) or not isinstance(count, int | np.integer) or not 1 <= count <= fe.n_dof:
+        raise ValueError(f"count must be an integer in 1..{fe.n_dof} (got {count!r})")
+    if fe.n_dof <= DENSE_EIGEN_LIMIT:
+        values, vectors = scipy.linalg.eigh(
+            fe.stiffness.toarray(), fe.mass.toarray(), subset_by_index=(0, count - 1)
+        )
+    else:
+        if count >= fe.n_dof - 1:
+            raise ValueError(f"count must be below {fe.n_dof - 1} for a model this large")
+        scale = abs(fe.stiffness.diagonal()).max() / abs(fe.mass.diagonal()).max()
+        values, vectors = scipy.sparse.linalg.eigsh(
+            fe.stiffness, k=count, M=fe.mass, sigma=-1e-9 * scale, which="LM"
+        )
+        order = np.argsort(values)
+        values, vectors = values[order], vectors[:, order]
+    top = max(abs(values[-1]), 1e-300)
+    if values[0] <= 1e-10 * top:
+        raise ValueError(
+            f"structure {fe.structure.name!r} is not supported: its stiffness has a zero "
+            "eigenvalue (a rigid-body motion or a mechanism)"
+        )
+    return FrameModes(fe, np.sqrt(values), vectors)
