@@ -27,8 +27,9 @@ from waveabsorb.beam.exact_segment import unit_segment_stiffness
 from waveabsorb.structure.description import Structure
 from waveabsorb.structure.dofs import JointDofs, joint_dofs
 
-CHUNK = 1024
-"""Frequencies per batch of dense global matrices (bounds memory: 1024 × n² complex)."""
+CHUNK = 128
+"""Frequencies per batch of dense global matrices: small enough that a batch stays in cache
+(measured on the 10-bay truss: 128 is 1.5× faster than 1024)."""
 _AXIAL_SERIES = 1e-3
 """|z| below which the axial entries are their series (error z⁴/45 < 1e-13)."""
 
@@ -84,26 +85,27 @@ class ExactFrame:
         return out
 
     @cached_property
-    def _assembly(self):
-        """Sparse operator from the stacked local member matrices ``(n_m·36,)`` to the flat
-        global matrix ``(n·n,)``, the rotation to global axes folded in: entry (I, J) of
-        TᵀDT is Σ_ab T[a, I] D[a, b] T[b, J]. Entries on removed DOFs are dropped."""
-        from scipy.sparse import coo_array
+    def _assembly(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """How the local member matrices sum into the global one, the rotation to global
+        axes folded in: entry (I, J) of TᵀDT is Σ_ab T[a, I] D[a, b] T[b, J].
 
+        Returns the flat source entries (member, a, b), their weights, sorted by flat
+        target I·n + J, the start of each target's run and the distinct targets (for
+        ``np.add.reduceat``, several times faster than a SciPy sparse product here)."""
         n = self.joints.n_dof
         dofs = self.joints.member_dofs
         t = self.joints.transformation()
-        n_m = dofs.shape[0]
-        # weight[m, a, b, i, j] = T[m, a, i] T[m, b, j]
-        weight = t[:, :, None, :, None] * t[:, None, :, None, :]
+        weight = t[:, :, None, :, None] * t[:, None, :, None, :]  # [m, a, b, i, j]
         m, a, b, i, j = np.nonzero(weight)
         rows, cols = dofs[m, i], dofs[m, j]
         keep = (rows >= 0) & (cols >= 0)
-        target = rows[keep] * n + cols[keep]
-        source = ((m * 6 + a) * 6 + b)[keep]
-        return coo_array(
-            (weight[m, a, b, i, j][keep], (target, source)), shape=(n * n, n_m * 36)
-        ).tocsr()
+        target = (rows * n + cols)[keep]
+        order = np.argsort(target, kind="stable")
+        source = ((m * 6 + a) * 6 + b)[keep][order]
+        values = weight[m, a, b, i, j][keep][order]
+        target = target[order]
+        starts = np.flatnonzero(np.r_[True, target[1:] != target[:-1]])
+        return source, values, starts, target[starts]
 
     @property
     def n_dof(self) -> int:
@@ -148,11 +150,11 @@ class ExactFrame:
         s = np.atleast_1d(np.asarray(s, dtype=complex))
         n = self.n_dof
         local = self.member_stiffness(s).reshape(s.size, -1)
-        # frequency on the last axis for the sparse product; real and imaginary parts
-        # separately (SciPy's real kernel is about twice as fast)
-        real = self._assembly @ np.ascontiguousarray(local.real.T)
-        imag = self._assembly @ np.ascontiguousarray(local.imag.T)
-        out = (real + 1j * imag).T.reshape(s.size, n, n)
+        source, values, starts, targets = self._assembly
+        sums = np.add.reduceat(local[:, source] * values, starts, axis=1)
+        out = np.zeros((s.size, n * n), dtype=complex)
+        out[:, targets] = sums
+        out = out.reshape(s.size, n, n)
         idx = np.arange(n)
         out[:, idx, idx] += (s * s)[:, None] * self._lumped
         return out

@@ -1,0 +1,251 @@
+"""Closed loop of a structure with all its joint controllers: exact and FE models.
+
+**Exact** (no truncation): the closed-loop poles are the roots of
+
+    det A(s) = 0,     A(s) = D(s) + Σₖ Cₖ(s) bₖ cₖᵀ,
+
+with D the exact dynamic stiffness, bₖ the actuator's load vector and cₖ its sensor's
+selection vector (the loop uₖ = −Cₖ(s) yₖ). Each root is followed from an open-loop
+natural frequency jωₙ (found by Wittrick–Williams counting, so none is missed) while the
+gains grow from 0 to their design values in :data:`CONTINUATION_STEPS` steps, each step
+refined by Newton's method on det A, s ← s − 1/tr(A⁻¹ A′) (A′ by a central difference;
+A is analytic off the √s branch cut on the negative real axis).
+
+**FE**: the frame FE model in modal form (all or the lowest modes), the actuators as
+inputs and the sensors as outputs, each controller a state-space realization (the
+rational √s of :mod:`waveabsorb.structure.control`; the force law κs as rate feedback);
+the closed-loop eigenvalues, each matched to the nearest exact pole.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from waveabsorb.structure.control import JointController
+from waveabsorb.structure.description import Structure, with_sensor_nodes
+from waveabsorb.structure.dofs import actuator_vectors
+from waveabsorb.structure.exact import exact_frame
+from waveabsorb.structure.exact_modes import natural_frequencies
+from waveabsorb.structure.fe import assemble_frame, frame_modes
+
+CONTINUATION_STEPS = 12
+NEWTON_STEPS = 30
+_NEWTON_TOLERANCE = 1e-9
+"""|Δs|/|s| at which a Newton iteration has converged. Quadratic convergence takes the
+step from 1e-6 to below 1e-12 in one iteration for most modes; a low mode of a frame whose
+axial stiffness dwarfs its bending stiffness stalls near 1e-10 (the determinant's own
+rounding), so the bar sits above that."""
+_DIFFERENCE_STEP = 1e-6
+"""Central-difference step for A′(s), relative to |s| (error ~1e-12 relative)."""
+
+
+@dataclass(frozen=True)
+class StructureLoop:
+    """Closed-loop poles and damping of the first modes.
+
+    Attributes
+    ----------
+    open_loop_rad_s
+        Exact undamped natural frequencies ωₙ (rad/s), ``(n,)``.
+    exact_poles
+        Exact closed-loop poles (rad/s) continued from jωₙ, ``(n,)``.
+    fe_poles
+        FE closed-loop poles matched to them, ``(n,)``, or ``None``.
+    fe_stable
+        Whether every eigenvalue of the FE closed loop (controller states too) has a
+        negative real part; ``None`` without the FE loop.
+    """
+
+    structure: Structure
+    controllers: tuple[JointController, ...]
+    open_loop_rad_s: np.ndarray
+    exact_poles: np.ndarray
+    fe_poles: np.ndarray | None
+    fe_stable: bool | None
+
+    @property
+    def exact_damping(self) -> np.ndarray:
+        return -self.exact_poles.real / np.abs(self.exact_poles)
+
+    @property
+    def fe_damping(self) -> np.ndarray | None:
+        if self.fe_poles is None:
+            return None
+        return -self.fe_poles.real / np.abs(self.fe_poles)
+
+
+def _signals(structure: Structure, joints) -> tuple[np.ndarray, np.ndarray]:
+    split, sensors = with_sensor_nodes(structure)
+    return actuator_vectors(split, joints, sensors)
+
+
+def loop_matrix(frame, controllers, b, c, s: np.ndarray, scale: float = 1.0) -> np.ndarray:
+    """A(s) = D(s) + scale·Σₖ Cₖ(s) bₖ cₖᵀ, ``(nfreq, n, n)``."""
+    a = frame.dynamic_stiffness(s)
+    for k, controller in enumerate(controllers):
+        a += scale * controller.evaluate(s)[:, None, None] * np.outer(b[:, k], c[:, k])[None]
+    return a
+
+
+def _newton(frame, controllers, b, c, s: np.ndarray, scale: float) -> np.ndarray | None:
+    """Newton's method on det A from ``s``; ``None`` if it does not converge, if a pole moves
+    farther than a third of the way to its nearest neighbour (it may have jumped to another
+    root), or if two poles meet."""
+    start = s
+    spacing = np.abs(s[:, None] - s[None, :]) + np.eye(s.size) * np.abs(s).max()
+    reach = np.minimum(spacing.min(axis=1) / 3.0, 0.5 * np.abs(s))
+    for _ in range(NEWTON_STEPS):
+        h = _DIFFERENCE_STEP * np.abs(s)
+        a = loop_matrix(frame, controllers, b, c, s, scale)
+        derivative = (
+            loop_matrix(frame, controllers, b, c, s + h, scale)
+            - loop_matrix(frame, controllers, b, c, s - h, scale)
+        ) / (2.0 * h)[:, None, None]
+        trace = np.trace(np.linalg.solve(a, derivative), axis1=1, axis2=2)
+        step = -1.0 / trace
+        s = s + step
+        if np.any(np.abs(s - start) > reach) or not np.all(np.isfinite(s)):
+            return None
+        if np.all(np.abs(step) <= _NEWTON_TOLERANCE * np.abs(s)):
+            break
+    else:
+        return None
+    gaps = np.abs(s[:, None] - s[None, :]) + np.eye(s.size) * np.abs(s).max()
+    if np.any(gaps < 1e-6 * np.abs(s)[:, None]):
+        return None
+    return s
+
+
+def exact_closed_loop_poles(
+    structure: Structure, controllers, count: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Open-loop ωₙ and the exact closed-loop poles of the first ``count`` modes (rad/s).
+
+    Raises
+    ------
+    ValueError
+        If a root cannot be followed (Newton fails to converge at some gain step).
+    """
+    split, _ = with_sensor_nodes(structure)
+    frame = exact_frame(split)
+    b, c = _signals(structure, frame.joints)
+    omega = natural_frequencies(frame, count)
+    s = 1j * omega * (1.0 + 1e-9) - 1e-9 * omega  # off the exact root: A is singular there
+    scale, increment = 0.0, 1.0 / CONTINUATION_STEPS
+    while scale < 1.0:
+        target = min(1.0, scale + increment)
+        moved = _newton(frame, controllers, b, c, s, target)
+        if moved is None:
+            increment /= 2.0
+            if increment < 1e-4:
+                raise ValueError(
+                    f"closed-loop poles could not be followed beyond gain fraction {scale:.3g}"
+                )
+            continue
+        s, scale = moved, target
+        increment = min(2.0 * increment, 1.0 / CONTINUATION_STEPS)
+    return omega, s
+
+
+def fe_closed_loop(structure: Structure, controllers, modes: int | None = None):
+    """Eigenvalues of the FE closed loop (rad/s) and the FE model's modes.
+
+    The plant is the FE model's ``modes`` lowest modes (default: all), undamped, in modal
+    form ``[η, η̇]``; each moment controller a state-space κR(s), each force controller
+    rate feedback κ·u̇.
+    """
+    split, _ = with_sensor_nodes(structure)
+    fe = assemble_frame(split)
+    count = fe.n_dof if modes is None else modes
+    modal = frame_modes(fe, count)
+    b, c = _signals(structure, fe.joints)
+    phi = modal.shapes
+    bq = phi.T @ fe.joint_vector(b)  # (n_m, n_act)
+    cq = fe.joint_vector(c).T @ phi  # (n_act, n_m)
+    n_m = phi.shape[1]
+    omega2 = modal.natural_frequencies_rad_s**2
+    blocks_a, blocks_b, blocks_c = [], [], []
+    a_plant = np.zeros((2 * n_m, 2 * n_m))
+    a_plant[:n_m, n_m:] = np.eye(n_m)
+    a_plant[n_m:, :n_m] = -np.diag(omega2)
+    for k, controller in enumerate(controllers):
+        bk = np.concatenate([np.zeros(n_m), bq[:, k]])
+        if controller.kind == "force":  # u = −κ ẏ
+            ck = np.concatenate([np.zeros(n_m), cq[k]])
+            a_plant -= controller.gain * np.outer(bk, ck)
+            continue
+        if controller.rational is None:
+            raise ValueError("the FE loop needs a rational √s: design with rational=True")
+        ac, bc, cc, dc = controller.rational.state_space()
+        ck = np.concatenate([cq[k], np.zeros(n_m)])
+        a_plant -= controller.gain * dc[0, 0] * np.outer(bk, ck)
+        blocks_a.append(ac)
+        blocks_b.append(bc[:, 0][:, None] * ck[None, :])
+        blocks_c.append(-controller.gain * np.outer(bk, cc[0]))
+    n_c = sum(a.shape[0] for a in blocks_a)
+    n_p = 2 * n_m
+    full = np.zeros((n_p + n_c, n_p + n_c))
+    full[:n_p, :n_p] = a_plant
+    offset = n_p
+    for ac, bc, cc in zip(blocks_a, blocks_b, blocks_c, strict=True):
+        k = ac.shape[0]
+        full[offset : offset + k, offset : offset + k] = ac
+        full[offset : offset + k, :n_p] = bc
+        full[:n_p, offset : offset + k] = cc
+        offset += k
+    return np.linalg.eigvals(full), modal
+
+
+def closed_loop(
+    structure: Structure, controllers, count: int = 10, *, fe: bool = True, modes: int | None = None
+) -> StructureLoop:
+    """Closed-loop poles and damping of the first ``count`` modes, exact and (``fe``) FE.
+
+    Parameters
+    ----------
+    structure
+        With one actuator per controller, in the same order.
+    controllers
+        From :func:`waveabsorb.structure.control.design_controllers` (``rational=True``
+        for the FE loop).
+    count
+        Modes to follow (exact model).
+    modes
+        FE modes kept in the modal plant (default: all).
+    """
+    if len(controllers) != len(structure.actuators):
+        raise ValueError(
+            f"controllers: {len(controllers)} given for {len(structure.actuators)} actuators"
+        )
+    omega, poles = exact_closed_loop_poles(structure, controllers, count)
+    fe_poles, stable = None, None
+    if fe:
+        eig, _ = fe_closed_loop(structure, controllers, modes)
+        stable = bool(np.all(eig.real < 0.0))
+        upper = eig[eig.imag > 0.0]
+        fe_poles = upper[np.argmin(np.abs(upper[None, :] - poles[:, None]), axis=1)]
+    return StructureLoop(structure, tuple(controllers), omega, poles, fe_poles, stable)
+
+
+def absorbed_power_w(
+    structure: Structure, controllers, omega_rad_s: np.ndarray, load: np.ndarray
+) -> np.ndarray:
+    """Time-averaged power (W) each controller absorbs, ``(nfreq, n_act)``, under a harmonic
+    load ``load`` (N, N·m over the joint DOFs of the sensor-split structure) at each ω:
+    Pₖ = ½ Re(Cₖ yₖ · conj(jω bₖᵀd)), from the exact closed loop."""
+    split, _ = with_sensor_nodes(structure)
+    frame = exact_frame(split)
+    b, c = _signals(structure, frame.joints)
+    omega = np.atleast_1d(np.asarray(omega_rad_s, dtype=float))
+    s = 1j * omega
+
+    def extra(part):
+        return loop_matrix(frame, controllers, b, c, part) - frame.dynamic_stiffness(part)
+
+    d = frame.solve(s, np.asarray(load, dtype=float)[:, None], extra)[:, :, 0]
+    y = d @ c
+    x = d @ b
+    law = np.column_stack([k.evaluate(s) for k in controllers])
+    return 0.5 * np.real(law * y * np.conj(1j * omega[:, None] * x))
