@@ -163,3 +163,63 @@ def default_beam() -> Beam:
     0.601246
     """
     return load_study().beam
+
+
+STRUCTURE_PRESETS = ("lframe", "truss10")
+"""Built-in structures (``preset:lframe``, ``preset:truss10``; see
+:mod:`waveabsorb.structure.presets`). The beam presets stay beams."""
+
+
+def load_structure(path: str | Path | None):
+    """The structure of a config with a ``[structure]`` table, or ``None`` for a beam config.
+
+    Parameters
+    ----------
+    path
+        A TOML file, ``preset:lframe`` / ``preset:truss10``, or ``None`` / ``-`` / a beam
+        preset (all beams: ``None`` is returned and nothing is read from standard input).
+
+    Returns
+    -------
+    waveabsorb.structure.description.Structure or None
+
+    Raises
+    ------
+    ConfigError
+        An unreadable file or a bad ``[structure]`` table (one line naming the key, member
+        or node).
+
+    Examples
+    --------
+    >>> from waveabsorb.config import load_structure
+    >>> len(load_structure("preset:truss10").members)
+    40
+    """
+    from waveabsorb.structure.parse import parse_structure
+    from waveabsorb.structure.presets import structure_preset
+
+    if path is None or str(path) == "-":
+        return None
+    path_text = str(path)
+    if path_text.startswith("preset:"):
+        name = path_text.removeprefix("preset:")
+        return structure_preset(name) if name in STRUCTURE_PRESETS else None
+    try:
+        text, source = read_input_text(path, MAX_CONFIG_BYTES, "config file")
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: malformed TOML: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"{source}: arrays or tables nested too deeply") from None
+    if "structure" not in data:
+        return None
+    extra = sorted(set(data) - {"structure"})
+    if extra:
+        raise ConfigError(f"{source}: {extra[0]!r} cannot be combined with [structure]")
+    try:
+        return parse_structure(data["structure"])
+    except ValueError as exc:
+        raise ConfigError(f"{source}: {exc}") from None

@@ -1,0 +1,71 @@
+"""A ``[structure]`` table (as read from TOML) → :class:`~waveabsorb.structure.Structure`.
+
+The keys are the dataclasses' field names; an unknown key, a missing one or a value of the
+wrong type is refused with a ValueError naming its path (``structure.members.2.area_m2``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import MISSING, fields
+
+from waveabsorb.structure.description import Actuator, Member, Node, NodeMass, Structure
+
+_TABLES = {
+    "nodes": Node,
+    "members": Member,
+    "lumped_masses": NodeMass,
+    "actuators": Actuator,
+}
+MAX_ENTRIES = 20_000
+
+
+def _entry(kind, data: object, where: str):
+    if not isinstance(data, dict):
+        raise ValueError(f"{where} must be a table (got {type(data).__name__})")
+    known = {f.name for f in fields(kind) if not f.name.startswith("_")}
+    for key in data:
+        if key not in known:
+            raise ValueError(f"{where}: unknown key {key!r} (known: {', '.join(sorted(known))})")
+    for f in fields(kind):
+        if f.name.startswith("_") or f.name in data:
+            continue
+        if f.default is MISSING and f.default_factory is MISSING:
+            raise ValueError(f"{where}: missing key {f.name!r}")
+    for key in ("id", "start", "end", "node", "member", "support", "joint", "kind"):
+        if key in data and not isinstance(data[key], str):
+            raise ValueError(f"{where}.{key} must be a string (got {data[key]!r})")
+    try:
+        return kind(**data)
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
+
+
+def parse_structure(table: object) -> Structure:
+    """Validate the contents of a ``[structure]`` table.
+
+    Raises
+    ------
+    ValueError
+        One line naming the key path or the member/node at fault.
+    """
+    if not isinstance(table, dict):
+        raise ValueError("structure must be a table")
+    for key in table:
+        if key not in ("name", *_TABLES):
+            raise ValueError(
+                f"structure: unknown key {key!r} (known: name, {', '.join(_TABLES)})"
+            )
+    name = table.get("name", "structure")
+    if not isinstance(name, str) or not name or len(name) > 200 or not name.isprintable():
+        raise ValueError(f"structure.name must be 1–200 printable characters (got {name!r})")
+    parts = {}
+    for key, kind in _TABLES.items():
+        entries = table.get(key, [])
+        if not isinstance(entries, list):
+            raise ValueError(f"structure.{key} must be an array of tables ([[structure.{key}]])")
+        if len(entries) > MAX_ENTRIES:
+            raise ValueError(f"structure.{key}: {len(entries)} entries (at most {MAX_ENTRIES})")
+        parts[key] = tuple(
+            _entry(kind, data, f"structure.{key}.{k}") for k, data in enumerate(entries)
+        )
+    return Structure(name, parts["nodes"], parts["members"], parts["lumped_masses"], parts["actuators"])
