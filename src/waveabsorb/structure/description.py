@@ -327,6 +327,6 @@ def with_sensor_nodes(structure: Structure) -> tuple[Structure, tuple[str, ...]]
         members[members.index(member)] = near
         members.append(rest)
         sensors.append(sensor.id)
-        actuators.append(actuator)
+        actuators.append(replace(actuator, sensor_offset_m=0.0))  # the sensor is a node now
     split = Structure(structure.name, tuple(nodes), tuple(members), structure.lumped_masses, tuple(actuators))
     return split, tuple(sensors)

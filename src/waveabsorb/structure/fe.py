@@ -180,9 +180,22 @@ def frame_modes(fe: FrameFE, count: int) -> FrameModes:
     if isinstance(count, bool) or not isinstance(count, int | np.integer) or not 1 <= count <= fe.n_dof:
         raise ValueError(f"count must be an integer in 1..{fe.n_dof} (got {count!r})")
     if fe.n_dof <= DENSE_EIGEN_LIMIT:
-        values, vectors = scipy.linalg.eigh(
-            fe.stiffness.toarray(), fe.mass.toarray(), subset_by_index=(0, count - 1)
-        )
+        # Solve Mx = μKx (μ = 1/ω², largest first): Cholesky of K makes the low modes
+        # accurate relative to themselves, where K x = ω²Mx would be accurate only
+        # relative to the stiffest (axial) entries — 1e-8 off for the FSS beam's mode 1.
+        stiffness = fe.stiffness.toarray()
+        try:
+            mu, vectors = scipy.linalg.eigh(
+                fe.mass.toarray(), stiffness, subset_by_index=(fe.n_dof - count, fe.n_dof - 1)
+            )
+        except np.linalg.LinAlgError:
+            raise ValueError(
+                f"structure {fe.structure.name!r} is not supported: its stiffness is "
+                "singular (a rigid-body motion or a mechanism)"
+            ) from None
+        values = 1.0 / mu[::-1]
+        vectors = vectors[:, ::-1]
+        vectors /= np.sqrt(np.einsum("ik,ik->k", vectors, fe.mass @ vectors))
     else:
         if count >= fe.n_dof - 1:
             raise ValueError(f"count must be below {fe.n_dof - 1} for a model this large")
