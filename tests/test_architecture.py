@@ -24,6 +24,7 @@ LAYERS = (
     "export",
     "experiment",
     "robust",
+    "structure",  # frames and trusses: FE, exact (W–W), joint waves, decentralized control
     "config",  # TOML → Beam and the experiment's settings (pydantic data)
     "report",
     "cli",

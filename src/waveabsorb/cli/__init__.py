@@ -24,6 +24,7 @@ from waveabsorb.cli.preset import preset
 from waveabsorb.cli.robust import robust
 from waveabsorb.cli.run import run
 from waveabsorb.cli.simulate import simulate
+from waveabsorb.cli.structure import placement
 
 EXIT_USAGE = 2
 
@@ -46,6 +47,7 @@ cli.add_command(experiment)
 cli.add_command(identify)
 cli.add_command(export)
 cli.add_command(robust)
+cli.add_command(placement)
 
 
 #: Library argument names and the option that sets each, one spelling for every command.

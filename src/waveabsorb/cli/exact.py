@@ -85,6 +85,14 @@ def exact(config, count, gain, law, cutoff, approximation, order, band, out_dir,
     truncation); the FE model is the configured Hermite mesh (for the FSS beam, BEAM.M).
     Both use the same Rayleigh damping (fitted to the beam's ζ at modes 1 and 6).
     """
+    from waveabsorb.cli.structure import refuse_beam_options, structure_of
+
+    structure = structure_of(config)
+    if structure is not None:  # a [structure] config: frames and trusses
+        from waveabsorb.cli.structure import modes_command
+
+        refuse_beam_options(("count", "as_json"))
+        return modes_command(structure, count, as_json)
     from waveabsorb.config import load_study
     from waveabsorb.loop.truncation import truncation_report
     from waveabsorb.report.files import check_outputs, write_outputs

@@ -44,6 +44,14 @@ with --out also figures.
 @json_option  # fmt: skip
 def loop(config, settings, gain_sweep, out_dir, force, as_json) -> None:
     """Close M = −C θ around the beam and report poles, damping and margins."""
+    from waveabsorb.cli.structure import refuse_beam_options, structure_of
+
+    structure = structure_of(config)
+    if structure is not None:  # a [structure] config: frames and trusses
+        from waveabsorb.cli.structure import loop_command
+
+        refuse_beam_options(("out_dir", "force", "as_json"))
+        return loop_command(structure, 10, out_dir, force, as_json)
     from waveabsorb.config import load_study
     from waveabsorb.loop.study import loop_study, sweep_gains
     from waveabsorb.report.files import check_outputs, write_outputs

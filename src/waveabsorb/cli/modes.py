@@ -19,6 +19,14 @@ JSON keys: beam, frequencies_hz; with --shapes also node_positions_m and mode_sh
 @json_option
 def modes(config: str | None, count: int | None, shapes: bool, as_json: bool) -> None:
     """Natural frequencies of the beam in CONFIG (default: the built-in FSS beam)."""
+    from waveabsorb.cli.structure import refuse_beam_options, structure_of
+
+    structure = structure_of(config)
+    if structure is not None:  # a [structure] config: frames and trusses
+        from waveabsorb.cli.structure import modes_command
+
+        refuse_beam_options(("count", "as_json"))
+        return modes_command(structure, count, as_json)
     from waveabsorb.beam.fe import assemble
     from waveabsorb.beam.modal import default_mode_count, modal_analysis
     from waveabsorb.config import load_study

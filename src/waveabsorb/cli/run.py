@@ -56,6 +56,14 @@ def _steps(as_json: bool):
 def run(config, out_dir, ts, cutoff, force, as_json) -> None:
     """Modes, wave design, √s+filter and derivative+filter loops, Bode, 1-Hz forced
     response and gain trade-off, with figures written to --out."""
+    from waveabsorb.cli.structure import refuse_beam_options, structure_of
+
+    structure = structure_of(config)
+    if structure is not None:  # a [structure] config: frames and trusses
+        from waveabsorb.cli.structure import run_command
+
+        refuse_beam_options(("out_dir", "force", "as_json"))
+        return run_command(structure, out_dir, force, as_json)
     from waveabsorb.config import load_study
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.main_job import FIGURES, main_job

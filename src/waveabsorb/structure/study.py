@@ -127,14 +127,15 @@ def placement_study(
     count: int = 5,
     *,
     kind: str = "moment",
-    client=None,
+    scheduler: str = "serial",
 ) -> tuple[Placement, ...]:
     """Enumerate every set of ``actuators`` joints among ``candidates``; each set gets its
     local designs (ideal √s) and its exact closed loop; best first by the smallest damping
     over the first ``count`` modes.
 
-    ``client``: a ``dask.distributed.Client`` to spread the sets over its workers, or
-    ``None`` to run them here.
+    ``scheduler``: ``serial`` (here), ``processes`` (a Dask ``LocalCluster`` of one
+    single-threaded worker per core, as the robustness engine starts) or a running
+    scheduler's ``tcp://host:port``. The result does not depend on it.
     """
     _check_count(count)
     structure.require_supported()
@@ -148,10 +149,43 @@ def placement_study(
         raise ValueError(f"{len(sets)} placements to try (at most {MAX_PLACEMENTS})")
     omega = natural_frequencies(exact_frame(structure), count)
     band = (float(omega[0] / BAND_MARGIN), float(omega[-1] * BAND_MARGIN))
-    if client is None:
+    if scheduler == "serial":
         results = [_evaluate(structure, nodes, kind, count, band) for nodes in sets]
     else:
-        futures = client.map(_evaluate, [structure] * len(sets), sets, [kind] * len(sets),
-                             [count] * len(sets), [band] * len(sets), pure=False)  # fmt: skip
-        results = client.gather(futures)
+        results = _distributed(scheduler, structure, sets, kind, count, band)
     return tuple(sorted(results, key=lambda p: -p.score))
+
+
+def _distributed(scheduler: str, structure, sets, kind, count, band) -> list[Placement]:
+    import os
+
+    from distributed import Client, LocalCluster
+
+    from waveabsorb.robust.execute import CONNECT_TIMEOUT_S
+
+    cluster = None
+    if scheduler == "processes":
+        workers = max(1, min(os.cpu_count() or 1, len(sets)))
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+        client = Client(cluster)
+    elif scheduler.startswith("tcp://"):
+        try:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ValueError(
+                f"scheduler {scheduler!r} cannot be reached ({type(exc).__name__})"
+            ) from None
+    else:
+        raise ValueError(f"scheduler must be serial, processes or tcp://host:port (got {scheduler!r})")
+    try:
+        n = len(sets)
+        futures = client.map(
+            _evaluate, [structure] * n, sets, [kind] * n, [count] * n, [band] * n, pure=False
+        )
+        return client.gather(futures)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

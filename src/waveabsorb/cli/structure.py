@@ -1,0 +1,183 @@
+"""The structure branch of ``modes``, ``exact``, ``loop`` and ``run``, and ``placement``.
+
+A config with a ``[structure]`` table (or ``preset:lframe``, ``preset:truss10``) takes this
+branch; every beam config keeps its own commands unchanged. Options that only mean
+something for a beam are refused for a structure rather than ignored.
+"""
+
+from __future__ import annotations
+
+import click
+
+from waveabsorb.cli.common import config_argument, echo, json_option, print_json, print_table
+
+_TWO_PI = 6.283185307179586
+
+
+def structure_of(config: str | None):
+    """The structure a config describes, or ``None`` for a beam config."""
+    from waveabsorb.config import load_structure
+
+    return load_structure(config)
+
+
+def refuse_beam_options(allowed: tuple[str, ...]) -> None:
+    """Refuse every option of the running command given on the command line but not in
+    ``allowed`` (they configure a beam's loop, not a structure's)."""
+    from click.core import ParameterSource
+
+    context = click.get_current_context()
+    for param in context.command.params:
+        if param.name in allowed or param.name == "config":
+            continue
+        if context.get_parameter_source(param.name) not in (ParameterSource.DEFAULT, None):
+            flag = param.opts[-1] if getattr(param, "opts", None) else param.name
+            raise click.UsageError(
+                f"{flag} applies to a beam config, not to a structure (a structure's "
+                "controllers are its [[structure.actuators]], designed joint by joint)"
+            )
+
+
+def _modes(structure, count: int):
+    from waveabsorb.structure.study import structure_modes
+
+    return structure_modes(structure, count)
+
+
+def modes_command(structure, count: int | None, as_json: bool) -> None:
+    """Exact (Wittrick–Williams) and FE natural frequencies of a structure."""
+    from waveabsorb.report.serialize_structure import structure_modes_document
+
+    modes = _modes(structure, 10 if count is None else count)
+    if as_json:
+        print_json(structure_modes_document(modes))
+        return
+    rows = [
+        (k + 1, e / _TWO_PI, f / _TWO_PI, r)
+        for k, (e, f, r) in enumerate(
+            zip(modes.exact_rad_s, modes.fe_rad_s, modes.relative_error, strict=True)
+        )
+    ]
+    print_table(
+        f"Natural frequencies: {structure.name} ({modes.fe_dofs} FE DOFs)",
+        ["mode", "frequency_hz", "fe_frequency_hz", "relative_error"],
+        rows,
+    )
+
+
+def _loop_rows(study) -> list[tuple]:
+    loop = study.loop
+    fe = loop.fe_damping
+    return [
+        (k + 1, w / _TWO_PI, abs(p) / _TWO_PI, loop.exact_damping[k], fe[k] if fe is not None else "")
+        for k, (w, p) in enumerate(zip(loop.open_loop_rad_s, loop.exact_poles, strict=True))
+    ]
+
+
+def loop_command(structure, count: int, out_dir: str | None, force: bool, as_json: bool) -> None:
+    """Joint-by-joint wave-absorbing design, all loops closed, damping per mode."""
+    from waveabsorb.report.files import check_outputs, write_outputs
+    from waveabsorb.report.serialize_structure import structure_loop_document
+    from waveabsorb.report.structure_figures import STRUCTURE_DAMPING, damping_png
+    from waveabsorb.structure.study import structure_loop
+
+    if out_dir is not None:
+        check_outputs(out_dir, (STRUCTURE_DAMPING,), force)
+    study = structure_loop(structure, count)
+    document = structure_loop_document(study)
+    if out_dir is not None:
+        document["figures"] = write_outputs(out_dir, {STRUCTURE_DAMPING: damping_png(study)}, force)
+    if as_json:
+        print_json(document)
+        return
+    _print_loop(study, document)
+
+
+def _print_loop(study, document) -> None:
+    for c in document["controllers"]:
+        echo(
+            f"{c['kind']} controller at {c['node']} ({c['member']}): gain {c['gain']:.4g} "
+            f"{c['gain_unit']}, absorbs {100 * c['absorbed_fraction']:.3g} % of incident wave power"
+        )
+    verdict = "stable" if document["fe_stable"] else "UNSTABLE (FE closed loop)"
+    print_table(
+        f"{study.loop.structure.name}: closed loop — {verdict}",
+        ["mode", "open_frequency_hz", "frequency_hz", "damping_exact", "damping_fe"],
+        _loop_rows(study),
+    )
+    if "figures" in document:
+        echo("figures: " + ", ".join(document["figures"]))
+
+
+def run_command(structure, out_dir: str, force: bool, as_json: bool) -> None:
+    """Modes, the closed loop (if the structure has actuators) and both figures."""
+    from waveabsorb.report.files import check_outputs, write_outputs
+    from waveabsorb.report.serialize_structure import (
+        structure_loop_document,
+        structure_modes_document,
+    )
+    from waveabsorb.report.structure_figures import (
+        STRUCTURE_DAMPING,
+        STRUCTURE_MODES,
+        damping_png,
+        mode_shapes_png,
+    )
+    from waveabsorb.structure.study import structure_loop
+
+    names = (STRUCTURE_MODES, STRUCTURE_DAMPING) if structure.actuators else (STRUCTURE_MODES,)
+    check_outputs(out_dir, names, force)
+    modes = _modes(structure, 10)
+    files = {STRUCTURE_MODES: mode_shapes_png(modes)}
+    document = {"modes": structure_modes_document(modes)}
+    study = None
+    if structure.actuators:
+        study = structure_loop(structure, 10)
+        files[STRUCTURE_DAMPING] = damping_png(study)
+        document["loop"] = structure_loop_document(study)
+    document["figures"] = write_outputs(out_dir, files, force)
+    if as_json:
+        print_json(document)
+        return
+    modes_rows = [
+        (k + 1, e / _TWO_PI, r) for k, (e, r) in enumerate(zip(modes.exact_rad_s, modes.relative_error, strict=True))
+    ]
+    print_table(f"{structure.name}: modes", ["mode", "frequency_hz", "fe_relative_error"], modes_rows)
+    if study is not None:
+        _print_loop(study, {**document["loop"], "figures": document["figures"]})
+    else:
+        echo("figures: " + ", ".join(document["figures"]))
+
+
+@click.command()
+@config_argument
+@click.option("--candidates", required=True, help="Comma-separated joint node ids to try.")
+@click.option("--actuators", type=int, default=2, show_default=True, help="Joints to control.")
+@click.option("--count", type=int, default=5, show_default=True, help="Modes to damp.")
+@click.option(
+    "--kind", type=click.Choice(["moment", "force"]), default="moment", show_default=True,
+    help="Actuator at each joint.",
+)  # fmt: skip
+@click.option(
+    "--scheduler", default="serial", show_default=True,
+    help="serial, processes (a local Dask cluster) or tcp://host:port.",
+)  # fmt: skip
+@json_option
+def placement(config, candidates, actuators, count, kind, scheduler, as_json) -> None:
+    """Which joints of the structure in CONFIG to control: every set of --actuators joints
+    among --candidates, each designed joint by joint, ranked by the smallest closed-loop
+    damping of the first --count modes (exact model)."""
+    from waveabsorb.report.serialize_structure import placement_document
+    from waveabsorb.structure.study import placement_study
+
+    structure = structure_of(config)
+    if structure is None:
+        raise click.UsageError("placement needs a structure config ([structure] table)")
+    nodes = [c.strip() for c in candidates.split(",") if c.strip()]
+    results = placement_study(structure, nodes, actuators, count, kind=kind, scheduler=scheduler)
+    document = placement_document(results, count)
+    if as_json:
+        print_json(document)
+        return
+    rows = [(", ".join(p.nodes), p.score, *p.damping) for p in results]
+    columns = ["joints", "min_damping"] + [f"mode {k + 1}" for k in range(count)]
+    print_table(f"{structure.name}: placements, best first", columns, rows)

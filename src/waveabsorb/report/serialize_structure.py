@@ -1,0 +1,97 @@
+"""JSON documents of the structure commands (keys carry units, as in :mod:`serialize`)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from waveabsorb.structure.description import Structure
+from waveabsorb.structure.study import Placement, StructureModes, StructureStudy
+
+Document = dict[str, Any]
+_TWO_PI = 2.0 * np.pi
+
+
+def structure_summary(structure: Structure) -> Document:
+    """Name, counts and the controlled joints of a structure."""
+    return {
+        "name": structure.name,
+        "nodes": len(structure.nodes),
+        "members": len(structure.members),
+        "supports": {n.id: n.support for n in structure.nodes if n.support != "free"},
+        "actuators": [
+            {"node": a.node, "member": a.member, "kind": a.kind, "sensor_offset_m": a.sensor_offset_m}
+            for a in structure.actuators
+        ],
+    }
+
+
+def structure_modes_document(modes: StructureModes) -> Document:
+    """Exact (Wittrick–Williams) and FE frequencies of each mode."""
+    return {
+        "structure": structure_summary(modes.structure),
+        "fe_dofs": modes.fe_dofs,
+        "modes": [
+            {
+                "mode": k + 1,
+                "frequency_hz": float(exact / _TWO_PI),
+                "fe_frequency_hz": float(fe / _TWO_PI),
+                "relative_error": float(err),
+            }
+            for k, (exact, fe, err) in enumerate(
+                zip(modes.exact_rad_s, modes.fe_rad_s, modes.relative_error, strict=True)
+            )
+        ],
+    }
+
+
+def structure_loop_document(study: StructureStudy) -> Document:
+    """Controllers (κ from each joint's scattering) and closed-loop damping per mode."""
+    loop = study.loop
+    fe_damping = loop.fe_damping
+    rows = []
+    for k, (omega, pole) in enumerate(zip(loop.open_loop_rad_s, loop.exact_poles, strict=True)):
+        row = {
+            "mode": k + 1,
+            "open_loop_frequency_hz": float(omega / _TWO_PI),
+            "frequency_hz": float(abs(pole) / _TWO_PI),
+            "damping_exact": float(loop.exact_damping[k]),
+        }
+        if fe_damping is not None:
+            row["damping_fe"] = float(fe_damping[k])
+        rows.append(row)
+    return {
+        "structure": structure_summary(loop.structure),
+        "band_hz": [b / _TWO_PI for b in study.band_rad_s],
+        "controllers": [
+            {
+                "node": c.node,
+                "member": c.member,
+                "kind": c.kind,
+                "gain": c.gain,
+                "gain_unit": "N·m·s^0.5/rad" if c.kind == "moment" else "N·s/m",
+                "absorbed_fraction": c.absorbed_fraction,
+                "approximation": c.rational.name if c.rational is not None else None,
+            }
+            for c in loop.controllers
+        ],
+        "fe_stable": loop.fe_stable,
+        "exact_stable": bool(np.all(loop.exact_poles.real < 0.0)),
+        "closed_loop": rows,
+    }
+
+
+def placement_document(results: tuple[Placement, ...], count: int) -> Document:
+    """Every tried set of controlled joints, best first."""
+    return {
+        "modes": count,
+        "placements": [
+            {
+                "nodes": list(p.nodes),
+                "min_damping": p.score,
+                "damping": [float(z) for z in p.damping],
+            }
+            for p in results
+        ],
+    }

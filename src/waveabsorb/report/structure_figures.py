@@ -1,0 +1,77 @@
+"""Figures of a structure: mode shapes of the deformed frame, damping per mode."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from waveabsorb.report.figures import _figure, _png
+from waveabsorb.structure.fe import assemble_frame
+from waveabsorb.structure.study import StructureModes, StructureStudy
+
+STRUCTURE_MODES = "structure_modes.png"
+STRUCTURE_DAMPING = "structure_damping.png"
+MODES_SHOWN = 4
+
+
+def _node_xy(structure) -> dict[str, tuple[float, float]]:
+    return {n.id: (n.x_m, n.y_m) for n in structure.nodes}
+
+
+def mode_shapes_png(modes: StructureModes) -> bytes:
+    """The undeformed frame (grey), the first modes' deformed FE shapes, supports and
+    controlled joints (red squares)."""
+    structure = modes.structure
+    fe = assemble_frame(structure)
+    xy = _node_xy(structure)
+    width = np.ptp([p[0] for p in xy.values()])
+    height = np.ptp([p[1] for p in xy.values()])
+    span = max(width, height, 1e-9)
+    shown = min(MODES_SHOWN, modes.fe_shapes.shape[1])
+    wide = width > 2.5 * height  # a long truss: one mode per row
+    layout = (shown, 1) if wide else (1, shown)
+    size = (8.0, 1.2 + 8.0 * height / span * shown) if wide else (3.2 * shown, 3.4)
+    fig, axes = _figure(1, figsize=size)
+    fig.delaxes(axes)
+    for k in range(shown):
+        axis = fig.add_subplot(*layout, k + 1)
+        shape = modes.fe_shapes[:, k]
+        scale = 0.12 * span / max(np.abs(shape).max(), 1e-300)
+        for member, nodes in zip(structure.members, fe.member_nodes, strict=True):
+            (x0, y0), (x1, y1) = xy[member.start], xy[member.end]
+            t = np.linspace(0.0, 1.0, nodes.shape[0])
+            x, y = x0 + t * (x1 - x0), y0 + t * (y1 - y0)
+            axis.plot(x, y, color="0.75", lw=1)
+            u = np.where(nodes[:, 0] >= 0, shape[nodes[:, 0]], 0.0)
+            v = np.where(nodes[:, 1] >= 0, shape[nodes[:, 1]], 0.0)
+            axis.plot(x + scale * u, y + scale * v, color="tab:blue", lw=1.4)
+        for node in structure.nodes:
+            if node.support != "free":
+                axis.plot(node.x_m, node.y_m, "k^", ms=7)
+        for actuator in structure.actuators:
+            px, py = xy[actuator.node]
+            axis.plot(px, py, "s", color="tab:red", ms=8, mfc="none", mew=2)
+        axis.set_aspect("equal")
+        axis.set_title(f"mode {k + 1}: {modes.fe_rad_s[k] / (2 * np.pi):.4g} Hz", fontsize="small")
+        axis.set_xticks([])
+        axis.set_yticks([])
+    fig.suptitle(f"{structure.name}: FE mode shapes (□ controlled joints, ▲ supports)")
+    return _png(fig)
+
+
+def damping_png(study: StructureStudy) -> bytes:
+    """Damping ratio per mode: open loop (structure undamped: 0), closed loop exact and FE."""
+    loop = study.loop
+    modes = np.arange(1, loop.exact_poles.size + 1)
+    fig, axis = _figure(1, figsize=(6.4, 3.8))
+    axis.bar(modes - 0.2, loop.exact_damping, width=0.4, label="closed loop, exact")
+    if loop.fe_damping is not None:
+        axis.bar(modes + 0.2, loop.fe_damping, width=0.4, label="closed loop, FE")
+    axis.plot(modes, np.zeros(modes.size), "k_", ms=14, label="open loop (undamped)")
+    axis.set_xticks(modes)
+    axis.set_xlabel("mode")
+    axis.set_ylabel("damping ratio ζ")
+    nodes = ", ".join(c.node for c in loop.controllers)
+    axis.set_title(f"{loop.structure.name}: wave-absorbing control at {nodes}")
+    axis.grid(True, alpha=0.3)
+    axis.legend(fontsize="small")
+    return _png(fig)
