@@ -246,6 +246,10 @@ def test_an_offset_sensor_destabilizes_the_mode_both_models_predict():
     assert np.all(loop.exact_damping[:8] > 0.0) and loop.exact_damping[8] < 0.0
     assert loop.fe_damping[8] < 0.0
     np.testing.assert_allclose(loop.fe_damping[:4], loop.exact_damping[:4], rtol=0.01)
-    collocated = closed_loop(replace(lframe(8), actuators=(replace(actuator, sensor_offset_m=0.0),)),
-                             design_controllers(lframe(8), (2.0, 4000.0), rational=True), 9)  # fmt: skip
+    collocated_actuator = replace(actuator, sensor_offset_m=0.0)
+    collocated = closed_loop(
+        replace(lframe(8), actuators=(collocated_actuator,)),
+        design_controllers(lframe(8), (2.0, 4000.0), rational=True),
+        9,
+    )
     assert collocated.fe_stable and np.all(collocated.exact_damping > 0.0)

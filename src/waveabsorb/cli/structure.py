@@ -69,7 +69,13 @@ def _loop_rows(study) -> list[tuple]:
     loop = study.loop
     fe = loop.fe_damping
     return [
-        (k + 1, w / _TWO_PI, abs(p) / _TWO_PI, loop.exact_damping[k], fe[k] if fe is not None else "")
+        (
+            k + 1,
+            w / _TWO_PI,
+            abs(p) / _TWO_PI,
+            loop.exact_damping[k],
+            fe[k] if fe is not None else "",
+        )
         for k, (w, p) in enumerate(zip(loop.open_loop_rad_s, loop.exact_poles, strict=True))
     ]
 
@@ -139,9 +145,12 @@ def run_command(structure, out_dir: str, force: bool, as_json: bool) -> None:
         print_json(document)
         return
     modes_rows = [
-        (k + 1, e / _TWO_PI, r) for k, (e, r) in enumerate(zip(modes.exact_rad_s, modes.relative_error, strict=True))
+        (k + 1, e / _TWO_PI, r)
+        for k, (e, r) in enumerate(zip(modes.exact_rad_s, modes.relative_error, strict=True))
     ]
-    print_table(f"{structure.name}: modes", ["mode", "frequency_hz", "fe_relative_error"], modes_rows)
+    print_table(
+        f"{structure.name}: modes", ["mode", "frequency_hz", "fe_relative_error"], modes_rows
+    )
     if study is not None:
         _print_loop(study, {**document["loop"], "figures": document["figures"]})
     else:

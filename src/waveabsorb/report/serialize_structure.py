@@ -21,7 +21,12 @@ def structure_summary(structure: Structure) -> Document:
         "members": len(structure.members),
         "supports": {n.id: n.support for n in structure.nodes if n.support != "free"},
         "actuators": [
-            {"node": a.node, "member": a.member, "kind": a.kind, "sensor_offset_m": a.sensor_offset_m}
+            {
+                "node": a.node,
+                "member": a.member,
+                "kind": a.kind,
+                "sensor_offset_m": a.sensor_offset_m,
+            }
             for a in structure.actuators
         ],
     }

@@ -90,7 +90,9 @@ class Member:
         if not self.id:
             object.__setattr__(self, "id", f"{self.start}-{self.end}")
         for name in ("youngs_modulus_pa", "second_moment_m4", "area_m2", "density_kg_m3"):
-            object.__setattr__(self, name, _positive(getattr(self, name), f"member {self.id!r} {name}"))
+            object.__setattr__(
+                self, name, _positive(getattr(self, name), f"member {self.id!r} {name}")
+            )
         if isinstance(self.elements, bool) or not isinstance(self.elements, int):
             raise ValueError(f"member {self.id!r} elements must be an integer")
         if not 1 <= self.elements <= MAX_ELEMENTS_PER_MEMBER:
@@ -145,13 +147,17 @@ class Actuator:
 
     def __post_init__(self) -> None:
         if self.kind not in ACTUATOR_KINDS:
-            raise ValueError(f"actuator at node {self.node!r}: kind must be one of {ACTUATOR_KINDS}")
+            raise ValueError(
+                f"actuator at node {self.node!r}: kind must be one of {ACTUATOR_KINDS}"
+            )
         offset = _finite(self.sensor_offset_m, f"actuator at node {self.node!r} sensor_offset_m")
         if offset < 0.0:
             raise ValueError(f"actuator at node {self.node!r}: sensor_offset_m must be ≥ 0")
         object.__setattr__(self, "sensor_offset_m", offset)
         if self.gain is not None:
-            object.__setattr__(self, "gain", _positive(self.gain, f"actuator at {self.node!r} gain"))
+            object.__setattr__(
+                self, "gain", _positive(self.gain, f"actuator at {self.node!r} gain")
+            )
 
 
 @dataclass(frozen=True)
@@ -313,10 +319,14 @@ def with_sensor_nodes(structure: Structure) -> tuple[Structure, tuple[str, ...]]
         far = member.end if actuator.node == member.start else member.start
         a, b = structure.node(actuator.node), structure.node(far)
         t = actuator.sensor_offset_m / length
-        sensor = Node(f"{actuator.node}~s{k}", a.x_m + t * (b.x_m - a.x_m), a.y_m + t * (b.y_m - a.y_m))
+        sensor = Node(
+            f"{actuator.node}~s{k}", a.x_m + t * (b.x_m - a.x_m), a.y_m + t * (b.y_m - a.y_m)
+        )
         nodes.append(sensor)
         near_elements = min(max(1, round(member.elements * t)), max(1, member.elements - 1))
-        near = replace(member, start=actuator.node, end=sensor.id, elements=near_elements, id=member.id)
+        near = replace(
+            member, start=actuator.node, end=sensor.id, elements=near_elements, id=member.id
+        )
         rest = replace(
             member,
             start=sensor.id,
@@ -328,5 +338,7 @@ def with_sensor_nodes(structure: Structure) -> tuple[Structure, tuple[str, ...]]
         members.append(rest)
         sensors.append(sensor.id)
         actuators.append(replace(actuator, sensor_offset_m=0.0))  # the sensor is a node now
-    split = Structure(structure.name, tuple(nodes), tuple(members), structure.lumped_masses, tuple(actuators))
+    split = Structure(
+        structure.name, tuple(nodes), tuple(members), structure.lumped_masses, tuple(actuators)
+    )
     return split, tuple(sensors)

@@ -100,7 +100,9 @@ def end_dof(structure: Structure, dofs: JointDofs, node_id: str, member_id: str)
     return dofs.member_dofs[m, 3 * end : 3 * end + 3]
 
 
-def actuator_vectors(structure: Structure, dofs: JointDofs, sensor_nodes) -> tuple[np.ndarray, np.ndarray]:
+def actuator_vectors(
+    structure: Structure, dofs: JointDofs, sensor_nodes
+) -> tuple[np.ndarray, np.ndarray]:
     """Input and output vectors of the actuators over the joint DOFs, ``(n_dof, n_act)`` each.
 
     Moment: a unit moment on the member end's rotation; output the rotation at the sensor

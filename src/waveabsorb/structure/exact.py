@@ -79,7 +79,9 @@ class ExactFrame:
         out = np.zeros(self.joints.n_dof)
         for lumped in self.structure.lumped_masses:
             dof = self.joints.node_dofs[self.structure.node_number(lumped.node)]
-            for d, value in zip(dof, (lumped.mass_kg, lumped.mass_kg, lumped.rotary_inertia_kg_m2), strict=True):
+            for d, value in zip(
+                dof, (lumped.mass_kg, lumped.mass_kg, lumped.rotary_inertia_kg_m2), strict=True
+            ):
                 if d >= 0:
                     out[d] += value
         return out

@@ -119,7 +119,9 @@ def assemble_frame(structure: Structure) -> FrameFE:
     lumped_rows, lumped_vals = [], []
     for lumped in structure.lumped_masses:
         dof = joints.node_dofs[structure.node_number(lumped.node)]
-        for d, value in zip(dof, (lumped.mass_kg, lumped.mass_kg, lumped.rotary_inertia_kg_m2), strict=True):
+        for d, value in zip(
+            dof, (lumped.mass_kg, lumped.mass_kg, lumped.rotary_inertia_kg_m2), strict=True
+        ):
             if d >= 0 and value > 0.0:
                 lumped_rows.append(d)
                 lumped_vals.append(value)
@@ -177,7 +179,11 @@ def frame_modes(fe: FrameFE, count: int) -> FrameModes:
     import scipy.linalg
     import scipy.sparse.linalg
 
-    if isinstance(count, bool) or not isinstance(count, int | np.integer) or not 1 <= count <= fe.n_dof:
+    if (
+        isinstance(count, bool)
+        or not isinstance(count, int | np.integer)
+        or not 1 <= count <= fe.n_dof
+    ):
         raise ValueError(f"count must be an integer in 1..{fe.n_dof} (got {count!r})")
     if fe.n_dof <= DENSE_EIGEN_LIMIT:
         # Solve Mx = μKx (μ = 1/ω², largest first): Cholesky of K makes the low modes

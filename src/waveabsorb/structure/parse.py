@@ -52,9 +52,7 @@ def parse_structure(table: object) -> Structure:
         raise ValueError("structure must be a table")
     for key in table:
         if key not in ("name", *_TABLES):
-            raise ValueError(
-                f"structure: unknown key {key!r} (known: name, {', '.join(_TABLES)})"
-            )
+            raise ValueError(f"structure: unknown key {key!r} (known: name, {', '.join(_TABLES)})")
     name = table.get("name", "structure")
     if not isinstance(name, str) or not name or len(name) > 200 or not name.isprintable():
         raise ValueError(f"structure.name must be 1–200 printable characters (got {name!r})")
@@ -68,4 +66,6 @@ def parse_structure(table: object) -> Structure:
         parts[key] = tuple(
             _entry(kind, data, f"structure.{key}.{k}") for k, data in enumerate(entries)
         )
-    return Structure(name, parts["nodes"], parts["members"], parts["lumped_masses"], parts["actuators"])
+    return Structure(
+        name, parts["nodes"], parts["members"], parts["lumped_masses"], parts["actuators"]
+    )

@@ -66,10 +66,11 @@ def lframe(elements: int = 16) -> Structure:
     section = dict(youngs_modulus_pa=71e9, second_moment_m4=6.6e-11, area_m2=8.1e-5)
     section["density_kg_m3"] = 2700.0
     nodes = (Node("A", 0.0, 0.0, "clamped"), Node("B", 0.0, 1.0), Node("C", 0.8, 1.0))
-    members = (Member("A", "B", elements=elements, **section), Member("B", "C", elements=elements, **section))
-    return Structure(
-        "lframe", nodes, members, actuators=(Actuator("B", "B-C", "moment"),)
+    members = (
+        Member("A", "B", elements=elements, **section),
+        Member("B", "C", elements=elements, **section),
     )
+    return Structure("lframe", nodes, members, actuators=(Actuator("B", "B-C", "moment"),))
 
 
 def truss10(elements: int = 4, bays: int = 10) -> Structure:

@@ -43,7 +43,8 @@ class StructureModes:
 
     @property
     def relative_error(self) -> np.ndarray:
-        """(FE − exact)/exact per mode; ≥ 0 up to rounding (consistent-mass FE bounds from above)."""
+        """(FE − exact)/exact per mode; ≥ 0 up to rounding (consistent-mass FE is an upper
+        bound)."""
         return (self.fe_rad_s - self.exact_rad_s) / self.exact_rad_s
 
 
@@ -178,7 +179,9 @@ def _distributed(scheduler: str, structure, sets, kind, count, band) -> list[Pla
                 f"scheduler {scheduler!r} cannot be reached ({type(exc).__name__})"
             ) from None
     else:
-        raise ValueError(f"scheduler must be serial, processes or tcp://host:port (got {scheduler!r})")
+        raise ValueError(
+            f"scheduler must be serial, processes or tcp://host:port (got {scheduler!r})"
+        )
     try:
         n = len(sets)
         futures = client.map(

@@ -63,7 +63,11 @@ class JointScattering:
 def _member_waves(member, omega: np.ndarray, sign: float):
     """End displacements Φ and applied forces Ψ ``(nfreq, 3, 3)`` of the three waves
     travelling away (sign = −1: e^(−jkx)) or toward (+1) the joint, power-normalized."""
-    ei, ea, rho_a = member.flexural_rigidity_n_m2, member.axial_rigidity_n, member.linear_density_kg_m
+    ei, ea, rho_a = (
+        member.flexural_rigidity_n_m2,
+        member.axial_rigidity_n,
+        member.linear_density_kg_m,
+    )
     k = (omega**2 * rho_a / ei) ** 0.25
     gamma = omega * np.sqrt(rho_a / ea)
     lambdas = (sign * 1j * gamma, sign * 1j * k, sign * k)  # d/dx of each wave at x = 0
