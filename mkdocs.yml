@@ -41,6 +41,7 @@ nav:
       - Waves and the H∞ design: waves.md
       - The exact beam: exact.md
       - The experiment, emulated: experiment.md
+      - Frames and trusses: structures.md
       - Limits: limits.md
   - API reference:
       - Facade (waveabsorb): api/facade.md
@@ -52,4 +53,5 @@ nav:
       - Loop: api/loop.md
       - Simulate: api/simulate.md
       - Experiment: api/experiment.md
+      - Structure: api/structure.md
       - Report: api/report.md
