@@ -157,7 +157,12 @@ def run_command(structure, out_dir: str, force: bool, as_json: bool) -> None:
         echo("figures: " + ", ".join(document["figures"]))
 
 
-@click.command()
+_PLACEMENT_KEYS = """\b
+JSON keys: modes, placements (nodes, min_damping, damping per mode), best first.
+"""
+
+
+@click.command(epilog=_PLACEMENT_KEYS)
 @config_argument
 @click.option("--candidates", required=True, help="Comma-separated joint node ids to try.")
 @click.option("--actuators", type=int, default=2, show_default=True, help="Joints to control.")
