@@ -17,12 +17,11 @@ Run: ``python benchmarks/bench_structure.py``.
 
 from __future__ import annotations
 
-import _timing  # noqa: F401  (puts the repository root on the path)
 import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg
-from _timing import best_of
 
+from _timing import best_of
 from waveabsorb.structure.dofs import actuator_vectors
 from waveabsorb.structure.exact import exact_frame
 from waveabsorb.structure.exact_modes import natural_frequencies

@@ -253,3 +253,49 @@ def test_an_offset_sensor_destabilizes_the_mode_both_models_predict():
         9,
     )
     assert collocated.fe_stable and np.all(collocated.exact_damping > 0.0)
+
+
+# Pinned joints and force actuators ---------------------------------------------------
+def test_a_hinge_between_two_clamped_halves_has_the_cantilever_and_clamped_pinned_spectra():
+    # Symmetric modes: the hinge carries no shear, each half is clamped–free (βh = 1.8751,
+    # 4.6941, …); antisymmetric: the hinge does not move, each half is clamped–pinned
+    # (βh = 3.9266, 7.0686, …). The axial modes (clamped–clamped rod of 2h) lie far above.
+    h = 0.5
+    nodes = (Node("A", 0.0, 0.0, "clamped"), Node("H", h, 0.0, joint="pinned"),
+             Node("B", 2 * h, 0.0, "clamped"))  # fmt: skip
+    structure = Structure(
+        "hinged",
+        nodes,
+        (Member("A", "H", elements=24, **SECTION), Member("H", "B", elements=24, **SECTION)),
+    )
+    ei = SECTION["youngs_modulus_pa"] * SECTION["second_moment_m4"]
+    rho_a = SECTION["density_kg_m3"] * SECTION["area_m2"]
+    cantilever = [brentq(lambda b: np.cos(b) * np.cosh(b) + 1, a, a + 1) for a in (1.0, 4.0, 7.5)]
+    pinned = [brentq(lambda b: np.tan(b) - np.tanh(b), a, a + 1) for a in (3.5, 6.6, 9.8)]
+    beta = np.sort(np.concatenate([cantilever, pinned]))
+    expected = beta**2 * np.sqrt(ei / (rho_a * h**4))
+    exact = natural_frequencies(exact_frame(structure), 6)
+    np.testing.assert_allclose(exact, expected, rtol=1e-9)
+    fe = frame_modes(assemble_frame(structure), 6).natural_frequencies_rad_s
+    np.testing.assert_allclose(fe, expected, rtol=1e-4)
+
+
+def test_axial_dashpots_at_two_truss_joints_damp_the_truss_and_both_models_agree():
+    from dataclasses import replace
+
+    from waveabsorb.structure.description import Actuator
+
+    base = truss10()
+    structure = replace(
+        base, actuators=(Actuator("B1", "B0-B1", "force"), Actuator("T1", "T0-T1", "force"))
+    )
+    omega = natural_frequencies(exact_frame(structure), 6)
+    controllers = design_controllers(structure, (omega[0] / 3, 3 * omega[-1]))
+    loop = closed_loop(structure, controllers, 6)
+    assert loop.fe_stable and np.all(loop.exact_damping > 0.0)
+    np.testing.assert_allclose(loop.fe_damping, loop.exact_damping, rtol=0.01)
+    frame = exact_frame(structure)
+    load = np.zeros(frame.n_dof)
+    load[frame.joints.node_dofs[structure.node_number("T10"), 1]] = 1.0
+    power = absorbed_power_w(structure, controllers, np.geomspace(5.0, 5e3, 300), load)
+    assert power.min() >= 0.0

@@ -141,3 +141,18 @@ def test_placement_ranks_every_pair_by_the_least_damped_mode(tmp_path, run_json)
 def test_a_beam_config_keeps_its_own_commands(run_json):
     document = run_json("modes", "preset:fss", "--count", "3")
     assert "beam" in document and "structure" not in document
+
+
+def test_beam_only_commands_say_which_commands_take_a_structure(tmp_path, run_cli):
+    status, out, err = run_cli("design", _write(tmp_path, LFRAME))
+    assert status == 2 and out == "" and err.count("\n") == 1
+    assert "works with modes, exact, loop, run and placement" in err
+
+
+def test_placement_on_a_local_dask_cluster_equals_the_serial_run(tmp_path, run_json):
+    args = ("placement", "preset:truss10", "--candidates", "T10,T5,B10", "--count", "3")
+    serial = run_json(*args)
+    dask = run_json(*args, "--scheduler", "processes")
+    assert serial == dask
+    scores = [r["min_damping"] for r in serial["placements"]]
+    assert len(scores) == 3 and scores == sorted(scores, reverse=True) and scores[-1] > 0.0

@@ -79,6 +79,11 @@ def parse_study(text: str, source: str = "<config>") -> Study:
         raise ConfigError(f"{source}: malformed TOML: {exc}") from None
     except RecursionError:  # tomllib recurses once per nesting level
         raise ConfigError(f"{source}: arrays or tables nested too deeply") from None
+    if isinstance(data, dict) and "structure" in data:
+        raise ConfigError(
+            f"{source}: a [structure] config works with modes, exact, loop, run and "
+            "placement; this command needs a [beam] table"
+        )
     try:
         return Study.model_validate(data)
     except ValidationError as exc:
@@ -176,8 +181,9 @@ def load_structure(path: str | Path | None):
     Parameters
     ----------
     path
-        A TOML file, ``preset:lframe`` / ``preset:truss10``, or ``None`` / ``-`` / a beam
-        preset (all beams: ``None`` is returned and nothing is read from standard input).
+        A TOML file, ``preset:lframe`` / ``preset:truss10``, or ``None`` / ``-`` / a pipe or
+        device / a beam preset (all taken as beams: ``None`` is returned and nothing is
+        read, so that the beam loader can read a pipe once).
 
     Returns
     -------
@@ -204,6 +210,12 @@ def load_structure(path: str | Path | None):
     if path_text.startswith("preset:"):
         name = path_text.removeprefix("preset:")
         return structure_preset(name) if name in STRUCTURE_PRESETS else None
+    try:
+        regular = Path(path_text).is_file()
+    except OSError:
+        regular = False
+    if not regular:  # a pipe or device can be read once: it stays the beam loader's
+        return None
     try:
         text, source = read_input_text(path, MAX_CONFIG_BYTES, "config file")
     except ValueError as exc:
