@@ -299,3 +299,26 @@ def test_axial_dashpots_at_two_truss_joints_damp_the_truss_and_both_models_agree
     load[frame.joints.node_dofs[structure.node_number("T10"), 1]] = 1.0
     power = absorbed_power_w(structure, controllers, np.geomspace(5.0, 5e3, 300), load)
     assert power.min() >= 0.0
+
+
+# Sampled-data loops -------------------------------------------------------------------
+def test_sampled_loops_converge_to_the_continuous_loop_and_fail_at_nyquist_unfiltered():
+    from waveabsorb.structure.sampled import sampled_closed_loop
+
+    structure = lframe(8)
+    omega = natural_frequencies(exact_frame(structure), 4)
+    controllers = design_controllers(structure, (omega[0] / 3, 3 * omega[-1]), rational=True)
+    continuous = closed_loop(structure, controllers, 4)
+    errors = []
+    for factor in (20, 80, 320):  # sample rate = factor × the 4th mode's frequency
+        dt = 2 * np.pi / (factor * omega[-1])
+        sampled = sampled_closed_loop(structure, controllers, dt)
+        ratio = sampled.damping_near(continuous.fe_poles) / continuous.fe_damping
+        errors.append(np.abs(ratio - 1.0).max())
+        # The rational √s keeps a large gain far above the band: with every FE mode in the
+        # plant, modes between 3× the band and Nyquist go unstable, the followed ones do not.
+        assert not sampled.stable
+        unstable = sampled.s_poles[np.abs(sampled.z_poles) >= 1.0]
+        assert np.abs(unstable).min() > 3.0 * omega[-1]
+    assert errors[0] > 2.5 * errors[1] > 6.0 * errors[2]
+    assert errors[2] < 0.02
