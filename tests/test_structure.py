@@ -322,3 +322,43 @@ def test_sampled_loops_converge_to_the_continuous_loop_and_fail_at_nyquist_unfil
         assert np.abs(unstable).min() > 3.0 * omega[-1]
     assert errors[0] > 2.5 * errors[1] > 6.0 * errors[2]
     assert errors[2] < 0.02
+
+
+# The wave network -----------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["lframe", "truss10"])
+def test_the_wave_network_gives_the_dynamic_stiffness_response_and_frequencies(name):
+    from waveabsorb.structure.network import network_response, network_singularity
+
+    structure = lframe() if name == "lframe" else truss10()
+    frame = exact_frame(structure)
+    omega = np.array([3.0, 50.0, 777.0, 3000.0])
+    loads = np.zeros((frame.n_dof, 2))
+    loads[0, 0] = loads[-1, 1] = 1.0
+    direct = frame.solve(1j * omega, loads)
+    waves = network_response(structure, omega, loads)
+    assert np.abs(waves - direct).max() < 1e-7 * np.abs(direct).max()
+    natural = natural_frequencies(frame, 6)
+    assert network_singularity(structure, natural).max() < 1e-11
+    assert network_singularity(structure, 0.5 * (natural[1:] + natural[:-1])).min() > 1e-3
+
+
+def test_the_wave_network_with_a_joint_controller_is_the_closed_loop_response():
+    from waveabsorb.structure.network import network_response
+
+    structure = lframe()
+    frame = exact_frame(structure)
+    kappa = 6.0
+    law = moment_impedance(lambda s: kappa * np.sqrt(s))
+    theta_b = frame.joints.node_dofs[structure.node_number("B"), 2]
+
+    def extra(s):
+        out = np.zeros((s.size, frame.n_dof, frame.n_dof), dtype=complex)
+        out[:, theta_b, theta_b] = kappa * np.sqrt(s)
+        return out
+
+    omega = np.geomspace(2.0, 2000.0, 7)
+    loads = np.zeros((frame.n_dof, 1))
+    loads[-2, 0] = 1.0  # a transverse force at the free end
+    direct = frame.solve(1j * omega, loads, extra)
+    waves = network_response(structure, omega, loads, {"B": law})
+    assert np.abs(waves - direct).max() < 1e-7 * np.abs(direct).max()

@@ -41,6 +41,14 @@ class JointScattering:
     members: tuple[str, ...]
     omega_rad_s: np.ndarray
     matrix: np.ndarray
+    load_matrix: np.ndarray | None = None
+    """Outgoing waves per unit load on the joint's free DOFs, ``(nfreq, 3N, n_free)``."""
+    displacement_waves: np.ndarray | None = None
+    """Joint displacement per unit incoming wave, ``(nfreq, n_free, 3N)``."""
+    displacement_load: np.ndarray | None = None
+    """Joint displacement per unit load, ``(nfreq, n_free, n_free)``."""
+    free: tuple[int, ...] = ()
+    """Which of [U, V, Θ] the joint's support leaves free."""
 
     @property
     def propagating(self) -> np.ndarray:
@@ -145,13 +153,18 @@ def joint_scattering(
         total = total + rotation.T @ z_member @ rotation
         rhs[:, :, 3 * m : 3 * m + 3] = -rotation.T @ (psi_in - z_member @ phi_in)
         parts.append((rotation, phi_out_inv, phi_in))
-    q = np.linalg.solve(total, rhs) if free else rhs  # (nf, n_free, 3N) per unit incoming wave
+    compliance = np.linalg.inv(total) if free else np.zeros((nf, 0, 0), dtype=complex)
+    q = compliance @ rhs  # (nf, n_free, 3N): joint displacement per unit incoming wave
     matrix = np.zeros((nf, 3 * n, 3 * n), dtype=complex)
+    load = np.zeros((nf, 3 * n, len(free)), dtype=complex)
     for m, (rotation, phi_out_inv, phi_in) in enumerate(parts):
         block = rotation @ q  # member end displacement per incoming wave
         block[:, :, 3 * m : 3 * m + 3] -= phi_in
         matrix[:, 3 * m : 3 * m + 3] = phi_out_inv @ block
-    return JointScattering(node_id, tuple(m.id for m in ends), omega, matrix)
+        load[:, 3 * m : 3 * m + 3] = phi_out_inv @ (rotation @ compliance)
+    return JointScattering(
+        node_id, tuple(m.id for m in ends), omega, matrix, load, q, compliance, tuple(free)
+    )
 
 
 def moment_impedance(law) -> object:
