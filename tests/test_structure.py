@@ -362,3 +362,21 @@ def test_the_wave_network_with_a_joint_controller_is_the_closed_loop_response():
     direct = frame.solve(1j * omega, loads, extra)
     waves = network_response(structure, omega, loads, {"B": law})
     assert np.abs(waves - direct).max() < 1e-7 * np.abs(direct).max()
+
+
+def test_each_joints_power_share_is_what_its_controller_adds_to_the_damping():
+    # Lightly damped, well-separated modes (truss modes 1–3): removing one controller
+    # leaves the damping the other's share says (first-order perturbation of ζ ∝ ΣP).
+    from dataclasses import replace
+
+    structure = truss10()
+    controllers = design_controllers(structure, (15.0, 1800.0))
+    both = closed_loop(structure, controllers, 3, fe=False)
+    assert np.all(both.power_share >= 0.0)
+    np.testing.assert_allclose(both.power_share.sum(axis=1), 1.0, rtol=1e-12)
+    tip_only = closed_loop(
+        replace(structure, actuators=structure.actuators[:1]), controllers[:1], 3, fe=False
+    )
+    np.testing.assert_allclose(
+        tip_only.exact_damping / both.exact_damping, both.power_share[:, 0], rtol=0.02
+    )

@@ -65,6 +65,10 @@ def structure_loop_document(study: StructureStudy) -> Document:
         }
         if fe_damping is not None:
             row["damping_fe"] = float(fe_damping[k])
+        if loop.power_share is not None:
+            row["power_share"] = {
+                c.node: float(loop.power_share[k, i]) for i, c in enumerate(loop.controllers)
+            }
         rows.append(row)
     return {
         "structure": structure_summary(loop.structure),

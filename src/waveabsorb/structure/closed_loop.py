@@ -56,6 +56,9 @@ class StructureLoop:
     fe_stable
         Whether every eigenvalue of the FE closed loop (controller states too) has a
         negative real part; ``None`` without the FE loop.
+    power_share
+        ``(n, n_act)``: the share of each mode's dissipated power that each joint
+        controller absorbs (exact model, from the mode's closed-loop shape; rows sum to 1).
     """
 
     structure: Structure
@@ -64,6 +67,7 @@ class StructureLoop:
     exact_poles: np.ndarray
     fe_poles: np.ndarray | None
     fe_stable: bool | None
+    power_share: np.ndarray | None = None
 
     @property
     def exact_damping(self) -> np.ndarray:
@@ -220,13 +224,38 @@ def closed_loop(
             f"controllers: {len(controllers)} given for {len(structure.actuators)} actuators"
         )
     omega, poles = exact_closed_loop_poles(structure, controllers, count)
+    share = joint_power_share(structure, controllers, poles)
     fe_poles, stable = None, None
     if fe:
         eig, _ = fe_closed_loop(structure, controllers, modes)
         stable = bool(np.all(eig.real < 0.0))
         upper = eig[eig.imag > 0.0]
         fe_poles = upper[np.argmin(np.abs(upper[None, :] - poles[:, None]), axis=1)]
-    return StructureLoop(structure, tuple(controllers), omega, poles, fe_poles, stable)
+    return StructureLoop(structure, tuple(controllers), omega, poles, fe_poles, stable, share)
+
+
+def joint_power_share(structure: Structure, controllers, poles: np.ndarray) -> np.ndarray:
+    """Share of each closed-loop mode's dissipated power absorbed by each controller.
+
+    The mode's shape d is the null vector of A(sₙ) (two steps of inverse iteration next to
+    the pole); controller k absorbs Pₖ = ½ Re(Cₖ(jω) yₖ · conj(jω bₖᵀd)) at ω = |sₙ| with
+    yₖ = cₖᵀd; the shares are Pₖ/ΣP, ``(n_modes, n_act)``.
+    """
+    split, _ = with_sensor_nodes(structure)
+    frame = exact_frame(split)
+    b, c = _signals(structure, frame.joints)
+    poles = np.asarray(poles, dtype=complex)
+    near = poles * (1.0 + 1e-9)
+    a = loop_matrix(frame, controllers, b, c, near)
+    start = np.random.default_rng(0).standard_normal((poles.size, frame.n_dof, 1))
+    shape = np.linalg.solve(a, start)
+    shape = np.linalg.solve(a, shape / np.linalg.norm(shape, axis=1, keepdims=True))[:, :, 0]
+    omega = np.abs(poles)
+    law = np.column_stack([k.evaluate(1j * omega) for k in controllers])
+    y = shape @ c
+    x = shape @ b
+    power = 0.5 * np.real(law * y * np.conj(1j * omega[:, None] * x))
+    return power / power.sum(axis=1, keepdims=True)
 
 
 def absorbed_power_w(
