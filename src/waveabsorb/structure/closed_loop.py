@@ -107,7 +107,11 @@ def _newton(frame, controllers, b, c, s: np.ndarray, scale: float) -> np.ndarray
             loop_matrix(frame, controllers, b, c, s + h, scale)
             - loop_matrix(frame, controllers, b, c, s - h, scale)
         ) / (2.0 * h)[:, None, None]
-        trace = np.trace(np.linalg.solve(a, derivative), axis1=1, axis2=2)
+        try:
+            trace = np.trace(np.linalg.solve(a, derivative), axis1=1, axis2=2)
+        except np.linalg.LinAlgError:  # an exact zero pivot: some s is a root to the last bit
+            nudged = loop_matrix(frame, controllers, b, c, s * (1.0 + 1e-13), scale)
+            trace = np.trace(np.linalg.solve(nudged, derivative), axis1=1, axis2=2)
         step = -1.0 / trace
         s = s + step
         if np.any(np.abs(s - start) > reach) or not np.all(np.isfinite(s)):
@@ -237,19 +241,16 @@ def closed_loop(
 def joint_power_share(structure: Structure, controllers, poles: np.ndarray) -> np.ndarray:
     """Share of each closed-loop mode's dissipated power absorbed by each controller.
 
-    The mode's shape d is the null vector of A(sₙ) (two steps of inverse iteration next to
-    the pole); controller k absorbs Pₖ = ½ Re(Cₖ(jω) yₖ · conj(jω bₖᵀd)) at ω = |sₙ| with
-    yₖ = cₖᵀd; the shares are Pₖ/ΣP, ``(n_modes, n_act)``.
+    The mode's shape d is the null vector of A(sₙ) (its right singular vector of the
+    smallest singular value); controller k absorbs Pₖ = ½ Re(Cₖ(jω) yₖ · conj(jω bₖᵀd))
+    at ω = |sₙ| with yₖ = cₖᵀd; the shares are Pₖ/ΣP, ``(n_modes, n_act)``.
     """
     split, _ = with_sensor_nodes(structure)
     frame = exact_frame(split)
     b, c = _signals(structure, frame.joints)
     poles = np.asarray(poles, dtype=complex)
-    near = poles * (1.0 + 1e-9)
-    a = loop_matrix(frame, controllers, b, c, near)
-    start = np.random.default_rng(0).standard_normal((poles.size, frame.n_dof, 1))
-    shape = np.linalg.solve(a, start)
-    shape = np.linalg.solve(a, shape / np.linalg.norm(shape, axis=1, keepdims=True))[:, :, 0]
+    a = loop_matrix(frame, controllers, b, c, poles)
+    shape = np.conj(np.linalg.svd(a)[2][:, -1, :])  # right singular vector of σ_min
     omega = np.abs(poles)
     law = np.column_stack([k.evaluate(1j * omega) for k in controllers])
     y = shape @ c
