@@ -156,3 +156,12 @@ def test_placement_on_a_local_dask_cluster_equals_the_serial_run(tmp_path, run_j
     assert serial == dask
     scores = [r["min_damping"] for r in serial["placements"]]
     assert len(scores) == 3 and scores == sorted(scores, reverse=True) and scores[-1] > 0.0
+
+
+def test_loop_with_a_sampling_period_adds_the_sampled_loop(run_json):
+    document = run_json("loop", "preset:lframe", "--ts", "0.0005")
+    assert document["ts_s"] == 0.0005 and document["sampled_stable"] is False
+    first = document["closed_loop"][0]
+    assert 0.95 * first["damping_exact"] < first["damping_sampled"] < first["damping_exact"]
+    continuous = run_json("loop", "preset:lframe")
+    assert continuous["ts_s"] is None and "damping_sampled" not in continuous["closed_loop"][0]

@@ -48,10 +48,10 @@ def loop(config, settings, gain_sweep, out_dir, force, as_json) -> None:
 
     structure = structure_of(config)
     if structure is not None:  # a [structure] config: frames and trusses
-        from waveabsorb.cli.structure import loop_command
+        from waveabsorb.cli.structure import loop_command, typed_ts
 
-        refuse_beam_options(("out_dir", "force", "as_json"))
-        return loop_command(structure, 10, out_dir, force, as_json)
+        refuse_beam_options(("out_dir", "force", "as_json", "ts"))
+        return loop_command(structure, 10, out_dir, force, as_json, typed_ts())
     from waveabsorb.config import load_study
     from waveabsorb.loop.study import loop_study, sweep_gains
     from waveabsorb.report.files import check_outputs, write_outputs

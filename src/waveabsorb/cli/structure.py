@@ -80,8 +80,22 @@ def _loop_rows(study) -> list[tuple]:
     ]
 
 
-def loop_command(structure, count: int, out_dir: str | None, force: bool, as_json: bool) -> None:
-    """Joint-by-joint wave-absorbing design, all loops closed, damping per mode."""
+def typed_ts() -> float | None:
+    """The ``--ts`` value if it was typed on the command line (a structure's loop is
+    continuous unless a sampling period is asked for)."""
+    from click.core import ParameterSource
+
+    context = click.get_current_context()
+    if context.get_parameter_source("ts") in (ParameterSource.DEFAULT, None):
+        return None
+    return context.params["ts"]
+
+
+def loop_command(
+    structure, count: int, out_dir: str | None, force: bool, as_json: bool, dt=None
+) -> None:
+    """Joint-by-joint wave-absorbing design, all loops closed, damping per mode; with
+    ``dt`` the sampled loop too."""
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.serialize_structure import structure_loop_document
     from waveabsorb.report.structure_figures import STRUCTURE_DAMPING, damping_png
@@ -89,7 +103,7 @@ def loop_command(structure, count: int, out_dir: str | None, force: bool, as_jso
 
     if out_dir is not None:
         check_outputs(out_dir, (STRUCTURE_DAMPING,), force)
-    study = structure_loop(structure, count)
+    study = structure_loop(structure, count, dt=dt)
     document = structure_loop_document(study)
     if out_dir is not None:
         document["figures"] = write_outputs(out_dir, {STRUCTURE_DAMPING: damping_png(study)}, force)
@@ -106,11 +120,14 @@ def _print_loop(study, document) -> None:
             f"{c['gain_unit']}, absorbs {100 * c['absorbed_fraction']:.3g} % of incident wave power"
         )
     verdict = "stable" if document["fe_stable"] else "UNSTABLE (FE closed loop)"
-    print_table(
-        f"{study.loop.structure.name}: closed loop — {verdict}",
-        ["mode", "open_frequency_hz", "frequency_hz", "damping_exact", "damping_fe"],
-        _loop_rows(study),
-    )
+    columns = ["mode", "open_frequency_hz", "frequency_hz", "damping_exact", "damping_fe"]
+    rows = _loop_rows(study)
+    if study.sampled is not None:
+        state = "stable" if study.sampled.stable else "UNSTABLE"
+        verdict += f"; sampled at {study.sampled.dt:g} s: {state}"
+        columns.append("damping_sampled")
+        rows = [(*row, z) for row, z in zip(rows, study.sampled_damping, strict=True)]
+    print_table(f"{study.loop.structure.name}: closed loop — {verdict}", columns, rows)
     if "figures" in document:
         echo("figures: " + ", ".join(document["figures"]))
 

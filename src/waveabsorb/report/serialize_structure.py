@@ -65,6 +65,8 @@ def structure_loop_document(study: StructureStudy) -> Document:
         }
         if fe_damping is not None:
             row["damping_fe"] = float(fe_damping[k])
+        if study.sampled_damping is not None:
+            row["damping_sampled"] = float(study.sampled_damping[k])
         if loop.power_share is not None:
             row["power_share"] = {
                 c.node: float(loop.power_share[k, i]) for i, c in enumerate(loop.controllers)
@@ -86,6 +88,8 @@ def structure_loop_document(study: StructureStudy) -> Document:
             for c in loop.controllers
         ],
         "fe_stable": loop.fe_stable,
+        "ts_s": None if study.sampled is None else study.sampled.dt,
+        "sampled_stable": None if study.sampled is None else study.sampled.stable,
         "exact_stable": bool(np.all(loop.exact_poles.real < 0.0)),
         "closed_loop": rows,
     }

@@ -177,7 +177,7 @@ class Structure:
     members: tuple[Member, ...]
     lumped_masses: tuple[NodeMass, ...] = ()
     actuators: tuple[Actuator, ...] = ()
-    _index: dict = field(default_factory=dict, compare=False, repr=False)
+    _index: dict = field(init=False, compare=False, repr=False, hash=False)
 
     def __post_init__(self) -> None:
         for name in ("nodes", "members", "lumped_masses", "actuators"):
@@ -193,7 +193,7 @@ class Structure:
             if node.id in index:
                 raise ValueError(f"node id {node.id!r} is given twice")
             index[node.id] = k
-        self._index.update(index)
+        object.__setattr__(self, "_index", index)  # own dict: replace() must not share it
         ids = set()
         for member in self.members:
             if member.id in ids:

@@ -20,9 +20,10 @@ def structure_from_beam(beam: Beam, density_kg_m3: float = ALUMINIUM_DENSITY_KG_
 
     Each FE element of the beam becomes a one-element member, so the FE model's bending
     matrices are the beam's own; the axial DOFs decouple from bending on a straight line.
-    Supports: the beam's root and tip (``guided`` and ``hub`` ends are refused). The patch
-    and lumped masses move to the member ends (the patch becomes a moment actuator at its
-    end node; its sensor is the rotation there).
+    Supports: the beam's root and tip (``guided`` and ``hub`` ends are refused). Lumped
+    masses stay at their nodes. The piezo patch (a moment pair across elements, read as a
+    rotation difference) has no joint-actuator equivalent and is not carried over; add
+    ``actuators`` to the result for a controlled joint.
     """
     for end, value in (("root", beam.root), ("tip", beam.tip)):
         if value not in ("clamped", "pinned", "free"):

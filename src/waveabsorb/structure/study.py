@@ -14,6 +14,7 @@ from waveabsorb.structure.description import Actuator, Structure
 from waveabsorb.structure.exact import exact_frame
 from waveabsorb.structure.exact_modes import natural_frequencies
 from waveabsorb.structure.fe import assemble_frame, frame_modes
+from waveabsorb.structure.sampled import SampledStructureLoop, sampled_closed_loop
 
 MAX_COUNT = 100
 """Modes a command reports at most (the exact count itself goes to 500)."""
@@ -68,15 +69,21 @@ def structure_modes(structure: Structure, count: int = 10) -> StructureModes:
 
 @dataclass(frozen=True)
 class StructureStudy:
-    """The closed loop of a structure with its joint controllers."""
+    """The closed loop of a structure with its joint controllers (and, with a sampling
+    period, the sampled loop: ``sampled`` and its damping of the followed modes)."""
 
     loop: StructureLoop
     band_rad_s: tuple[float, float]
+    sampled: SampledStructureLoop | None = None
+    sampled_damping: np.ndarray | None = None
 
 
-def structure_loop(structure: Structure, count: int = 10, *, fe: bool = True) -> StructureStudy:
+def structure_loop(
+    structure: Structure, count: int = 10, *, fe: bool = True, dt: float | None = None
+) -> StructureStudy:
     """Design a controller at every actuator from its joint alone, close all loops, and
-    follow the first ``count`` modes (exact model; FE too unless ``fe`` is False).
+    follow the first ``count`` modes (exact model; FE too unless ``fe`` is False); with
+    ``dt`` (s) also the sampled-data loop (matched controllers, ZOH plant, all FE modes).
 
     The design band is [ω₁/3, 3ωₙ] of the followed open-loop modes.
 
@@ -92,7 +99,11 @@ def structure_loop(structure: Structure, count: int = 10, *, fe: bool = True) ->
     omega = natural_frequencies(exact_frame(structure), count)
     band = (float(omega[0] / BAND_MARGIN), float(omega[-1] * BAND_MARGIN))
     controllers = design_controllers(structure, band, rational=True)
-    return StructureStudy(closed_loop(structure, controllers, count, fe=fe), band)
+    loop = closed_loop(structure, controllers, count, fe=fe)
+    if dt is None:
+        return StructureStudy(loop, band)
+    sampled = sampled_closed_loop(structure, controllers, dt)
+    return StructureStudy(loop, band, sampled, sampled.damping_near(loop.exact_poles))
 
 
 @dataclass(frozen=True)
