@@ -144,9 +144,9 @@ def test_a_beam_config_keeps_its_own_commands(run_json):
 
 
 def test_beam_only_commands_say_which_commands_take_a_structure(tmp_path, run_cli):
-    status, out, err = run_cli("design", _write(tmp_path, LFRAME))
+    status, out, err = run_cli("simulate", _write(tmp_path, LFRAME))
     assert status == 2 and out == "" and err.count("\n") == 1
-    assert "works with modes, exact, loop, run and placement" in err
+    assert "works with modes, exact, design, loop, run and placement" in err
 
 
 def test_placement_on_a_local_dask_cluster_equals_the_serial_run(tmp_path, run_json):
@@ -165,3 +165,16 @@ def test_loop_with_a_sampling_period_adds_the_sampled_loop(run_json):
     assert 0.95 * first["damping_exact"] < first["damping_sampled"] < first["damping_exact"]
     continuous = run_json("loop", "preset:lframe")
     assert continuous["ts_s"] is None and "damping_sampled" not in continuous["closed_loop"][0]
+
+
+def test_design_gives_each_controlled_joint_its_local_optimum(run_json):
+    document = run_json("design", "preset:lframe", "--fmin-hz", "1", "--fmax-hz", "100")
+    (controller,) = document["controllers"]
+    assert document["band_hz"] == [1.0, 100.0] and controller["node"] == "B"
+    # The same κ the loop designs over the same band (rad/s), and a real absorption.
+    from waveabsorb.structure.control import design_controllers
+    from waveabsorb.structure.presets import lframe
+
+    again = design_controllers(lframe(), (2 * np.pi, 200 * np.pi))[0]
+    assert controller["gain"] == pytest.approx(again.gain, rel=1e-12)
+    assert 0.05 < controller["absorbed_fraction"] < 1.0

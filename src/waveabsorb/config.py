@@ -81,7 +81,7 @@ def parse_study(text: str, source: str = "<config>") -> Study:
         raise ConfigError(f"{source}: arrays or tables nested too deeply") from None
     if isinstance(data, dict) and "structure" in data:
         raise ConfigError(
-            f"{source}: a [structure] config works with modes, exact, loop, run and "
+            f"{source}: a [structure] config works with modes, exact, design, loop, run and "
             "placement; this command needs a [beam] table"
         )
     try:

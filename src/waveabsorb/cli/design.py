@@ -68,6 +68,14 @@ def design(config, fmin_hz, fmax_hz, points, method, as_json) -> None:
     (closed form, eq. 2.66); a free root is driven by the moment alone; a guided root holds
     the rotation, so a moment actuator cannot act there (error).
     """
+    from waveabsorb.cli.structure import refuse_beam_options, structure_of
+
+    structure = structure_of(config)
+    if structure is not None:  # a [structure] config: one design per controlled joint
+        from waveabsorb.cli.structure import design_command, typed
+
+        refuse_beam_options(("fmin_hz", "fmax_hz", "as_json"))
+        return design_command(structure, (typed("fmin_hz"), typed("fmax_hz")), as_json)
     from waveabsorb.config import load_study
     from waveabsorb.report.serialize import design_document
     from waveabsorb.waves.summary import root_design

@@ -80,6 +80,39 @@ def _loop_rows(study) -> list[tuple]:
     ]
 
 
+def design_command(structure, band_hz: tuple[float | None, float | None], as_json: bool) -> None:
+    """Each actuator's local design: κ and the absorbed fraction of incident wave power."""
+    from waveabsorb.report.serialize_structure import structure_design_document
+    from waveabsorb.structure.control import design_controllers
+    from waveabsorb.structure.study import design_band
+
+    band = design_band(structure, band_hz)
+    document = structure_design_document(structure, band, design_controllers(structure, band))
+    if as_json:
+        print_json(document)
+        return
+    rows = [
+        (c["node"], c["member"], c["kind"], c["gain"], c["gain_unit"], c["absorbed_fraction"])
+        for c in document["controllers"]
+    ]
+    low, high = document["band_hz"]
+    print_table(
+        f"{structure.name}: joint wave-absorbing designs, {low:.4g}–{high:.4g} Hz",
+        ["node", "member", "kind", "gain", "gain_unit", "absorbed_fraction"],
+        rows,
+    )
+
+
+def typed(name: str):
+    """An option's value if it was typed on the command line, else ``None``."""
+    from click.core import ParameterSource
+
+    context = click.get_current_context()
+    if context.get_parameter_source(name) in (ParameterSource.DEFAULT, None):
+        return None
+    return context.params[name]
+
+
 def typed_ts() -> float | None:
     """The ``--ts`` value if it was typed on the command line (a structure's loop is
     continuous unless a sampling period is asked for)."""

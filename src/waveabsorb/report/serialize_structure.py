@@ -75,23 +75,36 @@ def structure_loop_document(study: StructureStudy) -> Document:
     return {
         "structure": structure_summary(loop.structure),
         "band_hz": [b / _TWO_PI for b in study.band_rad_s],
-        "controllers": [
-            {
-                "node": c.node,
-                "member": c.member,
-                "kind": c.kind,
-                "gain": c.gain,
-                "gain_unit": "N·m·s^0.5/rad" if c.kind == "moment" else "N·s/m",
-                "absorbed_fraction": c.absorbed_fraction,
-                "approximation": c.rational.name if c.rational is not None else None,
-            }
-            for c in loop.controllers
-        ],
+        "controllers": _controllers(loop.controllers),
         "fe_stable": loop.fe_stable,
         "ts_s": None if study.sampled is None else study.sampled.dt,
         "sampled_stable": None if study.sampled is None else study.sampled.stable,
         "exact_stable": bool(np.all(loop.exact_poles.real < 0.0)),
         "closed_loop": rows,
+    }
+
+
+def _controllers(controllers) -> list[Document]:
+    return [
+        {
+            "node": c.node,
+            "member": c.member,
+            "kind": c.kind,
+            "gain": c.gain,
+            "gain_unit": "N·m·s^0.5/rad" if c.kind == "moment" else "N·s/m",
+            "absorbed_fraction": c.absorbed_fraction,
+            "approximation": c.rational.name if c.rational is not None else None,
+        }
+        for c in controllers
+    ]
+
+
+def structure_design_document(structure: Structure, band_rad_s, controllers) -> Document:
+    """Each controlled joint's local wave-absorbing design."""
+    return {
+        "structure": structure_summary(structure),
+        "band_hz": [b / _TWO_PI for b in band_rad_s],
+        "controllers": _controllers(controllers),
     }
 
 

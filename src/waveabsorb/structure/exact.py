@@ -191,6 +191,23 @@ class ExactFrame:
         return np.einsum("do,fdi->foi", np.asarray(outputs, dtype=float), x)
 
 
+MAX_DOFS = 1500
+"""Joint DOFs of the exact model at most: its global matrices are dense, n² per frequency
+(1500 DOFs: 36 MB per frequency, 0.5 s per eigenvalue count)."""
+
+
 def exact_frame(structure: Structure) -> ExactFrame:
-    """The exact model of ``structure``."""
-    return ExactFrame(structure, joint_dofs(structure))
+    """The exact model of ``structure``.
+
+    Raises
+    ------
+    ValueError
+        More than :data:`MAX_DOFS` joint DOFs.
+    """
+    joints = joint_dofs(structure)
+    if joints.n_dof > MAX_DOFS:
+        raise ValueError(
+            f"structure {structure.name!r} has {joints.n_dof} joint DOFs; the exact model "
+            f"takes at most {MAX_DOFS} (its matrices are dense)"
+        )
+    return ExactFrame(structure, joints)

@@ -19,6 +19,8 @@ from waveabsorb.beam.fe import element_mass, element_stiffness
 from waveabsorb.structure.description import Structure
 from waveabsorb.structure.dofs import JointDofs, joint_dofs
 
+MAX_FE_ELEMENTS = 200_000
+"""Finite elements of a structure at most (600,000 DOFs; assembly and ARPACK in seconds)."""
 _AXIAL = (0, 3)
 _BENDING = (1, 2, 4, 5)
 
@@ -86,6 +88,12 @@ def assemble_frame(structure: Structure) -> FrameFE:
     """
     from scipy.sparse import coo_array
 
+    total = sum(m.elements for m in structure.members)
+    if total > MAX_FE_ELEMENTS:
+        raise ValueError(
+            f"structure {structure.name!r} has {total} finite elements in all "
+            f"(at most {MAX_FE_ELEMENTS})"
+        )
     joints = joint_dofs(structure)
     counter = joints.n_dof
     rows, cols, k_vals, m_vals = [], [], [], []

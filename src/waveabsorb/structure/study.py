@@ -67,6 +67,20 @@ def structure_modes(structure: Structure, count: int = 10) -> StructureModes:
     return StructureModes(structure, exact, modal.natural_frequencies_rad_s, modal.shapes, fe.n_dof)
 
 
+def design_band(structure: Structure, band_hz=(None, None)) -> tuple[float, float]:
+    """The controllers' design band (rad/s): ``band_hz`` where given, otherwise
+    [ω₁/3, 3ω₁₀] of the structure's first 10 exact modes."""
+    low, high = band_hz
+    if low is None or high is None:
+        structure.require_supported()
+        omega = natural_frequencies(exact_frame(structure), 10)
+        low = omega[0] / BAND_MARGIN / (2 * np.pi) if low is None else low
+        high = omega[-1] * BAND_MARGIN / (2 * np.pi) if high is None else high
+    if not (np.isfinite(low) and np.isfinite(high) and 0.0 < low < high):
+        raise ValueError(f"the design band must be 0 < fmin_hz < fmax_hz (got {low!r}, {high!r})")
+    return float(2 * np.pi * low), float(2 * np.pi * high)
+
+
 @dataclass(frozen=True)
 class StructureStudy:
     """The closed loop of a structure with its joint controllers (and, with a sampling
