@@ -178,3 +178,11 @@ def test_design_gives_each_controlled_joint_its_local_optimum(run_json):
     again = design_controllers(lframe(), (2 * np.pi, 200 * np.pi))[0]
     assert controller["gain"] == pytest.approx(again.gain, rel=1e-12)
     assert 0.05 < controller["absorbed_fraction"] < 1.0
+
+
+def test_the_fss_beam_as_members_gives_the_beam_commands_frequencies(run_json):
+    beam = run_json("modes", "preset:fss", "--count", "8")["frequencies_hz"]
+    members = run_json("modes", "preset:fss-members", "--count", "8")["modes"]
+    np.testing.assert_allclose([m["fe_frequency_hz"] for m in members], beam, rtol=1e-9)
+    exact = run_json("exact", "preset:fss", "--count", "8")["frequencies_hz"]
+    np.testing.assert_allclose([m["frequency_hz"] for m in members], exact, rtol=1e-9)

@@ -170,9 +170,10 @@ def default_beam() -> Beam:
     return load_study().beam
 
 
-STRUCTURE_PRESETS = ("lframe", "truss10")
+STRUCTURE_PRESETS = ("fss-members", "lframe", "truss10")
 """Built-in structures (``preset:lframe``, ``preset:truss10``; see
-:mod:`waveabsorb.structure.presets`). The beam presets stay beams."""
+:mod:`waveabsorb.structure.presets`; ``preset:fss-members``: the FSS beam as a chain of
+one-element members). The beam presets stay beams."""
 
 
 def load_structure(path: str | Path | None):
@@ -209,6 +210,10 @@ def load_structure(path: str | Path | None):
     path_text = str(path)
     if path_text.startswith("preset:"):
         name = path_text.removeprefix("preset:")
+        if name == "fss-members":
+            from waveabsorb.structure.presets import structure_from_beam
+
+            return structure_from_beam(default_beam())
         return structure_preset(name) if name in STRUCTURE_PRESETS else None
     try:
         regular = Path(path_text).is_file()

@@ -153,6 +153,11 @@ class Actuator:
         offset = _finite(self.sensor_offset_m, f"actuator at node {self.node!r} sensor_offset_m")
         if offset < 0.0:
             raise ValueError(f"actuator at node {self.node!r}: sensor_offset_m must be ≥ 0")
+        if offset > 0.0 and self.kind == "force":
+            raise ValueError(
+                f"actuator at node {self.node!r}: sensor_offset_m applies to a moment "
+                "actuator (a force actuator senses the axial displacement at its joint)"
+            )
         object.__setattr__(self, "sensor_offset_m", offset)
         if self.gain is not None:
             object.__setattr__(
