@@ -380,3 +380,16 @@ def test_each_joints_power_share_is_what_its_controller_adds_to_the_damping():
     np.testing.assert_allclose(
         tip_only.exact_damping / both.exact_damping, both.power_share[:, 0], rtol=0.02
     )
+
+
+def test_oversized_models_are_refused_before_any_work():
+    from waveabsorb.structure import exact as exact_module
+    from waveabsorb.structure import fe as fe_module
+
+    nodes = tuple(Node(f"N{k}", float(k), 0.0, "clamped" if k == 0 else "free") for k in range(602))
+    members = tuple(Member(f"N{k}", f"N{k + 1}", elements=400, **SECTION) for k in range(601))
+    chain = Structure("long", nodes, members)
+    with pytest.raises(ValueError, match=f"at most {exact_module.MAX_DOFS}"):
+        exact_frame(chain)
+    with pytest.raises(ValueError, match=f"at most {fe_module.MAX_FE_ELEMENTS}"):
+        assemble_frame(chain)
