@@ -393,3 +393,26 @@ def test_oversized_models_are_refused_before_any_work():
         exact_frame(chain)
     with pytest.raises(ValueError, match=f"at most {fe_module.MAX_FE_ELEMENTS}"):
         assemble_frame(chain)
+
+
+def test_a_symmetric_cross_keeps_its_unreachable_twin_modes_and_damps_the_rest():
+    # Four identical arms clamped at their tips, a free centre with a moment actuator: the
+    # arms' clamped–clamped modes (the centre at rest) are a triple root of the exact
+    # model, sitting on the members' own poles; no controller reaches them. The exact loop
+    # must follow them (pole-free determinant, Aberth-separated twins) and leave them
+    # undamped, damp the others, and agree with the FE loop.
+    nodes = (Node("O", 0.0, 0.0), *(Node(k, x, y, "clamped") for k, x, y in
+             (("E", 1, 0), ("N", 0, 1), ("W", -1, 0), ("S", 0, -1))))  # fmt: skip
+    members = tuple(Member("O", k, elements=8, **SECTION) for k in "ENWS")
+    from waveabsorb.structure.description import Actuator
+
+    structure = Structure("cross", nodes, members, actuators=(Actuator("O", "O-E"),))
+    omega = natural_frequencies(exact_frame(structure), 8)
+    controllers = design_controllers(structure, (omega[0] / 3, 3 * omega[-1]), rational=True)
+    loop = closed_loop(structure, controllers, 8)
+    assert loop.fe_stable
+    reached = loop.exact_damping > 1e-6
+    np.testing.assert_array_equal(reached, [True, False, False, False, True, False, False, False])
+    np.testing.assert_allclose(loop.fe_damping[reached], loop.exact_damping[reached], rtol=0.01)
+    assert np.all(np.abs(loop.exact_damping[~reached]) < 1e-12)
+    np.testing.assert_allclose(loop.power_share[reached], 1.0, rtol=1e-12)  # one controller

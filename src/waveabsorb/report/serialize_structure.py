@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 
+from waveabsorb.structure.closed_loop import unstable
 from waveabsorb.structure.description import Structure
 from waveabsorb.structure.study import Placement, StructureModes, StructureStudy
 
@@ -79,7 +80,7 @@ def structure_loop_document(study: StructureStudy) -> Document:
         "fe_stable": loop.fe_stable,
         "ts_s": None if study.sampled is None else study.sampled.dt,
         "sampled_stable": None if study.sampled is None else study.sampled.stable,
-        "exact_stable": bool(np.all(loop.exact_poles.real < 0.0)),
+        "exact_stable": not bool(np.any(unstable(loop.exact_poles))),
         "closed_loop": rows,
     }
 

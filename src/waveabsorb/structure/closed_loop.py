@@ -8,8 +8,10 @@ with D the exact dynamic stiffness, bₖ the actuator's load vector and cₖ its
 selection vector (the loop uₖ = −Cₖ(s) yₖ). Each root is followed from an open-loop
 natural frequency jωₙ (found by Wittrick–Williams counting, so none is missed) while the
 gains grow from 0 to their design values in :data:`CONTINUATION_STEPS` steps, each step
-refined by Newton's method on det A, s ← s − 1/tr(A⁻¹ A′) (A′ by a central difference;
-A is analytic off the √s branch cut on the negative real axis).
+refined by Newton's method on det A times the members' pole-cancelling denominators
+(:meth:`~waveabsorb.structure.exact.ExactFrame.member_denominators`),
+s ← s − 1/(tr(A⁻¹ A′) + Σ (log dₘ)′) (derivatives by central differences; A is analytic
+off the √s branch cut on the negative real axis).
 
 **FE**: the frame FE model in modal form (all or the lowest modes), the actuators as
 inputs and the sensors as outputs, each controller a state-space realization (the
@@ -37,6 +39,9 @@ _NEWTON_TOLERANCE = 1e-9
 step from 1e-6 to below 1e-12 in one iteration for most modes; a low mode of a frame whose
 axial stiffness dwarfs its bending stiffness stalls near 1e-10 (the determinant's own
 rounding), so the bar sits above that."""
+_DEGENERATE = 1e-8
+"""Open-loop modes closer than this (relative) are degenerate twins (a symmetric structure);
+the bisection of the count resolves frequencies to 1e-13."""
 _DIFFERENCE_STEP = 1e-6
 """Central-difference step for A′(s), relative to |s| (error ~1e-12 relative)."""
 
@@ -54,8 +59,9 @@ class StructureLoop:
     fe_poles
         FE closed-loop poles matched to them, ``(n,)``, or ``None``.
     fe_stable
-        Whether every eigenvalue of the FE closed loop (controller states too) has a
-        negative real part; ``None`` without the FE loop.
+        Whether no eigenvalue of the FE closed loop (controller states too) lies in the
+        right half-plane (marginal ones, an undamped mode no controller reaches, do not
+        count; see :data:`MARGINAL`); ``None`` without the FE loop.
     power_share
         ``(n, n_act)``: the share of each mode's dissipated power that each joint
         controller absorbs (exact model, from the mode's closed-loop shape; rows sum to 1).
@@ -80,6 +86,18 @@ class StructureLoop:
         return -self.fe_poles.real / np.abs(self.fe_poles)
 
 
+MARGINAL = 1e-10
+"""A pole with Re s ≤ this × |s| is marginal, not unstable: an undamped mode no controller
+reaches (zero at the sensors or actuators: a symmetric structure's local modes) keeps
+Re s = 0 up to rounding."""
+
+
+def unstable(poles: np.ndarray) -> np.ndarray:
+    """Which poles (rad/s) lie in the right half-plane beyond rounding (see MARGINAL)."""
+    poles = np.asarray(poles, dtype=complex)
+    return poles.real > MARGINAL * np.maximum(np.abs(poles), 1e-300)
+
+
 def _signals(structure: Structure, joints) -> tuple[np.ndarray, np.ndarray]:
     split, sensors = with_sensor_nodes(structure)
     return actuator_vectors(split, joints, sensors)
@@ -93,13 +111,20 @@ def loop_matrix(frame, controllers, b, c, s: np.ndarray, scale: float = 1.0) -> 
     return a
 
 
-def _newton(frame, controllers, b, c, s: np.ndarray, scale: float) -> np.ndarray | None:
+def _newton(
+    frame, controllers, b, c, s: np.ndarray, scale: float, twins: np.ndarray
+) -> np.ndarray | None:
     """Newton's method on det A from ``s``; ``None`` if it does not converge, if a pole moves
     farther than a third of the way to its nearest neighbour (it may have jumped to another
-    root), or if two poles meet."""
+    root), or if two poles meet.
+
+    ``twins[k, j]`` marks modes that were degenerate in the open loop (a symmetric
+    structure): those are kept apart by the Ehrlich–Aberth correction,
+    Δsₖ = −1/(tr(A⁻¹A′) − Σ_twins 1/(sₖ − sⱼ)), and neither limits the other's reach.
+    """
     start = s
-    spacing = np.abs(s[:, None] - s[None, :]) + np.eye(s.size) * np.abs(s).max()
-    reach = np.minimum(spacing.min(axis=1) / 3.0, 0.5 * np.abs(s))
+    far = np.where(twins | np.eye(s.size, dtype=bool), np.inf, np.abs(s[:, None] - s[None, :]))
+    reach = np.minimum(far.min(axis=1) / 3.0, 0.5 * np.abs(s))
     for _ in range(NEWTON_STEPS):
         h = _DIFFERENCE_STEP * np.abs(s)
         a = loop_matrix(frame, controllers, b, c, s, scale)
@@ -112,6 +137,16 @@ def _newton(frame, controllers, b, c, s: np.ndarray, scale: float) -> np.ndarray
         except np.linalg.LinAlgError:  # an exact zero pivot: some s is a root to the last bit
             nudged = loop_matrix(frame, controllers, b, c, s * (1.0 + 1e-13), scale)
             trace = np.trace(np.linalg.solve(nudged, derivative), axis1=1, axis2=2)
+        # det A has the members' clamped–clamped poles; F = det A · Π(denominators) does
+        # not, and F′/F = tr(A⁻¹A′) + Σ (log denominator)′.
+        ratio = (frame.member_denominators(s + h) - frame.member_denominators(s - h)) / (
+            2.0 * h[:, None, None] * frame.member_denominators(s)
+        )
+        trace = trace + ratio.sum(axis=(1, 2))
+        if np.any(twins):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                repulsion = np.where(twins, 1.0 / (s[:, None] - s[None, :]), 0.0).sum(axis=1)
+            trace = trace - repulsion
         step = -1.0 / trace
         s = s + step
         if np.any(np.abs(s - start) > reach) or not np.all(np.isfinite(s)):
@@ -120,7 +155,7 @@ def _newton(frame, controllers, b, c, s: np.ndarray, scale: float) -> np.ndarray
             break
     else:
         return None
-    gaps = np.abs(s[:, None] - s[None, :]) + np.eye(s.size) * np.abs(s).max()
+    gaps = np.where(twins | np.eye(s.size, dtype=bool), np.inf, np.abs(s[:, None] - s[None, :]))
     if np.any(gaps < 1e-6 * np.abs(s)[:, None]):
         return None
     return s
@@ -140,11 +175,15 @@ def exact_closed_loop_poles(
     frame = exact_frame(split)
     b, c = _signals(structure, frame.joints)
     omega = natural_frequencies(frame, count)
-    s = 1j * omega * (1.0 + 1e-9) - 1e-9 * omega  # off the exact root: A is singular there
+    twins = np.abs(omega[:, None] - omega[None, :]) < _DEGENERATE * omega[:, None]
+    np.fill_diagonal(twins, False)
+    # Off the exact roots (A is singular there), and degenerate modes apart from each other.
+    rank = np.array([np.count_nonzero(twins[k, :k]) for k in range(omega.size)])
+    s = 1j * omega * (1.0 + 1e-9 + 1e-7 * rank) - 1e-9 * omega
     scale, increment = 0.0, 1.0 / CONTINUATION_STEPS
     while scale < 1.0:
         target = min(1.0, scale + increment)
-        moved = _newton(frame, controllers, b, c, s, target)
+        moved = _newton(frame, controllers, b, c, s, target, twins)
         if moved is None:
             increment /= 2.0
             if increment < 1e-4:
@@ -232,7 +271,7 @@ def closed_loop(
     fe_poles, stable = None, None
     if fe:
         eig, _ = fe_closed_loop(structure, controllers, modes)
-        stable = bool(np.all(eig.real < 0.0))
+        stable = not bool(np.any(unstable(eig)))
         upper = eig[eig.imag > 0.0]
         fe_poles = upper[np.argmin(np.abs(upper[None, :] - poles[:, None]), axis=1)]
     return StructureLoop(structure, tuple(controllers), omega, poles, fe_poles, stable, share)
@@ -243,7 +282,8 @@ def joint_power_share(structure: Structure, controllers, poles: np.ndarray) -> n
 
     The mode's shape d is the null vector of A(sₙ) (its right singular vector of the
     smallest singular value); controller k absorbs Pₖ = ½ Re(Cₖ(jω) yₖ · conj(jω bₖᵀd))
-    at ω = |sₙ| with yₖ = cₖᵀd; the shares are Pₖ/ΣP, ``(n_modes, n_act)``.
+    at ω = |sₙ| with yₖ = cₖᵀd; the shares are Pₖ/ΣP, ``(n_modes, n_act)`` (nan for a
+    mode no controller reaches).
     """
     split, _ = with_sensor_nodes(structure)
     frame = exact_frame(split)
@@ -256,7 +296,11 @@ def joint_power_share(structure: Structure, controllers, poles: np.ndarray) -> n
     y = shape @ c
     x = shape @ b
     power = 0.5 * np.real(law * y * np.conj(1j * omega[:, None] * x))
-    return power / power.sum(axis=1, keepdims=True)
+    total = power.sum(axis=1, keepdims=True)
+    # A mode no controller reaches dissipates nothing: its shares are undefined (nan).
+    reached = np.abs(total) > 1e-12 * np.abs(power).max()
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(reached, power / total, np.nan)
 
 
 def absorbed_power_w(

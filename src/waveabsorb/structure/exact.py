@@ -147,6 +147,23 @@ class ExactFrame:
         out[:, :, 0, 3] = out[:, :, 3, 0] = -axial * csch
         return out
 
+    def member_denominators(self, s: np.ndarray) -> np.ndarray:
+        """Entire functions whose zeros are the members' clamped–clamped poles of D(s),
+        ``(nfreq, n_members, 2)``: bending 2e^(−z)(1 − cos z cosh z) (z = (−s²ρAL⁴/EI)^¼,
+        bounded form) and axial sinh(z)/z (z = sL/c). det D(s) times their product is
+        free of poles, so Newton's method on it is not repelled by a member pole next to
+        a root (:mod:`waveabsorb.structure.closed_loop`)."""
+        p = self._properties
+        s = np.asarray(s, dtype=complex)[:, None]
+        q = -(s * s) * (p["rho_a"] * p["length"] ** 4 / p["ei"])
+        z = np.sqrt(np.sqrt(q))
+        bending = 2.0 * np.exp(-z) - np.cos(z) * (1.0 + np.exp(-2.0 * z))
+        za = s * p["length"] * np.sqrt(p["rho_a"] / p["ea"])
+        small = np.abs(za) < _AXIAL_SERIES
+        safe = np.where(small, 1.0, za)
+        axial = np.where(small, 1.0 + za * za / 6.0, np.sinh(safe) / safe)
+        return np.stack([bending, axial], axis=-1)
+
     def dynamic_stiffness(self, s: np.ndarray) -> np.ndarray:
         """Global dynamic stiffness D(s) over the free joint DOFs, ``(nfreq, n, n)``."""
         s = np.atleast_1d(np.asarray(s, dtype=complex))
