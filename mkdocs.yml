@@ -42,7 +42,9 @@ nav:
       - The exact beam: exact.md
       - The experiment, emulated: experiment.md
       - Frames and trusses: structures.md
+      - Calibration: calibration.md
       - Limits: limits.md
+      - The report and the explorer: explore.md
   - API reference:
       - Facade (waveabsorb): api/facade.md
       - Configuration: api/config.md
@@ -54,4 +56,6 @@ nav:
       - Simulate: api/simulate.md
       - Experiment: api/experiment.md
       - Structure: api/structure.md
+      - Calibration: api/calibrate.md
       - Report: api/report.md
+      - Explorer: api/explore.md

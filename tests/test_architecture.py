@@ -25,8 +25,10 @@ LAYERS = (
     "experiment",
     "robust",
     "structure",  # frames and trusses: FE, exact (W–W), joint waves, decentralized control
+    "calibrate",  # model updating to measured modes (beam, experiment, robust's names)
     "config",  # TOML → Beam and the experiment's settings (pydantic data)
     "report",
+    "explore",  # the local web app: parses the page's settings, serves report-layer JSON
     "cli",
     "__main__",
     "__init__",  # the facade names every layer

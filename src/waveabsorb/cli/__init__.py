@@ -13,14 +13,18 @@ from signal import SIGTERM
 import click
 
 from waveabsorb.cli.approximation import approximation
+from waveabsorb.cli.calibrate import calibrate
 from waveabsorb.cli.design import design
 from waveabsorb.cli.exact import exact
 from waveabsorb.cli.experiment import experiment
+from waveabsorb.cli.explore import explore
 from waveabsorb.cli.export import export
+from waveabsorb.cli.frf import frf
 from waveabsorb.cli.identify import identify
 from waveabsorb.cli.loop import loop
 from waveabsorb.cli.modes import modes
 from waveabsorb.cli.preset import preset
+from waveabsorb.cli.report import report
 from waveabsorb.cli.robust import robust
 from waveabsorb.cli.run import run
 from waveabsorb.cli.simulate import simulate
@@ -48,6 +52,10 @@ cli.add_command(identify)
 cli.add_command(export)
 cli.add_command(robust)
 cli.add_command(placement)
+cli.add_command(frf)
+cli.add_command(calibrate)
+cli.add_command(report)
+cli.add_command(explore)
 
 
 #: Library argument names and the option that sets each, one spelling for every command.
@@ -79,6 +87,11 @@ OPTION_OF_ARGUMENT = {
     "scheduler": "--scheduler",
     "resume": "--resume",
     "grid": "--grid",
+    "segment_s": "--segment-s",
+    "band_hz": "--band",
+    "noise_percent": "--noise-percent",
+    "stability_orders": "--stability",
+    "port": "--port",
 }
 # Where a library message names an argument: at its start, before " = " or " must", or,
 # for names with an underscore (never ordinary words), anywhere.
