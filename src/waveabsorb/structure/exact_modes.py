@@ -7,10 +7,12 @@ The number of undamped natural frequencies strictly below ω is
 with s{D} the number of negative eigenvalues of the real symmetric global dynamic stiffness
 at ω and J₀ a member's count of clamped–clamped frequencies below ω: the bending count of
 :func:`waveabsorb.beam.exact_segment.clamped_count` at βL plus the axial count ⌈ωL/(πc)⌉ − 1
-(fixed–fixed rod frequencies kπc/L). Every mode is then isolated and refined by a
-vectorized bisection on J alone: a count does not care whether the determinant has a pole
-or a double root nearby, so coincident member and structure frequencies (common in a
-truss of identical members) are found as reliably as any other.
+(fixed–fixed rod frequencies kπc/L). Every mode is then isolated by a vectorized
+bisection on J: once a bracket holds exactly that mode and no member pole, det D changes
+sign there exactly once and a vectorized Illinois (regula falsi) iteration on the sign and
+log of det D finishes it; a bracket that cannot be so isolated (a double root, a root on a
+member's pole: coincident member and structure frequencies, common in a truss of identical
+members) is finished by the bisection on J alone, which does not care.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ MAX_MODES = 500
 _RELATIVE_TOLERANCE = 1e-13
 """Bisection stops when the bracket is this narrow relative to ω (~450 ulp: the count's
 own resolution near a crossing, where an eigenvalue of D passes zero linearly)."""
+_ILLINOIS_STEPS = 100
 _LOW_FACTOR = 1e-4
 """The search starts at this fraction of the stiffest member's √(EI/ρAL⁴)."""
 
@@ -75,13 +78,64 @@ def natural_frequencies(frame: ExactFrame, count: int) -> np.ndarray:
     wanted = np.arange(1, count + 1)
     lo = np.full(count, low)
     hi = np.full(count, high)
+    j_lo, j_hi = np.zeros(count, dtype=np.int64), np.full(count, count, dtype=np.int64)
+    p_lo = np.repeat(member_clamped_count(frame, np.array([low])), count)
+    p_hi = np.repeat(member_clamped_count(frame, np.array([high])), count)
     while True:
-        active = hi - lo > _RELATIVE_TOLERANCE * hi
+        # Isolated: exactly this mode in (lo, hi] and no member pole: det D changes sign
+        # once there, and the Illinois iteration below takes over from the bisection.
+        isolated = (j_lo == wanted - 1) & (j_hi == wanted) & (p_lo == p_hi)
+        active = (hi - lo > _RELATIVE_TOLERANCE * hi) & ~isolated
         if not np.any(active):
             break
         mid = 0.5 * (lo[active] + hi[active])
-        above = mode_count(frame, mid) >= wanted[active]
+        j_mid = mode_count(frame, mid)
+        p_mid = member_clamped_count(frame, mid)
+        above = j_mid >= wanted[active]
         index = np.flatnonzero(active)
-        hi[index[above]] = mid[above]
-        lo[index[~above]] = mid[~above]
+        up, down = index[above], index[~above]
+        hi[up], j_hi[up], p_hi[up] = mid[above], j_mid[above], p_mid[above]
+        lo[down], j_lo[down], p_lo[down] = mid[~above], j_mid[~above], p_mid[~above]
+    isolated = (j_lo == wanted - 1) & (j_hi == wanted) & (p_lo == p_hi)
+    isolated &= hi - lo > _RELATIVE_TOLERANCE * hi
+    if np.any(isolated):
+        lo[isolated], hi[isolated] = _illinois(frame, lo[isolated], hi[isolated])
     return 0.5 * (lo + hi)
+
+
+def _determinant(frame: ExactFrame, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sign and log|det D(ω)| of the real global matrix (no overflow)."""
+    return np.linalg.slogdet(frame.dynamic_stiffness(1j * omega).real)
+
+
+def _illinois(frame: ExactFrame, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Shrink brackets that hold one sign change of det D (one root, no pole) by the
+    Illinois variant of regula falsi, all at once: superlinear, and the bracket is kept."""
+    sign_lo, log_lo = _determinant(frame, lo)
+    sign_hi, log_hi = _determinant(frame, hi)
+    offset = np.maximum(log_lo, log_hi)  # values scaled by the bracket's own magnitude
+    f_lo = sign_lo * np.exp(log_lo - offset)
+    f_hi = sign_hi * np.exp(log_hi - offset)
+    side = np.zeros(lo.size, dtype=np.int64)  # which end was kept last (Illinois halving)
+    for _ in range(_ILLINOIS_STEPS):
+        active = hi - lo > _RELATIVE_TOLERANCE * hi
+        if not np.any(active):
+            break
+        a, b, fa, fb = lo[active], hi[active], f_lo[active], f_hi[active]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = b - fb * (b - a) / (fb - fa)
+        bad = ~np.isfinite(x) | (x <= a) | (x >= b)
+        x = np.where(bad, 0.5 * (a + b), x)
+        sign, log = _determinant(frame, x)
+        fx = sign * np.exp(log - offset[active])
+        index = np.flatnonzero(active)
+        same_as_lo = np.sign(fx) == np.sign(fa)
+        keep_hi, keep_lo = index[same_as_lo], index[~same_as_lo]
+        lo[keep_hi], f_lo[keep_hi] = x[same_as_lo], fx[same_as_lo]
+        hi[keep_lo], f_hi[keep_lo] = x[~same_as_lo], fx[~same_as_lo]
+        f_hi[keep_hi[side[keep_hi] == 1]] *= 0.5  # the same end kept twice: halve it
+        f_lo[keep_lo[side[keep_lo] == -1]] *= 0.5
+        side[keep_hi], side[keep_lo] = 1, -1
+        exact = fx == 0.0
+        lo[index[exact]] = hi[index[exact]] = x[exact]
+    return lo, hi
