@@ -42,6 +42,7 @@ nav:
       - Weighted design, noncollocated sensor: design.md
       - The exact beam: exact.md
       - The experiment, emulated: experiment.md
+      - Frames and trusses: structures.md
       - Calibration: calibration.md
       - Limits: limits.md
       - The report and the explorer: explore.md
@@ -55,6 +56,7 @@ nav:
       - Loop: api/loop.md
       - Simulate: api/simulate.md
       - Experiment: api/experiment.md
+      - Structure: api/structure.md
       - Calibration: api/calibrate.md
       - Report: api/report.md
       - Explorer: api/explore.md

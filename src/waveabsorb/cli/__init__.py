@@ -28,6 +28,7 @@ from waveabsorb.cli.report import report
 from waveabsorb.cli.robust import robust
 from waveabsorb.cli.run import run
 from waveabsorb.cli.simulate import simulate
+from waveabsorb.cli.structure import placement
 
 EXIT_USAGE = 2
 
@@ -50,6 +51,7 @@ cli.add_command(experiment)
 cli.add_command(identify)
 cli.add_command(export)
 cli.add_command(robust)
+cli.add_command(placement)
 cli.add_command(frf)
 cli.add_command(calibrate)
 cli.add_command(report)

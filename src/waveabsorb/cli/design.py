@@ -159,6 +159,15 @@ def design(config, fmin_hz, fmax_hz, points, method, as_json, force, **options) 
     filter and the sample-and-hold inside it, the noncollocated sensor, a stable,
     minimum-phase rational fit and an optional robust objective (docs/design.md).
     """
+    from waveabsorb.cli.structure import refuse_beam_options, structure_of
+
+    structure = structure_of(config)
+    if structure is not None:  # a [structure] config: one design per controlled joint
+        from waveabsorb.cli.structure import design_command
+        from waveabsorb.cli.structure import typed as given
+
+        refuse_beam_options(("fmin_hz", "fmax_hz", "as_json"))
+        return design_command(structure, (given("fmin_hz"), given("fmax_hz")), as_json)
     context = click.get_current_context()
     typed = {
         name
