@@ -55,10 +55,13 @@ def _svg(fig) -> str:
     return text
 
 
-def render(fig, fmt: str = "png") -> bytes | str:
-    """The figure as PNG bytes or SVG text."""
-    if fmt not in ("png", "svg"):
-        raise ValueError(f"fmt must be 'png' or 'svg' (got {fmt!r})")
+def render(fig, fmt: str = "png") -> bytes | str | tuple[bytes, str]:
+    """The figure as PNG bytes, SVG text, or both (``fmt="both"``: one figure built, two
+    files rendered from it)."""
+    if fmt not in ("png", "svg", "both"):
+        raise ValueError(f"fmt must be 'png', 'svg' or 'both' (got {fmt!r})")
+    if fmt == "both":
+        return _png(fig), _svg(fig)
     return _png(fig) if fmt == "png" else _svg(fig)
 
 

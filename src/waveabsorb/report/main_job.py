@@ -175,8 +175,9 @@ def main_job(
             title="Rational estimates of √s (thesis Fig. 4)", fmt=fmt,
         ),
     }  # fmt: skip
-    pngs = {file: draw("png") for file, draw in drawings.items()}
-    svgs = {file.removesuffix(".png"): draw("svg") for file, draw in drawings.items()}
+    rendered = {file: draw("both") for file, draw in drawings.items()}
+    pngs = {file: png for file, (png, _) in rendered.items()}
+    svgs = {file.removesuffix(".png"): svg for file, (_, svg) in rendered.items()}
     return MainJob(
         beam_name=beam.name,
         dt=dt,
