@@ -128,7 +128,7 @@ GOOD = "mode,frequency_hz\n1,0.95\n2,17.0\n"
     ("text", "args", "message"),
     [
         ("mode,frequency_hz,colour\n1,0.95,red\n", ["--fit", "second_moment_m4"],
-         "unknown column 'colour'"),
+         "unknown column 'colour' (columns: mode, frequency_hz,"),  # a column, not an option
         ("mode,frequency_hz\n1,-0.95\n", ["--fit", "second_moment_m4"],
          "a natural frequency must be positive"),
         ("mode,frequency_hz\n1,0.95\n", ["--fit", "second_moment_m4", "--fit",

@@ -102,9 +102,24 @@ _ARGUMENT = re.compile(
 )
 
 
-def option_message(message: str) -> str:
-    """A library message with the arguments it names spelled as command-line options."""
-    return _ARGUMENT.sub(lambda m: OPTION_OF_ARGUMENT[m.group(0)], message)
+def option_message(message: str, options: set[str] | None = None) -> str:
+    """A library message with the arguments it names spelled as command-line options: only
+    as ``options`` (the running command's flags, when given), so that a name the command
+    has no option for (``frequency_hz``, a column of a measured file) stays as written."""
+
+    def spell(match: re.Match) -> str:
+        option = OPTION_OF_ARGUMENT[match.group(0)]
+        return option if options is None or option in options else match.group(0)
+
+    return _ARGUMENT.sub(spell, message)
+
+
+def _options_of(args: list[str]) -> set[str] | None:
+    """The flags of the command named first in ``args`` (``None`` if it names none)."""
+    command = cli.commands.get(args[0]) if args else None
+    if command is None:
+        return None
+    return {flag for param in command.params for flag in getattr(param, "opts", ())}
 
 
 EXIT_INTERNAL = 1
@@ -210,7 +225,7 @@ def main(argv: list[str] | None = None) -> int:
     except MemoryError:
         return _fail("out of memory: the request is too large for this machine (docs/limits.md)")
     except ValueError as exc:
-        return _fail(option_message(str(exc)))
+        return _fail(option_message(str(exc), _options_of(args)))
     except FileExistsError as exc:
         return _fail(f"{exc.filename} exists; pass --force to overwrite it")
     except BrokenPipeError:  # the reader went away (e.g. `| head`): nothing more to say
