@@ -147,6 +147,9 @@ def test_beam_only_commands_say_which_commands_take_a_structure(tmp_path, run_cl
     status, out, err = run_cli("simulate", _write(tmp_path, LFRAME))
     assert status == 2 and out == "" and err.count("\n") == 1
     assert "works with modes, exact, design, loop, run and placement" in err
+    status, out, err = run_cli("experiment", "preset:truss10")  # a structure preset
+    assert status == 2 and out == "" and err.count("\n") == 1
+    assert "'truss10' is a structure: modes, exact, design, loop, run and placement" in err
 
 
 def test_placement_on_a_local_dask_cluster_equals_the_serial_run(tmp_path, run_json):

@@ -44,6 +44,11 @@ def preset_names() -> list[str]:
 
 def preset_text(name: str) -> str:
     """The TOML text of a built-in preset."""
+    if name in STRUCTURE_PRESETS:
+        raise ConfigError(
+            f"preset {name!r} is a structure: modes, exact, design, loop, run and placement "
+            "take it as preset:" + name
+        )
     if name not in preset_names():
         raise ConfigError(f"unknown preset {name!r} (available: {', '.join(preset_names())})")
     return resources.files("waveabsorb.presets").joinpath(f"{name}.toml").read_text("utf-8")
