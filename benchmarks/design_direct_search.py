@@ -23,7 +23,12 @@ workers=1), warm-started from the shipped controller (converted into this parame
 and, for larger orders, the same with extra sections near the identity, then Nelder–Mead.
 
     python benchmarks/design_direct_search.py [--orders=6,8] [--maxiter=200] [--popsize=10]
-        [--seed=0] [--out=FILE.json] [--quick]
+        [--seed=0] [--out=FILE.json] [--quick] [--start=RUN.json --spread=0.03]
+        [--targets=0.037,0.01,0.01] [--single-probe]
+
+``--start`` starts from a previous run's best (``--out``) of the same or a lower order (padded
+with cancelling pole–zero pairs), ``--spread`` draws DE's population around the start
+(Gaussian, that standard deviation in the parameters) instead of over the whole box.
 """
 
 from __future__ import annotations
@@ -66,6 +71,8 @@ DT = 0.01
 RADIUS = 0.995
 Z_REF = np.exp(1j * 2 * math.pi * 5.0 * DT)
 PROBE_GAINS = np.geomspace(1.0, GAIN_MARGIN_PROBE, 16)[1:]
+if "--single-probe" in sys.argv:  # as the first runs of docs/design.md §6 did: only at 2
+    PROBE_GAINS = np.array([GAIN_MARGIN_PROBE])
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "docs" / "controllers" / "fss_order6_max_damping.json"
 
@@ -138,7 +145,7 @@ def from_shipped(order: int) -> tuple[np.ndarray, float]:
     x = np.zeros(1 + 4 * n)
     x[1 : 1 + 2 * n] = ps
     x[1 + 2 * n :] = zs
-    zeros, poles, unit = discrete_part(np.concatenate([[0.0], x[1:]]), order, 1.0)
+    *_, unit = discrete_part(np.concatenate([[0.0], x[1:]]), order, 1.0)
     x[0] = math.log10(abs(d.gain / unit))
     return x, float(np.sign(d.gain))
 
