@@ -12,8 +12,8 @@
 
    * ``max-damping``: maximize the worst, over the model set (:mod:`~waveabsorb.robust.models`)
      and over modes 1..k, of ζ_i / target_i, subject to every loop of the set stable and the
-     nominal loop stable at twice the gain (a 6 dB gain margin; other margins by the same
-     probe at 10^(g/20)). SciPy's ``differential_evolution`` with a fixed seed, the fit in the
+     nominal loop stable at every factor up to twice the gain (a 6 dB gain margin; other
+     margins up to 10^(g/20)). SciPy's ``differential_evolution`` with a fixed seed, the fit in the
      initial population: the objective is a minimum over modes and models, so it is not
      differentiable where the worst mode changes and is flat where a mode cannot be moved;
      a population search needs neither a gradient nor a smooth surrogate and is reproducible
@@ -55,6 +55,8 @@ OBJECTIVES: tuple[str, ...] = ("none", "max-damping", "absorbed-power")
 DEFAULT_TARGETS = (0.037, 0.01, 0.01)
 """Issue 15's targets: mode 1 at the thesis' lab ζ (Table 4), modes 2 and 3 at ζ = 0.01."""
 MAX_DESIGN_ORDER = 32
+MARGIN_PROBES = 15
+"""Gain factors, 1 to the margin's, at which the nominal loop must be stable during a search."""
 SEARCH_HALF_WIDTH = 4.0
 """The search box: each log-parameter of the fit ± 4 (a factor e⁴ ≈ 55 in a root's scale)."""
 
@@ -262,6 +264,10 @@ def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=Non
     probe = 10 ** (spec.gain_margin_db / 20.0)
     if spec.gain_margin_db == 6.0:  # "6 dB" as the thesis' rule means it: half the limit
         probe = GAIN_MARGIN_PROBE
+    # Stable at every factor from 1 to the probe, not just at its ends: a conditionally
+    # stable loop can be stable at 1 and at 2 and unstable between (a 0.04 dB margin found
+    # so by a direct search); the reported margin is the true one (``margins``).
+    probes = np.geomspace(1.0, probe, MARGIN_PROBES)[1:]
     count = [0]
 
     def objective(x: np.ndarray) -> float:
@@ -271,11 +277,12 @@ def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=Non
             at_one = evaluate_on_set(models, c, spec.modes, margins=False)
             nominal = evaluate_on_set(
                 ModelSet(models.names, models.values[:1], models.plants[:1], models.dt,
-                         models.elastic_frequencies_hz), c, spec.modes, gains=[probe],
-            )[0]  # fmt: skip
+                         models.elastic_frequencies_hz), c, spec.modes, gains=probes,
+            )  # fmt: skip
         except ValueError:
             return 10.0
-        return damping_score(at_one, spec.targets, bool(nominal.stable[0]))
+        margin_ok = all(bool(e.stable[0]) for e in nominal)
+        return damping_score(at_one, spec.targets, margin_ok)
 
     x0 = fit.parameters
     # Lightly damped controller poles are allowed here (unlike in the fit): every candidate's
