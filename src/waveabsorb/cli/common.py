@@ -14,6 +14,20 @@ config_argument = click.argument(
     "config", required=False, type=click.Path(dir_okay=False, path_type=str), metavar="[CONFIG]"
 )
 json_option = click.option("--json", "as_json", is_flag=True, help="Print machine-readable JSON.")
+controller_file_option = click.option(
+    "--controller",
+    "controller_file",
+    default=None,
+    metavar="FILE.json",
+    help="Also run a designed controller ('waveabsorb design --out'), as the law 'designed'.",
+)
+
+
+def disturbance_option(default_hz: float, help_text: str):
+    """``--disturbance-hz`` (Hz), one spelling for every command that drives the beam."""
+    return click.option(
+        "--disturbance-hz", type=float, default=default_hz, show_default=True, help=help_text
+    )
 
 
 _JSON_FD: list[int] = []

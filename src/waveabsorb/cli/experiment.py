@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import config_argument, echo, json_option, print_json, print_table
+from waveabsorb.cli.common import (
+    config_argument,
+    controller_file_option,
+    echo,
+    json_option,
+    print_json,
+    print_table,
+)
 
 _KEYS_HELP = """\b
 JSON keys: beam, hub_inertia_kg_m2, hub_radius_m, sample_rate_hz, elastic_frequencies_hz,
@@ -30,13 +37,7 @@ own gain 1) joins initial_condition, initial_condition_linear, forced and forced
 @click.option(
     "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Sensor-noise seed."
 )
-@click.option(
-    "--controller",
-    "controller_file",
-    default=None,
-    metavar="FILE.json",
-    help="Also run a designed controller ('waveabsorb design --out'), as the law 'designed'.",
-)
+@controller_file_option
 @click.option(
     "--controller-c",
     "compiled",

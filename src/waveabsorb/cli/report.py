@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import config_argument, echo, json_option, print_json
+from waveabsorb.cli.common import config_argument, disturbance_option, echo, json_option, print_json
 from waveabsorb.cli.loop_options import law_options
 from waveabsorb.simulate.responses import BEAM_M_DISTURBANCE_HZ
 
@@ -21,13 +21,7 @@ absorbed_power (frequency_hz, fraction_kappa_hinf, fraction_kappa_power), experi
 @click.command(epilog=_KEYS_HELP)
 @config_argument
 @law_options
-@click.option(
-    "--disturbance-hz",
-    type=float,
-    default=BEAM_M_DISTURBANCE_HZ,
-    show_default=True,
-    help="Frequency of the 0.05 N·m disturbance (Hz).",
-)
+@disturbance_option(BEAM_M_DISTURBANCE_HZ, "Frequency of the 0.05 N·m disturbance (Hz).")
 @click.option("--out", "out_dir", required=True, help="Folder for report.html and report.json.")
 @click.option("--force", is_flag=True, help="Overwrite files already in --out.")
 @json_option  # fmt: skip

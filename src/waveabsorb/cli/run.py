@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import config_argument, echo, json_option, print_json, print_table
+from waveabsorb.cli.common import (
+    config_argument,
+    controller_file_option,
+    echo,
+    json_option,
+    print_json,
+    print_table,
+)
 from waveabsorb.controllers.laws import DEFAULT_CUTOFF_RAD_S
 from waveabsorb.loop.setup import DEFAULT_DT_S
 
@@ -53,13 +60,7 @@ def _steps(as_json: bool):
     help="Sensor filter cutoff (rad/s).",
 )
 @click.option("--force", is_flag=True, help="Overwrite figures already in --out.")
-@click.option(
-    "--controller",
-    "controller_file",
-    default=None,
-    metavar="FILE.json",
-    help="Also run a designed controller ('waveabsorb design --out'), as the law 'designed'.",
-)
+@controller_file_option
 @json_option  # fmt: skip
 def run(config, out_dir, ts, cutoff, force, controller_file, as_json) -> None:
     """Modes, wave design, √s+filter and derivative+filter loops, Bode, 1-Hz forced

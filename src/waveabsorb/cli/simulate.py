@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import config_argument, json_option, print_json, print_table
+from waveabsorb.cli.common import (
+    config_argument,
+    disturbance_option,
+    json_option,
+    print_json,
+    print_table,
+)
 from waveabsorb.cli.loop_options import law_options
 from waveabsorb.simulate.responses import BEAM_M_DISTURBANCE_HZ, BEAM_M_DISTURBANCE_NM
 
@@ -18,13 +24,7 @@ peak_closed_rad, peak_moment_nm (within the 20/f record); with --csv also csv.
 @click.command(epilog=_KEYS_HELP)
 @config_argument
 @law_options
-@click.option(
-    "--disturbance-hz",
-    type=float,
-    default=BEAM_M_DISTURBANCE_HZ,
-    show_default=True,
-    help="Disturbance frequency f (Hz); record length 20/f.",
-)
+@disturbance_option(BEAM_M_DISTURBANCE_HZ, "Disturbance frequency f (Hz); record length 20/f.")
 @click.option(
     "--amplitude-nm",
     type=float,
