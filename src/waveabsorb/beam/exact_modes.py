@@ -180,6 +180,48 @@ def _reference_frequency(beam: ExactBeam) -> float:
     return float(np.sqrt(beam.flexural_rigidity_n_m2 / (beam.linear_density_kg_m * length**4)))
 
 
+def isolate_modes(count, poles, wanted, brackets, tolerance, steps=_BISECTION_STEPS):
+    """Vectorized Wittrick–Williams bisection: shrink each bracket (lo, hi] of mode
+    ``wanted[k]`` until it holds that mode alone and no pole of the clamped parts (det D
+    then changes sign once inside: a root finder takes over) or is narrower than
+    ``tolerance·hi`` (a double root, or a root on a pole: the count has located it).
+
+    Parameters
+    ----------
+    count, poles
+        ``f(omega_rad_s) -> int array``: the mode count J(ω) and the clamped parts' poles
+        below ω (J₀), for an array of frequencies.
+    wanted
+        Mode numbers, ``(n,)``.
+    brackets
+        ``(lo, hi, j_lo, j_hi, p_lo, p_hi)``, each ``(n,)``: the ends (rad/s) and their
+        counts; refined copies are returned in the same order.
+    tolerance
+        Relative width below which a bracket is left as it is.
+    steps
+        Bisection steps at most.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The refined ``(lo, hi, j_lo, j_hi, p_lo, p_hi)``.
+    """
+    lo, hi, j_lo, j_hi, p_lo, p_hi = (np.array(b) for b in brackets)
+    for _ in range(steps):
+        isolated = (j_lo == wanted - 1) & (j_hi == wanted) & (p_lo == p_hi)
+        active = ~isolated & (hi - lo > tolerance * hi)
+        if not np.any(active):
+            break
+        mid = 0.5 * (lo[active] + hi[active])
+        j_mid, p_mid = count(mid), poles(mid)
+        upper = j_mid >= wanted[active]
+        index = np.flatnonzero(active)
+        up, down = index[upper], index[~upper]
+        hi[up], j_hi[up], p_hi[up] = mid[upper], j_mid[upper], p_mid[upper]
+        lo[down], j_lo[down], p_lo[down] = mid[~upper], j_mid[~upper], p_mid[~upper]
+    return lo, hi, j_lo, j_hi, p_lo, p_hi
+
+
 def natural_frequencies(beam: ExactBeam, count: int) -> np.ndarray:
     """The first ``count`` undamped natural frequencies ωₙ (rad/s), ascending, rigid modes as 0.
 
@@ -215,20 +257,10 @@ def natural_frequencies(beam: ExactBeam, count: int) -> np.ndarray:
     j_hi = np.full(elastic.size, mode_count(beam, np.array([hi_value]))[0])
     p_lo = np.full(elastic.size, _segment_poles_count(beam, np.array([lo_value]))[0])
     p_hi = np.full(elastic.size, _segment_poles_count(beam, np.array([hi_value]))[0])
-    for _ in range(_BISECTION_STEPS):
-        isolated = (j_lo == elastic - 1) & (j_hi == elastic) & (p_lo == p_hi)
-        narrow = hi - lo <= 4.0 * np.finfo(float).eps * hi
-        active = ~(isolated | narrow)
-        if not np.any(active):
-            break
-        mid = 0.5 * (lo[active] + hi[active])
-        j_mid = mode_count(beam, mid)
-        p_mid = _segment_poles_count(beam, mid)
-        upper = j_mid >= elastic[active]
-        index = np.flatnonzero(active)
-        up, down = index[upper], index[~upper]
-        hi[up], j_hi[up], p_hi[up] = mid[upper], j_mid[upper], p_mid[upper]
-        lo[down], j_lo[down], p_lo[down] = mid[~upper], j_mid[~upper], p_mid[~upper]
+    lo, hi, j_lo, j_hi, p_lo, p_hi = isolate_modes(
+        lambda w: mode_count(beam, w), lambda w: _segment_poles_count(beam, w), elastic,
+        (lo, hi, j_lo, j_hi, p_lo, p_hi), 4.0 * np.finfo(float).eps,
+    )  # fmt: skip
     for k, mode in enumerate(elastic):
         isolated = j_lo[k] == mode - 1 and j_hi[k] == mode and p_lo[k] == p_hi[k]
         if not isolated:  # double root or a root on a segment pole: the count located it

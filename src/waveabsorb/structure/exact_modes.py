@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from waveabsorb.beam.exact_modes import isolate_modes
 from waveabsorb.beam.exact_segment import clamped_count
 from waveabsorb.structure.exact import ExactFrame
 
@@ -81,21 +82,12 @@ def natural_frequencies(frame: ExactFrame, count: int) -> np.ndarray:
     j_lo, j_hi = np.zeros(count, dtype=np.int64), np.full(count, count, dtype=np.int64)
     p_lo = np.repeat(member_clamped_count(frame, np.array([low])), count)
     p_hi = np.repeat(member_clamped_count(frame, np.array([high])), count)
-    while True:
-        # Isolated: exactly this mode in (lo, hi] and no member pole: det D changes sign
-        # once there, and the Illinois iteration below takes over from the bisection.
-        isolated = (j_lo == wanted - 1) & (j_hi == wanted) & (p_lo == p_hi)
-        active = (hi - lo > _RELATIVE_TOLERANCE * hi) & ~isolated
-        if not np.any(active):
-            break
-        mid = 0.5 * (lo[active] + hi[active])
-        j_mid = mode_count(frame, mid)
-        p_mid = member_clamped_count(frame, mid)
-        above = j_mid >= wanted[active]
-        index = np.flatnonzero(active)
-        up, down = index[above], index[~above]
-        hi[up], j_hi[up], p_hi[up] = mid[above], j_mid[above], p_mid[above]
-        lo[down], j_lo[down], p_lo[down] = mid[~above], j_mid[~above], p_mid[~above]
+    # Isolated: exactly this mode in (lo, hi] and no member pole: det D changes sign once
+    # there, and the Illinois iteration below takes over from the bisection.
+    lo, hi, j_lo, j_hi, p_lo, p_hi = isolate_modes(
+        lambda w: mode_count(frame, w), lambda w: member_clamped_count(frame, w), wanted,
+        (lo, hi, j_lo, j_hi, p_lo, p_hi), _RELATIVE_TOLERANCE, steps=10_000,
+    )  # fmt: skip
     isolated = (j_lo == wanted - 1) & (j_hi == wanted) & (p_lo == p_hi)
     isolated &= hi - lo > _RELATIVE_TOLERANCE * hi
     if np.any(isolated):
