@@ -121,12 +121,11 @@ def _aberth(roots, g, p11, p12, p21, p22, slope, offset, d, czeros, cpoles, ck, 
 def _track(gains, start, p11, p12, p21, p22, slope, offset, d, czeros, cpoles, ck, scale,
            trace, trace_sq):  # fmt: skip
     """Roots at each of the sorted ``gains`` from the roots ``start`` at ``gains[0]``;
-    returns them ``(n_gains, n)`` and which gains were accepted."""
+    returns them ``(n_gains, n)`` and how many leading gains were accepted (the rest of
+    ``out`` is not computed)."""
     n = start.size
     out = np.empty((gains.size, n), dtype=np.complex128)
-    ok = np.zeros(gains.size, dtype=np.bool_)
     out[0] = start
-    ok[0] = True
     roots = start.copy()
     for i in range(1, gains.size):
         trial = roots.copy()
@@ -141,13 +140,11 @@ def _track(gains, start, p11, p12, p21, p22, slope, offset, d, czeros, cpoles, c
             tolerance = 1e-9 * (size + scale * scale)
             converged = abs(s1 - trace[i]) <= 1e-9 * (np.sqrt(size) + scale) * np.sqrt(n)
             converged = converged and abs(s2 - trace_sq[i]) <= tolerance
+        if not converged:
+            return out, i  # the caller solves gain i directly and resumes from it
         out[i] = trial
-        ok[i] = converged
-        if converged:
-            roots = trial
-        else:
-            return out, ok, i  # the caller solves gain i directly and resumes from it
-    return out, ok, gains.size
+        roots = trial
+    return out, gains.size
 
 
 def track_poles(sections, czeros, cpoles, ck, d, gains, start, trace, trace_sq, solve):
@@ -185,7 +182,7 @@ def track_poles(sections, czeros, cpoles, ck, d, gains, start, trace, trace_sq, 
     out = np.empty((gains.size, start.size), dtype=complex)
     first, roots, direct = 0, np.asarray(start, dtype=complex), 0
     while True:
-        part, _, stop = _track(gains[first:], roots, *args, trace[first:], trace_sq[first:])
+        part, stop = _track(gains[first:], roots, *args, trace[first:], trace_sq[first:])
         out[first : first + stop] = part[:stop]
         first += stop
         if first == gains.size:
