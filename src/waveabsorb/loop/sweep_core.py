@@ -140,10 +140,10 @@ def _tracked(core: _Core, gains: np.ndarray) -> np.ndarray | None:
     """All poles at the sorted ``gains`` by root tracking (:mod:`waveabsorb.loop.tracking`),
     or ``None`` when the sweep is too short to repay it (:data:`TRACK_MIN_GAINS`,
     :data:`TRACK_LOAD_GAINS`) or the plant has no modal sections."""
-    sections = _modal_sections(core)
     loaded = "waveabsorb.loop.tracking" in sys.modules
     if gains.size < (TRACK_MIN_GAINS if loaded else TRACK_LOAD_GAINS):
         return None
+    sections = _modal_sections(core)
     if sections is None or np.any(np.diff(gains) < 0):
         return None
     from waveabsorb.loop.tracking import track_poles
