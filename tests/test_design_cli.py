@@ -88,7 +88,15 @@ def test_experiment_runs_the_designed_law(run_json, controller_file):
 
 
 def test_max_damping_search_is_reproducible_and_never_worse_than_its_start():
-    spec = DesignSpec(objective="max-damping", maxiter=1, popsize=2, seed=4, points=24)
+    spec = DesignSpec(
+        objective="max-damping",
+        maxiter=1,
+        popsize=2,
+        seed=4,
+        points=24,
+        refine_runs=1,
+        check_points=3,
+    )
     first = design_controller(default_beam(), spec)
     second = design_controller(default_beam(), spec)
     for name in ("zeros", "poles", "gain"):

@@ -41,7 +41,7 @@ With any design option (--weight, --filter-cutoff, --ts, --sensor-offset-m, --or
 """
 _DESIGN_OPTIONS = ("weight", "filter_cutoff", "ts", "sensor_offset_m", "order", "objective",
                    "vary", "out_dir", "damping_target", "modes", "gain_margin_db", "seed",
-                   "maxiter", "popsize")  # fmt: skip
+                   "maxiter", "popsize", "refine_runs")  # fmt: skip
 
 
 def parse_weight(text: str):
@@ -145,6 +145,12 @@ def parse_weight(text: str):
 @click.option("--seed", type=click.IntRange(min=0), default=None, help="Search seed [0].")
 @click.option("--maxiter", type=int, default=None, help="Search generations [60].")
 @click.option("--popsize", type=int, default=None, help="Search population factor [12].")
+@click.option(
+    "--refine-runs",
+    type=int,
+    default=None,
+    help="max-damping: most SLSQP runs refining the population's best (0: none) [12].",
+)
 @click.option("--out", "out_dir", default=None, help="Write DIR/controller.json.")
 @click.option("--force", is_flag=True, help="Replace a controller.json already in --out.")
 @json_option  # fmt: skip
@@ -209,7 +215,7 @@ def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) 
     renames = {"filter_cutoff": "filter_cutoff_rad_s", "ts": "ts_s", "sensor_offset_m":
                "sensor_offset_m", "order": "order", "objective": "objective", "modes": "modes",
                "gain_margin_db": "gain_margin_db", "seed": "seed", "maxiter": "maxiter",
-               "popsize": "popsize"}  # fmt: skip
+               "popsize": "popsize", "refine_runs": "refine_runs"}  # fmt: skip
     for option, field in renames.items():
         if options[option] is not None:
             fields[field] = options[option]

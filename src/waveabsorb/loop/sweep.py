@@ -133,6 +133,19 @@ def _assign(cost: np.ndarray) -> np.ndarray:
     return nearest
 
 
+def assign_modes(cost: np.ndarray) -> np.ndarray:
+    """The mode-to-pole matching every analysis reports: per gain, each mode (row) gets the
+    free closed-loop pole (column) of the globally smallest remaining cost. ``cost`` is
+    ``(k, n_modes, n_poles)`` (∞ for non-candidates); returns indices ``(k, n_modes)``."""
+    return _assign(cost)
+
+
+def loop_core(plant: ModalPlant | DiscreteModalPlant, controller: Zpk) -> _Core:
+    """The gain-independent part of a loop (realizations, open-loop poles per mode, rigid
+    modes set aside), as every sweep and search of it starts."""
+    return _core(plant, controller)
+
+
 def _evaluate(core: _Core, gains: np.ndarray, track: bool = False) -> BatchedAnalysis:
     """The loop at each of ``gains`` (1-D, finite), in chunks that fit ``_CHUNK_BYTES``;
     with ``track`` (sorted gains) the poles come from :func:`_tracked` when it applies."""

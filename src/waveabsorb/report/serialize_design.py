@@ -37,11 +37,12 @@ def _weight(weight) -> Document | None:
 
 
 def predicted_document(design) -> Document:
-    """``predicted``: the nominal loop (mode 1, gain margin) and stability over the set."""
+    """``predicted``: the nominal loop (mode 1, gain margin) and stability over the set and
+    its check grid."""
     evaluation = design.evaluation
     nominal = evaluation.damping_ratios[0]
     return {
-        "stable": evaluation.all_stable,
+        "stable": design.predicted_stable,
         "mode1_damping": _number(nominal[0]),
         "gain_margin_db": _number(evaluation.gain_margin_db),
     }
@@ -62,6 +63,22 @@ def set_document(design) -> Document:
         ],
         "worst_damping_ratios": [_number(z) for z in evaluation.worst],
         "targets": list(design.spec.targets),
+    }
+
+
+def grid_document(design) -> Document | None:
+    """The check grid over the set's box: its size and the controller's worst on it."""
+    check, evaluation = design.check, design.check_evaluation
+    if check is None:
+        return None
+    return {
+        "parameters": list(check.names),
+        "points_per_parameter": round(check.n_models ** (1.0 / len(check.names))),
+        "loops": check.n_models,
+        "all_stable": evaluation.all_stable,
+        "unstable_loops": int(np.count_nonzero(~evaluation.stable)),
+        "max_spectral_radius": _number(np.max(evaluation.spectral_radius)),
+        "worst_damping_ratios": [_number(z) for z in np.nanmin(evaluation.damping_ratios, 0)],
     }
 
 
@@ -91,6 +108,8 @@ def controller_document(design) -> Document:
             "filter": "digital, matched pole-zero at ts_s (in the controller above)",
         },
         "design": design_record(design),
+        "set": set_document(design),
+        "grid": grid_document(design),
         "predicted": predicted_document(design),
     }
 
@@ -126,9 +145,33 @@ def design_record(design) -> Document:
             "seed": search.seed,
             "maxiter": spec.maxiter,
             "popsize": spec.popsize,
+            "refinement": _refinement(search.refinement),
         },
         "modes": spec.modes,
         "gain_margin_db_required": spec.gain_margin_db,
+    }
+
+
+def _refinement(refinement) -> dict | None:
+    """The epigraph refinement's record (``None`` if it did not run)."""
+    if refinement is None:
+        return None
+    result = refinement.search
+    return {
+        "optimizer": "scipy SLSQP (epigraph of the worst ratio, z-sections)",
+        "order": result.order,
+        "start_worst_ratio": _number(result.start_value),
+        "worst_ratio": _number(result.value),
+        "runs": result.restarts,
+        "iterations": result.iterations,
+        "evaluations": result.evaluations,
+        "grid_rounds": refinement.rounds,
+        "added_models": [
+            {name: float(v) for name, v in zip(refinement.models.names, row, strict=True)}
+            for row in refinement.added
+        ],
+        "z_sections": [float(v) for v in result.parameters],
+        "sign": result.sign,
     }
 
 
@@ -139,6 +182,7 @@ def design_controller_document(design, files: list[str]) -> Document:
         **design_record(design),
         "controller": zpk_document(design.controller),
         "set": set_document(design),
+        "grid": grid_document(design),
         "predicted": predicted_document(design),
         "files": files,
     }

@@ -27,6 +27,8 @@ MAX_SET_PARAMETERS = 6
 """At most 2⁶ = 64 corners (each one modal analysis and one closed loop per evaluation)."""
 MARGIN_SEARCH_TOP = 1000.0
 """Gain margins are searched up to a factor 1000 (60 dB)."""
+MAX_GRID_MODELS = 4096
+"""Largest check grid (loops)."""
 GAIN_MARGIN_PROBE = 2.0
 """The search's gain-margin test for 6 dB: the nominal loop is also closed at this factor."""
 
@@ -88,6 +90,48 @@ def _beam_with(beam, names, values):
     return Beam.model_validate(data)
 
 
+def _uncertain(beam, vary: tuple[str, ...] | None, dt: float) -> list[Uncertain]:
+    specs = default_vary(beam) if vary is None else tuple(vary)
+    loop = {"gain": 1.0, "cutoff_rad_s": 30.0, "ts_s": dt, "delay_s": 0.0}
+    uncertain: list[Uncertain] = [parse_uncertain(text, beam, loop) for text in specs]
+    names = tuple(u.name for u in uncertain)
+    if len(set(names)) != len(names):
+        raise ValueError(f"vary names a parameter twice ({', '.join(names)})")
+    if len(names) > MAX_SET_PARAMETERS:
+        raise ValueError(f"vary: at most {MAX_SET_PARAMETERS} parameters (got {len(names)})")
+    for u in uncertain:
+        if u.name in loop:
+            raise ValueError(
+                f"vary {u.name}: the design set varies the beam; the loop's {u.name} is fixed"
+            )
+    return uncertain
+
+
+def _settings(dt: float, experiment):
+    from waveabsorb.experiment.hardware import ExperimentSettings
+
+    settings = ExperimentSettings() if experiment is None else experiment
+    hardware = settings.hardware.model_copy(update={"sample_rate_hz": 1.0 / dt})
+    return settings.model_copy(update={"hardware": hardware})
+
+
+def set_of(beam, names: tuple[str, ...], rows, dt: float, experiment=None) -> ModelSet:
+    """The hub loops of ``beam`` with the parameters ``names`` set to each row of ``rows``
+    (``(n_models, n_parameters)``; row 0 is taken as the nominal for the margin)."""
+    from waveabsorb.experiment.rig import build_rig
+
+    settings = _settings(dt, experiment)
+    rows = np.asarray(rows, dtype=float).reshape(-1, len(names))
+    plants = []
+    frequencies = None
+    for row in rows:
+        rig = build_rig(_beam_with(beam, names, row), settings, sweep=False)
+        plants.append(rig.analysis_plant())
+        if frequencies is None:
+            frequencies = rig.elastic_frequencies_hz
+    return ModelSet(tuple(names), rows, tuple(plants), float(dt), np.asarray(frequencies))
+
+
 def model_set(beam, vary: tuple[str, ...] | None, dt: float, experiment=None) -> ModelSet:
     """Build the design set (module docstring).
 
@@ -102,38 +146,54 @@ def model_set(beam, vary: tuple[str, ...] | None, dt: float, experiment=None) ->
     experiment
         :class:`~waveabsorb.experiment.hardware.ExperimentSettings` (default: the thesis').
     """
-    from waveabsorb.experiment.hardware import ExperimentSettings
-    from waveabsorb.experiment.rig import build_rig
-
-    settings = ExperimentSettings() if experiment is None else experiment
-    hardware = settings.hardware.model_copy(update={"sample_rate_hz": 1.0 / dt})
-    settings = settings.model_copy(update={"hardware": hardware})
-    specs = default_vary(beam) if vary is None else tuple(vary)
-    loop = {"gain": 1.0, "cutoff_rad_s": 30.0, "ts_s": dt, "delay_s": 0.0}
-    uncertain: list[Uncertain] = [parse_uncertain(text, beam, loop) for text in specs]
-    names = tuple(u.name for u in uncertain)
-    if len(set(names)) != len(names):
-        raise ValueError(f"vary names a parameter twice ({', '.join(names)})")
-    if len(names) > MAX_SET_PARAMETERS:
-        raise ValueError(f"vary: at most {MAX_SET_PARAMETERS} parameters (got {len(names)})")
-    for u in uncertain:
-        if u.name in loop:
-            raise ValueError(
-                f"vary {u.name}: the design set varies the beam; the loop's {u.name} is fixed"
-            )
     from waveabsorb.robust.uncertainty import nominal_value
 
+    uncertain = _uncertain(beam, vary, dt)
+    names = tuple(u.name for u in uncertain)
+    loop = {"gain": 1.0, "cutoff_rad_s": 30.0, "ts_s": dt, "delay_s": 0.0}
     nominal = [nominal_value(beam, n, loop) for n in names]
     corners = list(itertools.product(*(u.support() for u in uncertain)))
     rows = np.array([nominal, *corners], dtype=float).reshape(-1, len(names))
-    plants = []
-    frequencies = None
-    for row in rows:
-        rig = build_rig(_beam_with(beam, names, row), settings, sweep=False)
-        plants.append(rig.analysis_plant())
-        if frequencies is None:
-            frequencies = rig.elastic_frequencies_hz
-    return ModelSet(names, rows, tuple(plants), float(dt), np.asarray(frequencies))
+    return set_of(beam, names, rows, dt, experiment)
+
+
+def grid_set(
+    beam, vary: tuple[str, ...] | None, dt: float, points: int, experiment=None
+) -> ModelSet:
+    """The tensor grid of the set's box: ``points`` evenly spaced values across each
+    parameter's support (``points ** n_parameters`` loops, at most :data:`MAX_GRID_MODELS`).
+
+    The corners alone do not cover the box: as E varies, each mode above Nyquist folds onto
+    a frequency that sweeps across the loop's band (mode 7 of the FSS hub beam, 213–237 Hz
+    over E × [0.85, 1.05], folds onto 13–37 Hz), so a loop stable at every corner can have an
+    aliased mode unstable inside.
+    """
+    from waveabsorb._checks import check_count
+
+    check_count(points, "points", 2)
+    uncertain = _uncertain(beam, vary, dt)
+    if points ** len(uncertain) > MAX_GRID_MODELS:
+        raise ValueError(
+            f"points = {points} gives {points ** len(uncertain)} loops over "
+            f"{len(uncertain)} parameters (at most {MAX_GRID_MODELS})"
+        )
+    axes = [np.linspace(*u.support(), points) for u in uncertain]
+    rows = np.array(list(itertools.product(*axes)), dtype=float)
+    return set_of(beam, tuple(u.name for u in uncertain), rows, dt, experiment)
+
+
+def extended(models: ModelSet, more: ModelSet, indices) -> ModelSet:
+    """``models`` with the loops ``indices`` of ``more`` appended (same parameters)."""
+    if more.names != models.names or more.dt != models.dt:
+        raise ValueError("the sets must vary the same parameters at the same T")
+    idx = [int(i) for i in np.atleast_1d(indices)]
+    return ModelSet(
+        models.names,
+        np.vstack([models.values, more.values[idx]]),
+        (*models.plants, *(more.plants[i] for i in idx)),
+        models.dt,
+        models.elastic_frequencies_hz,
+    )
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,13 @@
      differentiable where the worst mode changes and is flat where a mode cannot be moved;
      a population search needs neither a gradient nor a smooth surrogate and is reproducible
      with its seed. A tenth of the mean ratio (each capped at 1) is added so the search has a
-     slope where the worst mode does not move.
+     slope where the worst mode does not move. Its best is then refined
+     (``refine_runs``, :mod:`~waveabsorb.robust.epigraph`): the same problem as a smooth
+     program, the epigraph of the worst ratio, solved by SLSQP with exact eigenvalue
+     derivatives over a digital designed part in z-sections (non-minimum-phase zeros
+     allowed), kept when it raises the worst ratio. The population search finds the basin;
+     the gradient program climbs it (on the FSS set the worst target ratio goes 0.62 → 1.26
+     where the population search alone stalls).
    * ``absorbed-power``: minimize the mean shortfall, over the band, of the absorbed fraction
      of incident wave power from the per-frequency optimum's, on the semi-infinite junction
      with the fixed part; Nelder–Mead from the fit (deterministic; the shortfall's ``max(0,
@@ -29,8 +35,7 @@ Then the controller is evaluated on the set: poles of every loop, the nominal ga
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -42,148 +47,26 @@ from waveabsorb.controllers.fit import (
     sections_zpk,
 )
 from waveabsorb.controllers.zpk import Zpk
+from waveabsorb.robust.design_spec import (  # noqa: F401  (re-exported)
+    _DE,
+    _EPIGRAPH,
+    DEFAULT_TARGETS,
+    MARGIN_PROBES,
+    MAX_DESIGN_ORDER,
+    OBJECTIVES,
+    SEARCH_HALF_WIDTH,
+    DesignSpec,
+    SearchResult,
+)
 from waveabsorb.robust.models import (
     GAIN_MARGIN_PROBE,
     ModelSet,
     SetEvaluation,
     evaluate_on_set,
+    grid_set,
     model_set,
 )
-from waveabsorb.waves.weighted import FixedPart, Weight, WeightedDesign, weighted_design
-
-OBJECTIVES: tuple[str, ...] = ("none", "max-damping", "absorbed-power")
-DEFAULT_TARGETS = (0.037, 0.01, 0.01)
-"""Issue 15's targets: mode 1 at the thesis' lab ζ (Table 4), modes 2 and 3 at ζ = 0.01."""
-MAX_DESIGN_ORDER = 32
-MARGIN_PROBES = 15
-"""Gain factors, 1 to the margin's, at which the nominal loop must be stable during a search."""
-SEARCH_HALF_WIDTH = 4.0
-"""The search box: each log-parameter of the fit ± 4 (a factor e⁴ ≈ 55 in a root's scale)."""
-
-
-@dataclass(frozen=True)
-class DesignSpec:
-    """What ``waveabsorb design`` asks for (every field checked when built).
-
-    Attributes
-    ----------
-    fmin_hz, fmax_hz, points
-        Design and fit band (Hz) and its log-spaced points.
-    reflected, effort
-        Weights on the reflected waves and the normalized effort (``None``: no effort term).
-    filter_cutoff_rad_s, ts_s, delay_s
-        The fixed part: the sensor filter (rad/s; ``None`` for none), the sampling period
-        (s; the ZOH and the loop's T) and a computation delay (s).
-    sensor_offset_m
-        Sensor offset (m) outboard of the actuator, at most the patch element's length.
-    order
-        Order of the fitted designed part, 1 … 32.
-    objective
-        One of :data:`OBJECTIVES`.
-    modes, targets, gain_margin_db
-        ``max-damping``: modes 1..k, their ζ targets, and the nominal gain margin (dB).
-    vary
-        The model set's ``NAME=SPEC`` texts (``None``: the default set).
-    seed, maxiter, popsize
-        The search's seed and size.
-    fit_root_top
-        Top of the fit's root band as a fraction of Nyquist (0.8: matched mapping faithful;
-        up to 0.98).
-    """
-
-    fmin_hz: float = 0.3
-    fmax_hz: float = 8.0
-    points: int = 60
-    reflected: Weight = field(default_factory=Weight)
-    effort: Weight | None = None
-    filter_cutoff_rad_s: float | None = 30.0
-    ts_s: float = 0.01
-    delay_s: float = 0.0
-    sensor_offset_m: float = 0.0
-    order: int = 4
-    objective: str = "none"
-    modes: int = 3
-    targets: tuple[float, ...] = DEFAULT_TARGETS
-    gain_margin_db: float = 6.0
-    vary: tuple[str, ...] | None = None
-    seed: int = 0
-    maxiter: int = 60
-    popsize: int = 12
-    fit_root_top: float = 0.8
-
-    def __post_init__(self) -> None:
-        from waveabsorb._checks import check_count, check_positive
-
-        check_positive(self.fmin_hz, "fmin_hz", "Hz")
-        check_positive(self.fmax_hz, "fmax_hz", "Hz")
-        if not self.fmin_hz < self.fmax_hz:
-            raise ValueError(f"fmin_hz ({self.fmin_hz:g}) must be below fmax_hz ({self.fmax_hz:g})")
-        check_positive(self.ts_s, "ts_s", "s")
-        if 2 * math.pi * self.fmax_hz >= math.pi / self.ts_s:
-            raise ValueError(
-                f"fmax_hz = {self.fmax_hz:g} Hz is not below the Nyquist frequency "
-                f"{0.5 / self.ts_s:g} Hz of ts_s = {self.ts_s:g} s"
-            )
-        check_count(self.order, "order", 1, MAX_DESIGN_ORDER)
-        check_count(self.points, "points", 2 * self.order + 1, 2000)
-        if self.objective not in OBJECTIVES:
-            raise ValueError(f"objective must be one of {OBJECTIVES} (got {self.objective!r})")
-        check_count(self.modes, "modes", 1, 16)
-        targets = tuple(float(t) for t in self.targets)
-        if len(targets) < self.modes:  # the last target holds for the remaining modes
-            targets = (*targets, *[targets[-1]] * (self.modes - len(targets)))
-        object.__setattr__(self, "targets", targets[: self.modes])
-        for t in self.targets:
-            if not (math.isfinite(t) and 0 < t < 1):
-                raise ValueError(f"damping targets must lie in (0, 1) (got {t!r})")
-        check_positive(self.gain_margin_db, "gain_margin_db", "dB")
-        check_count(self.seed, "seed", 0)
-        check_count(self.maxiter, "maxiter", 1, 10_000)
-        check_count(self.popsize, "popsize", 2, 200)
-        if not 0.1 <= self.fit_root_top <= 0.98:
-            raise ValueError(f"fit_root_top must lie in [0.1, 0.98] (got {self.fit_root_top!r})")
-        FixedPart(self.filter_cutoff_rad_s, ts_s=self.ts_s, delay_s=self.delay_s)
-
-    @property
-    def fixed_part(self) -> FixedPart:
-        """The sensor filter as the loop runs it (digital, matched at T), the ZOH, the delay."""
-        return FixedPart(self.filter_cutoff_rad_s, ts_s=self.ts_s, delay_s=self.delay_s,
-                         digital_filter=True)  # fmt: skip
-
-    @property
-    def omega_rad_s(self) -> np.ndarray:
-        return 2 * math.pi * np.geomspace(self.fmin_hz, self.fmax_hz, self.points)
-
-    @property
-    def root_band_rad_s(self) -> tuple[float, float]:
-        """Where the designed part's roots may lie (rad/s): a decade below the band, and up
-        to a decade above it but below ``fit_root_top`` × Nyquist (0.8: where matched
-        pole–zero mapping keeps a root's response; a root beyond Nyquist aliases)."""
-        omega = self.omega_rad_s
-        top = self.fit_root_top * math.pi / self.ts_s
-        return float(omega[0] / 10.0), float(min(omega[-1] * 10.0, top))
-
-    @property
-    def search_root_band_rad_s(self) -> tuple[float, float]:
-        """The search's root band (rad/s): as the fit's, but up to 0.98 × Nyquist. The search
-        judges each candidate on the sampled loops themselves, so a root near Nyquist (where
-        matched mapping is no longer faithful to the continuous response) is judged by what
-        it does, and it is what reaches the modes just below Nyquist."""
-        return self.root_band_rad_s[0], float(0.98 * math.pi / self.ts_s)
-
-
-@dataclass(frozen=True)
-class SearchResult:
-    """The objective's search: what was run and what it reached."""
-
-    objective: str
-    optimizer: str
-    value: float
-    evaluations: int
-    seed: int
-    start_value: float
-    parameters: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
-    """The found ``[log|g|, sections…]`` (:func:`~waveabsorb.controllers.fit.sections_zpk`)."""
+from waveabsorb.waves.weighted import WeightedDesign, weighted_design
 
 
 @dataclass(frozen=True)
@@ -207,9 +90,12 @@ class ControllerDesign:
     search
         The objective's search, or ``None``.
     models
-        The model set.
+        The model set (with the loops a ``max-damping`` refinement added from the grid).
     evaluation
         ``controller`` on the set (modes 1..k, stability, nominal gain margin).
+    check, check_evaluation
+        The check grid over the set's box (:func:`~waveabsorb.robust.models.grid_set`) and
+        ``controller`` on it, or ``None`` (``check_points = 0``).
     """
 
     spec: DesignSpec
@@ -221,10 +107,14 @@ class ControllerDesign:
     search: SearchResult | None
     models: ModelSet
     evaluation: SetEvaluation
+    check: ModelSet | None = None
+    check_evaluation: SetEvaluation | None = None
 
     @property
     def predicted_stable(self) -> bool:
-        return self.evaluation.all_stable
+        """Stable on every loop of the set and of the check grid."""
+        grid = self.check_evaluation
+        return self.evaluation.all_stable and (grid is None or grid.all_stable)
 
 
 def _sampled(controller: Zpk, dt: float, omega: np.ndarray) -> np.ndarray:
@@ -258,7 +148,7 @@ def damping_score(
     return -float(np.min(ratio) + 0.1 * np.mean(np.minimum(ratio, 1.0)))
 
 
-def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=None):
+def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=None, check=None):
     from scipy.optimize import differential_evolution
 
     probe = 10 ** (spec.gain_margin_db / 20.0)
@@ -269,20 +159,21 @@ def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=Non
     # so by a direct search); the reported margin is the true one (``margins``).
     probes = np.geomspace(1.0, probe, MARGIN_PROBES)[1:]
     count = [0]
+    nominal = ModelSet(models.names, models.values[:1], models.plants[:1], models.dt,
+                       models.elastic_frequencies_hz)  # fmt: skip
 
-    def objective(x: np.ndarray) -> float:
+    def score(designed: Zpk, on: ModelSet = models) -> float:
         count[0] += 1
         try:
-            c = _total(sections_zpk(x, spec.order, fit.sign), spec.filter_cutoff_rad_s)
-            at_one = evaluate_on_set(models, c, spec.modes, margins=False)
-            nominal = evaluate_on_set(
-                ModelSet(models.names, models.values[:1], models.plants[:1], models.dt,
-                         models.elastic_frequencies_hz), c, spec.modes, gains=probes,
-            )  # fmt: skip
+            c = _total(designed, spec.filter_cutoff_rad_s)
+            at_one = evaluate_on_set(on, c, spec.modes, margins=False)
+            probed = evaluate_on_set(nominal, c, spec.modes, gains=probes)
         except ValueError:
             return 10.0
-        margin_ok = all(bool(e.stable[0]) for e in nominal)
-        return damping_score(at_one, spec.targets, margin_ok)
+        return damping_score(at_one, spec.targets, all(bool(e.stable[0]) for e in probed))
+
+    def objective(x: np.ndarray) -> float:
+        return score(sections_zpk(x, spec.order, fit.sign))
 
     x0 = fit.parameters
     # Lightly damped controller poles are allowed here (unlike in the fit): every candidate's
@@ -308,9 +199,21 @@ def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=Non
             f"{spec.order} found stable on every model of the set with a nominal gain margin "
             f"of {spec.gain_margin_db:g} dB (try a larger --order, a smaller set or margin)"
         )
-    search = SearchResult("max-damping", "scipy differential_evolution", -best, count[0],
-                          spec.seed, -start_value, np.array(best_x, dtype=float))  # fmt: skip
-    return sections_zpk(best_x, spec.order, fit.sign), search
+    designed, optimizer, refinement = sections_zpk(best_x, spec.order, fit.sign), _DE, None
+    if spec.refine_runs:  # the population's best, refined by the smooth epigraph program
+        from waveabsorb.robust.epigraph import refine_designed_part
+
+        refined, refinement = refine_designed_part(
+            models, designed, spec.targets, filter_cutoff_rad_s=spec.filter_cutoff_rad_s,
+            probes=probes, runs=spec.refine_runs, seed=spec.seed, check=check,
+        )  # fmt: skip
+        optimizer = f"{_DE}, then {_EPIGRAPH}"
+        models = refinement.models  # the grid's loops it added: both judged on the same set
+        value, kept = score(refined, models), score(designed, models)
+        designed, best = (refined, value) if value < kept else (designed, kept)
+    search = SearchResult("max-damping", optimizer, -best, count[0], spec.seed, -start_value,
+                          np.array(best_x, dtype=float), refinement)  # fmt: skip
+    return designed, search, models
 
 
 def _absorbed_power(spec: DesignSpec, wave: WeightedDesign, fit: RationalFit):
@@ -402,14 +305,21 @@ def design_controller(
             f"modes = {spec.modes}, but the loop has {models.elastic_frequencies_hz.size} "
             "elastic modes"
         )
+    check = None
+    if spec.check_points != 0:
+        check = grid_set(beam, spec.vary, spec.ts_s, spec.grid_points(models.values.shape[1]),
+                         experiment)  # fmt: skip
     designed, search = fit.zpk, None
     if spec.objective == "max-damping":
-        designed, search = _max_damping(spec, models, fit, start)
+        designed, search, models = _max_damping(spec, models, fit, start, check)
     elif spec.objective == "absorbed-power":
         designed, search = _absorbed_power(spec, wave, fit)
     controller = _total(designed, spec.filter_cutoff_rad_s)
     evaluation = evaluate_on_set(models, controller, spec.modes)
+    on_grid = None
+    if check is not None:
+        on_grid = evaluate_on_set(check, controller, spec.modes, margins=False)
     return ControllerDesign(
         spec, wave, fit, float(np.max(achieved)), designed, controller, search, models,
-        evaluation,
+        evaluation, check, on_grid,
     )  # fmt: skip

@@ -1,0 +1,430 @@
+"""Multi-model damping design as a smooth nonlinear program: the epigraph of the worst ratio.
+
+The ``max-damping`` objective maximizes ``min over beams k and modes i of ζ_ki / target_i``,
+a minimum of smooth functions, subject to every loop of the set stable and the nominal loop
+stable at every gain factor up to the margin's. A population search
+(:func:`waveabsorb.robust.synthesis.design_controller`'s first stage) treats that minimum as
+a black box. Here it is written as its epigraph, the standard form for fixed-order
+multi-model design (as HIFOO and the nonsmooth-synthesis literature pose it):
+
+    maximize t   subject to   ζ_ki(x)/target_i ≥ t,        every beam k, mode i
+                              1 − |λ|(x; k, g) ≥ δ,        the largest few other moduli of
+                                                            every loop (and of the nominal
+                                                            loop at the margin's gains)
+                              section margins(x) ≥ 0        (poles inside 0.995, real roots > 0)
+
+over the designed part D(z) in z-sections (:mod:`waveabsorb.controllers.discrete_sections`;
+zeros anywhere, so non-minimum-phase controllers are in the class). Each constraint is a
+smooth function of one eigenvalue, so SciPy's SLSQP gets exact first derivatives from
+first-order eigenvalue perturbation, dλ = wᴴ(∂A/∂x)v / wᴴv (left and right eigenvectors of
+one ``scipy.linalg.eig`` per loop), with ∂A/∂x by central differences of the closed-loop
+assembly (a polynomial of the section coefficients, so the differences are exact to
+rounding). Modes are matched to closed-loop poles as :func:`waveabsorb.loop.sweep.batched_analysis`
+matches them, so the ζ constrained are the ζ reported. The largest moduli are order
+statistics (continuous, piecewise smooth); where the active set changes SLSQP may stop on a
+line search, so the search restarts from the best *feasible* point it has seen (restarting
+the quasi-Newton model), until a restart gains less than ``tol``. Deterministic: no seed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from waveabsorb.controllers.discrete_sections import (
+    POLE_RADIUS,
+    parameter_count,
+    section_margins,
+    sections_realization,
+)
+from waveabsorb.controllers.zpk import Zpk
+
+STABILITY_MARGIN = 1e-3
+"""δ: every pole of a loop of the set other than the targeted modes' (held by their ζ) of
+modulus ≤ 1 − δ, a decay of at least 0.1 % per sample (a time constant ≤ 10 s at T = 0.01 s).
+Not ≈ 0: a loop the search holds at |z| = 1 − 1e-5 (an aliased mode at its limit) is stable
+only on the loops it was checked on, not between them."""
+PROBE_MARGIN = 1e-5
+"""δ at the gain-margin probes: there only stability is asked."""
+CONSTRAINED_MODULI = 6
+"""Largest moduli constrained per loop: the poles that can reach the unit circle in a step."""
+ZERO_BOX = 3.0
+"""Search box for the zero sections' (c, h): zeros within |z| ≲ 4."""
+GAIN_BOX_DECADES = 2.0
+"""Search box of log10|k| per restart: ± two decades around its start."""
+DIFFERENCE_STEP = 1e-7
+
+
+@dataclass(frozen=True)
+class _Loop:
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: float
+    open_poles: np.ndarray
+    scale: np.ndarray
+
+
+@dataclass(frozen=True)
+class EpigraphResult:
+    """What the epigraph search reached.
+
+    Attributes
+    ----------
+    parameters
+        The best feasible ``x`` (z-sections of ``order``; sign ``sign``).
+    sign, order
+        Sign of D's gain and the sections' order (even).
+    value, start_value
+        The worst ratio ``min ζ_ki/target_i`` at ``parameters`` and at the start (−∞ if the
+        start is infeasible).
+    restarts, iterations, evaluations
+        SLSQP runs, their iterations, and loop-set evaluations (with derivatives).
+    """
+
+    parameters: np.ndarray
+    sign: float
+    order: int
+    value: float
+    start_value: float
+    restarts: int
+    iterations: int
+    evaluations: int
+
+
+def _loops(plants) -> list[_Loop]:
+    from waveabsorb.loop.sweep import loop_core
+
+    out = []
+    for plant in plants:
+        core = loop_core(plant, Zpk([], [], 1.0, plant.dt))
+        out.append(_Loop(core.a_plant, core.b_plant, core.c_sensor, core.d_sensor,
+                         core.open_poles, core.scale))  # fmt: skip
+    return out
+
+
+class _Problem:
+    """The constraint functions of one search (caches the last evaluation: SLSQP asks for
+    the values and the derivatives of the same point separately)."""
+
+    def __init__(self, models, targets, order, sign, fixed: Zpk | None, probes) -> None:
+        self.loops = _loops(models.plants)
+        self.dt = models.dt
+        self.targets = np.asarray(targets, dtype=float)
+        self.order, self.sign = order, sign
+        self.fixed = None if fixed is None else fixed.state_space()
+        self.cases = [(k, 1.0) for k in range(len(self.loops))]
+        self.cases += [(0, float(g)) for g in probes]
+        self.evaluations = 0
+        self._key = None
+        self._value = None
+
+    def controller(self, x):
+        a, b, c, d = sections_realization(x, self.order, self.sign, self.dt)
+        if self.fixed is None:
+            return a, b, c, d
+        af, bf, cf, df = self.fixed  # D first, then the fixed part: F·D
+        n, m = a.shape[0], af.shape[0]
+        big = np.zeros((n + m, n + m))
+        big[:n, :n] = a
+        big[n:, :n] = np.outer(bf[:, 0], c)
+        big[n:, n:] = af
+        return (big, np.concatenate([b, bf[:, 0] * d]),
+                np.concatenate([df[0, 0] * c, cf[0]]), float(df[0, 0] * d))  # fmt: skip
+
+    def closed(self, loop: _Loop, x, g: float, controller=None) -> np.ndarray:
+        """The closed loop's state matrix, u = −g·K(y), as
+        :func:`~waveabsorb.loop.assembly.feedback` closes it."""
+        ac, bc, cc, dc = self.controller(x) if controller is None else controller
+        den = 1.0 + g * dc * loop.d
+        n, m = loop.a.shape[0], ac.shape[0]
+        a = np.empty((n + m, n + m))
+        a[:n, :n] = loop.a - (g * dc / den) * np.outer(loop.b, loop.c)
+        a[:n, n:] = -(g / den) * np.outer(loop.b, cc)
+        a[n:, :n] = np.outer(bc, loop.c) - (g * dc * loop.d / den) * np.outer(bc, loop.c)
+        a[n:, n:] = ac - (g * loop.d / den) * np.outer(bc, cc)
+        return a
+
+    def controller_derivatives(self, x):
+        """∂(A_c, b_c, c_c, d_c)/∂x by central differences, ``(p, m, m)``, ``(p, m)``,
+        ``(p, m)``, ``(p,)``: the realization is a polynomial in x, so exact to rounding."""
+        out = [[], [], [], []]
+        for p in range(x.size):
+            e = np.zeros(x.size)
+            e[p] = DIFFERENCE_STEP
+            plus, minus = self.controller(x + e), self.controller(x - e)
+            for j in range(4):
+                out[j].append((np.asarray(plus[j]) - np.asarray(minus[j])) / (2 * DIFFERENCE_STEP))
+        return tuple(np.array(v) for v in out)
+
+    def evaluate(self, x: np.ndarray):
+        """``(ratios, moduli slack, their derivatives)``, cached for the last ``x``."""
+        key = x.tobytes()
+        if key == self._key:
+            return self._value
+        import scipy.linalg
+
+        from waveabsorb.loop.sweep import assign_modes
+
+        self.evaluations += 1
+        k_modes = self.targets.size
+        ratio, d_ratio, slack, d_slack = [], [], [], []
+        controller = self.controller(x)
+        d_ac, d_bc, d_cc, d_dc = self.controller_derivatives(x)
+        for k, g in self.cases:
+            loop = self.loops[k]
+            if loop.d != 0.0:  # not the sampled loops here (strictly proper): see below
+                raise ValueError("the epigraph search needs a strictly proper plant (D = 0)")
+            a = self.closed(loop, x, g, controller)
+            lam, left, right = scipy.linalg.eig(a, left=True, right=True)
+            n = loop.a.shape[0]
+
+            def derivative(i: int, left=left, right=right, g=g, loop=loop, n=n) -> np.ndarray:
+                # wᴴ(∂A)v / wᴴv with ∂A = [[−g ∂d_c b cᵀ, −g b ∂c_cᵀ], [∂b_c cᵀ, ∂A_c]]
+                # (D = 0): only the controller's blocks move, so blockwise, O(p m²).
+                u, v = left[:, i].conj(), right[:, i]
+                ub, cv = u[:n] @ loop.b, loop.c @ v[:n]
+                u2, v2 = u[n:], v[n:]
+                value = -g * ub * (d_dc * cv + d_cc @ v2) + cv * (d_bc @ u2)
+                value = value + np.einsum("pij,i,j->p", d_ac, u2, v2)
+                return value / (u @ v)
+
+            modulus = np.abs(lam)
+            margin, excluded = PROBE_MARGIN, set()
+            if g == 1.0:  # the targeted modes: constrained by their ζ, not by the margin
+                margin = STABILITY_MARGIN
+                upper = lam.imag >= -1e-12 * np.maximum(1.0, modulus)
+                cost = np.abs(np.where(upper, lam, np.inf)[None, :] - loop.open_poles[:, None])
+                picked = assign_modes((cost / loop.scale[:, None])[None])[0]
+                for mode in range(k_modes):
+                    i = int(picked[mode])
+                    excluded |= {i, int(np.argmin(np.abs(lam - np.conj(lam[i]))))}
+                    s = np.log(lam[i]) / self.dt
+                    ds = derivative(i) / (lam[i] * self.dt)
+                    size = abs(s)
+                    # ζ = −σ/|s|: dζ = −dσ/|s| + σ(σ dσ + ω dω)/|s|³
+                    dz = -ds.real / size + s.real * (s.real * ds.real + s.imag * ds.imag) / size**3
+                    ratio.append(-s.real / size / self.targets[mode])
+                    d_ratio.append(dz / self.targets[mode])
+            rest = [i for i in np.argsort(-modulus) if i not in excluded][:CONSTRAINED_MODULI]
+            for i in rest:
+                slack.append(1.0 - modulus[i] - margin)
+                d_slack.append(-np.real(np.conj(lam[i]) * derivative(i)) / modulus[i])
+        self._key = key
+        self._value = (np.array(ratio), np.array(slack), np.array(d_ratio), np.array(d_slack))
+        return self._value
+
+
+def _feasible(problem: _Problem, x: np.ndarray) -> float:
+    """The worst ratio at ``x`` if every constraint holds, else −∞."""
+    try:
+        ratio, slack, *_ = problem.evaluate(x)
+    except (ValueError, np.linalg.LinAlgError):
+        return -math.inf
+    ok = slack.min() >= 0.0 and section_margins(x, problem.order).min() >= 0.0
+    ok = ok and np.all(np.isfinite(ratio)) and ratio.min() > 0.0  # the targeted modes stable
+    return float(ratio.min()) if ok else -math.inf
+
+
+def _slsqp(problem: _Problem, x0: np.ndarray, maxiter: int, best: list) -> int:
+    from scipy.optimize import minimize
+
+    n = x0.size
+
+    def values(y):
+        try:
+            ratio, slack, *_ = problem.evaluate(y[:-1])
+        except (ValueError, np.linalg.LinAlgError):
+            return np.full(1, -1e3)
+        value = _feasible(problem, y[:-1])
+        if value > best[0]:
+            best[0], best[1] = value, y[:-1].copy()
+        return np.concatenate([ratio - y[-1], slack])
+
+    def jacobian(y):
+        _, _, d_ratio, d_slack = problem.evaluate(y[:-1])
+        top = np.hstack([d_ratio, -np.ones((d_ratio.shape[0], 1))])
+        return np.vstack([top, np.hstack([d_slack, np.zeros((d_slack.shape[0], 1))])])
+
+    half = problem.order // 2
+    bounds = [(x0[0] - GAIN_BOX_DECADES, x0[0] + GAIN_BOX_DECADES)]
+    bounds += [(-POLE_RADIUS, POLE_RADIUS)] * (2 * half) + [(-ZERO_BOX, ZERO_BOX)] * (2 * half)
+    x0 = np.clip(x0, *np.array(bounds).T)
+    start = _feasible(problem, x0)
+    t0 = min(start, 1e3) if math.isfinite(start) else 0.0
+    result = minimize(
+        lambda y: -y[-1], np.concatenate([x0, [t0]]), jac=lambda y: -np.eye(n + 1)[-1],
+        method="SLSQP", bounds=[*bounds, (-1.0, 5.0)],
+        constraints=[{"type": "ineq", "fun": values, "jac": jacobian},
+                     {"type": "ineq", "fun": lambda y: section_margins(y[:-1], problem.order)}],
+        options={"maxiter": maxiter, "ftol": 1e-9},
+    )  # fmt: skip
+    return int(result.nit)
+
+
+def epigraph_search(
+    models,
+    targets,
+    x0: np.ndarray,
+    sign: float,
+    order: int,
+    *,
+    fixed: Zpk | None,
+    probes,
+    maxiter: int = 200,
+    restarts: int = 8,
+    tol: float = 1e-3,
+    patience: int = 3,
+    jitter: float = 0.02,
+    seed: int = 0,
+) -> EpigraphResult:
+    """Maximize the worst damping ratio over a model set (module docstring).
+
+    Parameters
+    ----------
+    models
+        :class:`~waveabsorb.robust.models.ModelSet` (sampled loops at ``models.dt``).
+    targets
+        ``(k,)``: ζ targets of elastic modes 1..k.
+    x0, sign, order
+        The start in z-sections
+        (:func:`~waveabsorb.controllers.discrete_sections.discrete_sections`).
+    fixed
+        The fixed discrete part in series (the sensor filter as the loop runs it), or ``None``.
+    probes
+        Gain factors (> 1) at which the nominal loop must be stable too (the margin).
+    maxiter, restarts, tol
+        SLSQP iterations per run, most runs, least gain of a run to go on.
+
+    Returns
+    -------
+    EpigraphResult
+        Never worse than the start when the start is feasible.
+    """
+    x0 = np.asarray(x0, dtype=float)
+    if x0.shape != (parameter_count(order),):
+        raise ValueError(f"x0 must have {parameter_count(order)} entries (got {x0.shape})")
+    problem = _Problem(models, targets, order, sign, fixed, np.asarray(probes, dtype=float))
+    start = _feasible(problem, x0)
+    best = [start, x0.copy()]
+    rng = np.random.default_rng(seed)
+    runs = iterations = stalls = 0
+    point = x0.copy()
+    for _ in range(restarts):
+        before = best[0]
+        iterations += _slsqp(problem, point, maxiter, best)
+        runs += 1
+        stalls = stalls + 1 if not best[0] > before + tol else 0
+        if stalls >= patience:
+            break
+        point = best[1]
+        if stalls:  # stuck where the active set changes: restart from a nearby point
+            point = best[1] + jitter * rng.standard_normal(best[1].size)
+    return EpigraphResult(best[1], float(sign), order, float(best[0]), float(start), runs,
+                          iterations, problem.evaluations)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Refinement:
+    """The refinement of a designed part: the search, and the loops it had to add.
+
+    Attributes
+    ----------
+    search
+        The last epigraph search (on the design set with the added loops).
+    models
+        The design set with the loops of the check grid that were added (a cutting-plane
+        loop: design, check the grid, add its worst loop, design again).
+    added
+        Parameter rows of the added loops, ``(n_added, n_parameters)``.
+    rounds
+        Design–check rounds run.
+    """
+
+    search: EpigraphResult
+    models: object
+    added: np.ndarray
+    rounds: int
+
+
+def _grid_worst(check, controller: Zpk, targets) -> tuple[int | None, float]:
+    """The check grid's worst loop (largest spectral radius among unstable ones, else the
+    lowest worst ratio) and that ratio (−∞ if unstable); ``None`` if every loop is stable."""
+    from waveabsorb.robust.models import evaluate_on_set
+
+    e = evaluate_on_set(check, controller, len(targets), margins=False)
+    ratio = np.nan_to_num(np.min(e.damping_ratios / np.asarray(targets), axis=1), nan=-np.inf)
+    if not e.all_stable:
+        unstable = np.flatnonzero(~e.stable)
+        return int(unstable[np.argmax(e.spectral_radius[unstable])]), -math.inf
+    k = int(np.argmin(ratio))
+    return k, float(ratio[k])
+
+
+def refine_designed_part(
+    models,
+    designed: Zpk,
+    targets,
+    *,
+    filter_cutoff_rad_s: float | None,
+    probes,
+    runs: int,
+    seed: int = 0,
+    check=None,
+    rounds: int = 8,
+    tol: float = 1e-3,
+) -> tuple[Zpk, Refinement]:
+    """The epigraph search started from a continuous designed part ``C_d`` (biproper).
+
+    ``C_d`` is taken to z-sections of its matched image at ``models.dt`` (an odd order is
+    padded by a cancelling real pair); the sensor filter (matched) is the fixed part in
+    series. With a ``check`` set (:func:`~waveabsorb.robust.models.grid_set`), each result is
+    checked on it, and while a loop there is unstable or worse than the design set's worst
+    ratio by more than ``tol``, that loop joins the design set and the search runs again from
+    the last result (at most ``rounds`` rounds). Returns the refined ``C_d`` (the continuous
+    image of the best D(z), so that ``C_d·F`` run by matched pole–zero is that loop).
+    """
+    from waveabsorb.controllers.discrete_sections import (
+        continuous_image,
+        discrete_sections,
+        sections_discrete,
+    )
+    from waveabsorb.controllers.laws import low_pass
+    from waveabsorb.robust.models import discrete_controller, extended
+
+    dt = models.dt
+    d = discrete_controller(designed, dt)
+    order = d.poles.size + d.poles.size % 2
+    x, sign = discrete_sections(d, order)
+    fixed = None
+    if filter_cutoff_rad_s is not None:
+        fixed = discrete_controller(low_pass(filter_cutoff_rad_s), dt)
+
+    def image(parameters):
+        return continuous_image(sections_discrete(parameters, order, sign, dt))
+
+    def search(on, start):
+        return epigraph_search(on, targets, start, sign, order, fixed=fixed, probes=probes,
+                               restarts=runs, seed=seed)  # fmt: skip
+
+    result = search(models, x)
+    added: list[np.ndarray] = []
+    done = 0
+    while check is not None and done < rounds and math.isfinite(result.value):
+        total = image(result.parameters)
+        if filter_cutoff_rad_s is not None:
+            total = total * low_pass(filter_cutoff_rad_s)
+        k, worst = _grid_worst(check, total, targets)
+        if worst >= result.value - tol:
+            break
+        done += 1
+        models = extended(models, check, [k])
+        added.append(check.values[k])
+        again = search(models, result.parameters)
+        if not math.isfinite(again.value):  # no feasible point with that loop: keep the last
+            break
+        result = again
+    rows = np.array(added).reshape(-1, models.values.shape[1])
+    return image(result.parameters), Refinement(result, models, rows, done)
