@@ -42,6 +42,15 @@ def test_design_json_predicts_and_the_file_reads_back(run_json, tmp_path, contro
                                                        rel=1e-9)  # fmt: skip
     assert predicted["stable"] is True and analysis.stable
     assert predicted["gain_margin_db"] > 6.0
+    # the check grid over the box (21 × 21 by default): its verdict is the library's
+    grid = payload["grid"]
+    assert grid["loops"] == 441 and grid["points_per_parameter"] == 21
+    from waveabsorb.robust.models import evaluate_on_set, grid_set
+
+    on_grid = evaluate_on_set(grid_set(default_beam(), None, 0.01, 21), designed.zpk, 3,
+                              margins=False)  # fmt: skip
+    assert grid["all_stable"] is on_grid.all_stable is predicted["stable"]
+    assert grid["max_spectral_radius"] == pytest.approx(on_grid.spectral_radius.max(), rel=1e-12)
     # the same design twice: the same file
     assert json.loads((tmp_path / "controller.json").read_text()) == json.loads(
         controller_file.read_text()
@@ -134,6 +143,8 @@ def test_noncollocated_design_runs(run_json):
         (["--objective", "max-damping", "--gain-margin-db", "80", "--maxiter", "1",
           "--popsize", "2"], "infeasible"),
         (["--fmax-hz", "60", "--order", "4"], "Nyquist"),
+        (["--check-points", "1"], "--check-points"),
+        (["--refine-runs", "-1"], "--refine-runs"),
         (["--damping-target", "0.5,x"], "damping-target"),
     ],
 )  # fmt: skip

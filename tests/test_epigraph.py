@@ -163,27 +163,61 @@ def test_the_check_grid_spans_the_box_and_holds_its_corners(models):
         grid_set(default_beam(), None, DT, 100)  # 10 000 loops
 
 
-def test_the_cutting_plane_adds_the_checks_worst_loop_until_the_check_agrees(models, start):
-    """Designed on the nominal loop alone, checked on the corners: the refinement must add
-    the corner its first result fails, and end with a controller the check agrees with."""
-    from waveabsorb.robust.epigraph import refine_designed_part
-    from waveabsorb.robust.models import ModelSet
+def test_the_cutting_plane_adds_the_boxs_worst_loop_until_the_check_agrees(models, start):
+    """Designed on the nominal loop alone, checked over the box (its corners as the grid, then
+    local searches): the refinement must add loops its first result fails, and end with a
+    controller the check agrees with."""
+    from waveabsorb.robust.models import BoxCheck, ModelSet
+    from waveabsorb.robust.refine import refine_designed_part
 
     designed, _, _ = start
     nominal = ModelSet(models.names, models.values[:1], models.plants[:1], DT,
                        models.elastic_frequencies_hz)  # fmt: skip
+    lower, upper = models.values[1:].min(axis=0), models.values[1:].max(axis=0)
+    box = BoxCheck(models, lower, upper, default_beam())
     refined, refinement = refine_designed_part(
-        nominal, designed, TARGETS, filter_cutoff_rad_s=30.0, probes=PROBES, runs=2,
-        check=models,
+        nominal, designed, TARGETS, filter_cutoff_rad_s=30.0, probes=PROBES, runs=2, box=box,
     )  # fmt: skip
     assert 1 <= refinement.rounds < 8
     assert refinement.models.n_models == 1 + len(refinement.added) == 1 + refinement.rounds
-    for row in refinement.added:  # every added loop is one of the check's
-        assert np.any(np.all(np.isclose(models.values, row), axis=1))
+    assert np.all((refinement.added >= lower - 1e-9) & (refinement.added <= upper + 1e-9))
     controller = refined * low_pass(30.0)
     on_set = evaluate_on_set(refinement.models, controller, 3, margins=False)
     ratio = np.min(on_set.damping_ratios / np.array(TARGETS))
     assert ratio == pytest.approx(refinement.search.value, rel=1e-9)
-    on_check = evaluate_on_set(models, controller, 3, margins=False)
-    assert on_check.all_stable
-    assert np.min(on_check.damping_ratios / np.array(TARGETS)) >= ratio - 1e-3
+    worst = refinement.worst  # the check of the returned design
+    assert worst.ratio >= ratio - 1e-3 and worst.other_radius <= 1.0 - STABILITY_MARGIN
+    on_corners = evaluate_on_set(models, controller, 3, margins=False)
+    assert on_corners.all_stable
+    assert np.min(on_corners.damping_ratios / np.array(TARGETS)) >= worst.ratio - 1e-12
+
+
+def test_the_box_check_finds_an_aliased_band_the_grid_steps_over():
+    """A design refined against a 21-point grid alone: stable on every loop of the grid, but
+    mode 7 (231 Hz), aliased onto 31.5 Hz, is unstable for E between two grid points."""
+    from pathlib import Path
+
+    from waveabsorb.controllers.designed import load_controller
+    from waveabsorb.robust.models import box_check, set_of
+    from waveabsorb.robust.refine import other_radius, worst_in_box
+
+    path = Path(__file__).parent / "references" / "fss_order8_aliased_band.json"
+    controller = load_controller(path).zpk
+    box = box_check(default_beam(), None, DT, 21)
+    zd = discrete_controller(controller, DT)
+    on_grid = evaluate_on_set(box.grid, controller, 3, margins=False)
+    assert on_grid.all_stable
+    assert max(other_radius(p, zd, 3) for p in box.grid.plants) < 1.0
+    worst = worst_in_box(box, controller, TARGETS)
+    assert worst.ratio == -math.inf and worst.other_radius > 1.0
+    e_step = (box.upper[0] - box.lower[0]) / 20
+    nominal_e = default_beam().youngs_modulus_pa
+    assert 1.01 * nominal_e < worst.row[0] < 1.04 * nominal_e
+    # independently: a fine line of E through the found band, at its tip mass, by the library's
+    # batched analysis — unstable inside, stable at the grid's E on either side of it
+    k = np.floor((worst.row[0] - box.lower[0]) / e_step)
+    e_values = box.lower[0] + e_step * np.array([k, *np.linspace(k + 0.05, k + 0.95, 19), k + 1])
+    rows = np.column_stack([e_values, np.full(e_values.size, worst.row[1])])
+    line = evaluate_on_set(set_of(default_beam(), box.grid.names, rows, DT), controller, 3,
+                           margins=False)  # fmt: skip
+    assert line.stable[0] and line.stable[-1] and not line.stable[1:-1].all()

@@ -92,6 +92,10 @@ OPTION_OF_ARGUMENT = {
     "noise_percent": "--noise-percent",
     "stability_orders": "--stability",
     "port": "--port",
+    "maxiter": "--maxiter",
+    "popsize": "--popsize",
+    "refine_runs": "--refine-runs",
+    "check_points": "--check-points",
 }
 # Where a library message names an argument: at its start, before " = " or " must", or,
 # for names with an underscore (never ordinary words), anywhere.

@@ -32,16 +32,20 @@ With any design option (--weight, --filter-cutoff, --ts, --sensor-offset-m, --or
 --objective, --vary, --out): the weighted, fixed-part-aware design (docs/design.md):
   sigma_bound, sigma_fit          weighted σ̄: per-frequency optimum, and the fitted controller's
   fit_*                           the rational fit (method, order, errors, roots in the LHP)
-  search                          the objective's optimizer, value, evaluations, seed
+  search                          the objective's optimizer, value, evaluations, seed, and
+                                  the epigraph refinement (max-damping: runs, loops it added)
   controller                      the implemented C(s) (zeros_rad_s, poles_rad_s as [re, im])
   set                             the model set and the damping on each loop
-  predicted                       stable (every loop of the set), mode1_damping (nominal),
-                                  gain_margin_db (nominal, from the loop's poles)
+  grid                            the check grid over the set's box: loops, unstable loops,
+                                  largest spectral radius, worst damping ratios
+  predicted                       stable (every loop of the set and the grid),
+                                  mode1_damping (nominal), gain_margin_db (nominal, from
+                                  the loop's poles)
   files                           DIR/controller.json with --out
 """
 _DESIGN_OPTIONS = ("weight", "filter_cutoff", "ts", "sensor_offset_m", "order", "objective",
                    "vary", "out_dir", "damping_target", "modes", "gain_margin_db", "seed",
-                   "maxiter", "popsize", "refine_runs")  # fmt: skip
+                   "maxiter", "popsize", "refine_runs", "check_points")  # fmt: skip
 
 
 def parse_weight(text: str):
@@ -146,6 +150,12 @@ def parse_weight(text: str):
 @click.option("--maxiter", type=int, default=None, help="Search generations [60].")
 @click.option("--popsize", type=int, default=None, help="Search population factor [12].")
 @click.option(
+    "--check-points",
+    type=int,
+    default=None,
+    help="Check grid over the set's box: points per parameter (0: none) [21 for 2 parameters].",
+)
+@click.option(
     "--refine-runs",
     type=int,
     default=None,
@@ -215,7 +225,8 @@ def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) 
     renames = {"filter_cutoff": "filter_cutoff_rad_s", "ts": "ts_s", "sensor_offset_m":
                "sensor_offset_m", "order": "order", "objective": "objective", "modes": "modes",
                "gain_margin_db": "gain_margin_db", "seed": "seed", "maxiter": "maxiter",
-               "popsize": "popsize", "refine_runs": "refine_runs"}  # fmt: skip
+               "popsize": "popsize", "refine_runs": "refine_runs",
+               "check_points": "check_points"}  # fmt: skip
     for option, field in renames.items():
         if options[option] is not None:
             fields[field] = options[option]

@@ -79,6 +79,21 @@ def grid_document(design) -> Document | None:
         "unstable_loops": int(np.count_nonzero(~evaluation.stable)),
         "max_spectral_radius": _number(np.max(evaluation.spectral_radius)),
         "worst_damping_ratios": [_number(z) for z in np.nanmin(evaluation.damping_ratios, 0)],
+        "box_search": _box_worst(design),
+    }
+
+
+def _box_worst(design) -> Document | None:
+    """The refinement's check of the whole box (grid and local searches), if it ran."""
+    refinement = None if design.search is None else design.search.refinement
+    worst = None if refinement is None else refinement.worst
+    if worst is None:
+        return None
+    return {
+        "loops_closed": worst.loops,
+        "worst_ratio": _number(worst.ratio),
+        "worst_at": {n: float(v) for n, v in zip(design.check.names, worst.row, strict=True)},
+        "max_other_radius": _number(worst.other_radius),
     }
 
 

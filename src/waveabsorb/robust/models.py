@@ -157,6 +157,32 @@ def model_set(beam, vary: tuple[str, ...] | None, dt: float, experiment=None) ->
     return set_of(beam, names, rows, dt, experiment)
 
 
+@dataclass(frozen=True)
+class BoxCheck:
+    """A check of the set's whole box: a tensor grid and a way to build any loop inside.
+
+    Attributes
+    ----------
+    grid
+        The loops of the tensor grid (:func:`grid_set`).
+    lower, upper
+        The box, ``(n_parameters,)``.
+    beam, experiment
+        What a loop at any point is built from (:func:`set_of`).
+    """
+
+    grid: ModelSet
+    lower: np.ndarray
+    upper: np.ndarray
+    beam: object
+    experiment: object = None
+
+    def at(self, rows) -> ModelSet:
+        """The loops at ``rows`` (``(k, n_parameters)``, clipped to the box)."""
+        rows = np.clip(np.atleast_2d(np.asarray(rows, dtype=float)), self.lower, self.upper)
+        return set_of(self.beam, self.grid.names, rows, self.grid.dt, self.experiment)
+
+
 def grid_set(
     beam, vary: tuple[str, ...] | None, dt: float, points: int, experiment=None
 ) -> ModelSet:
@@ -168,6 +194,11 @@ def grid_set(
     over E × [0.85, 1.05], folds onto 13–37 Hz), so a loop stable at every corner can have an
     aliased mode unstable inside.
     """
+    return box_check(beam, vary, dt, points, experiment).grid
+
+
+def box_check(beam, vary: tuple[str, ...] | None, dt: float, points: int, experiment=None):
+    """:class:`BoxCheck` of the set's box with a ``points``-per-parameter grid."""
     from waveabsorb._checks import check_count
 
     check_count(points, "points", 2)
@@ -177,9 +208,11 @@ def grid_set(
             f"points = {points} gives {points ** len(uncertain)} loops over "
             f"{len(uncertain)} parameters (at most {MAX_GRID_MODELS})"
         )
-    axes = [np.linspace(*u.support(), points) for u in uncertain]
+    supports = np.array([u.support() for u in uncertain], dtype=float).reshape(-1, 2)
+    axes = [np.linspace(lo, hi, points) for lo, hi in supports]
     rows = np.array(list(itertools.product(*axes)), dtype=float)
-    return set_of(beam, tuple(u.name for u in uncertain), rows, dt, experiment)
+    grid = set_of(beam, tuple(u.name for u in uncertain), rows, dt, experiment)
+    return BoxCheck(grid, supports[:, 0], supports[:, 1], beam, experiment)
 
 
 def extended(models: ModelSet, more: ModelSet, indices) -> ModelSet:

@@ -62,8 +62,8 @@ from waveabsorb.robust.models import (
     GAIN_MARGIN_PROBE,
     ModelSet,
     SetEvaluation,
+    box_check,
     evaluate_on_set,
-    grid_set,
     model_set,
 )
 from waveabsorb.waves.weighted import WeightedDesign, weighted_design
@@ -148,7 +148,7 @@ def damping_score(
     return -float(np.min(ratio) + 0.1 * np.mean(np.minimum(ratio, 1.0)))
 
 
-def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=None, check=None):
+def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=None, box=None):
     from scipy.optimize import differential_evolution
 
     probe = 10 ** (spec.gain_margin_db / 20.0)
@@ -201,11 +201,11 @@ def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=Non
         )
     designed, optimizer, refinement = sections_zpk(best_x, spec.order, fit.sign), _DE, None
     if spec.refine_runs:  # the population's best, refined by the smooth epigraph program
-        from waveabsorb.robust.epigraph import refine_designed_part
+        from waveabsorb.robust.refine import refine_designed_part
 
         refined, refinement = refine_designed_part(
             models, designed, spec.targets, filter_cutoff_rad_s=spec.filter_cutoff_rad_s,
-            probes=probes, runs=spec.refine_runs, seed=spec.seed, check=check,
+            probes=probes, runs=spec.refine_runs, seed=spec.seed, box=box,
         )  # fmt: skip
         optimizer = f"{_DE}, then {_EPIGRAPH}"
         models = refinement.models  # the grid's loops it added: both judged on the same set
@@ -305,13 +305,14 @@ def design_controller(
             f"modes = {spec.modes}, but the loop has {models.elastic_frequencies_hz.size} "
             "elastic modes"
         )
-    check = None
+    box = None
     if spec.check_points != 0:
-        check = grid_set(beam, spec.vary, spec.ts_s, spec.grid_points(models.values.shape[1]),
-                         experiment)  # fmt: skip
+        box = box_check(beam, spec.vary, spec.ts_s, spec.grid_points(models.values.shape[1]),
+                        experiment)  # fmt: skip
+    check = None if box is None else box.grid
     designed, search = fit.zpk, None
     if spec.objective == "max-damping":
-        designed, search, models = _max_damping(spec, models, fit, start, check)
+        designed, search, models = _max_damping(spec, models, fit, start, box)
     elif spec.objective == "absorbed-power":
         designed, search = _absorbed_power(spec, wave, fit)
     controller = _total(designed, spec.filter_cutoff_rad_s)
