@@ -16,7 +16,7 @@ Writes docs/images/design_tradeoff.png and prints the numbers (JSON) quoted in d
 
     python benchmarks/design_tradeoff.py [--quick] [--order=4] [--maxiter=60] [--ratios=1,3.7]
         [--no-figure] [--figure-from=RUN.json [--extra='RUN.json:LABEL;…']] [--fit-top=0.8]
-        [--seed=0]
+        [--seed=0] [--refine-runs=0]
 """
 
 from __future__ import annotations
@@ -41,6 +41,9 @@ MAXITER = 5 if QUICK else MAXITER
 RATIOS = next((a.split("=")[1] for a in sys.argv if a.startswith("--ratios=")), None)
 FIT_TOP = float(next((a.split("=")[1] for a in sys.argv if a.startswith("--fit-top=")), 0.8))
 SEED = int(next((a.split("=")[1] for a in sys.argv if a.startswith("--seed=")), 0))
+# 0: the population search alone, as the table's "searched" rows of docs/design.md §6 were
+# made (before the epigraph refinement); 12 is `waveabsorb design`'s default.
+REFINE = int(next((a.split("=")[1] for a in sys.argv if a.startswith("--refine-runs=")), 0))
 FROM = next((a.split("=", 1)[1] for a in sys.argv if a.startswith("--figure-from=")), None)
 EXTRA = next((a.split("=", 1)[1] for a in sys.argv if a.startswith("--extra=")), None)
 OUT = Path(__file__).resolve().parents[1] / "docs" / "images" / "design_tradeoff.png"
@@ -120,7 +123,7 @@ def main() -> None:
         spec = DesignSpec(
             objective="max-damping", targets=(0.01 * ratio, 0.01, 0.01),
             maxiter=MAXITER, popsize=12 if not QUICK else 5, seed=SEED, order=ORDER,
-            fit_root_top=FIT_TOP,
+            fit_root_top=FIT_TOP, refine_runs=REFINE,
         )  # fmt: skip
         d = design_controller(beam, spec, start=previous)
         previous = d.search.parameters

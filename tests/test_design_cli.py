@@ -166,19 +166,67 @@ def test_run_shows_the_designed_law_beside_sqrt_and_derivative(run_json, tmp_pat
     )
 
 
-def test_the_shipped_controller_file_predicts_what_it_records():
-    """docs/controllers/fss_order6_max_damping.json (docs/design.md §6): its recorded
-    predictions are what the current code computes from its roots."""
+def test_the_shipped_controller_files_predict_what_they_record():
+    """docs/controllers/*.json (docs/design.md §6): their recorded predictions are what the
+    current code computes from their roots."""
     from pathlib import Path
 
     from waveabsorb.robust.models import evaluate_on_set, model_set
 
-    path = Path(__file__).parents[1] / "docs" / "controllers" / "fss_order6_max_damping.json"
-    document = json.loads(path.read_text())
-    designed = load_controller(path)
-    evaluation = evaluate_on_set(model_set(default_beam(), None, 0.01), designed.zpk, 3)
-    predicted = document["predicted"]
-    assert evaluation.all_stable is predicted["stable"] is True
-    assert evaluation.damping_ratios[0, 0] == pytest.approx(predicted["mode1_damping"], rel=1e-9)
-    assert evaluation.gain_margin_db == pytest.approx(predicted["gain_margin_db"], rel=1e-9)
-    assert np.all(evaluation.worst[:2] >= [0.037, 0.01])  # modes 1 and 2 on every beam
+    models = model_set(default_beam(), None, 0.01)
+    for name in ("fss_order6_max_damping.json", "fss_order10_max_damping.json"):
+        path = Path(__file__).parents[1] / "docs" / "controllers" / name
+        document = json.loads(path.read_text())
+        designed = load_controller(path)
+        evaluation = evaluate_on_set(models, designed.zpk, 3)
+        predicted = document["predicted"]
+        assert evaluation.all_stable is predicted["stable"] is True
+        assert evaluation.damping_ratios[0, 0] == pytest.approx(predicted["mode1_damping"],
+                                                                rel=1e-9)  # fmt: skip
+        assert evaluation.gain_margin_db == pytest.approx(predicted["gain_margin_db"], rel=1e-9)
+        assert np.all(evaluation.worst[:2] >= [0.037, 0.01])  # modes 1 and 2 on every beam
+
+
+def test_the_shipped_order10_design_meets_the_band_target_over_the_whole_box():
+    """Issue 15's headline on the linear loops: ζ1 ≥ 0.037, ζ2, ζ3 ≥ 0.01 and every loop
+    stable, on a 41 × 41 grid of E × [0.85, 1.05] × tip mass × [0.9, 1.1] (finer than the
+    21 × 21 grid it was checked on while designed) and on a line of 201 values of E at each
+    end of the tip mass, with a nominal gain margin of at least 6 dB."""
+    import itertools
+    from pathlib import Path
+
+    from waveabsorb.robust.models import evaluate_on_set, grid_set, model_set, set_of
+
+    path = Path(__file__).parents[1] / "docs" / "controllers" / "fss_order10_max_damping.json"
+    controller = load_controller(path).zpk
+    beam = default_beam()
+    targets = np.array([0.037, 0.01, 0.01])
+    nominal = evaluate_on_set(model_set(beam, None, 0.01), controller, 3)
+    assert nominal.gain_margin_db >= 6.0
+    grid = evaluate_on_set(grid_set(beam, None, 0.01, 41), controller, 3, margins=False)
+    assert grid.all_stable and np.all(grid.damping_ratios >= targets)
+    e, m = beam.youngs_modulus_pa, beam.lumped_masses[0].mass_kg
+    rows = list(itertools.product(np.linspace(0.85, 1.05, 201) * e, (0.9 * m, 1.1 * m)))
+    names = ("youngs_modulus_pa", "lumped_masses[0].mass_kg")
+    line = evaluate_on_set(set_of(beam, names, rows, 0.01), controller, 3, margins=False)
+    assert line.all_stable and np.all(line.damping_ratios >= targets)
+
+
+@pytest.mark.parametrize("corner", [(1.0, 1.0), (0.85, 1.1), (1.05, 0.9)])
+def test_the_shipped_order10_design_on_the_emulated_experiment(corner):
+    """Noise and quantization on, ζ1 identified from the emulated decay as the thesis did:
+    at least the lab's 0.037 on the nominal beam and two opposite corners, mode 2 not growing."""
+    from pathlib import Path
+
+    import waveabsorb as wa
+    from waveabsorb.robust.models import _beam_with
+
+    path = Path(__file__).parents[1] / "docs" / "controllers" / "fss_order10_max_damping.json"
+    beam = default_beam()
+    names = ("youngs_modulus_pa", "lumped_masses[0].mass_kg")
+    row = (corner[0] * beam.youngs_modulus_pa, corner[1] * beam.lumped_masses[0].mass_kg)
+    run = wa.run_experiment(_beam_with(beam, names, row), seed=0, designed=load_controller(path))
+    rows = {r.law: r for r in run.initial_condition.rows}
+    assert rows["designed"].damping_ratio >= 0.037
+    assert not rows["designed"].mode2_growing
+    assert rows["designed"].damping_ratio > 2.5 * rows["sqrt-filter"].damping_ratio
