@@ -16,7 +16,10 @@ Writes docs/images/design_tradeoff.png and prints the numbers (JSON) quoted in d
 
     python benchmarks/design_tradeoff.py [--quick] [--order=4] [--maxiter=60] [--ratios=1,3.7]
         [--no-figure] [--figure-from=RUN.json [--extra='RUN.json:LABEL;…']] [--fit-top=0.8]
-        [--seed=0] [--refine-runs=0]
+        [--seed=0] [--refine-runs=0] [--reflect='FILE.json:LABEL;…']
+
+``--extra`` files hold ``searched`` points (``worst_mode1``, ``worst_mode2``, ``worst_mode3``,
+``all_stable``), as a run writes them; ``--reflect`` adds controller files to the |r(ω)| panel.
 """
 
 from __future__ import annotations
@@ -46,6 +49,8 @@ SEED = int(next((a.split("=")[1] for a in sys.argv if a.startswith("--seed=")), 
 REFINE = int(next((a.split("=")[1] for a in sys.argv if a.startswith("--refine-runs=")), 0))
 FROM = next((a.split("=", 1)[1] for a in sys.argv if a.startswith("--figure-from=")), None)
 EXTRA = next((a.split("=", 1)[1] for a in sys.argv if a.startswith("--extra=")), None)
+# controller files (FILE:LABEL;…) whose |r(ω)| the middle panel adds
+REFLECT = next((a.split("=", 1)[1] for a in sys.argv if a.startswith("--reflect=")), None)
 OUT = Path(__file__).resolve().parents[1] / "docs" / "images" / "design_tradeoff.png"
 if "--no-figure" in sys.argv:
     OUT = None
@@ -177,6 +182,16 @@ def main() -> None:
     print(json.dumps(results, indent=1, default=float))
 
 
+def _reflect_files() -> list:
+    from waveabsorb.controllers.designed import load_controller
+
+    out = []
+    for item in [] if REFLECT is None else REFLECT.split(";"):
+        path, _, label = item.partition(":")
+        out.append((label or path, load_controller(path).zpk))
+    return out
+
+
 def figure(results, base, acceptance, models, extra=None) -> None:
     import matplotlib
 
@@ -214,6 +229,7 @@ def figure(results, base, acceptance, models, extra=None) -> None:
         (f"√s+filter × {sqrt_gain:.3g}", make_law(beam, "sqrt-filter").rational * sqrt_gain),
         ("wave design × 1", base.controller),
         ("searched (ζ targets 0.037/0.01)", acceptance),
+        *_reflect_files(),
     ):
         r = reflection(junction, medium, omega, discrete_controller(c, models.dt), models.dt)
         ax.semilogx(omega / (2 * np.pi), r, label=label)
@@ -241,6 +257,10 @@ def figure(results, base, acceptance, models, extra=None) -> None:
     ax.axhline(0.01, color="red", lw=0.8)
     ax.axhline(0.0036, color="grey", lw=0.8, ls=":")
     ax.set_xscale("log")
+    top = max(
+        float(np.nanmax(line.get_ydata())) for line in ax.lines if line.get_linestyle() == "None"
+    )
+    ax.set_ylim(top=1.45 * top)  # room for the legend above the points
     ax.set_xlabel("worst mode-1 ζ over the set")
     ax.set_ylabel("worst ζ of modes 2–3 over the set")
     ax.set_title("Robust trade-off (6 dB nominal margin); red: target")
