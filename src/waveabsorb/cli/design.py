@@ -269,7 +269,11 @@ def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) 
         ("objective", spec.objective),
         ("worst damping ratios over the set", ", ".join(
             "—" if z is None else f"{z:.4g}" for z in document["set"]["worst_damping_ratios"])),
-        ("predicted stable (whole set)", predicted["stable"]),
+        ("check grid: loops, unstable", "—" if document["grid"] is None else
+         f"{document['grid']['loops']}, {document['grid']['unstable_loops']}"),
+        ("worst damping ratios over the grid", "—" if document["grid"] is None else ", ".join(
+            "—" if z is None else f"{z:.4g}" for z in document["grid"]["worst_damping_ratios"])),
+        ("predicted stable (set and grid)", predicted["stable"]),
         ("predicted mode1_damping (nominal)", predicted["mode1_damping"]),
         ("predicted gain_margin_db (nominal)", predicted["gain_margin_db"]),
         ("files", ", ".join(files) or "—"),

@@ -17,13 +17,16 @@ over the designed part D(z) in z-sections (:mod:`waveabsorb.controllers.discrete
 zeros anywhere, so non-minimum-phase controllers are in the class). Each constraint is a
 smooth function of one eigenvalue, so SciPy's SLSQP gets exact first derivatives from
 first-order eigenvalue perturbation, dλ = wᴴ(∂A/∂x)v / wᴴv (left and right eigenvectors of
-one ``scipy.linalg.eig`` per loop), with ∂A/∂x by central differences of the closed-loop
-assembly (a polynomial of the section coefficients, so the differences are exact to
-rounding). Modes are matched to closed-loop poles as :func:`waveabsorb.loop.sweep.batched_analysis`
-matches them, so the ζ constrained are the ζ reported. The largest moduli are order
-statistics (continuous, piecewise smooth); where the active set changes SLSQP may stop on a
-line search, so the search restarts from the best *feasible* point it has seen (restarting
-the quasi-Newton model), until a restart gains less than ``tol``. Deterministic: no seed.
+one ``scipy.linalg.eig`` per loop). Only the controller's blocks of the closed-loop matrix
+depend on x, so the product is formed blockwise from the derivatives of the controller's
+realization (central differences of a polynomial of the section coefficients: exact to
+rounding). Modes are matched to closed-loop poles as
+:func:`waveabsorb.loop.sweep.batched_analysis` matches them, so the ζ constrained are the ζ
+reported. The largest moduli are order statistics (continuous, piecewise smooth); where the
+active set changes SLSQP may stop on a line search, so the search restarts from the best
+*feasible* point it has seen (restarting the quasi-Newton model; after a run that gained
+nothing, from a point drawn ``jitter`` around it with ``seed``), until ``patience`` runs in
+a row gain less than ``tol``. Reproducible with its seed.
 """
 
 from __future__ import annotations
@@ -232,31 +235,39 @@ def _slsqp(problem: _Problem, x0: np.ndarray, maxiter: int, best: list) -> int:
     from scipy.optimize import minimize
 
     n = x0.size
+    half = problem.order // 2
+    bounds = [(x0[0] - GAIN_BOX_DECADES, x0[0] + GAIN_BOX_DECADES)]
+    bounds += [(-POLE_RADIUS, POLE_RADIUS)] * (2 * half) + [(-ZERO_BOX, ZERO_BOX)] * (2 * half)
+    x0 = np.clip(x0, *np.array(bounds).T)
+    try:
+        ratio0, slack0, *_ = problem.evaluate(x0)
+    except (ValueError, np.linalg.LinAlgError):
+        return 0  # no run from a point no loop can be solved at
+    size = ratio0.size + slack0.size  # SLSQP needs as many constraints at every point
 
     def values(y):
         try:
             ratio, slack, *_ = problem.evaluate(y[:-1])
-        except (ValueError, np.linalg.LinAlgError):
-            return np.full(1, -1e3)
+        except (ValueError, np.linalg.LinAlgError):  # a point no loop can be solved at
+            return np.full(size, -1e3)
         value = _feasible(problem, y[:-1])
         if value > best[0]:
             best[0], best[1] = value, y[:-1].copy()
         return np.concatenate([ratio - y[-1], slack])
 
     def jacobian(y):
-        _, _, d_ratio, d_slack = problem.evaluate(y[:-1])
+        try:
+            _, _, d_ratio, d_slack = problem.evaluate(y[:-1])
+        except (ValueError, np.linalg.LinAlgError):
+            return np.zeros((size, n + 1))
         top = np.hstack([d_ratio, -np.ones((d_ratio.shape[0], 1))])
         return np.vstack([top, np.hstack([d_slack, np.zeros((d_slack.shape[0], 1))])])
 
-    half = problem.order // 2
-    bounds = [(x0[0] - GAIN_BOX_DECADES, x0[0] + GAIN_BOX_DECADES)]
-    bounds += [(-POLE_RADIUS, POLE_RADIUS)] * (2 * half) + [(-ZERO_BOX, ZERO_BOX)] * (2 * half)
-    x0 = np.clip(x0, *np.array(bounds).T)
     start = _feasible(problem, x0)
     t0 = min(start, 1e3) if math.isfinite(start) else 0.0
     result = minimize(
         lambda y: -y[-1], np.concatenate([x0, [t0]]), jac=lambda y: -np.eye(n + 1)[-1],
-        method="SLSQP", bounds=[*bounds, (-1.0, 5.0)],
+        method="SLSQP", bounds=[*bounds, (-1.0, 5.0)],  # t ≤ 5: five times every target
         constraints=[{"type": "ineq", "fun": values, "jac": jacobian},
                      {"type": "ineq", "fun": lambda y: section_margins(y[:-1], problem.order)}],
         options={"maxiter": maxiter, "ftol": 1e-9},
