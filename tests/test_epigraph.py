@@ -221,3 +221,15 @@ def test_the_box_check_finds_an_aliased_band_the_grid_steps_over():
     line = evaluate_on_set(set_of(default_beam(), box.grid.names, rows, DT), controller, 3,
                            margins=False)  # fmt: skip
     assert line.stable[0] and line.stable[-1] and not line.stable[1:-1].all()
+
+
+def test_the_decay_floor_is_the_mode1_targets_unless_stated():
+    from waveabsorb.robust.epigraph import decay_margin
+    from waveabsorb.robust.synthesis import DesignSpec
+
+    # a pole of modulus 1 − δ decays at σ: |z| = e^{−σT}
+    assert 1.0 - decay_margin(0.25, DT) == pytest.approx(math.exp(-0.25 * DT), rel=1e-15)
+    assert DesignSpec().decay_per_s(1.0273) == pytest.approx(0.037 * 2 * math.pi * 1.0273)
+    assert DesignSpec(min_decay_per_s=0.5).decay_per_s(1.0273) == 0.5
+    with pytest.raises(ValueError, match="min_decay_per_s"):
+        DesignSpec(min_decay_per_s=0.0)

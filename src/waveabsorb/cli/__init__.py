@@ -96,6 +96,7 @@ OPTION_OF_ARGUMENT = {
     "popsize": "--popsize",
     "refine_runs": "--refine-runs",
     "check_points": "--check-points",
+    "min_decay_per_s": "--min-decay-per-s",
 }
 # Where a library message names an argument: at its start, before " = " or " must", or,
 # for names with an underscore (never ordinary words), anywhere.

@@ -45,7 +45,8 @@ With any design option (--weight, --filter-cutoff, --ts, --sensor-offset-m, --or
 """
 _DESIGN_OPTIONS = ("weight", "filter_cutoff", "ts", "sensor_offset_m", "order", "objective",
                    "vary", "out_dir", "damping_target", "modes", "gain_margin_db", "seed",
-                   "maxiter", "popsize", "refine_runs", "check_points")  # fmt: skip
+                   "maxiter", "popsize", "refine_runs", "check_points",
+                   "min_decay_per_s")  # fmt: skip
 
 
 def parse_weight(text: str):
@@ -156,6 +157,13 @@ def parse_weight(text: str):
     help="Check grid over the set's box: points per parameter (0: none) [21 for 2 parameters].",
 )
 @click.option(
+    "--min-decay-per-s",
+    type=float,
+    default=None,
+    help="max-damping: least decay rate (1/s) of every other closed-loop pole, aliased modes "
+    "included [default: the mode-1 target's ζ₁·ω₁].",
+)
+@click.option(
     "--refine-runs",
     type=int,
     default=None,
@@ -226,7 +234,7 @@ def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) 
                "sensor_offset_m", "order": "order", "objective": "objective", "modes": "modes",
                "gain_margin_db": "gain_margin_db", "seed": "seed", "maxiter": "maxiter",
                "popsize": "popsize", "refine_runs": "refine_runs",
-               "check_points": "check_points"}  # fmt: skip
+               "check_points": "check_points", "min_decay_per_s": "min_decay_per_s"}  # fmt: skip
     for option, field in renames.items():
         if options[option] is not None:
             fields[field] = options[option]

@@ -161,6 +161,7 @@ def design_record(design) -> Document:
             "maxiter": spec.maxiter,
             "popsize": spec.popsize,
             "refinement": _refinement(search.refinement),
+            "min_decay_per_s": spec.decay_per_s(design.models.elastic_frequencies_hz[0]),
         },
         "modes": spec.modes,
         "gain_margin_db_required": spec.gain_margin_db,

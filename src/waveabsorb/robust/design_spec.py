@@ -51,6 +51,11 @@ class DesignSpec:
         Points per uncertain parameter of the check grid over the set's box (``None``: the
         most, up to 21, with at most 4096 loops; 0: no grid). ``max-damping`` adds the
         grid's worst loop to the design set while the grid finds one unstable or worse.
+    min_decay_per_s
+        ``max-damping`` refinement: the least decay rate σ (1/s) of every closed-loop pole
+        other than the targeted modes' (aliased modes, the controller's own), on the set and
+        over the box (``None``: the first target's, ζ₁·ω₁ of the nominal beam: no pole may
+        ring longer than mode 1 is asked to).
     refine_runs
         ``max-damping``: most SLSQP runs of the epigraph refinement after the population
         search (:mod:`~waveabsorb.robust.epigraph`; 0: no refinement).
@@ -80,6 +85,7 @@ class DesignSpec:
     fit_root_top: float = 0.8
     refine_runs: int = 12
     check_points: int | None = None
+    min_decay_per_s: float | None = None
 
     def __post_init__(self) -> None:
         from waveabsorb._checks import check_count, check_positive
@@ -111,11 +117,19 @@ class DesignSpec:
         check_count(self.maxiter, "maxiter", 1, 10_000)
         check_count(self.popsize, "popsize", 2, 200)
         check_count(self.refine_runs, "refine_runs", 0, 200)
+        if self.min_decay_per_s is not None:
+            check_positive(self.min_decay_per_s, "min_decay_per_s", "1/s")
         if self.check_points is not None and self.check_points != 0:
             check_count(self.check_points, "check_points", 2, 64)
         if not 0.1 <= self.fit_root_top <= 0.98:
             raise ValueError(f"fit_root_top must lie in [0.1, 0.98] (got {self.fit_root_top!r})")
         FixedPart(self.filter_cutoff_rad_s, ts_s=self.ts_s, delay_s=self.delay_s)
+
+    def decay_per_s(self, mode1_frequency_hz: float) -> float:
+        """The refinement's least decay rate (1/s) of the other poles (``min_decay_per_s``)."""
+        if self.min_decay_per_s is not None:
+            return float(self.min_decay_per_s)
+        return float(self.targets[0] * 2.0 * math.pi * mode1_frequency_hz)
 
     def grid_points(self, n_parameters: int) -> int:
         """Points per parameter of the check grid for ``n_parameters`` (see ``check_points``)."""

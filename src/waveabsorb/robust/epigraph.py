@@ -45,10 +45,18 @@ from waveabsorb.controllers.discrete_sections import (
 from waveabsorb.controllers.zpk import Zpk
 
 STABILITY_MARGIN = 1e-3
-"""δ: every pole of a loop of the set other than the targeted modes' (held by their ζ) of
-modulus ≤ 1 − δ, a decay of at least 0.1 % per sample (a time constant ≤ 10 s at T = 0.01 s).
-Not ≈ 0: a loop the search holds at |z| = 1 − 1e-5 (an aliased mode at its limit) is stable
-only on the loops it was checked on, not between them."""
+"""Default δ: every pole of a loop of the set other than the targeted modes' (held by their
+ζ) of modulus ≤ 1 − δ, a decay of at least 0.1 % per sample (a time constant ≤ 10 s at
+T = 0.01 s). Not ≈ 0: a loop the search holds at |z| = 1 − 1e-5 (an aliased mode at its
+limit) is stable only on the loops it was checked on, not between them. The design passes
+its own (:func:`decay_margin`)."""
+
+
+def decay_margin(min_decay_per_s: float, dt: float) -> float:
+    """δ = 1 − e^{−σ T}: a pole of modulus ≤ 1 − δ decays at least at σ (1/s)."""
+    return float(-math.expm1(-min_decay_per_s * dt))
+
+
 PROBE_MARGIN = 1e-5
 """δ at the gain-margin probes: there only stability is asked."""
 CONSTRAINED_MODULI = 6
@@ -112,7 +120,11 @@ class _Problem:
     """The constraint functions of one search (caches the last evaluation: SLSQP asks for
     the values and the derivatives of the same point separately)."""
 
-    def __init__(self, models, targets, order, sign, fixed: Zpk | None, probes) -> None:
+    def __init__(
+        self, models, targets, order, sign, fixed: Zpk | None, probes,
+        margin: float = STABILITY_MARGIN,
+    ) -> None:  # fmt: skip
+        self.margin = float(margin)
         self.loops = _loops(models.plants)
         self.dt = models.dt
         self.targets = np.asarray(targets, dtype=float)
@@ -197,7 +209,7 @@ class _Problem:
             modulus = np.abs(lam)
             margin, excluded = PROBE_MARGIN, set()
             if g == 1.0:  # the targeted modes: constrained by their ζ, not by the margin
-                margin = STABILITY_MARGIN
+                margin = self.margin
                 upper = lam.imag >= -1e-12 * np.maximum(1.0, modulus)
                 cost = np.abs(np.where(upper, lam, np.inf)[None, :] - loop.open_poles[:, None])
                 picked = assign_modes((cost / loop.scale[:, None])[None])[0]
@@ -290,6 +302,7 @@ def epigraph_search(
     patience: int = 3,
     jitter: float = 0.02,
     seed: int = 0,
+    margin: float = STABILITY_MARGIN,
 ) -> EpigraphResult:
     """Maximize the worst damping ratio over a model set (module docstring).
 
@@ -308,6 +321,11 @@ def epigraph_search(
         Gain factors (> 1) at which the nominal loop must be stable too (the margin).
     maxiter, restarts, tol
         SLSQP iterations per run, most runs, least gain of a run to go on.
+    patience, jitter, seed
+        Runs in a row without gain that end the search; the spread (in the parameters) of a
+        restart after one, and its seed.
+    margin
+        δ on the moduli of the poles other than the targeted modes' (:func:`decay_margin`).
 
     Returns
     -------
@@ -317,7 +335,8 @@ def epigraph_search(
     x0 = np.asarray(x0, dtype=float)
     if x0.shape != (parameter_count(order),):
         raise ValueError(f"x0 must have {parameter_count(order)} entries (got {x0.shape})")
-    problem = _Problem(models, targets, order, sign, fixed, np.asarray(probes, dtype=float))
+    problem = _Problem(models, targets, order, sign, fixed, np.asarray(probes, dtype=float),
+                       margin)  # fmt: skip
     start = _feasible(problem, x0)
     best = [start, x0.copy()]
     rng = np.random.default_rng(seed)

@@ -41,7 +41,7 @@ class Refinement:
 
 def other_radius(plant, controller: Zpk, modes: int) -> float:
     """The largest modulus of the loop's poles other than those of elastic modes 1..k (and
-    their conjugates): what :data:`~waveabsorb.robust.epigraph.STABILITY_MARGIN` bounds."""
+    their conjugates): what the margin δ of :mod:`~waveabsorb.robust.epigraph` bounds."""
     from waveabsorb.loop.sweep import batched_analysis
 
     batch = batched_analysis(plant, controller, np.array([1.0]))
@@ -83,7 +83,7 @@ class BoxWorst:
     loops: int
 
 
-def worst_in_box(box, controller: Zpk, targets) -> BoxWorst:
+def worst_in_box(box, controller: Zpk, targets, margin: float | None = None) -> BoxWorst:
     """Search the box for the loop that most breaks the design's requirements.
 
     The grid first; then, from its worst few loops (by the other radius, and by the worst
@@ -97,6 +97,7 @@ def worst_in_box(box, controller: Zpk, targets) -> BoxWorst:
     from waveabsorb.robust.epigraph import STABILITY_MARGIN
     from waveabsorb.robust.models import discrete_controller, evaluate_on_set
 
+    margin = STABILITY_MARGIN if margin is None else margin
     zd = discrete_controller(controller, box.grid.dt)
     k_modes = len(targets)
     grid = box.grid
@@ -131,7 +132,7 @@ def worst_in_box(box, controller: Zpk, targets) -> BoxWorst:
                      options={"maxfev": LOCAL_EVALUATIONS, "initial_simplex":
                               np.vstack([start, start + 0.02 * np.eye(start.size)])})  # fmt: skip
     ratios, radii = np.array(ratios), np.array(radii)
-    if np.any(radii > 1.0 - STABILITY_MARGIN):
+    if np.any(radii > 1.0 - margin):
         k = int(np.argmax(radii))
         return BoxWorst(np.asarray(rows[k]), -math.inf, float(radii.max()), found["loops"])
     k = int(np.argmin(ratios))
@@ -150,6 +151,7 @@ def refine_designed_part(
     box=None,
     rounds: int = 8,
     tol: float = 1e-3,
+    margin: float | None = None,
 ) -> tuple[Zpk, Refinement]:
     """The epigraph search started from a continuous designed part ``C_d`` (biproper).
 
@@ -160,7 +162,8 @@ def refine_designed_part(
     below the design set's worst ratio by more than ``tol``, that loop joins the design set
     and the search runs again from the last result (at most ``rounds`` rounds). Returns the
     refined ``C_d`` (the continuous image of the best D(z), so that ``C_d·F`` run by matched
-    pole–zero is that loop).
+    pole–zero is that loop). ``margin``: δ of the search and the check (``None``: the
+    epigraph's default).
     """
     from waveabsorb.controllers.discrete_sections import (
         continuous_image,
@@ -168,9 +171,11 @@ def refine_designed_part(
         sections_discrete,
     )
     from waveabsorb.controllers.laws import low_pass
+    from waveabsorb.robust.epigraph import STABILITY_MARGIN
     from waveabsorb.robust.models import discrete_controller, extended
 
     dt = models.dt
+    delta = STABILITY_MARGIN if margin is None else float(margin)
     d = discrete_controller(designed, dt)
     order = d.poles.size + d.poles.size % 2
     x, sign = discrete_sections(d, order)
@@ -183,7 +188,7 @@ def refine_designed_part(
 
     def search(on, start):
         return epigraph_search(on, targets, start, sign, order, fixed=fixed, probes=probes,
-                               restarts=runs, seed=seed)  # fmt: skip
+                               restarts=runs, seed=seed, margin=delta)  # fmt: skip
 
     result = search(models, x)
     added: list[np.ndarray] = []
@@ -192,7 +197,7 @@ def refine_designed_part(
         total = image(result.parameters)
         if filter_cutoff_rad_s is not None:
             total = total * low_pass(filter_cutoff_rad_s)
-        worst = worst_in_box(box, total, targets)
+        worst = worst_in_box(box, total, targets, delta)
         if worst.ratio >= result.value - tol or done >= rounds:
             break
         done += 1

@@ -201,11 +201,13 @@ def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=Non
         )
     designed, optimizer, refinement = sections_zpk(best_x, spec.order, fit.sign), _DE, None
     if spec.refine_runs:  # the population's best, refined by the smooth epigraph program
+        from waveabsorb.robust.epigraph import decay_margin
         from waveabsorb.robust.refine import refine_designed_part
 
         refined, refinement = refine_designed_part(
             models, designed, spec.targets, filter_cutoff_rad_s=spec.filter_cutoff_rad_s,
             probes=probes, runs=spec.refine_runs, seed=spec.seed, box=box,
+            margin=decay_margin(spec.decay_per_s(models.elastic_frequencies_hz[0]), models.dt),
         )  # fmt: skip
         optimizer = f"{_DE}, then {_EPIGRAPH}"
         models = refinement.models  # the grid's loops it added: both judged on the same set
