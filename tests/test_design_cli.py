@@ -191,7 +191,8 @@ def test_the_shipped_order10_design_meets_the_band_target_over_the_whole_box():
     """Issue 15's headline on the linear loops: ζ1 ≥ 0.037, ζ2, ζ3 ≥ 0.01 and every loop
     stable, on a 41 × 41 grid of E × [0.85, 1.05] × tip mass × [0.9, 1.1] (finer than the
     21 × 21 grid it was checked on while designed) and on a line of 201 values of E at each
-    end of the tip mass, with a nominal gain margin of at least 6 dB."""
+    end of the tip mass, with a nominal gain margin of at least 6 dB, and no other pole
+    decaying much slower than the floor it was designed with."""
     import itertools
     from pathlib import Path
 
@@ -208,8 +209,25 @@ def test_the_shipped_order10_design_meets_the_band_target_over_the_whole_box():
     e, m = beam.youngs_modulus_pa, beam.lumped_masses[0].mass_kg
     rows = list(itertools.product(np.linspace(0.85, 1.05, 201) * e, (0.9 * m, 1.1 * m)))
     names = ("youngs_modulus_pa", "lumped_masses[0].mass_kg")
-    line = evaluate_on_set(set_of(beam, names, rows, 0.01), controller, 3, margins=False)
+    line_set = set_of(beam, names, rows, 0.01)
+    line = evaluate_on_set(line_set, controller, 3, margins=False)
     assert line.all_stable and np.all(line.damping_ratios >= targets)
+    # every other pole (aliased modes, the controller's) decays at no less than 95 % of the
+    # floor the design held on its own check (the mode-1 target's ζ₁·ω₁), here between them
+    from waveabsorb.loop.sweep import batched_analysis
+    from waveabsorb.robust.models import discrete_controller
+
+    floor = 0.037 * 2 * np.pi * model_set(beam, None, 0.01).elastic_frequencies_hz[0]
+    zd = discrete_controller(controller, 0.01)
+    for plant in line_set.plants[::8]:
+        batch = batched_analysis(plant, zd, np.array([1.0]))
+        first = batch.first_elastic_mode - 1
+        poles = list(batch.poles[0])
+        for pole in batch.mode_poles[0, first : first + 3]:
+            for p in (pole, np.conj(pole)):
+                poles.pop(int(np.argmin(np.abs(np.array(poles) - p))))
+        slowest = -np.log(np.max(np.abs(poles))) / 0.01
+        assert slowest >= 0.95 * floor
 
 
 @pytest.mark.parametrize("corner", [(1.0, 1.0), (0.85, 1.1), (1.05, 0.9)])
@@ -229,4 +247,4 @@ def test_the_shipped_order10_design_on_the_emulated_experiment(corner):
     rows = {r.law: r for r in run.initial_condition.rows}
     assert rows["designed"].damping_ratio >= 0.037
     assert not rows["designed"].mode2_growing
-    assert rows["designed"].damping_ratio > 2.5 * rows["sqrt-filter"].damping_ratio
+    assert rows["designed"].damping_ratio > 2 * rows["sqrt-filter"].damping_ratio

@@ -194,7 +194,7 @@ def test_the_cutting_plane_adds_the_boxs_worst_loop_until_the_check_agrees(model
 
 def test_the_box_check_finds_an_aliased_band_the_grid_steps_over():
     """A design refined against a 21-point grid alone: stable on every loop of the grid, but
-    mode 7 (231 Hz), aliased onto 31.5 Hz, is unstable for E between two grid points."""
+    elastic mode 6 (231 Hz), aliased onto 31.5 Hz, is unstable for E between two grid points."""
     from pathlib import Path
 
     from waveabsorb.controllers.designed import load_controller

@@ -190,7 +190,7 @@ def grid_set(
     parameter's support (``points ** n_parameters`` loops, at most :data:`MAX_GRID_MODELS`).
 
     The corners alone do not cover the box: as E varies, each mode above Nyquist folds onto
-    a frequency that sweeps across the loop's band (mode 7 of the FSS hub beam, 213–237 Hz
+    a frequency that sweeps across the loop's band (elastic mode 6 of the FSS hub beam, 213–237 Hz
     over E × [0.85, 1.05], folds onto 13–37 Hz), so a loop stable at every corner can have an
     aliased mode unstable inside.
     """
