@@ -213,11 +213,12 @@ def test_the_shipped_order10_design_meets_the_band_target_over_the_whole_box():
     line = evaluate_on_set(line_set, controller, 3, margins=False)
     assert line.all_stable and np.all(line.damping_ratios >= targets)
     # every other pole (aliased modes, the controller's) decays at no less than 95 % of the
-    # floor the design held on its own check (the mode-1 target's ζ₁·ω₁), here between them
+    # floor the design held on its own check (recorded in the file), here between them
     from waveabsorb.loop.sweep import batched_analysis
     from waveabsorb.robust.models import discrete_controller
 
-    floor = 0.037 * 2 * np.pi * model_set(beam, None, 0.01).elastic_frequencies_hz[0]
+    floor = json.loads(path.read_text())["design"]["search"]["min_decay_per_s"]
+    assert floor > 0
     zd = discrete_controller(controller, 0.01)
     for plant in line_set.plants[::8]:
         batch = batched_analysis(plant, zd, np.array([1.0]))
