@@ -214,20 +214,14 @@ def test_the_shipped_order10_design_meets_the_band_target_over_the_whole_box():
     assert line.all_stable and np.all(line.damping_ratios >= targets)
     # every other pole (aliased modes, the controller's) decays at no less than 95 % of the
     # floor the design held on its own check (recorded in the file), here between them
-    from waveabsorb.loop.sweep import batched_analysis
     from waveabsorb.robust.models import discrete_controller
+    from waveabsorb.robust.refine import other_radius
 
     floor = json.loads(path.read_text())["design"]["search"]["min_decay_per_s"]
     assert floor > 0
     zd = discrete_controller(controller, 0.01)
     for plant in line_set.plants[::8]:
-        batch = batched_analysis(plant, zd, np.array([1.0]))
-        first = batch.first_elastic_mode - 1
-        poles = list(batch.poles[0])
-        for pole in batch.mode_poles[0, first : first + 3]:
-            for p in (pole, np.conj(pole)):
-                poles.pop(int(np.argmin(np.abs(np.array(poles) - p))))
-        slowest = -np.log(np.max(np.abs(poles))) / 0.01
+        slowest = -np.log(other_radius(plant, zd, 3)) / 0.01
         assert slowest >= 0.95 * floor
 
 

@@ -99,20 +99,13 @@ def test_ratios_and_moduli_are_the_librarys_and_their_derivatives_are_exact(mode
     e = evaluate_on_set(models, designed * low_pass(30.0), 3, margins=False)
     np.testing.assert_allclose(ratio, (e.damping_ratios / np.array(TARGETS)).ravel(), rtol=1e-9)
     # the largest modulus of each loop's poles other than the targeted modes' (and their
-    # conjugates), from the library's batched analysis
-    from waveabsorb.loop.sweep import batched_analysis
+    # conjugates), from the library's batched analysis (not the search's own eigenvalues)
+    from waveabsorb.robust.refine import other_radius
 
     largest = 1.0 - slack.reshape(-1, 6)[: models.n_models, 0] - STABILITY_MARGIN
     total = discrete_controller(designed * low_pass(30.0), DT)
     for k, plant in enumerate(models.plants):
-        batch = batched_analysis(plant, total, np.array([1.0]))
-        first = batch.first_elastic_mode - 1
-        modes = batch.mode_poles[0, first : first + 3]
-        poles = batch.poles[0]
-        keep = np.ones(poles.size, dtype=bool)
-        for pole in (*modes, *np.conj(modes)):
-            keep[np.argmin(np.where(keep, np.abs(poles - pole), np.inf))] = False
-        assert largest[k] == pytest.approx(np.abs(poles[keep]).max(), rel=1e-12)
+        assert largest[k] == pytest.approx(other_radius(plant, total, 3), rel=1e-12)
     # derivatives from eigenvectors against central differences of the values (h = 1e-4:
     # truncation ~h² ≈ 1e-8, where a smaller h is swamped by the eigenvalues' rounding)
     h = 1e-4

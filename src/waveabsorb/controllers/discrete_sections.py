@@ -146,6 +146,8 @@ def discrete_sections(d: Zpk, order: int) -> tuple[np.ndarray, float]:
         raise ValueError("d must be a biproper discrete transfer function")
     if d.poles.size > order:
         raise ValueError(f"d has {d.poles.size} poles: more than order = {order}")
+    if d.gain == 0.0:
+        raise ValueError("d has zero gain: no sections to start from")
     pads = [0.5 + 0.02 * i for i in range(order)]
     odd = bool(d.poles.size % 2)
     poles = _pair_up(d.poles, pads[:1] if odd else [])
@@ -156,8 +158,7 @@ def discrete_sections(d: Zpk, order: int) -> tuple[np.ndarray, float]:
     x = np.concatenate([[0.0], np.ravel(poles), np.ravel(zeros)])
     unit = _gain(x, *_split(x, order), 1.0, d.dt)
     # D's gain against the unit-normalized sections' (the padded pairs cancel exactly)
-    value = d.gain * unit
-    x[0] = math.log10(abs(d.gain / unit)) if value != 0 else 0.0
+    x[0] = math.log10(abs(d.gain / unit))
     return x, float(np.sign(d.gain))
 
 

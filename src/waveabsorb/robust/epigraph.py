@@ -73,7 +73,6 @@ class _Loop:
     a: np.ndarray
     b: np.ndarray
     c: np.ndarray
-    d: float
     open_poles: np.ndarray
     scale: np.ndarray
 
@@ -111,8 +110,10 @@ def _loops(plants) -> list[_Loop]:
     out = []
     for plant in plants:
         core = loop_core(plant, Zpk([], [], 1.0, plant.dt))
-        out.append(_Loop(core.a_plant, core.b_plant, core.c_sensor, core.d_sensor,
-                         core.open_poles, core.scale))  # fmt: skip
+        if core.d_sensor != 0.0:  # the sampled (ZOH) loops are strictly proper
+            raise ValueError("the epigraph search needs a strictly proper plant (D = 0)")
+        out.append(_Loop(core.a_plant, core.b_plant, core.c_sensor, core.open_poles,
+                         core.scale))  # fmt: skip
     return out
 
 
@@ -149,17 +150,17 @@ class _Problem:
         return (big, np.concatenate([b, bf[:, 0] * d]),
                 np.concatenate([df[0, 0] * c, cf[0]]), float(df[0, 0] * d))  # fmt: skip
 
-    def closed(self, loop: _Loop, x, g: float, controller=None) -> np.ndarray:
+    @staticmethod
+    def closed(loop: _Loop, controller, g: float) -> np.ndarray:
         """The closed loop's state matrix, u = −g·K(y), as
-        :func:`~waveabsorb.loop.assembly.feedback` closes it."""
-        ac, bc, cc, dc = self.controller(x) if controller is None else controller
-        den = 1.0 + g * dc * loop.d
+        :func:`~waveabsorb.loop.assembly.feedback` closes it around a plant with D = 0."""
+        ac, bc, cc, dc = controller
         n, m = loop.a.shape[0], ac.shape[0]
         a = np.empty((n + m, n + m))
-        a[:n, :n] = loop.a - (g * dc / den) * np.outer(loop.b, loop.c)
-        a[:n, n:] = -(g / den) * np.outer(loop.b, cc)
-        a[n:, :n] = np.outer(bc, loop.c) - (g * dc * loop.d / den) * np.outer(bc, loop.c)
-        a[n:, n:] = ac - (g * loop.d / den) * np.outer(bc, cc)
+        a[:n, :n] = loop.a - (g * dc) * np.outer(loop.b, loop.c)
+        a[:n, n:] = -g * np.outer(loop.b, cc)
+        a[n:, :n] = np.outer(bc, loop.c)
+        a[n:, n:] = ac
         return a
 
     def controller_derivatives(self, x):
@@ -190,15 +191,13 @@ class _Problem:
         d_ac, d_bc, d_cc, d_dc = self.controller_derivatives(x)
         for k, g in self.cases:
             loop = self.loops[k]
-            if loop.d != 0.0:  # not the sampled loops here (strictly proper): see below
-                raise ValueError("the epigraph search needs a strictly proper plant (D = 0)")
-            a = self.closed(loop, x, g, controller)
+            a = self.closed(loop, controller, g)
             lam, left, right = scipy.linalg.eig(a, left=True, right=True)
             n = loop.a.shape[0]
 
             def derivative(i: int, left=left, right=right, g=g, loop=loop, n=n) -> np.ndarray:
-                # wᴴ(∂A)v / wᴴv with ∂A = [[−g ∂d_c b cᵀ, −g b ∂c_cᵀ], [∂b_c cᵀ, ∂A_c]]
-                # (D = 0): only the controller's blocks move, so blockwise, O(p m²).
+                # wᴴ(∂A)v / wᴴv with ∂A = [[−g ∂d_c b cᵀ, −g b ∂c_cᵀ], [∂b_c cᵀ, ∂A_c]]:
+                # only the controller's blocks move, so blockwise, O(p m²).
                 u, v = left[:, i].conj(), right[:, i]
                 ub, cv = u[:n] @ loop.b, loop.c @ v[:n]
                 u2, v2 = u[n:], v[n:]

@@ -90,9 +90,14 @@ def _beam_with(beam, names, values):
     return Beam.model_validate(data)
 
 
+def _loop_settings(dt: float) -> dict[str, float]:
+    """The loop settings ``--vary`` specs are read against (the set varies only the beam)."""
+    return {"gain": 1.0, "cutoff_rad_s": 30.0, "ts_s": dt, "delay_s": 0.0}
+
+
 def _uncertain(beam, vary: tuple[str, ...] | None, dt: float) -> list[Uncertain]:
     specs = default_vary(beam) if vary is None else tuple(vary)
-    loop = {"gain": 1.0, "cutoff_rad_s": 30.0, "ts_s": dt, "delay_s": 0.0}
+    loop = _loop_settings(dt)
     uncertain: list[Uncertain] = [parse_uncertain(text, beam, loop) for text in specs]
     names = tuple(u.name for u in uncertain)
     if len(set(names)) != len(names):
@@ -150,8 +155,7 @@ def model_set(beam, vary: tuple[str, ...] | None, dt: float, experiment=None) ->
 
     uncertain = _uncertain(beam, vary, dt)
     names = tuple(u.name for u in uncertain)
-    loop = {"gain": 1.0, "cutoff_rad_s": 30.0, "ts_s": dt, "delay_s": 0.0}
-    nominal = [nominal_value(beam, n, loop) for n in names]
+    nominal = [nominal_value(beam, n, _loop_settings(dt)) for n in names]
     corners = list(itertools.product(*(u.support() for u in uncertain)))
     rows = np.array([nominal, *corners], dtype=float).reshape(-1, len(names))
     return set_of(beam, names, rows, dt, experiment)

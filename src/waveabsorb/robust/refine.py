@@ -39,12 +39,7 @@ class Refinement:
     worst: object = None
 
 
-def other_radius(plant, controller: Zpk, modes: int) -> float:
-    """The largest modulus of the loop's poles other than those of elastic modes 1..k (and
-    their conjugates): what the margin δ of :mod:`~waveabsorb.robust.epigraph` bounds."""
-    from waveabsorb.loop.sweep import batched_analysis
-
-    batch = batched_analysis(plant, controller, np.array([1.0]))
+def _other_radius(batch, modes: int) -> float:
     first = batch.first_elastic_mode - 1
     poles = batch.poles[0]
     keep = np.ones(poles.size, dtype=bool)
@@ -52,6 +47,29 @@ def other_radius(plant, controller: Zpk, modes: int) -> float:
         for p in (pole, np.conj(pole)):
             keep[np.argmin(np.where(keep, np.abs(poles - p), np.inf))] = False
     return float(np.abs(poles[keep]).max(initial=0.0))
+
+
+def other_radius(plant, controller: Zpk, modes: int) -> float:
+    """The largest modulus of the loop's poles other than those of elastic modes 1..k (and
+    their conjugates): what the margin δ of :mod:`~waveabsorb.robust.epigraph` bounds.
+    ``controller`` is discrete, at the plant's T."""
+    from waveabsorb.loop.sweep import batched_analysis
+
+    return _other_radius(batched_analysis(plant, controller, np.array([1.0])), modes)
+
+
+def _measures(plant, controller: Zpk, targets: np.ndarray) -> tuple[float, float]:
+    """One loop's worst ζ_i/target_i (−∞ if unstable or a mode is missing) and its other
+    radius, from one closed loop."""
+    from waveabsorb.loop.sweep import batched_analysis
+
+    batch = batched_analysis(plant, controller, np.array([1.0]))
+    first = batch.first_elastic_mode - 1
+    zeta = batch.damping_ratios[0, first : first + targets.size]
+    ratio = float(np.min(zeta / targets)) if zeta.size == targets.size else math.nan
+    if not batch.stable[0] or not math.isfinite(ratio):
+        ratio = -math.inf
+    return ratio, _other_radius(batch, targets.size)
 
 
 LOCAL_STARTS = 3
@@ -95,34 +113,24 @@ def worst_in_box(box, controller: Zpk, targets, margin: float | None = None) -> 
     from scipy.optimize import minimize
 
     from waveabsorb.robust.epigraph import STABILITY_MARGIN
-    from waveabsorb.robust.models import discrete_controller, evaluate_on_set
+    from waveabsorb.robust.models import discrete_controller
 
     margin = STABILITY_MARGIN if margin is None else margin
     zd = discrete_controller(controller, box.grid.dt)
-    k_modes = len(targets)
+    targets = np.asarray(targets, dtype=float)
     grid = box.grid
-    e = evaluate_on_set(grid, controller, k_modes, margins=False)
-    ratio = np.nan_to_num(np.min(e.damping_ratios / np.asarray(targets), axis=1), nan=-np.inf)
-    ratio[~e.stable] = -math.inf
-    radius = np.array([other_radius(p, zd, k_modes) for p in grid.plants])
-    span = np.where(box.upper > box.lower, box.upper - box.lower, 1.0)
-    found = {"loops": grid.n_models}
-
-    def at(u: np.ndarray) -> tuple[float, float]:
-        found["loops"] += 1
-        one = box.at(box.lower + np.clip(u, 0.0, 1.0) * span)
-        ev = evaluate_on_set(one, controller, k_modes, margins=False)
-        r = float(np.nan_to_num(np.min(ev.damping_ratios[0] / np.asarray(targets)), nan=-np.inf))
-        return (r if ev.stable[0] else -math.inf), other_radius(one.plants[0], zd, k_modes)
-
     rows = [grid.values[i] for i in range(grid.n_models)]
-    ratios, radii = list(ratio), list(radius)
+    measured = [_measures(p, zd, targets) for p in grid.plants]
+    ratios, radii = [m[0] for m in measured], [m[1] for m in measured]
+    ratio, radius = np.array(ratios), np.array(radii)
+    span = np.where(box.upper > box.lower, box.upper - box.lower, 1.0)
     for which, order in (("radius", np.argsort(-radius)), ("ratio", np.argsort(ratio))):
         for i in order[:LOCAL_STARTS]:
 
             def f(u, which=which):
-                r, rad = at(u)
-                rows.append(box.lower + np.clip(u, 0.0, 1.0) * span)
+                row = box.lower + np.clip(u, 0.0, 1.0) * span
+                r, rad = _measures(box.at(row).plants[0], zd, targets)
+                rows.append(row)
                 ratios.append(r)
                 radii.append(rad)
                 return -rad if which == "radius" else (r if math.isfinite(r) else -1e3)
@@ -134,9 +142,9 @@ def worst_in_box(box, controller: Zpk, targets, margin: float | None = None) -> 
     ratios, radii = np.array(ratios), np.array(radii)
     if np.any(radii > 1.0 - margin):
         k = int(np.argmax(radii))
-        return BoxWorst(np.asarray(rows[k]), -math.inf, float(radii.max()), found["loops"])
+        return BoxWorst(np.asarray(rows[k]), -math.inf, float(radii.max()), len(rows))
     k = int(np.argmin(ratios))
-    return BoxWorst(np.asarray(rows[k]), float(ratios[k]), float(radii.max()), found["loops"])
+    return BoxWorst(np.asarray(rows[k]), float(ratios[k]), float(radii.max()), len(rows))
 
 
 def refine_designed_part(
