@@ -13,7 +13,8 @@ every finished chunk. The evaluation is deterministic, so the three give the sam
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 from waveabsorb.robust.evaluate import Campaign, evaluate_chunk
 from waveabsorb.robust.sampling import Chunk
@@ -34,11 +35,28 @@ def run_chunks(
         for chunk in pending:
             done(chunk.index, evaluate_chunk(campaign, chunk.first, chunk.values))
         return
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import as_completed
+
+    with dask_client(scheduler, len(pending)) as client:
+        remote = client.scatter(campaign, broadcast=True)
+        futures = {
+            client.submit(evaluate_chunk, remote, c.first, c.values, pure=False): c.index
+            for c in pending
+        }
+        for future in as_completed(futures):
+            done(futures[future], future.result())
+
+
+@contextmanager
+def dask_client(scheduler: str, tasks: int) -> Iterator:
+    """A ``distributed.Client``: on a ``LocalCluster`` of one single-threaded worker process
+    per core (at most ``tasks``) for ``"processes"``, started and stopped here; otherwise on
+    the scheduler at that address. Both are closed on leaving."""
+    from distributed import Client, LocalCluster
 
     cluster = None
     if scheduler == "processes":
-        workers = max(1, min(os.cpu_count() or 1, len(pending)))
+        workers = max(1, min(os.cpu_count() or 1, tasks))
         cluster = LocalCluster(
             n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
         )
@@ -52,13 +70,7 @@ def run_chunks(
                 "running dask scheduler's tcp://host:port, 'processes' or 'serial'"
             ) from None
     try:
-        remote = client.scatter(campaign, broadcast=True)
-        futures = {
-            client.submit(evaluate_chunk, remote, c.first, c.values, pure=False): c.index
-            for c in pending
-        }
-        for future in as_completed(futures):
-            done(futures[future], future.result())
+        yield client
     finally:
         client.close()
         if cluster is not None:

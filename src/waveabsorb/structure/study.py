@@ -183,37 +183,15 @@ def placement_study(
 
 
 def _distributed(scheduler: str, structure, sets, kind, count, band) -> list[Placement]:
-    import os
+    from waveabsorb.robust.execute import dask_client
 
-    from distributed import Client, LocalCluster
-
-    from waveabsorb.robust.execute import CONNECT_TIMEOUT_S
-
-    cluster = None
-    if scheduler == "processes":
-        workers = max(1, min(os.cpu_count() or 1, len(sets)))
-        cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-        )
-        client = Client(cluster)
-    elif scheduler.startswith("tcp://"):
-        try:
-            client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise ValueError(
-                f"scheduler {scheduler!r} cannot be reached ({type(exc).__name__})"
-            ) from None
-    else:
+    if scheduler != "processes" and not scheduler.startswith("tcp://"):
         raise ValueError(
             f"scheduler must be serial, processes or tcp://host:port (got {scheduler!r})"
         )
-    try:
+    with dask_client(scheduler, len(sets)) as client:
         n = len(sets)
         futures = client.map(
             _evaluate, [structure] * n, sets, [kind] * n, [count] * n, [band] * n, pure=False
         )
         return client.gather(futures)
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
