@@ -145,6 +145,10 @@ def test_noncollocated_design_runs(run_json):
         (["--fmax-hz", "60", "--order", "4"], "Nyquist"),
         (["--check-points", "1"], "--check-points"),
         (["--refine-runs", "-1"], "--refine-runs"),
+        (["--check-points", "64", "--vary", "youngs_modulus_pa=6e10:7e10", "--vary",
+          "mass_per_length_kg_m=0.2:0.3", "--vary", "lumped_masses[0].mass_kg=0.4:0.5"],
+         "--check-points = 64 gives 262144 loops"),
+        (["--min-decay-per-s", "nan"], "--min-decay-per-s"),
         (["--damping-target", "0.5,x"], "damping-target"),
     ],
 )  # fmt: skip

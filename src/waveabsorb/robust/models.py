@@ -205,11 +205,11 @@ def box_check(beam, vary: tuple[str, ...] | None, dt: float, points: int, experi
     """:class:`BoxCheck` of the set's box with a ``points``-per-parameter grid."""
     from waveabsorb._checks import check_count
 
-    check_count(points, "points", 2)
+    check_count(points, "check_points", 2)
     uncertain = _uncertain(beam, vary, dt)
     if points ** len(uncertain) > MAX_GRID_MODELS:
         raise ValueError(
-            f"points = {points} gives {points ** len(uncertain)} loops over "
+            f"check_points = {points} gives {points ** len(uncertain)} loops over "
             f"{len(uncertain)} parameters (at most {MAX_GRID_MODELS})"
         )
     supports = np.array([u.support() for u in uncertain], dtype=float).reshape(-1, 2)
