@@ -5,6 +5,8 @@ strict: true
 
 theme:
   name: material
+  # The site works offline: no web fonts from Google (the system's fonts instead).
+  font: false
   features:
     - content.code.copy
     - navigation.sections
@@ -56,6 +58,7 @@ nav:
       - Loop: api/loop.md
       - Simulate: api/simulate.md
       - Experiment: api/experiment.md
+      - Export: api/export.md
       - Structure: api/structure.md
       - Calibration: api/calibrate.md
       - Report: api/report.md

@@ -93,3 +93,45 @@ def test_unstable_series_are_drawn_red_and_labelled():
         fmt="svg",
     )  # fmt: skip
     assert figures.UNSTABLE_COLOR not in plain
+
+
+def test_the_appendix_is_collapsed_utf8_json_and_escaped(run_cli, tmp_path, monkeypatch):
+    from html import unescape
+
+    from waveabsorb.report import html as report_html
+
+    # A string that needs every kind of care: HTML markup, an entity, non-ASCII text.
+    probe = "</pre><b>&amp; § σ̄ — κ√s"
+    document = report_html.report_document
+    monkeypatch.setattr(
+        report_html, "report_document", lambda report: document(report) | {"probe": probe}
+    )
+    status, _, err = run_cli("report", "--out", str(tmp_path))
+    assert status == 0, err
+    html = (tmp_path / "report.html").read_text(encoding="utf-8")
+    # Collapsed: one <details>, without the open attribute, and still no script.
+    details = re.findall(r"<details\b([^>]*)>", html)
+    assert details == [""], details
+    assert "<script" not in html
+    appendix = re.search(r"<details><summary>.*?</summary><pre>(.*?)</pre></details>", html, re.S)
+    assert appendix is not None
+    text = appendix.group(1)
+    # Escaped for HTML: no raw markup, every "&" starts an entity.
+    assert "<" not in text and ">" not in text
+    assert not re.search(r"&(?!(?:amp|lt|gt);)", text)
+    assert "&lt;/pre&gt;&lt;b&gt;&amp;amp; § σ̄ — κ√s" in text
+    # UTF-8, not ASCII escapes: "§" as itself (the thesis' sources cite sections), no \uXXXX.
+    assert not re.search(r"\\u[0-9a-fA-F]{4}", text), re.search(r".{30}\\u[0-9a-fA-F]{4}", text)
+    assert "§IV" in text
+    # The same document as report.json, which the command line writes (its own escaping).
+    on_disk = json.loads((tmp_path / "report.json").read_text(encoding="utf-8"))
+    assert json.loads(unescape(text)) == on_disk | {"probe": probe}
+    with chromium_page() as (page, errors):
+        page.goto((tmp_path / "report.html").as_uri())
+        page.wait_for_load_state("load")
+        assert not page.locator("details pre").is_visible()  # closed on screen
+        page.emulate_media(media="print")
+        assert not page.locator("details pre").is_visible()  # and left out of a printout
+        page.locator("details summary").click()
+        assert page.locator("details pre").is_visible()  # a reader opens it
+        assert errors == []

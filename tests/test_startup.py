@@ -68,6 +68,21 @@ def test_import_waveabsorb_is_lazy():
     assert out.stdout.split() == ["False", "True", "False"]
 
 
+def test_dir_shows_the_vocabulary_and_loads_nothing():
+    code = (
+        "import sys, json, waveabsorb; names = dir(waveabsorb); numpy = 'numpy' in sys.modules;"
+        "waveabsorb.kappa_hinf; loaded = 'waves' in vars(waveabsorb);"
+        "print(json.dumps([names, dir(waveabsorb), waveabsorb.__all__, numpy, loaded]))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    before, after, public, numpy, loaded = json.loads(out.stdout)
+    # Not TYPE_CHECKING, annotations or importlib; nor the subpackage a name has loaded.
+    assert loaded, "kappa_hinf should have made waveabsorb.waves an attribute"
+    assert before == after == public
+    assert "export_controller" in public and "TYPE_CHECKING" not in before
+    assert not numpy
+
+
 def test_facade_names_resolve_and_are_documented():
     import inspect
 

@@ -3,30 +3,30 @@
 The everyday vocabulary, imported lazily so that ``import waveabsorb`` costs milliseconds
 and each name loads only the layer it lives in:
 
-==========================  ===========================================================
-``load_beam``, ``fss``      a beam from TOML (``preset:NAME``) or the built-in FSS beam
-``load_study``              beam and experiment settings from TOML
-``modal_analysis``          natural frequencies and mode shapes (FE, banded, factored)
-``exact_beam``              the exact (dynamic-stiffness) beam model
-``design``                  the H∞ wave-absorbing design at the root (κ, X, σ̄, power)
-``kappa_hinf``              the closed-form gain κ of eq. (2.66)
-``make_law``                a control law (κ√s and its rational approximation, …)
-``LoopSettings``            every setting of a closed loop, validated when built
-``build_loop``              beam + settings → sampled plant and controller
-``analyse``                 closed-loop poles and damping per mode, stability verdict
-``margins``                 gain and phase margins
-``gain_sweep``              damping against gain, largest stable gain
-``loop_study``              build, analyse, margins and sweep in one call
-``forced_response``         BEAM.M's forced response, open against closed loop
-``truncation_report``       exact against truncated loops, mode by mode
-``emulate``                 the lab's sampled loop with noise, A/D, D/A, saturation
-``run_experiment``          the thesis' experiment (Tables 3–5) on the emulator
-``identify_decay``          damping of a measured free decay
-``estimate_frf``            H1, coherence and modal fit of a measured input/output record
-``calibrate_beam``          beam parameters fitted to measured natural frequencies
-``main_job``                everything ``waveabsorb run`` computes
-``export_controller``       the digital controller as C99, JSON or Python, with its report
-==========================  ===========================================================
+| name                   | what it is                                                     |
+|------------------------|----------------------------------------------------------------|
+| ``load_beam``, ``fss`` | a beam from TOML (``preset:NAME``) or the built-in FSS beam    |
+| ``load_study``         | beam and experiment settings from TOML                         |
+| ``modal_analysis``     | natural frequencies and mode shapes (FE, banded, factored)     |
+| ``exact_beam``         | the exact (dynamic-stiffness) beam model                       |
+| ``design``             | the H∞ wave-absorbing design at the root (κ, X, σ̄, power)      |
+| ``kappa_hinf``         | the closed-form gain κ of eq. (2.66)                           |
+| ``make_law``           | a control law (κ√s and its rational approximation, …)          |
+| ``LoopSettings``       | every setting of a closed loop, validated when built           |
+| ``build_loop``         | beam + settings → sampled plant and controller                 |
+| ``analyse``            | closed-loop poles and damping per mode, stability verdict      |
+| ``margins``            | gain and phase margins                                         |
+| ``gain_sweep``         | damping against gain, largest stable gain                      |
+| ``loop_study``         | build, analyse, margins and sweep in one call                  |
+| ``forced_response``    | BEAM.M's forced response, open against closed loop             |
+| ``truncation_report``  | exact against truncated loops, mode by mode                    |
+| ``emulate``            | the lab's sampled loop with noise, A/D, D/A, saturation        |
+| ``run_experiment``     | the thesis' experiment (Tables 3–5) on the emulator            |
+| ``identify_decay``     | damping of a measured free decay                               |
+| ``estimate_frf``       | H1, coherence and modal fit of a measured input/output record  |
+| ``calibrate_beam``     | beam parameters fitted to measured natural frequencies         |
+| ``main_job``           | everything ``waveabsorb run`` computes                         |
+| ``export_controller``  | the digital controller as C99, JSON or Python, with its report |
 
 Examples
 --------
@@ -106,7 +106,9 @@ def __getattr__(name: str):
 
 
 def __dir__() -> list[str]:
-    return sorted([*globals(), *_HOME])
+    # The vocabulary only: not this module's own imports (importlib, TYPE_CHECKING, …) nor
+    # the subpackages that become attributes once a name has loaded them.
+    return list(__all__)
 
 
 if TYPE_CHECKING:  # for type checkers and IDEs; never executed

@@ -5,15 +5,15 @@ from :func:`waveabsorb.waves.kappa_hinf`. Laws that are not √s are scaled to t
 magnitude at a reference frequency ω_r (default: the beam's first natural frequency), so
 "gain 1" means the same control effort at mode 1 for every law:
 
-==================  =================================================
-``sqrt``            g κ √s                      (rational: g κ R(s))
-``sqrt-filter``     g κ √s F(s)
-``derivative``      g κ ω_r^{-1/2} s
-``derivative-filter`` g κ ω_r^{-1/2} s F(s)
-``integral``        g κ ω_r^{3/2} / s
-``rational``        g · (user zeros, poles, gain)
-``designed``        g · (a controller file's zeros, poles, gain; filter included)
-==================  =================================================
+| law                   | C(s)                                                          |
+|-----------------------|---------------------------------------------------------------|
+| ``sqrt``              | g κ √s (rational: g κ R(s))                                   |
+| ``sqrt-filter``       | g κ √s F(s)                                                   |
+| ``derivative``        | g κ ω_r^{-1/2} s                                              |
+| ``derivative-filter`` | g κ ω_r^{-1/2} s F(s)                                         |
+| ``integral``          | g κ ω_r^{3/2} / s                                             |
+| ``rational``          | g · (user zeros, poles, gain)                                 |
+| ``designed``          | g · (a controller file's zeros, poles, gain; filter included) |
 
 F(s) = ω_c²/(s² + 2ζω_c s + ω_c²) with ζ = 0.707 is the sensor low-pass filter, R(s) a
 rational approximation of √s (:mod:`waveabsorb.controllers.fractional`).

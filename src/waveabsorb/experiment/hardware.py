@@ -4,26 +4,24 @@ These are the ``[experiment]`` table of a config file (``[experiment.hardware]``
 ``[experiment.wheel]``, ``[experiment.hub]``). Defaults are the thesis' values where it
 gives them (Strong 1994, §§II.D, IV.A–B) and documented assumptions where it does not:
 
-=========================  ===========  ==================================================
-setting                    default      source
-=========================  ===========  ==================================================
-sample rate                100 Hz       thesis §IV.B.1 (50, 200, 400 Hz also tried)
-sensor gain                patch value  −1.378e-4 rad/V, eq. 2.72 (from ``beam.patch``)
-actuator gain              patch value  0.01675 N·m/V, eq. 2.79 (from ``beam.patch``)
-D/A range                  ±10 V        thesis §IV.A (AC-100 output)
-amplifier gain, limit      7.5, ±75 V   thesis §IV.A (two Kepco amplifiers in series)
-sensor noise               0.02 V RMS   assumption: the thesis reports "high frequency
-                                        noise" but no level
-noise bandwidth            200 Hz       assumption (wide-band: aliases at 100 Hz)
-A/D                        12 bit ±10 V assumption (not given)
-wheel scale                300 RPM/V    thesis §IV.A
-wheel inertia              0.01 kg·m²   assumption: a small reaction wheel (not given)
-wheel modulation           ±1.5 mV      assumption (not given): with the inertia above,
-                                        the open-loop resonant sensor reading is ~5 V,
-                                        half the A/D range (a deeper modulation clips it)
-hub inertia, radius        10 kg·m²,    assumption: the FSS centre body (~90 kg disc
-                           0.3 m        ~0.95 m across; not given)
-=========================  ===========  ==================================================
+| setting               | default         | source                                          |
+|-----------------------|-----------------|-------------------------------------------------|
+| sample rate           | 100 Hz          | thesis §IV.B.1 (50, 200, 400 Hz also tried)     |
+| sensor gain           | patch value     | −1.378e-4 rad/V, eq. 2.72 (from ``beam.patch``) |
+| actuator gain         | patch value     | 0.01675 N·m/V, eq. 2.79 (from ``beam.patch``)   |
+| D/A range             | ±10 V           | thesis §IV.A (AC-100 output)                    |
+| amplifier gain, limit | 7.5, ±75 V      | thesis §IV.A (two Kepco amplifiers in series)   |
+| sensor noise          | 0.02 V RMS      | assumption (1)                                  |
+| noise bandwidth       | 200 Hz          | assumption (wide-band: aliases at 100 Hz)       |
+| A/D                   | 12 bit ±10 V    | assumption (not given)                          |
+| wheel scale           | 300 RPM/V       | thesis §IV.A                                    |
+| wheel inertia         | 0.01 kg·m²      | assumption: a small reaction wheel (not given)  |
+| wheel modulation      | ±1.5 mV         | assumption (2)                                  |
+| hub inertia, radius   | 10 kg·m², 0.3 m | assumption (3)                                  |
+
+(1) The thesis reports "high frequency noise" but no level. (2) Not given: with the
+inertia above, the open-loop resonant sensor reading is ~5 V, half the A/D range (a deeper
+modulation clips it). (3) The FSS centre body, a ~90 kg disc ~0.95 m across; not given.
 
 Limits may be ``inf`` (no saturation); ``quantization = false`` turns the A/D rounding
 off (its range clipping stays, unless ``adc_range_v = inf``).

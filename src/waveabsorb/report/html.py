@@ -2,7 +2,9 @@
 
 Tables round every number to what it means (frequencies to 4 digits, damping ratios and
 gains to 3, decibels to 0.1); the full-precision numbers are in the appendix (the same
-document as ``report.json``), so that nothing the command line prints is missing here.
+document as ``report.json``, as UTF-8 text), so that nothing the command line prints is
+missing here. The appendix is collapsed (a ``<details>`` element, no script): a reader opens
+it, and a printout leaves it out (the report prints in a handful of pages, not dozens).
 """
 
 from __future__ import annotations
@@ -31,7 +33,8 @@ figure { margin: 1em 0; page-break-inside: avoid; }
 figure svg { max-width: 100%; height: auto; }
 figcaption { font-size: 0.9em; color: #444; }
 pre { font-size: 0.75em; background: #f6f6f6; padding: 0.5em; white-space: pre-wrap; }
-@media print { details { display: block; } h2 { page-break-before: auto; } }
+summary { cursor: pointer; }
+@media print { h2 { page-break-before: auto; } }
 """
 
 
@@ -273,6 +276,7 @@ def _thesis(report: Report) -> str:
 def report_html(report: Report) -> str:
     """The report as HTML text (UTF-8, self-contained)."""
     document = report_document(report)
+    text = dumps(document, ensure_ascii=False)  # UTF-8 like the page: "§", not "\\u00a7"
     title = f"waveabsorb report: {report.beam_name}"
     return (
         '<!doctype html>\n<html lang="en"><head><meta charset="utf-8">'
@@ -282,6 +286,7 @@ def report_html(report: Report) -> str:
         "tables are rounded, the appendix holds every number in full precision.</p>\n"
         + _beam(report) + _design(report) + _approximation(report) + _loop(report)
         + _laws(report) + _thesis(report)
-        + "<h2>Appendix: every number (report.json)</h2>\n<details open><summary>JSON</summary>"
-        f"<pre>{escape(dumps(document), quote=False)}</pre></details>\n</body></html>\n"
+        + "<h2>Appendix: every number (report.json)</h2>\n"
+        f"<details><summary>JSON, {len(text.encode()) // 1024} kB: open to read</summary>"
+        f"<pre>{escape(text, quote=False)}</pre></details>\n</body></html>\n"
     )  # fmt: skip

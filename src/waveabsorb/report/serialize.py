@@ -49,9 +49,15 @@ def jsonable(value: Any) -> Any:
     return value
 
 
-def dumps(document: Document) -> str:
-    """The document as indented JSON text with a final newline."""
-    return json.dumps(jsonable(document), indent=2) + "\n"
+def dumps(document: Document, *, ensure_ascii: bool = True) -> str:
+    """The document as indented JSON text with a final newline.
+
+    With ``ensure_ascii`` (the default, the command line's output) every non-ASCII
+    character is written as a ``\\uXXXX`` escape, which any terminal or pipe shows;
+    without it (the HTML report's appendix, UTF-8 text) it is written as itself (``§``, not
+    ``\\u00a7``). Both parse to the same document.
+    """
+    return json.dumps(jsonable(document), indent=2, ensure_ascii=ensure_ascii) + "\n"
 
 
 # Beam and design --------------------------------------------------------------------------

@@ -4,13 +4,12 @@ A parameter is named by its config key (``youngs_modulus_pa``, ``lumped_masses[0
 ``patch.sensor_gain_rad_per_v``) or by a loop setting (``gain``, ``cutoff_rad_s``, ``ts_s``,
 ``delay_s``). A spec says how it varies:
 
-==============================  ==============================================================
-``±5%`` or ``+-5%``             uniform on nominal·(1 ± 0.05), the nominal from the config
-``200:400``                     uniform on [200, 400] (asymmetric about the nominal is fine)
-``normal(0.0036,0.0004)``       normal, mean and standard deviation, truncated at ±6σ
-``lognormal(0.4672,0.05)``      log-normal: median and the standard deviation of its logarithm,
-                                truncated at ±6σ of the logarithm
-==============================  ==============================================================
+| spec                       | distribution                                                      |
+|----------------------------|-------------------------------------------------------------------|
+| ``±5%`` or ``+-5%``        | uniform on nominal·(1 ± 0.05), the nominal from the config        |
+| ``200:400``                | uniform on [200, 400] (asymmetric about the nominal is fine)      |
+| ``normal(0.0036,0.0004)``  | normal, mean and standard deviation, truncated at ±6σ             |
+| ``lognormal(0.4672,0.05)`` | log-normal: median and σ of its logarithm, truncated at ±6σ of it |
 
 A spec whose support reaches a non-physical value (a modulus ≤ 0, a damping ratio ≥ 1, …)
 is refused when it is parsed, naming the parameter and the limit: samples are never
