@@ -213,16 +213,16 @@ def test_quick_start_runs_twice(tmp_path):
     assert first[0] == 0 and second[0] == 0, second[2]
     names = sorted(p.name for p in (tmp_path / "waveabsorb-out").iterdir())
     assert names == [
-        ".waveabsorb-manifest.json", "approximation.png", "bode.png", "forced_response.png",
-        "gain_sweep.png", "report.html", "report.json",
+        ".waveabsorb-manifest.json", "approximation.svg", "bode.svg", "forced_response.svg",
+        "gain_sweep.svg", "report.html", "report.json",
     ]  # fmt: skip
 
 
 def test_a_folder_in_the_way_is_never_replaced(tmp_path):
-    (tmp_path / "out" / "bode.png").mkdir(parents=True)
-    (tmp_path / "out" / "bode.png" / "keep.txt").write_text("mine")
-    assert_refused(*run("run", "--out", str(tmp_path / "out"), "--force")[:3], "bode.png")
-    assert (tmp_path / "out" / "bode.png" / "keep.txt").read_text() == "mine"
+    (tmp_path / "out" / "bode.svg").mkdir(parents=True)
+    (tmp_path / "out" / "bode.svg" / "keep.txt").write_text("mine")
+    assert_refused(*run("run", "--out", str(tmp_path / "out"), "--force")[:3], "bode.svg")
+    assert (tmp_path / "out" / "bode.svg" / "keep.txt").read_text() == "mine"
 
 
 def test_a_failure_while_staging_leaves_nothing(tmp_path):

@@ -135,20 +135,30 @@ def test_run_main_job(run_cli, tmp_path):
     status, out, err = run_cli("run", "--out", str(out_dir), "--json")
     assert status == 0, err
     payload = json.loads(out)
-    for name in ("bode.png", "forced_response.png", "gain_sweep.png", "approximation.png"):
-        assert (out_dir / name).read_bytes()[:4] == b"\x89PNG"
+    report = (out_dir / "report.html").read_text(encoding="utf-8")
+    for name in ("bode", "forced_response", "gain_sweep", "approximation"):
+        svg = (out_dir / f"{name}.svg").read_text(encoding="utf-8")
+        assert svg.startswith("<?xml") and 'xmlns="http://www.w3.org/2000/svg"' in svg
+        # One rendering serves both: the file is the report's inline figure, with the
+        # namespace declarations a standalone file needs.
+        inline = svg[svg.index("<svg") :].replace(' xmlns="http://www.w3.org/2000/svg"', "")
+        assert inline.replace(' xmlns:xlink="http://www.w3.org/1999/xlink"', "") in report
+    assert payload["figures"] == [
+        str(out_dir / f"{n}.svg")
+        for n in ("bode", "forced_response", "gain_sweep", "approximation")
+    ]
     assert payload["sqrt-filter"]["stable"] is True
     assert payload["modes_above_nyquist"] == 13
     # Its own output folder is refreshed without --force (the quick start runs twice) ...
     status, out, err = run_cli("run", "--out", str(out_dir))
     assert status == 0 and "sqrt-filter" in out, err
     # ... but a figure the user changed since is theirs: only --force replaces it.
-    (out_dir / "bode.png").write_bytes(b"edited by hand")
+    (out_dir / "bode.svg").write_bytes(b"edited by hand")
     status, _, err = run_cli("run", "--out", str(out_dir))
-    assert status == 2 and "--force" in err and "bode.png" in err
-    assert (out_dir / "bode.png").read_bytes() == b"edited by hand"
+    assert status == 2 and "--force" in err and "bode.svg" in err
+    assert (out_dir / "bode.svg").read_bytes() == b"edited by hand"
     status, out, _ = run_cli("run", "--out", str(out_dir), "--force")
-    assert status == 0 and (out_dir / "bode.png").read_bytes()[:4] == b"\x89PNG"
+    assert status == 0 and (out_dir / "bode.svg").read_bytes()[:5] == b"<?xml"
 
 
 def test_loop_writes_its_bode_figure(run_cli, tmp_path):

@@ -32,7 +32,10 @@ def test_run_writes_a_self_contained_report_with_all_its_numbers(run_cli, tmp_pa
     assert payload["report"] == [str(out / "report.html"), str(out / "report.json")]
     assert not URL.search(html), URL.search(html)
     assert "<script" not in html and "<img" not in html  # figures are inline SVG
-    assert html.count("<svg") >= 12
+    # Each figure once: the user's loop is the main job's √s+filter law, whose Bode, forced
+    # response and trade-off section 7 shows (5 report figures + the job's 4).
+    assert html.count("<svg") == 9
+    assert html.count("This loop is the main job's sqrt-filter law") == 3
     numbers = _numbers({k: v for k, v in payload.items() if k not in ("figures", "report")})
     assert len(numbers) > 50
     missing = [n for n in numbers if json.dumps(n) not in html]
@@ -42,11 +45,9 @@ def test_run_writes_a_self_contained_report_with_all_its_numbers(run_cli, tmp_pa
     # The derivative loop is unstable at gain 1: said in red, naming mode 2.
     assert '<span class="unstable">UNSTABLE: mode 2</span>' in html
     assert "derivative-filter — UNSTABLE (mode 2)" in html  # its curves' label
-    # The thesis' tables beside the emulated ones (built-in beam).
-    for table in ("Table 3", "Table 4", "Table 5", "Fig. 4", "Fig. 9", "Fig. 10"):
-        assert table in html
-    assert report["experiment"]["thesis"]["initial_condition"][1]["damping_ratio"] == 3.7e-2
-    assert "<td>0.037</td>" in html  # Table 4's √s damping, as printed
+    # The emulated experiment is left to 'waveabsorb report' (run's time budget), and the
+    # report says where it is.
+    assert "experiment" not in report and "<code>waveabsorb report</code>" in html
     # No 9-digit damping ratio in a table: every table cell has at most 6 significant digits.
     cells = re.findall(r"<td>[-−]?([\d.]+)(?:e[-+]?\d+)?</td>", html)
     digits = [c.replace(".", "").lstrip("0") for c in cells]
@@ -54,7 +55,7 @@ def test_run_writes_a_self_contained_report_with_all_its_numbers(run_cli, tmp_pa
     with chromium_page() as (page, errors):
         page.goto((out / "report.html").as_uri())
         page.wait_for_load_state("load")
-        assert page.locator("svg").count() >= 12
+        assert page.locator("svg").count() == 9
         assert page.title() == "waveabsorb report: fss"
         assert errors == []
 
@@ -70,6 +71,13 @@ def test_report_command_and_an_unstable_design(run_cli, tmp_path):
     assert not URL.search(html)
     assert "closed, sqrt-filter gain 12 — UNSTABLE (mode 2)" in html  # Bode, forced labels
     assert "unstable: no steady state" in html
+    assert html.count("<svg") == 12  # a loop of its own: its three figures are drawn
+    # The thesis' tables beside the emulated ones (built-in beam).
+    for table in ("Table 3", "Table 4", "Table 5", "Fig. 4", "Fig. 9", "Fig. 10"):
+        assert table in html
+    report = json.loads((tmp_path / "report.json").read_text(encoding="utf-8"))
+    assert report["experiment"]["thesis"]["initial_condition"][1]["damping_ratio"] == 3.7e-2
+    assert "<td>0.037</td>" in html  # Table 4's √s damping, as printed
     # Its own files are refreshed; a foreign one is not replaced without --force.
     assert run_cli("report", "--out", str(tmp_path))[0] == 0
     (tmp_path / "report.html").write_text("mine", encoding="utf-8")

@@ -14,16 +14,40 @@ from collections.abc import Sequence
 import numpy as np
 
 
-def _figure(rows: int = 1, *, figsize: tuple[float, float], sharex: bool = False):
+def _figure(rows: int = 1, *, figsize: tuple[float, float], sharex: bool = False,
+            bottom_in: float = 0.6, right_in: float = 0.2):  # fmt: skip
     """A figure on matplotlib's Agg canvas and its axes, without pyplot: no global figure
-    registry to clean up, no backend selection, and about 0.2 s less to import."""
+    registry to clean up, no backend selection, and about 0.2 s less to import.
+
+    The margins are fixed, in inches (``bottom_in``: room for a legend below the axes;
+    ``right_in``: beside them), so that the layout costs nothing at rendering time.
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=figsize)
     FigureCanvasAgg(fig)
+    width, height = figsize
+    fig.subplots_adjust(left=0.85 / width, right=1 - right_in / width,
+                        bottom=bottom_in / height, top=1 - 0.45 / height,
+                        hspace=0.3 / (height - bottom_in))  # fmt: skip
     axes = fig.subplots(rows, 1, sharex=sharex)
     return fig, axes
+
+
+LEGEND_ROW_IN = 0.2
+"""Height of one row of a legend below the axes (inches, small font)."""
+
+
+def _legend_below(fig, columns: int = 2) -> None:
+    """The figure's legend under its axes, off the data (its rows were reserved by
+    ``bottom_in``; see :func:`_legend_room`)."""
+    fig.legend(loc="lower center", ncol=columns, fontsize="small", frameon=False)
+
+
+def _legend_room(entries: int, columns: int = 2) -> float:
+    """``bottom_in`` for the axis labels and a legend of ``entries`` below them."""
+    return 0.75 + LEGEND_ROW_IN * -(-entries // columns)
 
 
 UNSTABLE_COLOR = "#c62828"
@@ -34,9 +58,24 @@ _NAMESPACES = (
 )
 
 
+def _plain_log_ticks(fig) -> None:
+    """Log axes labelled 1, 10, 100 in plain text: matplotlib's default 10^k labels go
+    through mathtext, whose parsing was a seventh of the main job's rendering time."""
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    def label(value: float, _position) -> str:
+        return f"{value:g}"
+
+    for axis in fig.axes:
+        for which, scale in ((axis.xaxis, axis.get_xscale()), (axis.yaxis, axis.get_yscale())):
+            if scale == "log":
+                which.set_major_formatter(FuncFormatter(label))
+                which.set_minor_formatter(NullFormatter())
+
+
 def _png(fig) -> bytes:
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
+    fig.savefig(buffer, format="png", dpi=110)
     return buffer.getvalue()
 
 
@@ -45,7 +84,7 @@ def _svg(fig) -> str:
 
     buffer = io.StringIO()
     with rc_context({"svg.fonttype": "none", "svg.hashsalt": "waveabsorb"}):
-        fig.savefig(buffer, format="svg", bbox_inches="tight", metadata=_NO_METADATA)
+        fig.savefig(buffer, format="svg", metadata=_NO_METADATA)
     text = buffer.getvalue()
     # Inline in HTML: no XML prolog or doctype, and no namespace declarations (HTML's parser
     # knows SVG's), so that the report names no URL at all.
@@ -55,14 +94,23 @@ def _svg(fig) -> str:
     return text
 
 
-def render(fig, fmt: str = "png") -> bytes | str | tuple[bytes, str]:
-    """The figure as PNG bytes, SVG text, or both (``fmt="both"``: one figure built, two
-    files rendered from it)."""
-    if fmt not in ("png", "svg", "both"):
-        raise ValueError(f"fmt must be 'png', 'svg' or 'both' (got {fmt!r})")
-    if fmt == "both":
-        return _png(fig), _svg(fig)
+def render(fig, fmt: str = "png") -> bytes | str:
+    """The figure as PNG bytes or SVG text (inline form: see :func:`standalone_svg`).
+
+    The layout is the figure's own (:func:`_figure` sets its margins): a tight bounding box
+    would lay every figure out twice, which cost a fifth of its rendering time.
+    """
+    if fmt not in ("png", "svg"):
+        raise ValueError(f"fmt must be 'png' or 'svg' (got {fmt!r})")
+    _plain_log_ticks(fig)
     return _png(fig) if fmt == "png" else _svg(fig)
+
+
+def standalone_svg(inline: str) -> str:
+    """An SVG file's text from the inline SVG :func:`render` returns (the namespace
+    declarations that HTML's parser supplies, and an XML prolog)."""
+    head = "<svg" + "".join(_NAMESPACES[::-1])
+    return '<?xml version="1.0" encoding="utf-8"?>\n' + head + inline.removeprefix("<svg")
 
 
 def unstable_label(label: str, unstable: Sequence[str]) -> str:
@@ -89,26 +137,70 @@ def bode_figure(
     unstable: Sequence[str] = (),
     fmt: str = "png",
 ):
-    """Magnitude (dB) and phase (deg) of several complex responses against ω (thesis Fig. 9);
-    the labels in ``unstable`` are drawn red and dashed (no steady state exists)."""
-    fig, (ax_mag, ax_phase) = _figure(2, sharex=True, figsize=(7.5, 6))
-    for label, response in responses:
-        style = {"color": UNSTABLE_COLOR, "linestyle": "--"} if label in unstable else {}
+    """Magnitude (dB) and phase (deg) of several complex responses against ω (thesis Fig. 9).
+
+    The first response is the reference (the open loop): drawn wide and grey, so that each
+    closed loop drawn over it shows what control changed. A loop in ``unstable`` has no
+    steady-state frequency response: it is listed in the legend, in red, and not drawn. The
+    legend stands under the axes, off the data.
+    """
+    entries = len(responses) + (nyquist_rad_s is not None)
+    fig, (ax_mag, ax_phase) = _figure(2, sharex=True, figsize=(7.5, 6.4),
+                                      bottom_in=_legend_room(entries))  # fmt: skip
+    for index, (label, response) in enumerate(responses):
+        if label in unstable:
+            ax_mag.plot([], [], color=UNSTABLE_COLOR, linestyle="--",
+                        label=f"{label}: not drawn (no steady state)")  # fmt: skip
+            continue
+        style = {"color": "0.6", "linewidth": 2.6} if index == 0 else {"linewidth": 1.1}
         ax_mag.semilogx(omega_rad_s, 20 * np.log10(np.abs(response)), label=label, **style)
-        ax_phase.semilogx(
-            omega_rad_s, np.degrees(np.unwrap(np.angle(response))), label=label, **style
-        )
+        ax_phase.semilogx(omega_rad_s, np.degrees(np.unwrap(np.angle(response))), **style)
     if nyquist_rad_s is not None:
-        for axis in (ax_mag, ax_phase):
-            axis.axvline(nyquist_rad_s, color="grey", linestyle=":", label="Nyquist")
+        ax_mag.axvline(nyquist_rad_s, color="grey", linestyle=":", label="Nyquist")
+        ax_phase.axvline(nyquist_rad_s, color="grey", linestyle=":")
     ax_mag.set_ylabel("magnitude (dB)")
     ax_phase.set_ylabel("phase (deg)")
     ax_phase.set_xlabel("ω (rad/s)")
     ax_mag.set_title(title)
-    ax_mag.legend(loc="best", fontsize="small")
+    _legend_below(fig)
     for axis in (ax_mag, ax_phase):
         axis.grid(True, which="both", alpha=0.3)
     return render(fig, fmt)
+
+
+def bode_grid(low_rad_s: float, high_rad_s: float, modes_rad_s: np.ndarray,
+              damping: np.ndarray, points: int = 400) -> np.ndarray:  # fmt: skip
+    """A logarithmic grid with points packed around each resonance ω_k (±4 half-power
+    bandwidths ζ_k·ω_k), so that a lightly damped peak is drawn at its height: a plain
+    400-point grid over 2.5 decades steps 1.5 % per point, four times the half-power width
+    of a mode with ζ = 0.0036, and misses the peaks whose change control makes."""
+    grid = [np.logspace(np.log10(low_rad_s), np.log10(high_rad_s), points)]
+    for omega, zeta in zip(np.atleast_1d(modes_rad_s), np.atleast_1d(damping), strict=True):
+        if low_rad_s < omega < high_rad_s and zeta > 0:
+            grid.append(omega * (1 + max(zeta, 1e-4) * np.linspace(-4.0, 4.0, 33)))
+    return np.unique(np.clip(np.concatenate(grid), low_rad_s, high_rad_s))
+
+
+MAX_DRAWN_SAMPLES = 3000
+"""Samples drawn per time series; a longer record is drawn as the minimum and maximum of
+each of ``MAX_DRAWN_SAMPLES // 2`` equal slices (what a line through every sample looks
+like at this width), so a settling record of 20,000 samples stays a small SVG."""
+
+
+def _envelope(time_s: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(time, values)`` as drawn: every sample, or each slice's extremes in time order."""
+    if values.size <= MAX_DRAWN_SAMPLES:
+        return time_s, values
+    slices = MAX_DRAWN_SAMPLES // 2
+    usable = values.size - values.size % slices
+    v = values[:usable].reshape(slices, -1)
+    t = time_s[:usable].reshape(slices, -1)
+    rows = np.arange(slices)
+    lo, hi = v.argmin(axis=1), v.argmax(axis=1)
+    first, second = np.minimum(lo, hi), np.maximum(lo, hi)
+    times = np.column_stack([t[rows, first], t[rows, second]]).ravel()
+    drawn = np.column_stack([v[rows, first], v[rows, second]]).ravel()
+    return times, drawn
 
 
 def time_response_figure(
@@ -123,17 +215,31 @@ def time_response_figure(
     """Signals against time (thesis Fig. 10 style). The labels in ``unstable`` are responses
     of unstable loops: drawn red, and the axis is scaled to the other series (so that the
     growth shows as leaving the plot, not as a squashed picture of the stable ones)."""
-    fig, axis = _figure(figsize=(7.5, 4))
-    steady = []
-    for label, values in series:
+    fig, axis = _figure(figsize=(7.5, 4.4), bottom_in=_legend_room(len(series)))
+    steady = [np.max(np.abs(v)) for label, v in series if label not in unstable]
+    top = 1.5 * max(steady) if unstable and steady and max(steady) > 0 else None
+    for index, (label, values) in enumerate(series):
         if label in unstable:
-            axis.plot(time_s, values, label=label, linewidth=0.9, color=UNSTABLE_COLOR)
+            # Drawn until it leaves the axis (then it would only hide the stable loops),
+            # beneath them.
+            out = np.flatnonzero(np.abs(values) > top) if top is not None else []
+            end = out[0] + 1 if len(out) else values.size
+            t, v = _envelope(time_s[:end], values[:end])
+            axis.plot(t, v, label=f"{label}: grows", linewidth=0.8, color=UNSTABLE_COLOR,
+                      zorder=1)  # fmt: skip
         else:
-            axis.plot(time_s, values, label=label, linewidth=0.9)
-            steady.append(np.max(np.abs(values)))
-    if unstable and steady and max(steady) > 0:
-        axis.set_ylim(-1.5 * max(steady), 1.5 * max(steady))
-    return _finish(fig, axis, "time (s)", ylabel, title, fmt)
+            t, v = _envelope(time_s, values)
+            style = {"color": "0.6", "linewidth": 1.6} if index == 0 else {"linewidth": 0.8}
+            axis.plot(t, v, label=label, zorder=2, **style)
+    if top is not None:
+        axis.set_ylim(-top, top)
+    axis.set_xlim(time_s[0], time_s[-1])
+    axis.set_xlabel("time (s)")
+    axis.set_ylabel(ylabel)
+    axis.set_title(title)
+    axis.grid(True, alpha=0.3)
+    _legend_below(fig)
+    return render(fig, fmt)
 
 
 def approximation_figure(
@@ -157,20 +263,30 @@ def sweep_figure(
     *,
     title: str,
     current_gain: float | None = None,
+    max_stable_gains: Sequence[float] | None = None,
     fmt: str = "png",
 ):
-    """Mode-1 damping ratio against gain factor; unstable gains drawn hollow; the design's
-    own gain (``current_gain``) as a vertical line."""
-    fig, axis = _figure(figsize=(7.5, 4))
+    """Mode-1 damping ratio against gain factor (a signed, linear axis: a negative ζ is a
+    growing mode); unstable gains drawn hollow; the loop's own gain (``current_gain``) and
+    each curve's largest stable gain (``max_stable_gains``) as vertical lines."""
+    entries = len(curves) * (1 + (max_stable_gains is not None)) + (current_gain is not None)
+    fig, axis = _figure(figsize=(7.5, 4.4), bottom_in=_legend_room(entries))
     if current_gain is not None:
         axis.axvline(current_gain, color="0.3", linestyle="--", label=f"gain {current_gain:g}")
-    for label, damping, stable in curves:
+    for index, (label, damping, stable) in enumerate(curves):
         line = axis.plot(gains, damping, label=label)[0]
         axis.plot(gains[~stable], damping[~stable], "o", mfc="none", color=line.get_color())
-    return _finish(
-        fig, axis, "gain factor (1 = κ√s design)", "mode-1 damping ratio",
-        title + " (hollow: unstable)", fmt,
-    )  # fmt: skip
+        if max_stable_gains is not None:
+            limit = max_stable_gains[index]
+            axis.axvline(limit, color=line.get_color(), linestyle=":",
+                         label=f"{label}: largest stable gain {limit:.4g}")  # fmt: skip
+    axis.axhline(0.0, color="0.2", linewidth=0.8)
+    axis.set_xlabel("gain factor (1 = κ√s design)")
+    axis.set_ylabel("mode-1 damping ratio ζ")
+    axis.set_title(title + " (hollow: unstable)")
+    axis.grid(True, alpha=0.3)
+    _legend_below(fig)
+    return render(fig, fmt)
 
 
 def frf_figure(

@@ -49,7 +49,11 @@ class Report:
     absorbed_hinf: np.ndarray
     absorbed_power: np.ndarray
     experiment: ExperimentResult | None
+    """``None`` for a beam other than the built-in one, or when not asked for (``run``)."""
     figures: dict[str, str]
+    loop_is_job_law: str | None = None
+    """The main job's law that the user's loop is (same settings, same poles), whose Bode,
+    forced response and trade-off the report shows once, or ``None``."""
 
 
 def build_report(
@@ -58,6 +62,7 @@ def build_report(
     *,
     disturbance_hz: float = BEAM_M_DISTURBANCE_HZ,
     job: MainJob | None = None,
+    experiment: bool = True,
     progress: Callable[[str], None] | None = None,
 ) -> Report:
     """Compute the report of ``beam`` with the user's loop ``settings``.
@@ -73,6 +78,9 @@ def build_report(
         Frequency of BEAM.M's disturbance for the user's loop (Hz).
     job
         The main job, when the caller has run it already (``waveabsorb run``).
+    experiment
+        Run the emulated lab experiment for the built-in beam (Tables 3–5). ``run`` leaves
+        it out: it would be 0.8 s of its 2-s budget; ``waveabsorb report`` includes it.
     progress
         Called with the name of each step as it starts.
 
@@ -88,6 +96,7 @@ def build_report(
     from waveabsorb.loop.study import loop_study
     from waveabsorb.loop.truncation import truncation_report
     from waveabsorb.report.main_job import main_job
+    from waveabsorb.report.parallel import render_all
     from waveabsorb.simulate.explore import explore_update
 
     def step(text: str) -> None:
@@ -109,14 +118,16 @@ def build_report(
     approximations = compare_approximations(0.5, settings.band_rad_s, settings.order)
     frequency_hz, hinf, power = _absorption(beam, job)
     builtin = beam == default_beam()
-    experiment = None
-    if builtin:
+    emulated = None
+    if builtin and experiment:
         from waveabsorb.experiment.runs import run_experiment
 
         step("emulated experiment")
-        experiment = run_experiment(beam)
+        emulated = run_experiment(beam)
     step("report figures")
-    figures = _figures(update, truncation, approximations, frequency_hz, hinf, power, job)
+    shared = _job_law_of(update, job)
+    drawings = _figures(update, truncation, approximations, frequency_hz, hinf, power, job,
+                        shared)  # fmt: skip
     return Report(
         beam_name=beam.name,
         builtin=builtin,
@@ -128,8 +139,9 @@ def build_report(
         power_frequency_hz=frequency_hz,
         absorbed_hinf=hinf,
         absorbed_power=power,
-        experiment=experiment,
-        figures=figures,
+        experiment=emulated,
+        figures=render_all(drawings),
+        loop_is_job_law=shared,
     )
 
 
@@ -155,7 +167,24 @@ def _absorption(beam: Beam, job: MainJob) -> tuple[np.ndarray, np.ndarray, np.nd
     return frequency, hinf, power
 
 
-def _figures(update, truncation, approximations, frequency_hz, hinf, power, job) -> dict:
+def _job_law_of(update: ExploreUpdate, job: MainJob) -> str | None:
+    """The main job's law that the user's loop is: the same settings (the job fixes the
+    mode count the user left to its default) and the same closed-loop poles."""
+    for law in job.laws:
+        settings = law.setup.settings
+        if (
+            update.settings.with_(modes=settings.modes) == settings
+            and update.analysis.poles.shape == law.analysis.poles.shape
+            and np.array_equal(update.analysis.poles, law.analysis.poles)
+            and update.disturbance_hz == law.forced.frequency_hz
+        ):
+            return law.law
+    return None
+
+
+def _figures(update, truncation, approximations, frequency_hz, hinf, power, job,
+             shared: str | None) -> dict:  # fmt: skip
+    """The report's own figures, as functions that draw them (the caller renders them)."""
     from waveabsorb.report import figures, report_figures
 
     settings, analysis = update.settings, update.analysis
@@ -165,37 +194,45 @@ def _figures(update, truncation, approximations, frequency_hz, hinf, power, job)
     forced = update.forced
     sweep = update.sweep
     design = job.design
-    drawn = {} if truncation is None else {"fe_exact": report_figures.fe_against_exact(truncation)}
-    return drawn | {
-        "pole_map": report_figures.pole_map(
-            analysis, update.open_poles, update.folded_modes,
-            title=f"Closed-loop poles, z-plane, T = {settings.dt:g} s",
-        ),
-        "damping": report_figures.damping_bars(
-            analysis, title=f"Damping per mode, {settings.law} gain {settings.gain:g}"
-        ),
-        "loop_bode": figures.bode_figure(
+    drawings = {}
+    if truncation is not None:
+        drawings["fe_exact"] = lambda: report_figures.fe_against_exact(truncation)
+    drawings["pole_map"] = lambda: report_figures.pole_map(
+        analysis,
+        update.open_poles,
+        update.folded_modes,
+        title=f"Closed-loop poles, z-plane, T = {settings.dt:g} s",
+    )
+    drawings["damping"] = lambda: report_figures.damping_bars(
+        analysis, title=f"Damping per mode, {settings.law} gain {settings.gain:g}"
+    )
+    if shared is None:  # else the main job's figures of that law show this loop
+        drawings["loop_bode"] = lambda: figures.bode_figure(
             update.omega_rad_s,
             [("open loop", update.open_loop), (closed_name, update.closed_loop)],
             title=f"θ/M (rad/(N·m)), T = {settings.dt:g} s",
-            nyquist_rad_s=np.pi / settings.dt, unstable=marked, fmt="svg",
-        ),
-        "loop_forced": figures.time_response_figure(
+            nyquist_rad_s=np.pi / settings.dt,
+            unstable=marked,
+            fmt="svg",
+        )
+        drawings["loop_forced"] = lambda: figures.time_response_figure(
             forced.time_s,
             [("open loop", forced.theta_open_rad), (closed_name, forced.theta_closed_rad)],
             title=f"Response to 0.05 sin(2π·{forced.frequency_hz:g}t) N·m",
-            ylabel="θ (rad)", unstable=marked, fmt="svg",
-        ),
-        "loop_trade_off": figures.sweep_figure(
+            ylabel="θ (rad)",
+            unstable=marked,
+            fmt="svg",
+        )
+        drawings["loop_trade_off"] = lambda: figures.sweep_figure(
             sweep.gains,
-            [(settings.law, sweep.damping_ratios[:, sweep.first_elastic_mode - 1],
-              sweep.stable)],
-            title="Mode-1 damping vs gain", current_gain=settings.gain, fmt="svg",
-        ),
-        "absorbed_power": report_figures.absorbed_power(
-            frequency_hz,
-            [(f"κ_H∞ = {design.kappa_hinf:.4g}", hinf),
-             (f"κ_power = {design.kappa_power:.4g}", power)],
-        ),
-        "approximation_error": report_figures.approximation_errors(approximations),
-    }  # fmt: skip
+            [(settings.law, sweep.damping_ratios[:, sweep.first_elastic_mode - 1], sweep.stable)],
+            title="Mode-1 damping vs gain",
+            current_gain=settings.gain,
+            fmt="svg",
+        )
+    drawings["absorbed_power"] = lambda: report_figures.absorbed_power(
+        frequency_hz,
+        [(f"κ_H∞ = {design.kappa_hinf:.4g}", hinf), (f"κ_power = {design.kappa_power:.4g}", power)],
+    )
+    drawings["approximation_error"] = lambda: report_figures.approximation_errors(approximations)
+    return drawings  # fmt: skip

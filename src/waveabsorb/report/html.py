@@ -145,7 +145,7 @@ def _approximation(report: Report) -> str:
         + _table(["approximation", "order", "magnitude (dB)", "phase (deg)"], rows)
         + _figure(report.figures["approximation_error"], "Magnitude and phase error of each "
                   "rational approximation of √s.")
-        + _figure(report.job.figures_svg["approximation"], "Rational estimates of √s "
+        + _figure(report.job.figures["approximation"], "Rational estimates of √s "
                   "(thesis Fig. 4): magnitude (dB) and phase (deg) against ω (rad/s).")
     )  # fmt: skip
 
@@ -180,17 +180,25 @@ def _loop(report: Report) -> str:
                   "circle; crosses: open-loop poles; circled: modes above Nyquist, whose "
                   "sampled poles fold back inside the circle.")
         + _figure(report.figures["damping"], "Damping ratio per mode, open and closed loop.")
-        + _figure(report.figures["loop_bode"], "Sensor angle per actuator moment, open and "
-                  "closed loop, up to Nyquist (dashed grey line).")
+        + _shown(report, "loop_bode", "Sensor angle per actuator moment, open and "
+                 "closed loop, up to Nyquist (dashed grey line).")
         + "<h2>5. The forced response</h2>\n"
         f"<p>0.05 N·m at {forced.frequency_hz:g} Hz: steady amplitude "
         f"{_g(forced.amplitude_open_rad)} rad open, {_g(forced.amplitude_closed_rad)} rad "
         f"closed; reduction {reduction} dB; peak moment {_g(forced.peak_moment_nm)} N·m.</p>\n"
-        + _figure(report.figures["loop_forced"], "Sensor angle θ (rad) against time (s).")
+        + _shown(report, "loop_forced", "Sensor angle θ (rad) against time (s).")
         + "<h2>6. The gain trade-off</h2>\n"
-        + _figure(report.figures["loop_trade_off"], "Mode-1 damping ratio against the gain "
-                  "factor; hollow markers: unstable gains.")
+        + _shown(report, "loop_trade_off", "Mode-1 damping ratio against the gain "
+                 "factor; hollow markers: unstable gains.")
     )  # fmt: skip
+
+
+def _shown(report: Report, name: str, caption: str) -> str:
+    """A figure of the user's loop, or where it stands when the loop is a main-job law."""
+    if report.loop_is_job_law is None:
+        return _figure(report.figures[name], caption)
+    return (f"<p>This loop is the main job's {escape(report.loop_is_job_law)} law: its "
+            "figure is in section 7.</p>\n")  # fmt: skip
 
 
 def _laws(report: Report) -> str:
@@ -205,7 +213,7 @@ def _laws(report: Report) -> str:
             ("≥ " if law.sweep.all_stable else "") + _g(law.sweep.max_stable_gain),
             _g(law.sweep.max_stable_mode1_damping),
         ])  # fmt: skip
-    svg = report.job.figures_svg
+    svg = report.job.figures
     return (
         "<h2>7. The two laws of the thesis (the main job)</h2>\n"
         f"<p>Gain 1 (the wave-absorbing design), cutoff {report.job.cutoff_rad_s:g} rad/s, "
@@ -235,7 +243,12 @@ FIGURE_NOTES = [
 
 def _thesis(report: Report) -> str:
     if report.experiment is None:
-        return ""
+        if not report.builtin:
+            return ""
+        return ("<h2>8. Beside the thesis (built-in FSS beam)</h2>\n<p>The emulated lab "
+                "experiment (Tables 3–5) is not part of <code>waveabsorb run</code>; "
+                "<code>waveabsorb report</code> and <code>waveabsorb experiment</code> "
+                "run it.</p>\n")  # fmt: skip
     e = report.experiment
     p = e.published
     free = [[f"mode {row.mode}", _g(row.frequency_hz, 4), _g(pub.frequency_hz, 3),

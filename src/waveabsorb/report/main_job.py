@@ -29,7 +29,9 @@ if TYPE_CHECKING:
 
 DESIGN_POINTS = 11
 """Frequencies of the design grid (the closed form is evaluated there)."""
-FIGURES = ("bode.png", "forced_response.png", "gain_sweep.png", "approximation.png")
+FIGURES = ("bode", "forced_response", "gain_sweep", "approximation")
+"""The main job's figures, by name; ``run`` writes each as ``NAME.svg``, the report inlines
+the same SVG."""
 
 
 @dataclass(frozen=True)
@@ -54,9 +56,34 @@ class MainJob:
     modes_above_nyquist: int
     design: RootDesign
     laws: tuple[LawResult, ...]
-    figures: dict[str, bytes]
-    figures_svg: dict[str, str]
-    """The same figures as SVG text, by name without extension (for the HTML report)."""
+    figures: dict[str, str]
+    """The figures as inline SVG text, by name (:data:`FIGURES`); one rendering serves the
+    report and, through :func:`~waveabsorb.report.figures.standalone_svg`, the files."""
+
+
+SETTLING_TIME_CONSTANTS = 5.0
+"""Records drawn for :data:`SETTLING_TIME_CONSTANTS` time constants 1/(ζω) of the slowest
+open-loop elastic mode: its transient is then below e⁻⁵ ≈ 0.7 % of where it began."""
+MAX_RECORD_S = 600.0
+"""Longest drawn record (s): 60,000 samples at 100 Hz, milliseconds to simulate."""
+
+
+def _resonances(modes) -> list[tuple[float, float]]:
+    """``(frequency_hz, damping_ratio)`` of the open loop's oscillating modes (a rigid
+    rotation has neither)."""
+    pairs = [(m.open_loop_frequency_hz, m.open_loop_damping_ratio) for m in modes]
+    return [(f, z) for f, z in pairs if f is not None and z is not None and f > 0]
+
+
+def settling_time_s(resonances: list[tuple[float, float]], disturbance_hz: float) -> float:
+    """Length (s) of a forced record that reaches steady state: BEAM.M's 20/f at least,
+    :data:`SETTLING_TIME_CONSTANTS` time constants of the slowest decaying open-loop
+    resonance (``(frequency_hz, damping_ratio)`` pairs), at most :data:`MAX_RECORD_S` (an
+    undamped model never settles)."""
+    rates = [2 * np.pi * f * z for f, z in resonances]
+    slowest = min((r for r in rates if r > 0), default=0.0)
+    settle = SETTLING_TIME_CONSTANTS / slowest if slowest > 0 else MAX_RECORD_S
+    return float(min(max(20.0 / disturbance_hz, settle), MAX_RECORD_S))
 
 
 def main_job(
@@ -94,7 +121,7 @@ def main_job(
     >>> [(law.law, law.analysis.stable) for law in job.laws]
     [('sqrt-filter', True), ('derivative-filter', False)]
     >>> sorted(job.figures)
-    ['approximation.png', 'bode.png', 'forced_response.png', 'gain_sweep.png']
+    ['approximation', 'bode', 'forced_response', 'gain_sweep']
     """
     from waveabsorb.beam.fe import assemble
     from waveabsorb.beam.modal import default_mode_count, modal_analysis
@@ -104,6 +131,7 @@ def main_job(
     from waveabsorb.loop.setup import LoopSettings, build_loop
     from waveabsorb.loop.sweep import gain_sweep
     from waveabsorb.report import figures
+    from waveabsorb.report.parallel import render_all
     from waveabsorb.simulate.responses import forced_response
     from waveabsorb.waves.summary import root_design
 
@@ -132,7 +160,16 @@ def main_job(
     gains = np.linspace(*SWEEP_GAINS[:2], SWEEP_GAINS[2])
     sweeps = [gain_sweep(s.plant, s.unit_controller, gains) for s in setups]
     step("figures")
-    omega = np.logspace(0, np.log10(np.pi / dt), 400)
+    modes = _resonances(analyses[0].modes)
+    nyquist = np.pi / dt
+    omega_n = np.array([2 * np.pi * f for f, _ in modes])
+    folded = np.abs((omega_n + nyquist) % (2 * nyquist) - nyquist)  # where sampled peaks lie
+    omega = figures.bode_grid(1.0, nyquist, folded, np.array([z for _, z in modes]))
+    # The figure's record reaches steady state (BEAM.M's 20/f does not: the open loop's
+    # mode 1 decays with a time constant of 44 s); the reported numbers keep BEAM.M's.
+    duration = settling_time_s(modes, DISTURBANCE_HZ)
+    record = [forced_response(s.plant, s.controller, DISTURBANCE_HZ, duration_s=duration)
+              for s in setups]  # fmt: skip
     unstable = {law: a.unstable for law, a in zip(laws, analyses, strict=True) if not a.stable}
 
     def name(law: str) -> str:
@@ -146,8 +183,8 @@ def main_job(
         (name(law), closed_loop_response(s.plant, s.controller, omega))
         for law, s in zip(laws, setups, strict=True)
     ]
-    series = [("open loop", forced[0].theta_open_rad)]
-    series += [(name(law), f.theta_closed_rad) for law, f in zip(laws, forced, strict=True)]
+    series = [("open loop", record[0].theta_open_rad)]
+    series += [(name(law), f.theta_closed_rad) for law, f in zip(laws, record, strict=True)]
     curves = [
         (law, sweep.damping_ratios[:, sweep.first_elastic_mode - 1], sweep.stable)
         for law, sweep in zip(laws, sweeps, strict=True)
@@ -158,26 +195,24 @@ def main_job(
         ("thesis eq. 2.67 (unscaled)", fractional.thesis_sqrt()),
     ]
     drawings = {
-        "bode.png": lambda fmt: figures.bode_figure(
+        "bode": lambda: figures.bode_figure(
             omega, responses, title=f"θ/M, T = {dt:g} s (thesis Fig. 9)",
-            nyquist_rad_s=np.pi / dt, unstable=marked, fmt=fmt,
+            nyquist_rad_s=np.pi / dt, unstable=marked, fmt="svg",
         ),
-        "forced_response.png": lambda fmt: figures.time_response_figure(
-            forced[0].time_s, series, ylabel="θ (rad)",
+        "forced_response": lambda: figures.time_response_figure(
+            record[0].time_s, series, ylabel="θ (rad)",
             title=f"Response to 0.05 sin(2π·{DISTURBANCE_HZ:g}t) N·m (thesis Fig. 10)",
-            unstable=marked, fmt=fmt,
+            unstable=marked, fmt="svg",
         ),
-        "gain_sweep.png": lambda fmt: figures.sweep_figure(
-            gains, curves, title=f"Mode-1 damping vs gain, T = {dt:g} s", fmt=fmt
+        "gain_sweep": lambda: figures.sweep_figure(
+            gains, curves, title=f"Mode-1 damping vs gain, T = {dt:g} s", current_gain=1.0,
+            max_stable_gains=[sweep.max_stable_gain for sweep in sweeps], fmt="svg",
         ),
-        "approximation.png": lambda fmt: figures.approximation_figure(
+        "approximation": lambda: figures.approximation_figure(
             w, [(n, tf.frequency_response(w)) for n, tf in candidates], 0.5,
-            title="Rational estimates of √s (thesis Fig. 4)", fmt=fmt,
+            title="Rational estimates of √s (thesis Fig. 4)", fmt="svg",
         ),
     }  # fmt: skip
-    rendered = {file: draw("both") for file, draw in drawings.items()}
-    pngs = {file: png for file, (png, _) in rendered.items()}
-    svgs = {file.removesuffix(".png"): svg for file, (_, svg) in rendered.items()}
     return MainJob(
         beam_name=beam.name,
         dt=dt,
@@ -188,6 +223,5 @@ def main_job(
         laws=tuple(
             LawResult(*parts) for parts in zip(laws, setups, analyses, forced, sweeps, strict=True)
         ),
-        figures=pngs,
-        figures_svg=svgs,
+        figures=render_all(drawings),
     )

@@ -20,7 +20,7 @@ def pole_map(analysis: LoopAnalysis, open_poles_z: np.ndarray, folded: Sequence[
              title: str) -> str:  # fmt: skip
     """Closed-loop poles in the z-plane with the unit circle; open-loop poles as crosses,
     the modes above Nyquist (whose sampled poles fold back) circled, unstable poles red."""
-    fig, axis = _figure(figsize=(8.5, 5.5))
+    fig, axis = _figure(figsize=(8.5, 5.5), right_in=3.3)  # the legend stands beside
     t = np.linspace(0, 2 * np.pi, 400)
     axis.plot(np.cos(t), np.sin(t), color="0.4", linewidth=0.8, label="unit circle")
     axis.plot(open_poles_z.real, open_poles_z.imag, "x", color="0.5", label="open-loop poles")
@@ -46,20 +46,18 @@ def pole_map(analysis: LoopAnalysis, open_poles_z: np.ndarray, folded: Sequence[
 
 
 def damping_bars(analysis: LoopAnalysis, *, title: str) -> str:
-    """Open- and closed-loop damping ratio per mode (log scale; unstable modes red)."""
+    """Open- and closed-loop damping ratio per mode, signed on a linear axis (a negative ζ
+    is a growing mode: its bar points down, in red)."""
     fig, axis = _figure(figsize=(7.5, 4))
     modes = np.array([m.mode for m in analysis.modes])
     open_z = np.array([m.open_loop_damping_ratio for m in analysis.modes])
-    closed = np.array([m.damping_ratio for m in analysis.modes])
+    closed = np.array([m.damping_ratio for m in analysis.modes], dtype=float)
+    known = np.isfinite(closed)
     axis.bar(modes - 0.2, open_z, width=0.4, color="0.6", label="open loop")
-    colors = [UNSTABLE_COLOR if not z > 0 else "#1565c0" for z in closed]
-    axis.bar(modes + 0.2, np.abs(np.nan_to_num(closed)), width=0.4, color=colors,
-             label="closed loop (red: unstable, |ζ| shown)")  # fmt: skip
-    axis.set_yscale("log")
-    shown = np.concatenate([open_z, np.abs(np.nan_to_num(closed))])
-    shown = shown[shown > 0]
-    if shown.size:  # bars on a log axis start at its bottom: put it below the smallest
-        axis.set_ylim(shown.min() / 2, shown.max() * 2)
+    colors = [UNSTABLE_COLOR if z <= 0 else "#1565c0" for z in closed[known]]
+    axis.bar(modes[known] + 0.2, closed[known], width=0.4, color=colors,
+             label="closed loop (red: not damped)")  # fmt: skip
+    axis.axhline(0.0, color="0.2", linewidth=0.8)
     axis.set_xticks(modes)
     axis.set_xlabel("mode")
     axis.set_ylabel("damping ratio ζ")
