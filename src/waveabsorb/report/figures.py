@@ -22,6 +22,7 @@ def _figure(rows: int = 1, *, figsize: tuple[float, float], sharex: bool = False
     The margins are fixed, in inches (``bottom_in``: room for a legend below the axes;
     ``right_in``: beside them), so that the layout costs nothing at rendering time.
     """
+    from matplotlib import rc_context
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -31,8 +32,19 @@ def _figure(rows: int = 1, *, figsize: tuple[float, float], sharex: bool = False
     fig.subplots_adjust(left=0.85 / width, right=1 - right_in / width,
                         bottom=bottom_in / height, top=1 - 0.45 / height,
                         hspace=0.3 / (height - bottom_in))  # fmt: skip
-    axes = fig.subplots(rows, 1, sharex=sharex)
+    # Titles at a fixed height: matplotlib's automatic placement (clear of the top axis's
+    # tick labels, which these figures do not have) measures every artist of the axes at
+    # each rendering, a fifth of a figure's time.
+    with rc_context({"axes.titley": 1.0}):
+        axes = fig.subplots(rows, 1, sharex=sharex)
     return fig, axes
+
+
+def load_matplotlib() -> None:
+    """Import what the figures draw with (before :func:`~.parallel.render_all` forks, so
+    that the child inherits it rather than importing it again)."""
+    import matplotlib.backends.backend_agg
+    import matplotlib.figure  # noqa: F401
 
 
 LEGEND_ROW_IN = 0.2

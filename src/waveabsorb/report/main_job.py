@@ -160,6 +160,7 @@ def main_job(
     gains = np.linspace(*SWEEP_GAINS[:2], SWEEP_GAINS[2])
     sweeps = [gain_sweep(s.plant, s.unit_controller, gains) for s in setups]
     step("figures")
+    figures.load_matplotlib()
     modes = _resonances(analyses[0].modes)
     nyquist = np.pi / dt
     omega_n = np.array([2 * np.pi * f for f, _ in modes])

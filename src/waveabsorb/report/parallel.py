@@ -44,7 +44,8 @@ def render_all(drawings: Mapping[str, Callable[[], T]]) -> dict[str, T]:
     Parameters
     ----------
     drawings
-        Name → a function of no arguments that draws and renders one figure.
+        Name → a function of no arguments that draws and renders one figure. What they
+        import is best imported before the call: the child inherits it.
 
     Returns
     -------
