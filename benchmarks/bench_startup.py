@@ -38,6 +38,7 @@ class Command:
     argv: tuple[str, ...]  # after the executable; OUT is replaced by a fresh folder
     python: bool = False  # run with this Python instead of the waveabsorb executable
     budget_s: float | None = None
+    budget_x_numpy: float | None = None  # a budget as a multiple of the `import numpy` floor
 
 
 COMMANDS = (
@@ -50,7 +51,12 @@ COMMANDS = (
     Command("waveabsorb design --json", ("design", "--json"), budget_s=0.6),
     Command("waveabsorb simulate --json", ("simulate", "--json")),
     Command("waveabsorb exact --json", ("exact", "--json")),
-    Command("waveabsorb run --out DIR --json", ("run", "--out", OUT, "--json"), budget_s=2.0),
+    Command(
+        "waveabsorb run --out DIR --json",
+        ("run", "--out", OUT, "--json"),
+        budget_s=2.0,
+        budget_x_numpy=21.0,
+    ),
     Command("waveabsorb experiment --json", ("experiment", "--json")),
 )
 
@@ -187,14 +193,20 @@ def main() -> None:
             floor = median if command is COMMANDS[0] else floor
             ratio = f"{median / floor:7.2f}" if floor else f"{'n/a':>7s}"
             meets = "-"
+            checks = []
             if command.budget_s is not None:
-                meets = "yes" if median <= command.budget_s else "NO"
+                checks.append(median <= command.budget_s)
+            if command.budget_x_numpy is not None and floor:
+                checks.append(median / floor <= command.budget_x_numpy)
+            if checks:
+                meets = "yes" if all(checks) else "NO"
             print(
                 f"{command.label:34s} {min(times):7.3f} {median:8.3f} {ratio} {budget} "
                 f"{meets:>5s}  {heavy}"
             )
     print(
-        '\nx_numpy: median / median of `python -c "import numpy"`; meets: median <= budget_s.'
+        '\nx_numpy: median / median of `python -c "import numpy"`; meets: median <= budget_s '
+        "and, for run, x_numpy <= 21."
         "\nWall times of single runs vary by tens of percent (about ±30 % on a 2-core machine)."
     )
 

@@ -10,7 +10,9 @@ import waveabsorb as wa
 from tests.browser import chromium_page
 from waveabsorb.explore.server import BackgroundServer
 
-SETTLE_MS = 30_000
+SETTLE_MS = 300_000
+"""A hang guard, not a time limit: an update takes ~40 ms; a busy machine may take many
+times that, and only a page that never settles should fail."""
 
 
 def _settle(page) -> None:

@@ -22,6 +22,9 @@ with warnings.catch_warnings():  # Starlette 1.x prefers httpx2 for its test cli
     from starlette.testclient import TestClient
 
 PORT = 8765
+HANG_GUARD_S = 900
+"""Not a limit on the work: a guard that turns a server that never answers into a failed
+test (a burst of 500 updates takes seconds; a busy machine may take several times that)."""
 
 
 @pytest.fixture(scope="module")
@@ -131,7 +134,7 @@ def test_server_binds_loopback_and_survives_a_burst_of_500_updates():
         gains = np.geomspace(0.5, 20.0, 500)
 
         async def burst():
-            async with httpx.AsyncClient(base_url=url, timeout=60) as http:
+            async with httpx.AsyncClient(base_url=url, timeout=HANG_GUARD_S) as http:
                 await http.get("/api/update", params={"gain": "1"})  # warm: caches filled
                 before = _rss_bytes()
                 replies = await asyncio.gather(
@@ -195,9 +198,9 @@ def test_explore_command_serves_until_interrupted():
             text += line
         announced = json.loads(text)
         assert announced["host"] == "127.0.0.1" and announced["url"].startswith("http://127.0.0.1:")
-        page = httpx.get(announced["url"], timeout=30)
+        page = httpx.get(announced["url"], timeout=HANG_GUARD_S)
         assert page.status_code == 200 and "waveabsorb explore" in page.text
     finally:
         process.send_signal(signal.SIGINT)
-        _, err = process.communicate(timeout=30)
+        _, err = process.communicate(timeout=HANG_GUARD_S)
     assert process.returncode == 130 and err.strip().endswith("interrupted"), err

@@ -1,9 +1,13 @@
 """The bad-input campaign, as a table: every class of failure found by trying the program as
 a hostile user would, each example with what it must give now — one line on stderr, exit
-status 2 (or a correct result where the input is legitimate), nothing written — within
-10 s. Each command runs as a real process (the console's streams, signals and exit codes
-are part of what is tested), with its address space limited to 1 GiB: a command that needed
-more would fail its test."""
+status 2 (or a correct result where the input is legitimate), nothing written. Each command
+runs as a real process (the console's streams, signals and exit codes are part of what is
+tested), with its address space limited to 1 GiB and its processor time to a budget: a
+command that needed more memory or did more work would fail its test.
+
+No test here bounds wall-clock time, which depends on what else the machine runs (a busy
+2-core laptop failed a 10-s limit that the same work met alone). Work is bounded by the
+process's own CPU seconds (``RLIMIT_CPU``), which other processes do not inflate."""
 
 from __future__ import annotations
 
@@ -57,28 +61,53 @@ def fss_with(tmp_path: Path, **replace: str) -> str:
 
 
 MEMORY_LIMIT = 1 << 30  # bytes of address space (stricter than resident memory)
+CPU_LIMIT_S = 60
+"""Processor seconds a command may use: a work bound, about 20× what the heaviest command
+here needs (the 2-million-row identify, ~3 s); a command past it is killed by SIGXCPU."""
+REFUSAL_CPU_S = 10
+"""Processor seconds for a refusal: start-up and validation take under 1 s, so a command
+that began the oversized work before refusing it would be killed instead."""
+HANG_GUARD_S = 900
+"""Not a time limit on the work (that is the CPU budget): a guard that turns a process
+stuck waiting on something into a failed test instead of a stuck suite."""
 
 
-def limit_memory() -> None:
-    import resource
+def limits(cpu_s: int = CPU_LIMIT_S):
+    """A ``preexec_fn`` limiting the child's address space and processor time."""
 
-    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+    def apply() -> None:
+        import resource
+
+        resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+        resource.setrlimit(resource.RLIMIT_CPU, (cpu_s, cpu_s))
+
+    return apply
 
 
-def run(*args: str, cwd: Path | None = None, timeout: float = 10.0, stdin: str | None = None):
-    """The console script as a process, within 1 GiB: (status, stdout, stderr, seconds)."""
-    start = time.perf_counter()
+def run(*args: str, cwd: Path | None = None, cpu_s: int = CPU_LIMIT_S, stdin: str | None = None):
+    """The console script as a process within 1 GiB and ``cpu_s`` processor seconds:
+    (status, stdout, stderr)."""
     result = subprocess.run(
         [sys.executable, "-m", "waveabsorb", *args],
         capture_output=True,
         text=True,
         cwd=cwd,
-        timeout=timeout,
+        timeout=HANG_GUARD_S,
         input=stdin,
         check=False,
-        preexec_fn=limit_memory,
+        preexec_fn=limits(cpu_s),
     )
-    return result.returncode, result.stdout, result.stderr, time.perf_counter() - start
+    return result.returncode, result.stdout, result.stderr
+
+
+INSIDE_THE_RUNS_CPU_S = 1.5
+"""Processor seconds after which ``experiment`` is inside its runs."""
+
+
+def cpu_seconds(pid: int) -> float:
+    """Processor time (user + system, s) a running process has used so far (Linux)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def assert_refused(status: int, out: str, err: str, *fragments: str) -> None:
@@ -95,7 +124,7 @@ def assert_refused(status: int, out: str, err: str, *fragments: str) -> None:
 
 def test_deeply_nested_toml_is_refused(tmp_path):
     path = config(tmp_path, "a = " + "[" * 3000 + "]" * 3000 + "\n")
-    assert_refused(*run("modes", path)[:3], "nested too deeply")
+    assert_refused(*run("modes", path), "nested too deeply")
 
 
 @pytest.mark.parametrize("rate", ["1e9", "100000"])
@@ -103,9 +132,8 @@ def test_experiment_sample_rate_out_of_range_is_refused(tmp_path, rate):
     path = config(
         tmp_path, FSS.format(extra="") + f"[experiment.hardware]\nsample_rate_hz = {rate}\n"
     )
-    status, out, err, seconds = run("experiment", path, "--json")
+    status, out, err = run("experiment", path, "--json", cpu_s=REFUSAL_CPU_S)
     assert_refused(status, out, err, "sample_rate_hz")
-    assert seconds < 10
 
 
 def test_identify_two_million_rows_with_a_high_pass_is_bounded(tmp_path):
@@ -117,10 +145,9 @@ def test_identify_two_million_rows_with_a_high_pass_is_bounded(tmp_path):
     )
     path = tmp_path / "big.csv"
     np.savetxt(path, np.column_stack([t, x]), delimiter=",", fmt="%.6f")
-    status, out, err, seconds = run("identify", str(path), "--highpass-hz", "3", "--json")
-    assert status == 0, err
+    status, out, err = run("identify", str(path), "--highpass-hz", "3", "--json")
+    assert status == 0, err  # within 1 GiB and CPU_LIMIT_S: the filter is not quadratic
     assert json.loads(out)["samples"] > 1_990_000
-    assert seconds < 10, seconds
 
 
 # Bugs -----------------------------------------------------------------------------------
@@ -132,7 +159,7 @@ def test_one_element_beam(tmp_path, command):
     path = config(
         tmp_path, Path(path).read_text().split("[[beam.lumped_masses]]")[0] + "[beam.patch]\n"
     )
-    status, out, err, _ = run(command, path, "--json")
+    status, out, err = run(command, path, "--json")
     assert status == 0, err
     json.loads(out)
 
@@ -155,7 +182,7 @@ def test_one_element_beam(tmp_path, command):
 )
 def test_values_that_would_be_silently_wrong_are_refused(tmp_path, line, fragment):
     key = line.split(" =")[0]
-    assert_refused(*run("loop", fss_with(tmp_path, **{key: line}), "--json")[:3], fragment)
+    assert_refused(*run("loop", fss_with(tmp_path, **{key: line}), "--json"), fragment)
 
 
 @pytest.mark.parametrize(
@@ -169,7 +196,7 @@ def test_values_that_would_be_silently_wrong_are_refused(tmp_path, line, fragmen
     ],
 )
 def test_options_that_would_be_ignored_or_wrong_are_refused(args, fragment):
-    assert_refused(*run(*args, "--json")[:3], fragment)
+    assert_refused(*run(*args, "--json"), fragment)
 
 
 def test_a_soft_clamped_beam_has_no_rigid_mode(tmp_path):
@@ -177,7 +204,7 @@ def test_a_soft_clamped_beam_has_no_rigid_mode(tmp_path):
     # far below any fraction-of-the-highest threshold, yet elastic.
     lengths = ", ".join(["0.001"] * 4 + ["1.0"] * 4)
     path = fss_with(tmp_path, element_lengths_m=f"element_lengths_m = [{lengths}]")
-    status, out, err, _ = run("loop", path, "--continuous", "--json")
+    status, out, err = run("loop", path, "--continuous", "--json")
     assert status == 0, err
     document = json.loads(out)
     assert document["rigid_modes"] == []
@@ -188,7 +215,7 @@ def test_a_soft_clamped_beam_has_no_rigid_mode(tmp_path):
 
 
 def test_empty_output_folder_is_refused(tmp_path):
-    status, out, err, _ = run("run", "--out", "", "--json", cwd=tmp_path)
+    status, out, err = run("run", "--out", "", "--json", cwd=tmp_path)
     assert_refused(status, out, err, "empty")
     assert list(tmp_path.iterdir()) == []
 
@@ -208,8 +235,8 @@ def test_native_chatter_on_stdout_goes_to_stderr_under_json():
 
 
 def test_quick_start_runs_twice(tmp_path):
-    first = run("run", cwd=tmp_path, timeout=60)
-    second = run("run", cwd=tmp_path, timeout=60)
+    first = run("run", cwd=tmp_path)
+    second = run("run", cwd=tmp_path)
     assert first[0] == 0 and second[0] == 0, second[2]
     names = sorted(p.name for p in (tmp_path / "waveabsorb-out").iterdir())
     assert names == [
@@ -221,7 +248,7 @@ def test_quick_start_runs_twice(tmp_path):
 def test_a_folder_in_the_way_is_never_replaced(tmp_path):
     (tmp_path / "out" / "bode.svg").mkdir(parents=True)
     (tmp_path / "out" / "bode.svg" / "keep.txt").write_text("mine")
-    assert_refused(*run("run", "--out", str(tmp_path / "out"), "--force")[:3], "bode.svg")
+    assert_refused(*run("run", "--out", str(tmp_path / "out"), "--force"), "bode.svg")
     assert (tmp_path / "out" / "bode.svg" / "keep.txt").read_text() == "mine"
 
 
@@ -269,7 +296,7 @@ def test_a_failure_while_moving_into_place_restores_the_old_files(tmp_path, monk
 def test_an_unwritable_output_names_the_target(tmp_path):
     (tmp_path / "file").write_text("x")
     target = tmp_path / "file" / "out.csv"  # a path below a file
-    status, out, err, _ = run("simulate", "--csv", str(target))
+    status, out, err = run("simulate", "--csv", str(target))
     assert_refused(status, out, err, str(target))
     assert ".tmp" not in err
 
@@ -287,9 +314,7 @@ def test_an_unwritable_output_names_the_target(tmp_path):
     ],
 )
 def test_oversized_requests_are_refused_quickly(args, fragment):
-    status, out, err, seconds = run(*args, "--json")
-    assert_refused(status, out, err, fragment)
-    assert seconds < 5
+    assert_refused(*run(*args, "--json", cpu_s=REFUSAL_CPU_S), fragment)
 
 
 def test_a_million_element_beam_is_refused_quickly(tmp_path):
@@ -297,9 +322,7 @@ def test_a_million_element_beam_is_refused_quickly(tmp_path):
     path = config(
         tmp_path, Path(path).read_text().split("[[beam.lumped_masses]]")[0] + "[beam.patch]\n"
     )
-    status, out, err, seconds = run("modes", path, "--json")
-    assert_refused(status, out, err, "beam.elements")
-    assert seconds < 5
+    assert_refused(*run("modes", path, "--json", cpu_s=REFUSAL_CPU_S), "beam.elements")
 
 
 # Messages ------------------------------------------------------------------------------------
@@ -314,25 +337,25 @@ def test_a_million_element_beam_is_refused_quickly(tmp_path):
     ],
 )
 def test_messages_name_the_culprit_as_typed(args, fragment):
-    assert_refused(*run(*args, "--json")[:3], fragment)
+    assert_refused(*run(*args, "--json"), fragment)
 
 
 def test_config_from_standard_input():
     preset = run("preset", "fss")[1]
     for path in ("-", "/dev/stdin"):
-        status, out, err, _ = run("modes", path, "--json", stdin=preset)
+        status, out, err = run("modes", path, "--json", stdin=preset)
         assert status == 0, err
         assert len(json.loads(out)["frequencies_hz"]) == 16
 
 
 def test_control_characters_in_a_file_name_are_escaped(tmp_path):
-    status, out, err, _ = run("modes", str(tmp_path / "x\x1b[2Jy.toml"))
+    status, out, err = run("modes", str(tmp_path / "x\x1b[2Jy.toml"))
     assert_refused(status, out, err, "\\x1b")
 
 
 def test_a_newline_in_a_value_does_not_split_the_message(tmp_path):
     path = fss_with(tmp_path, name='name = "two\\nlines"')
-    assert_refused(*run("modes", path)[:3], "beam.name", "\\n")
+    assert_refused(*run("modes", path), "beam.name", "\\n")
 
 
 # Interrupts --------------------------------------------------------------------------------
@@ -346,11 +369,15 @@ def test_an_interrupt_leaves_no_output(tmp_path, signum, status):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        preexec_fn=limit_memory,
+        preexec_fn=limits(),
     )
-    time.sleep(1.0)  # inside the runs (the whole command takes about 2 s)
+    # Inside the runs: past start-up (~0.7 processor seconds) and before the end (~3 s),
+    # measured in the child's own processor time, which a busy machine does not stretch.
+    while process.poll() is None and cpu_seconds(process.pid) < INSIDE_THE_RUNS_CPU_S:
+        time.sleep(0.02)
+    assert process.poll() is None, "the command ended before the signal"
     process.send_signal(signum)
-    stdout, stderr = process.communicate(timeout=30)
+    stdout, stderr = process.communicate(timeout=HANG_GUARD_S)
     assert process.returncode == status, stderr
     assert stdout == ""
     assert stderr.count("\n") == 1 and "Traceback" not in stderr, stderr
@@ -366,24 +393,24 @@ def test_a_device_or_a_link_is_never_replaced(tmp_path):
     link = tmp_path / "link.csv"
     link.symlink_to(tmp_path / "missing" / "x.csv")
     for target in (fifo, link, Path("/dev/null")):
-        status, out, err, _ = run("simulate", "--csv", str(target), "--force")
+        status, out, err = run("simulate", "--csv", str(target), "--force")
         assert_refused(status, out, err, "not replaced")
     assert fifo.is_fifo() and link.is_symlink()
 
 
 def test_an_output_folder_with_a_foreign_manifest_is_refused(tmp_path):
     (tmp_path / "a" / ".waveabsorb-manifest.json").mkdir(parents=True)
-    assert_refused(*run("run", "--out", str(tmp_path / "a"))[:3], "not replaced")
+    assert_refused(*run("run", "--out", str(tmp_path / "a")), "not replaced")
     assert sorted(p.name for p in (tmp_path / "a").iterdir()) == [".waveabsorb-manifest.json"]
     (tmp_path / "b").mkdir()
     (tmp_path / "b" / ".waveabsorb-manifest.json").write_text('{"mine": true}')
-    assert_refused(*run("run", "--out", str(tmp_path / "b"), "--force")[:3], "manifest")
+    assert_refused(*run("run", "--out", str(tmp_path / "b"), "--force"), "manifest")
     assert (tmp_path / "b" / ".waveabsorb-manifest.json").read_text() == '{"mine": true}'
 
 
 def test_a_one_bit_adc_and_a_broken_pipe(tmp_path):
     path = config(tmp_path, FSS.format(extra="") + "[experiment.hardware]\nadc_bits = 1\n")
-    status, out, err, _ = run("experiment", path, "--json")
+    status, out, err = run("experiment", path, "--json")
     assert status == 0 and "internal error" not in err, err
     json.loads(out)  # a one-bit A/D is a poor sensor, not a crash
     pipe = subprocess.run(
@@ -402,15 +429,13 @@ def test_a_one_bit_adc_and_a_broken_pipe(tmp_path):
     ],
 )
 def test_absurd_roots_and_unbounded_work_are_refused(args, fragment):
-    status, out, err, seconds = run(*args, "--json")
-    assert_refused(status, out, err, fragment)
-    assert seconds < 5
+    assert_refused(*run(*args, "--json", cpu_s=REFUSAL_CPU_S), fragment)
 
 
 def test_an_unresolvable_sampled_pole_is_not_called_undamped():
     # At T = 3 s the top modes decay by hundreds of orders within one sample: their z ≈ 0
     # has no angle to read. They are reported as not computable, never as ζ = 0.
-    status, out, err, _ = run("loop", "--ts", "3", "--cutoff", "0.5", "--json")
+    status, out, err = run("loop", "--ts", "3", "--cutoff", "0.5", "--json")
     assert status == 0, err
     top = json.loads(out)["modes"][-1]
     assert top["damping_ratio"] is None and top["frequency_hz"] is None
@@ -428,9 +453,8 @@ def test_an_unresolvable_sampled_pole_is_not_called_undamped():
 )
 def test_hardware_out_of_range_is_refused(tmp_path, line):
     path = config(tmp_path, FSS.format(extra="") + f"[experiment.hardware]\n{line}\n")
-    status, out, err, seconds = run("experiment", path, "--json")
+    status, out, err = run("experiment", path, "--json", cpu_s=REFUSAL_CPU_S)
     assert_refused(status, out, err, line.split(" =")[0])
-    assert seconds < 5
 
 
 def test_identify_is_scale_free_and_refuses_absurd_lines(tmp_path):
@@ -442,10 +466,10 @@ def test_identify_is_scale_free_and_refuses_absurd_lines(tmp_path):
     for scale in (1e-200, 1.0, 1e200):
         path = tmp_path / f"d{scale:g}.csv"
         path.write_text("\n".join(f"{a:.6f},{scale * b:.9e}" for a, b in zip(t, x, strict=True)))
-        status, out, err, _ = run("identify", str(path), "--json")
+        status, out, err = run("identify", str(path), "--json")
         assert status == 0 and err == "", err
         results.append(json.loads(out)["damping_ratio_envelope"])
     assert max(results) - min(results) < 1e-9
     wide = tmp_path / "wide.csv"
     wide.write_text("0,1," + ",".join(["1"] * 5000) + "\n")
-    assert_refused(*run("identify", str(wide))[:3], "characters")
+    assert_refused(*run("identify", str(wide)), "characters")

@@ -94,14 +94,24 @@ ARGS = ["robust", "--vary", "youngs_modulus_pa=±5%", "--vary", "gain=0.5:12", "
         "400", "--chunk", "10", "--scheduler", "serial", "--json"]  # fmt: skip
 
 
+HANG_GUARD_S = 900
+"""Not a limit on the work: a guard that turns a stuck process into a failed test."""
+
+
 def test_resume_after_a_kill_loses_and_repeats_nothing(tmp_path):
     killed = tmp_path / "killed"
     process = subprocess.Popen(
         [sys.executable, "-m", "waveabsorb", *ARGS, "--out", str(killed)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE,
     )  # fmt: skip
-    deadline = time.time() + 60
-    while time.time() < deadline and len(list((killed / "parts").glob("*.parquet"))) < 5:
+    # Until five chunks are on disk, however long a busy machine takes to get there (the
+    # deadline only turns a hang into a failure).
+    deadline = time.monotonic() + HANG_GUARD_S
+    while (
+        process.poll() is None
+        and time.monotonic() < deadline
+        and len(list((killed / "parts").glob("*.parquet"))) < 5
+    ):
         time.sleep(0.05)
     process.send_signal(signal.SIGKILL)  # no chance to clean up: only whole chunks remain
     process.wait()
