@@ -27,6 +27,12 @@ ADDED = {
     # run writes the HTML report too (issue 13): its two files.
     "run": {"report"},
 }
+#: Files renamed since the recording (by document path): recorded name → name now, with why.
+RENAMED = {
+    # run writes its figures as the report's SVG, rendered once for both (issue 25).
+    "run.figures": {f"{n}.png": f"{n}.svg" for n in
+                    ("bode", "forced_response", "gain_sweep", "approximation")},
+}  # fmt: skip
 #: Keys whose recorded values came from the numerical H∞ optimizer and are now the closed
 #: form evaluated on the grid. The optimizer was accurate to ~1e-8 in κ (its own tests
 #: ask for that); the difference is the optimizer's error, not a change of result. Both
@@ -58,8 +64,10 @@ def assert_same(new, old, where: str, relative: float = RELATIVE, exact_design=F
             if exact_design and where.endswith("design") and key in OPTIMIZER_KEYS:
                 tolerance = OPTIMIZER_RELATIVE
             if key in PATH_KEYS:
+                renamed = RENAMED.get(f"{where}.{key}", {})
                 names = [
-                    Path(p).name for p in (old[key] if isinstance(old[key], list) else [old[key]])
+                    renamed.get(Path(p).name, Path(p).name)
+                    for p in (old[key] if isinstance(old[key], list) else [old[key]])
                 ]
                 got = [
                     Path(p).name for p in (new[key] if isinstance(new[key], list) else [new[key]])
