@@ -143,7 +143,7 @@ def test_bad_input_one_line_exit_2(run_cli, tmp_path, text, args, message):
     measured = _write(tmp_path, "measured.csv", text)
     out = tmp_path / "updated.toml"
     status, _, stderr = run_cli(
-        "calibrate", "preset:fss", "--measured", measured, *args, "--out", str(out)
+        "calibrate", "preset:fss", "--measured", measured, *args, "--updated-config", str(out)
     )
     assert status == 2
     assert message in stderr and stderr.count("\n") == 1
@@ -155,7 +155,7 @@ def test_cli_writes_once_and_the_result_runs(run_cli, run_json, tmp_path):
                       "[[modes]]\nmode = 2\nfrequency_hz = 17.0\nweight = 4.0\n")  # fmt: skip
     out = tmp_path / "updated.toml"
     args = ["calibrate", "preset:fss", "--measured", measured, "--fit", "second_moment_m4",
-            "--fit", "lumped_masses[0].mass_kg", "--out", str(out)]  # fmt: skip
+            "--fit", "lumped_masses[0].mass_kg", "--updated-config", str(out)]  # fmt: skip
     doc = run_json(*args, "--noise-percent", "0.5")
     assert set(doc) >= {"parameters", "correlation", "identifiable", "modes", "updated_config"}
     assert set(doc["parameters"]["second_moment_m4"]) >= {"value", "standard_error"}
@@ -178,7 +178,7 @@ def test_inseparable_cli_refuses_to_write(run_cli, tmp_path):
     out = tmp_path / "u.toml"
     status, stdout, stderr = run_cli(
         "calibrate", "preset:fss", "--measured", measured, "--fit", "youngs_modulus_pa",
-        "--fit", "second_moment_m4", "--out", str(out), "--json",
+        "--fit", "second_moment_m4", "--updated-config", str(out), "--json",
     )  # fmt: skip
     assert status == 2 and "not identifiable" in stderr and not out.exists()
     status, stdout, _ = run_cli(
@@ -199,7 +199,7 @@ def test_on_hub_calibration_feeds_the_experiment_rig(run_json, tmp_path):
     doc = run_json(
         "calibrate", "preset:fss", "--measured", "preset:fss-table3", "--noise-percent", "0.5",
         "--fit", "youngs_modulus_pa", "--fit", "root_rotational_stiffness_nm_per_rad",
-        "--on-hub", "--out", str(out),
+        "--on-hub", "--updated-config", str(out),
     )  # fmt: skip
     assert doc["model"] == "fe" and doc["identifiable"] is True
     assert all(abs(r["residual"]) < 1e-6 for r in doc["modes"])

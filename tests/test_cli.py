@@ -64,6 +64,8 @@ def test_every_command_documents_json_and_its_options_in_plain_text(run_cli):
         if name != "preset":
             assert "JSON keys" in out, f"{name}: its help lists no JSON keys"
         for param in command.params:
+            if getattr(param, "hidden", False):  # an old spelling (tests/test_cli_vocabulary.py)
+                continue
             for option in param.opts:
                 if option.startswith("--"):
                     assert option in out, f"{name} --help does not show {option}"
@@ -88,7 +90,7 @@ def test_readme_documents_every_option_of_every_command():
     for name, command in cli.commands.items():
         for param in command.params:
             long = [o for o in param.opts if o.startswith("--")]
-            if long and param.name != "help":
+            if long and param.name != "help" and not getattr(param, "hidden", False):
                 assert any(o in rows[name] for o in long), f"README: {name} {long[0]}"
 
 

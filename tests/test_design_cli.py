@@ -18,12 +18,12 @@ from waveabsorb.robust.synthesis import DesignSpec, design_controller
 @pytest.fixture(scope="module")
 def controller_file(tmp_path_factory):
     folder = tmp_path_factory.mktemp("design")
-    assert main(["design", "--order", "4", "--out", str(folder)]) == 0
+    assert main(["design", "--fit-order", "4", "--out", str(folder)]) == 0
     return folder / "controller.json"
 
 
 def test_design_json_predicts_and_the_file_reads_back(run_json, tmp_path, controller_file):
-    payload = run_json("design", "--order", "4", "--out", str(tmp_path))
+    payload = run_json("design", "--fit-order", "4", "--out", str(tmp_path))
     assert set(payload["predicted"]) == {"stable", "mode1_damping", "gain_margin_db"}
     assert payload["files"] == [str(tmp_path / "controller.json")]
     assert payload["fit_poles_in_lhp"] and payload["fit_zeros_in_lhp"]
@@ -125,7 +125,9 @@ def test_absorbed_power_search_reduces_the_shortfall():
 
 
 def test_noncollocated_design_runs(run_json):
-    payload = run_json("design", "--order", "3", "--sensor-offset-m", "0.0498", "--points", "20")
+    payload = run_json(
+        "design", "--fit-order", "3", "--sensor-offset-m", "0.0498", "--points", "20"
+    )
     assert payload["sensor_offset_m"] == 0.0498
     assert payload["sigma_bound"] == pytest.approx(1 / math.sqrt(2), abs=1e-9)
 
@@ -138,11 +140,11 @@ def test_noncollocated_design_runs(run_json):
         (["--weight", "effort=1:0"], "positive"),
         (["--sensor-offset-m", "0.07"], "longer than the patch element"),
         (["--sensor-offset-m", "-0.01"], "non-negative"),
-        (["--order", "0"], "order"),
-        (["--order", "33"], "order"),
+        (["--fit-order", "0"], "--fit-order"),
+        (["--fit-order", "33"], "--fit-order"),
         (["--objective", "max-damping", "--gain-margin-db", "80", "--maxiter", "1",
           "--popsize", "2"], "infeasible"),
-        (["--fmax-hz", "60", "--order", "4"], "Nyquist"),
+        (["--fmax-hz", "60", "--fit-order", "4"], "Nyquist"),
         (["--check-points", "1"], "--check-points"),
         (["--refine-runs", "-1"], "--refine-runs"),
         (["--check-points", "64", "--vary", "youngs_modulus_pa=6e10:7e10", "--vary",

@@ -28,7 +28,7 @@ def test_exact_bad_count_is_one_line_exit_2(run_cli):
 
 
 def test_exact_gain_adds_closed_loop_rows(run_json):
-    out = run_json("exact", "--count", "3", "--gain", "1")
+    out = run_json("exact", "--count", "3", "--gain", "1", "--law", "sqrt")
     rows = out["closed_loop"]
     assert [r["mode"] for r in rows] == [1, 2, 3]
     for r in rows:

@@ -97,7 +97,7 @@ def test_cli(run_cli, tmp_path):
     out = tmp_path / "figs"
     status, stdout, stderr = run_cli(
         "frf", str(path), "--input", "force", "--output", "tip", "--segment-s", "40",
-        "--band", "2:20", "--stability", "3", "--out", str(out), "--json",
+        "--band-hz", "2:20", "--stability", "3", "--out", str(out), "--json",
     )  # fmt: skip
     assert status == 0, stderr
     doc = json.loads(stdout)

@@ -60,14 +60,17 @@ cli.add_command(explore)
 
 #: Library argument names and the option that sets each, one spelling for every command.
 #: Library messages name their argument first ("dt must be ..."); the command line names
-#: the option the user typed instead.
-OPTION_OF_ARGUMENT = {
+#: the option the user typed instead. Where one argument name is set by different options
+#: in different commands (``order``: the √s approximation's in ``loop``, the design's fit in
+#: ``design``), the first of them that the running command has.
+OPTION_OF_ARGUMENT: dict[str, str | tuple[str, ...]] = {
     "dt": "--ts",
     "cutoff_rad_s": "--cutoff",
+    "filter_cutoff_rad_s": "--cutoff",
     "gain": "--gain",
     "gains": "--gain-sweep",
-    "modes": "--modes",
-    "order": "--order",
+    "modes": ("--modes", "--target-modes"),
+    "order": ("--order", "--fit-order"),
     "band_rad_s": "--band",
     "zeros_rad_s": "--zeros",
     "poles_rad_s": "--poles",
@@ -88,7 +91,7 @@ OPTION_OF_ARGUMENT = {
     "resume": "--resume",
     "grid": "--grid",
     "segment_s": "--segment-s",
-    "band_hz": "--band",
+    "band_hz": "--band-hz",
     "noise_percent": "--noise-percent",
     "stability_orders": "--stability",
     "port": "--port",
@@ -113,18 +116,27 @@ def option_message(message: str, options: set[str] | None = None) -> str:
     has no option for (``frequency_hz``, a column of a measured file) stays as written."""
 
     def spell(match: re.Match) -> str:
-        option = OPTION_OF_ARGUMENT[match.group(0)]
-        return option if options is None or option in options else match.group(0)
+        spellings = OPTION_OF_ARGUMENT[match.group(0)]
+        spellings = (spellings,) if isinstance(spellings, str) else spellings
+        if options is None:
+            return spellings[0]
+        return next((option for option in spellings if option in options), match.group(0))
 
     return _ARGUMENT.sub(spell, message)
 
 
 def _options_of(args: list[str]) -> set[str] | None:
-    """The flags of the command named first in ``args`` (``None`` if it names none)."""
+    """The flags of the command named first in ``args`` (``None`` if it names none), not
+    the old spellings it still accepts (a message names the current one)."""
     command = cli.commands.get(args[0]) if args else None
     if command is None:
         return None
-    return {flag for param in command.params for flag in getattr(param, "opts", ())}
+    return {
+        flag
+        for param in command.params
+        if not getattr(param, "hidden", False)
+        for flag in getattr(param, "opts", ())
+    }
 
 
 EXIT_INTERNAL = 1

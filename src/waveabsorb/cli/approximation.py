@@ -4,8 +4,15 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import json_option, parse_range, print_json, print_table
-from waveabsorb.controllers.fractional import DEFAULT_BAND_RAD_S, DEFAULT_ORDER
+from waveabsorb.cli.common import (
+    force_option,
+    json_option,
+    out_option,
+    parse_range,
+    print_json,
+    print_table,
+)
+from waveabsorb.cli.loop_options import band_option, order_option
 
 _KEYS_HELP = """\b
 JSON keys: alpha, band_rad_s, approximations (approximation, order,
@@ -15,17 +22,10 @@ max_magnitude_error_db, max_phase_error_deg); with --out also figures.
 
 @click.command(epilog=_KEYS_HELP)
 @click.option("--alpha", type=float, default=0.5, show_default=True, help="Exponent α in (0, 1).")
-@click.option(
-    "--band",
-    default=f"{DEFAULT_BAND_RAD_S[0]:g}:{DEFAULT_BAND_RAD_S[1]:g}",
-    show_default=True,
-    help="Band LO:HI (rad/s).",
-)
-@click.option(
-    "--order", type=int, default=DEFAULT_ORDER, show_default=True, help="Zero/pole pairs."
-)
-@click.option("--out", "out_dir", default=None, help="Write approximation.png into this folder.")
-@click.option("--force", is_flag=True, help="Overwrite existing figures.")
+@band_option()
+@order_option()
+@out_option("approximation.png")
+@force_option("an existing approximation.png")
 @json_option  # fmt: skip
 def approximation(alpha, band, order, out_dir, force, as_json) -> None:
     """Magnitude (dB) and phase (deg) error of Oustaloup, refined Oustaloup and eq. 2.67."""

@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import echo, json_option, parse_range, print_json, print_table
+from waveabsorb.cli.common import (
+    echo,
+    force_option,
+    json_option,
+    parse_range,
+    print_json,
+    print_table,
+    renamed_option,
+)
 
 _KEYS_HELP = """\b
 JSON keys: parameters ({NAME: {value, standard_error, start, relative_change, lower_bound,
@@ -29,10 +37,17 @@ def _bounds(texts: tuple[str, ...]) -> dict[str, tuple[float, float]]:
 @click.command(epilog=_KEYS_HELP)
 @click.argument("config", type=click.Path(dir_okay=False, path_type=str), metavar="CONFIG")
 @click.option(
-    "--measured", required=True, help="Measured modes: CSV mode,frequency_hz[,damping_ratio]"
-    "[,weight] or TOML [[modes]]; preset:fss-table3 for the thesis' Table 3.",
+    "--measured", required=True, metavar="FILE", help="Measured modes: CSV mode,frequency_hz"
+    "[,damping_ratio][,weight] or TOML [[modes]]; preset:fss-table3 for the thesis' Table 3.",
 )  # fmt: skip
-@click.option("--fit", "fit", multiple=True, required=True, help="A config key to fit (repeat).")
+@click.option(
+    "--fit",
+    "fit",
+    multiple=True,
+    required=True,
+    metavar="NAME",
+    help="A config key to fit (repeat).",
+)
 @click.option("--bounds", "bounds", multiple=True, metavar="NAME=LO:HI", help="Bounds (repeat).")
 @click.option(
     "--noise-percent", type=float, default=None,
@@ -50,8 +65,12 @@ def _bounds(texts: tuple[str, ...]) -> dict[str, tuple[float, float]]:
     help="The modes were measured on the experiment's hub ([experiment.hub]): fit the beam "
     "as mounted there (finite elements of the config's mesh).",
 )  # fmt: skip
-@click.option("--out", "out_path", default=None, help="Write the calibrated config (TOML) here.")
-@click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
+@click.option(
+    "--updated-config", "out_path", default=None, metavar="FILE.toml",
+    help="Write the calibrated config to this file.",
+)  # fmt: skip
+@renamed_option("--out", "--updated-config")
+@force_option("an existing --updated-config file")
 @json_option  # fmt: skip
 def calibrate(
     config, measured, fit, bounds, noise_percent, model, on_hub, out_path, force, as_json

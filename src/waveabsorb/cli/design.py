@@ -4,13 +4,28 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import config_argument, json_option, print_json, print_table
+from waveabsorb.cli.common import (
+    LibraryDefault,
+    config_argument,
+    echo,
+    force_option,
+    json_option,
+    out_option,
+    print_json,
+    print_table,
+    renamed_option,
+    seed_option,
+)
+from waveabsorb.cli.loop_options import CUTOFF_HELP, cutoff_option, ts_option
 from waveabsorb.waves.summary import (
     DEFAULT_FMAX_HZ,
     DEFAULT_FMIN_HZ,
     DEFAULT_POINTS,
     METHODS,
 )
+
+OBJECTIVES = ("none", "max-damping", "absorbed-power")  # robust.design_spec.OBJECTIVES
+MAX_FIT_ORDER = 32  # robust.design_spec.MAX_DESIGN_ORDER
 
 _KEYS_HELP = """\b
 JSON keys (dimensionless unless a unit is given):
@@ -25,11 +40,14 @@ JSON keys (dimensionless unless a unit is given):
   kappa_power                     gain maximizing the absorbed fraction (N·m·s^½/rad)
   absorbed_fraction_power         fraction absorbed at kappa_power
   kappa_power_over_kappa_hinf     their ratio (3 for the thesis junction)
-  kh_beam_m                       BEAM.M's kh = 0.182926 (N·m·s^½/rad)
-  kh_relative_difference          (kappa_hinf − kh)/kh
+  kh_beam_m                       BEAM.M's kh = 0.182926 (N·m·s^½/rad); null but for the
+                                  FSS beam (its properties, whatever its name)
+  kh_relative_difference          (kappa_hinf − kh)/kh (> 0: κ above kh); null likewise
 
-With any design option (--weight, --filter-cutoff, --ts, --sensor-offset-m, --order,
---objective, --vary, --out): the weighted, fixed-part-aware design (docs/design.md):
+\b
+With any option of the weighted design (--weight, --cutoff, --ts, --sensor-offset-m,
+--fit-order, --objective and the options after it, --out): the weighted, fixed-part-aware
+design (docs/design.md):
   sigma_bound, sigma_fit          weighted σ̄: per-frequency optimum, and the fitted controller's
   fit_*                           the rational fit (method, order, errors, roots in the LHP)
   search                          the objective's optimizer, value, evaluations, seed, and
@@ -43,10 +61,35 @@ With any design option (--weight, --filter-cutoff, --ts, --sensor-offset-m, --or
                                   the loop's poles)
   files                           DIR/controller.json with --out
 """
-_DESIGN_OPTIONS = ("weight", "filter_cutoff", "ts", "sensor_offset_m", "order", "objective",
-                   "vary", "out_dir", "damping_target", "modes", "gain_margin_db", "seed",
-                   "maxiter", "popsize", "refine_runs", "check_points",
-                   "min_decay_per_s")  # fmt: skip
+#: The options that ask for the weighted design, and the DesignSpec field each one sets.
+_DESIGN_FIELDS = {
+    "weight": None, "cutoff": "filter_cutoff_rad_s", "ts": "ts_s",
+    "sensor_offset_m": "sensor_offset_m", "fit_order": "order", "objective": "objective",
+    "vary": None, "out_dir": None, "damping_target": None, "target_modes": "modes",
+    "gain_margin_db": "gain_margin_db", "seed": "seed", "maxiter": "maxiter",
+    "popsize": "popsize", "refine_runs": "refine_runs", "check_points": "check_points",
+    "min_decay_per_s": "min_decay_per_s",
+}  # fmt: skip
+
+
+def _spec(field: str):
+    """The default of :class:`~waveabsorb.robust.design_spec.DesignSpec`'s ``field``, read
+    when it is needed (``--help`` or a run): the design layer is not imported at start-up."""
+
+    def default():
+        import dataclasses
+
+        from waveabsorb.robust.design_spec import DesignSpec
+
+        value = next(f.default for f in dataclasses.fields(DesignSpec) if f.name == field)
+        return ",".join(f"{v:g}" for v in value) if isinstance(value, tuple) else value
+
+    return default
+
+
+def _library(**attrs):
+    """Attributes of an option whose default is DesignSpec's (shown as [default: ...])."""
+    return {"cls": LibraryDefault, "show_default": True} | attrs
 
 
 def parse_weight(text: str):
@@ -105,56 +148,70 @@ def parse_weight(text: str):
     multiple=True,
     metavar="NAME=GAIN[:ZERO:POLE]",
     help="Weight W = GAIN(1+s/ZERO)/(1+s/POLE) (rad/s) on 'reflected' waves or "
-    "'effort' (repeatable; default reflected=1, no effort term).",
+    "'effort' (repeatable) [default: reflected=1, no effort term].",
 )
-@click.option(
-    "--filter-cutoff",
-    type=float,
-    default=None,
-    help="Sensor filter cutoff (rad/s) in the fixed part [default: 30].",
-)
-@click.option("--ts", type=float, default=None, help="Sampling period T (s) [default: 0.01].")
+@cutoff_option(f"{CUTOFF_HELP} (in the designed controller).",
+               **_library(default=_spec("filter_cutoff_rad_s")))  # fmt: skip
+@renamed_option("--filter-cutoff", "--cutoff", float)
+@ts_option(**_library(default=_spec("ts_s")))
 @click.option(
     "--sensor-offset-m",
     type=float,
-    default=None,
     help="Sensor centre outboard of the actuator's (m); the FSS patch: 0.0498.",
+    **_library(default=_spec("sensor_offset_m")),
 )
-@click.option("--order", type=int, default=None, help="Order of the fit, 1..32 [default: 4].")
+@click.option(
+    "--fit-order",
+    type=int,
+    help=f"Order of the designed controller's rational fit, 1..{MAX_FIT_ORDER}.",
+    **_library(default=_spec("order")),
+)
+@renamed_option("--order", "--fit-order", int)
 @click.option(
     "--objective",
-    type=click.Choice(("none", "max-damping", "absorbed-power")),
-    default=None,
-    help="Search after the fit [default: none].",
+    type=click.Choice(OBJECTIVES),
+    help="Search after the fit.",
+    **_library(default=_spec("objective")),
 )
 @click.option(
     "--vary",
     multiple=True,
     metavar="NAME=SPEC",
-    help="Model set (max-damping): corners of these specs and the nominal "
-    "[default: E×[0.85,1.05], tip mass×[0.9,1.1]].",
+    help="An uncertain parameter of the model set (max-damping: its corners and the "
+    "nominal) [default: E×[0.85,1.05], tip mass×[0.9,1.1]].",
 )
 @click.option(
     "--damping-target",
-    default=None,
     metavar="Z1,Z2,…",
-    help="max-damping: ζ targets of modes 1..k [default: 0.037,0.01,0.01].",
+    help="max-damping: ζ targets of modes 1..K (the last holds for the rest).",
+    **_library(default=_spec("targets")),
 )
-@click.option("--modes", type=int, default=None, help="max-damping: modes 1..k [default: 3].")
+@click.option(
+    "--target-modes",
+    type=int,
+    help="max-damping: the modes 1..K whose damping the targets hold.",
+    **_library(default=_spec("modes")),
+)
+@renamed_option("--modes", "--target-modes", int)
 @click.option(
     "--gain-margin-db",
     type=float,
-    default=None,
-    help="max-damping: nominal gain margin (dB) [default: 6].",
+    help="max-damping: nominal gain margin (dB).",
+    **_library(default=_spec("gain_margin_db")),
 )
-@click.option("--seed", type=click.IntRange(min=0), default=None, help="Search seed [0].")
-@click.option("--maxiter", type=int, default=None, help="Search generations [60].")
-@click.option("--popsize", type=int, default=None, help="Search population factor [12].")
+@seed_option("the search", **_library(default=_spec("seed")))
+@click.option(
+    "--maxiter", type=int, help="Search generations.", **_library(default=_spec("maxiter"))
+)
+@click.option(
+    "--popsize", type=int, help="Search population factor.", **_library(default=_spec("popsize"))
+)
 @click.option(
     "--check-points",
     type=int,
     default=None,
-    help="Check grid over the set's box: points per parameter (0: none) [21 for 2 parameters].",
+    help="Check grid over the set's box: points per parameter (0: none) [default: the most, "
+    "up to 21, with at most 4096 loops: 21 for 2 parameters].",
 )
 @click.option(
     "--min-decay-per-s",
@@ -166,11 +223,11 @@ def parse_weight(text: str):
 @click.option(
     "--refine-runs",
     type=int,
-    default=None,
-    help="max-damping: most SLSQP runs refining the population's best (0: none) [12].",
+    help="max-damping: most SLSQP runs refining the population's best (0: none).",
+    **_library(default=_spec("refine_runs")),
 )
-@click.option("--out", "out_dir", default=None, help="Write DIR/controller.json.")
-@click.option("--force", is_flag=True, help="Replace a controller.json already in --out.")
+@out_option("controller.json")
+@force_option("a controller.json already in --out")
 @json_option  # fmt: skip
 def design(config, fmin_hz, fmax_hz, points, method, as_json, force, **options) -> None:
     """H∞ wave-absorbing design at the root of the beam in CONFIG (default: the FSS beam).
@@ -195,10 +252,10 @@ def design(config, fmin_hz, fmax_hz, points, method, as_json, force, **options) 
     context = click.get_current_context()
     typed = {
         name
-        for name in (*_DESIGN_OPTIONS, "fmin_hz", "fmax_hz", "points")
+        for name in (*_DESIGN_FIELDS, "fmin_hz", "fmax_hz", "points")
         if context.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE
     }
-    if typed & set(_DESIGN_OPTIONS):
+    if typed & set(_DESIGN_FIELDS):
         if context.get_parameter_source("method") == click.core.ParameterSource.COMMANDLINE:
             raise click.UsageError(
                 "--method belongs to the closed-form design, not the weighted one"
@@ -215,8 +272,15 @@ def design(config, fmin_hz, fmax_hz, points, method, as_json, force, **options) 
     if as_json:
         print_json(document)
         return
-    rows = [(key, "—" if value is None else value) for key, value in document.items()]
-    print_table(f"H∞ wave-absorbing design: {beam.name}", ["quantity", "value"], rows)
+    beam_m = ("kh_beam_m", "kh_relative_difference")  # BEAM.M's kh: the FSS beam's only
+    rows = [
+        (key, "—" if value is None else value)
+        for key, value in document.items()
+        if not (key in beam_m and value is None)
+    ]
+    print_table(f"H∞ wave-absorbing design: {beam.name}", ["quantity", "value"], rows, labels=True)
+    if result.kh_comparison is not None:
+        echo(result.kh_comparison)
 
 
 def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) -> None:
@@ -230,13 +294,8 @@ def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) 
     for text in options["weight"]:
         name, weight = parse_weight(text)
         fields[name if name == "effort" else "reflected"] = weight
-    renames = {"filter_cutoff": "filter_cutoff_rad_s", "ts": "ts_s", "sensor_offset_m":
-               "sensor_offset_m", "order": "order", "objective": "objective", "modes": "modes",
-               "gain_margin_db": "gain_margin_db", "seed": "seed", "maxiter": "maxiter",
-               "popsize": "popsize", "refine_runs": "refine_runs",
-               "check_points": "check_points", "min_decay_per_s": "min_decay_per_s"}  # fmt: skip
-    for option, field in renames.items():
-        if options[option] is not None:
+    for option, field in _DESIGN_FIELDS.items():
+        if field is not None and options[option] is not None:
             fields[field] = options[option]
     if "fmin_hz" in typed or "fmax_hz" in typed:
         fields.update(fmin_hz=fmin_hz, fmax_hz=fmax_hz)
@@ -286,4 +345,6 @@ def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) 
         ("predicted gain_margin_db (nominal)", predicted["gain_margin_db"]),
         ("files", ", ".join(files) or "—"),
     ]  # fmt: skip
-    print_table(f"Weighted wave design: {study.beam.name}", ["quantity", "value"], rows)
+    print_table(
+        f"Weighted wave design: {study.beam.name}", ["quantity", "value"], rows, labels=True
+    )

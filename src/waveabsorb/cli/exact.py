@@ -7,13 +7,21 @@ import click
 from waveabsorb.cli.common import (
     config_argument,
     echo,
+    force_option,
     json_option,
+    out_option,
     parse_range,
     print_json,
     print_table,
 )
-from waveabsorb.controllers.fractional import DEFAULT_BAND_RAD_S, DEFAULT_ORDER
-from waveabsorb.controllers.laws import APPROXIMATIONS, DEFAULT_CUTOFF_RAD_S, SQRT_LAWS
+from waveabsorb.cli.loop_options import (
+    approximation_option,
+    band_option,
+    cutoff_option,
+    law_option,
+    order_option,
+)
+from waveabsorb.controllers.laws import SQRT_LAWS
 
 _KEYS_HELP = """\b
 JSON keys: beam, frequencies_hz (exact), fe_frequencies_hz, relative_error, fe_mode (the FE
@@ -32,49 +40,16 @@ fe_mode, residual_exact, residual_rational); with --out also figures.
     "--gain",
     type=float,
     default=None,
-    help="Close the loop with this gain factor (1 = κ√s) and report damping.",
+    help="Gain factor (1 = κ√s): close the loop with it and report the damping of each mode "
+    "[default: open loop only].",
 )
-@click.option(
-    "--law",
-    type=click.Choice(SQRT_LAWS),
-    default="sqrt",
-    show_default=True,
-    help="Control law of the closed loop.",
-)
-@click.option(
-    "--cutoff",
-    type=float,
-    default=DEFAULT_CUTOFF_RAD_S,
-    show_default=True,
-    help="Low-pass cutoff (rad/s) of sqrt-filter.",
-)
-@click.option(
-    "--approximation",
-    type=click.Choice(APPROXIMATIONS),
-    default="oustaloup",
-    show_default=True,
-    help="Rational √s approximation.",
-)
-@click.option(
-    "--order",
-    type=int,
-    default=DEFAULT_ORDER,
-    show_default=True,
-    help="Zero/pole pairs of the Oustaloup approximation.",
-)
-@click.option(
-    "--band",
-    default=f"{DEFAULT_BAND_RAD_S[0]:g}:{DEFAULT_BAND_RAD_S[1]:g}",
-    show_default=True,
-    help="Approximation band LO:HI (rad/s).",
-)
-@click.option(
-    "--out",
-    "out_dir",
-    default=None,
-    help="Write exact_bode.png (exact vs truncated Bode) into this folder.",
-)
-@click.option("--force", is_flag=True, help="Overwrite an existing figure.")
+@law_option(SQRT_LAWS, "Control law of the closed loop (the √s laws).")
+@cutoff_option()
+@approximation_option()
+@order_option()
+@band_option()
+@out_option("exact_bode.png (exact vs truncated Bode)")
+@force_option("an existing figure")
 @json_option
 def exact(config, count, gain, law, cutoff, approximation, order, band, out_dir, force, as_json):
     """Exact natural frequencies of the beam in CONFIG, the error of its FE mesh, and with

@@ -8,9 +8,12 @@ from waveabsorb.cli.common import (
     config_argument,
     controller_file_option,
     echo,
+    force_option,
     json_option,
+    out_option,
     print_json,
     print_table,
+    seed_option,
 )
 
 _KEYS_HELP = """\b
@@ -27,16 +30,9 @@ own gain 1) joins initial_condition, initial_condition_linear, forced and forced
 
 @click.command(epilog=_KEYS_HELP)
 @config_argument
-@click.option(
-    "--out",
-    "out_dir",
-    default=None,
-    help="Folder for the figures (PNG, thesis Figs. 15–20) [default: none written].",
-)
-@click.option("--force", is_flag=True, help="Overwrite figures already in --out.")
-@click.option(
-    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Sensor-noise seed."
-)
+@out_option("the figures (PNG, thesis Figs. 15–20)")
+@force_option("figures already in --out")
+@seed_option("the sensor noise")
 @controller_file_option
 @click.option(
     "--controller-c",

@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import config_argument, echo, json_option, print_json, print_table
+from waveabsorb.cli.common import (
+    config_argument,
+    echo,
+    force_option,
+    json_option,
+    out_option,
+    print_json,
+    print_table,
+)
 from waveabsorb.cli.loop_options import law_options
 from waveabsorb.export.quantize import PRECISIONS
 from waveabsorb.export.targets import TARGETS
@@ -48,15 +56,14 @@ loop_stable, mode1_damping_design, mode1_damping).
     default=None,
     help="q31: the input full scale (input units) [default: the ±10 V A/D].",
 )
-@click.option("--name", default=None, help="Symbol prefix and file name [default: the beam's].")
 @click.option(
-    "--out", "out_dir", default="waveabsorb-export", show_default=True, help="Output folder."
+    "--name",
+    default=None,
+    metavar="NAME",
+    help="Symbol prefix and file name [default: the beam's].",
 )
-@click.option(
-    "--force",
-    is_flag=True,
-    help="Overwrite files, and export even if quantization changes the loop's verdict.",
-)
+@out_option("the exported files", writes=True)
+@force_option("files already in --out, and export even if quantization changes the loop's verdict")
 @json_option
 def export(
     config, settings, target, precision, saturation, transducers, input_range, name, out_dir,

@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import echo, json_option, parse_range, print_json, print_table
+from waveabsorb.cli.common import (
+    echo,
+    force_option,
+    json_option,
+    out_option,
+    parse_range,
+    print_json,
+    print_table,
+    renamed_option,
+)
 
 _KEYS_HELP = """\b
 JSON keys: file, input, output, sample_rate_hz, segment_s, segments, band_hz, modes (mode,
@@ -17,32 +26,46 @@ CHART = "stability.png"
 
 
 @click.command(epilog=_KEYS_HELP)
-@click.argument("record", type=click.Path(dir_okay=False, path_type=str), metavar="RECORD.csv")
-@click.option("--input", "input_name", required=True, help="Column of the excitation (force…).")
-@click.option("--output", "output_name", required=True, help="Column of the response.")
+@click.argument("record", type=click.Path(dir_okay=False, path_type=str), metavar="FILE.csv")
+@click.option(
+    "--input", "input_name", required=True, metavar="COL", help="Column of the excitation (force…)."
+)
+@click.option(
+    "--output", "output_name", required=True, metavar="COL", help="Column of the response."
+)
 @click.option(
     "--segment-s", type=float, default=None, help="Welch segment (s) [default: record/8]."
 )
-@click.option("--band", default=None, metavar="LO:HI", help="Fitted band (Hz) [default: all].")
-@click.option("--modes", type=int, default=2, show_default=True, help="Resonances in the band.")
+@click.option(
+    "--band-hz",
+    "band",
+    default=None,
+    metavar="LO:HI",
+    help="Fitted band LO:HI (Hz) [default: all].",
+)
+@renamed_option("--band", "--band-hz")
+@click.option(
+    "--modes", type=int, default=2, show_default=True,
+    help="Modes N of the fit: the resonances in the band.",
+)  # fmt: skip
 @click.option(
     "--stability", "stability", type=int, default=None, metavar="N",
     help=f"Also fit 1…N pole pairs: a stability chart ({CHART} with --out, JSON 'stability').",
 )  # fmt: skip
-@click.option("--out", "out_dir", default=None, help=f"Folder for {FIGURE} [default: none].")
-@click.option("--force", is_flag=True, help="Overwrite the figure already in --out.")
+@out_option(f"{FIGURE} (and {CHART} with --stability)")
+@force_option("figures already in --out")
 @json_option  # fmt: skip
 def frf(
     record, input_name, output_name, segment_s, band, modes, stability, out_dir, force, as_json
 ):
     """H1 frequency response and coherence (Welch), and natural frequencies, damping
     ratios and residues of the resonances in a band (least-squares pole-residue fit).
-    RECORD.csv has a header row; its first column is time (s)."""
+    FILE.csv has a header row; its first column is time (s)."""
     from waveabsorb.experiment.frf import estimate_frf, read_columns
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.serialize_calibration import frf_document
 
-    band_hz = parse_range(band, "--band", 2) if band is not None else None
+    band_hz = parse_range(band, "--band-hz", 2) if band is not None else None
     names = [FIGURE] + ([CHART] if stability is not None else [])
     if out_dir is not None:
         check_outputs(out_dir, names, force)

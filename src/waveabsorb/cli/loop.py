@@ -7,7 +7,9 @@ import click
 from waveabsorb.cli.common import (
     config_argument,
     echo,
+    force_option,
     json_option,
+    out_option,
     parse_range,
     print_json,
     print_table,
@@ -34,13 +36,8 @@ with --out also figures.
     metavar="LO:HI:COUNT",
     help="Also sweep the gain factor over LO..HI (COUNT gains).",
 )
-@click.option(
-    "--out",
-    "out_dir",
-    default=None,
-    help="Write the open/closed-loop Bode plot (bode.png) into this folder.",
-)
-@click.option("--force", is_flag=True, help="Overwrite an existing bode.png.")
+@out_option("the open/closed-loop Bode plot (bode.png)")
+@force_option("an existing bode.png")
 @json_option  # fmt: skip
 def loop(config, settings, gain_sweep, out_dir, force, as_json) -> None:
     """Close M = −C θ around the beam and report poles, damping and margins."""

@@ -1,4 +1,5 @@
-"""The control-law options shared by ``loop`` and ``simulate``.
+"""The control-law options shared by ``loop``, ``simulate``, ``export``, ``robust`` and
+``report``, and their pieces that ``exact``, ``run``, ``design`` and ``approximation`` take.
 
 Every default and every list of choices is read from the library, where it lives once.
 """
@@ -22,36 +23,65 @@ from waveabsorb.loop.setup import CONVENTIONS, DEFAULT_DT_S
 from waveabsorb.plant.sampled import PLANT_DISCRETIZATIONS
 
 BAND_TEXT = f"{DEFAULT_BAND_RAD_S[0]:g}:{DEFAULT_BAND_RAD_S[1]:g}"
+CUTOFF_HELP = "Cutoff (rad/s) of the sensor low-pass filter"
+
+
+# The options below are spelled, explained and defaulted once, for every command that takes
+# them (loop, simulate, export, robust, report; exact, run, design, approximation in part).
+def law_option(choices=LAWS, help_text: str = "Control law."):
+    return click.option("--law", type=click.Choice(choices), default="sqrt-filter",
+                        show_default=True, help=help_text)  # fmt: skip
+
+
+def cutoff_option(help_text: str = f"{CUTOFF_HELP} (the *-filter laws).", **attrs):
+    attrs = {"default": DEFAULT_CUTOFF_RAD_S, "show_default": True} | attrs
+    return click.option("--cutoff", type=float, help=help_text, **attrs)
+
+
+def ts_option(**attrs):
+    attrs = {"default": DEFAULT_DT_S, "show_default": True} | attrs
+    return click.option("--ts", type=float, help="Sampling period T (s).", **attrs)
+
+
+def approximation_option():
+    return click.option("--approximation", type=click.Choice(APPROXIMATIONS),
+                        default="oustaloup", show_default=True,
+                        help="√s approximation.")  # fmt: skip
+
+
+def order_option():
+    return click.option("--order", type=int, default=DEFAULT_ORDER, show_default=True,
+                        help="Zero/pole pairs of the (refined) Oustaloup "
+                             "approximation.")  # fmt: skip
+
+
+def band_option():
+    return click.option("--band", default=BAND_TEXT, show_default=True, metavar="LO:HI",
+                        help="Approximation band LO:HI (rad/s).")  # fmt: skip
 
 
 def law_options(func):
     """Decorate a command with the law/sampling options; it receives ``settings``."""
     options = [
-        click.option("--law", type=click.Choice(LAWS), default="sqrt-filter",
-                     show_default=True, help="Control law."),
+        law_option(),
         click.option("--gain", type=float, default=1.0, show_default=True,
                      help="Gain factor (waveabsorb: 1 = κ√s; thesis: BEAM.M factor)."),
-        click.option("--cutoff", type=float, default=DEFAULT_CUTOFF_RAD_S, show_default=True,
-                     help="Low-pass filter cutoff (rad/s) of the *-filter laws."),
+        cutoff_option(),
         click.option("--modes", type=int, default=None,
                      help="Retained modes N [default: all, at most 16]."),
-        click.option("--ts", type=float, default=DEFAULT_DT_S, show_default=True,
-                     help="Sampling period T (s)."),
+        ts_option(),
         click.option("--continuous", is_flag=True, help="Analyse the continuous-time loop."),
-        click.option("--approximation", type=click.Choice(APPROXIMATIONS),
-                     default="oustaloup", show_default=True, help="√s approximation."),
-        click.option("--order", type=int, default=DEFAULT_ORDER, show_default=True,
-                     help="Zero/pole pairs of the Oustaloup approximation."),
-        click.option("--band", default=BAND_TEXT, show_default=True,
-                     help="Approximation band LO:HI (rad/s)."),
+        approximation_option(),
+        order_option(),
+        band_option(),
         click.option("--plant-discretization", type=click.Choice(PLANT_DISCRETIZATIONS),
                      default="zoh", show_default=True, help="Plant discretization."),
         click.option("--convention", type=click.Choice(CONVENTIONS),
                      default="waveabsorb", show_default=True,
                      help="Gain convention; 'thesis' = BEAM.M literally."),
-        click.option("--zeros", default="",
+        click.option("--zeros", default="", metavar="Z,…",
                      help="Rational law: zeros (rad/s), comma-separated, e.g. -1,-2+3j."),
-        click.option("--poles", default="",
+        click.option("--poles", default="", metavar="P,…",
                      help="Rational law: poles (rad/s), comma-separated."),
         click.option("--controller", "controller_file", default=None, metavar="FILE.json",
                      help="A designed controller ('waveabsorb design --out'), in place of "

@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import config_argument, disturbance_option, echo, json_option, print_json
+from waveabsorb.cli.common import (
+    config_argument,
+    disturbance_option,
+    echo,
+    force_option,
+    json_option,
+    out_option,
+    print_json,
+)
 from waveabsorb.cli.loop_options import law_options
 from waveabsorb.simulate.responses import BEAM_M_DISTURBANCE_HZ
 
@@ -21,9 +29,9 @@ absorbed_power (frequency_hz, fraction_kappa_hinf, fraction_kappa_power), experi
 @click.command(epilog=_KEYS_HELP)
 @config_argument
 @law_options
-@disturbance_option(BEAM_M_DISTURBANCE_HZ, "Frequency of the 0.05 N·m disturbance (Hz).")
-@click.option("--out", "out_dir", required=True, help="Folder for report.html and report.json.")
-@click.option("--force", is_flag=True, help="Overwrite files already in --out.")
+@disturbance_option(BEAM_M_DISTURBANCE_HZ, "Disturbance frequency (Hz) of the 0.05 N·m moment.")
+@out_option("report.html and report.json", writes=True)
+@force_option("report files already in --out")
 @json_option  # fmt: skip
 def report(config, settings, disturbance_hz, out_dir, force, as_json) -> None:
     """Beam, modes, wave design, approximation, closed loop, forced response, gain trade-off

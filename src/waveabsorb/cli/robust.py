@@ -4,8 +4,20 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import config_argument, echo, json_option, print_json, print_table
+from waveabsorb.cli.common import (
+    config_argument,
+    echo,
+    force_option,
+    json_option,
+    out_option,
+    print_json,
+    print_table,
+    renamed_option,
+    scheduler_option,
+    seed_option,
+)
 from waveabsorb.cli.loop_options import law_options
+from waveabsorb.robust.sampling import METHODS as SAMPLINGS
 
 _KEYS_HELP = """\b
 JSON keys: samples, valid, probability_unstable, probability_unstable_ci ([low, high], 95 %),
@@ -27,15 +39,14 @@ figures.
 )
 @click.option("--samples", type=int, default=1000, show_default=True, help="Designs drawn.")
 @click.option(
-    "--method",
-    type=click.Choice(["mc", "lhs", "sobol"]),
+    "--sampling",
+    type=click.Choice(SAMPLINGS),
     default="mc",
     show_default=True,
-    help="Monte Carlo, Latin hypercube or Sobol points.",
+    help="Sampled points: Monte Carlo, Latin hypercube or Sobol.",
 )
-@click.option(
-    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the points."
-)
+@renamed_option("--method", "--sampling", click.Choice(SAMPLINGS))
+@seed_option("the sampled points")
 @click.option(
     "--grid",
     "grid",
@@ -43,12 +54,7 @@ figures.
     metavar="NAME=LO:HI:COUNT",
     help="Instead of sampling: a design map over one or two parameters.",
 )
-@click.option(
-    "--scheduler",
-    default="processes",
-    show_default=True,
-    help="serial, processes (a local Dask cluster) or a tcp://host:port scheduler.",
-)
+@scheduler_option("processes")
 @click.option(
     "--chunk",
     type=click.IntRange(1, 10_000),
@@ -56,18 +62,12 @@ figures.
     show_default=True,
     help="Designs per Dask task.",
 )
-@click.option(
-    "--out",
-    "out_dir",
-    default="waveabsorb-robust",
-    show_default=True,
-    help="Folder for the Parquet results, the study record and the figures.",
-)
+@out_option("the Parquet results, the study record and the figures", writes=True)
 @click.option("--resume", is_flag=True, help="Continue the interrupted study in --out.")
-@click.option("--force", is_flag=True, help="Replace a study already in --out.")
+@force_option("a study already in --out")
 @json_option
 def robust(
-    config, settings, vary, samples, method, seed, grid, scheduler, chunk, out_dir, resume,
+    config, settings, vary, samples, sampling, seed, grid, scheduler, chunk, out_dir, resume,
     force, as_json,
 ) -> None:  # fmt: skip
     """Sample uncertain beam, controller and loop parameters through to each design's closed
@@ -107,7 +107,7 @@ def robust(
     elif not uncertain:
         raise ValueError("vary: give at least one --vary NAME=SPEC (or a --grid)")
     summary = run_campaign(
-        beam, settings, uncertain, samples=samples, method=method, seed=seed,
+        beam, settings, uncertain, samples=samples, method=sampling, seed=seed,
         scheduler=scheduler, folder=out_dir, resume=resume, force=force, grid=axes,
         chunk_size=chunk,
     )  # fmt: skip

@@ -8,12 +8,13 @@ from waveabsorb.cli.common import (
     config_argument,
     controller_file_option,
     echo,
+    force_option,
     json_option,
+    out_option,
     print_json,
     print_table,
 )
-from waveabsorb.controllers.laws import DEFAULT_CUTOFF_RAD_S
-from waveabsorb.loop.setup import DEFAULT_DT_S
+from waveabsorb.cli.loop_options import CUTOFF_HELP, cutoff_option, ts_option
 
 _KEYS_HELP = """\b
 JSON keys: beam, ts_s, cutoff_rad_s, frequencies_hz, modes_above_nyquist, design (as
@@ -42,24 +43,10 @@ def _steps(as_json: bool):
 
 @click.command(epilog=_KEYS_HELP)
 @config_argument
-@click.option(
-    "--out",
-    "out_dir",
-    default="waveabsorb-out",
-    show_default=True,
-    help="Folder for the figures (PNG) and the report (report.html, report.json).",
-)
-@click.option(
-    "--ts", type=float, default=DEFAULT_DT_S, show_default=True, help="Sampling period T (s)."
-)
-@click.option(
-    "--cutoff",
-    type=float,
-    default=DEFAULT_CUTOFF_RAD_S,
-    show_default=True,
-    help="Sensor filter cutoff (rad/s).",
-)
-@click.option("--force", is_flag=True, help="Overwrite figures already in --out.")
+@out_option("the figures (PNG) and the report (report.html, report.json)", writes=True)
+@ts_option()
+@cutoff_option(f"{CUTOFF_HELP} (both laws).")
+@force_option("figures and report files already in --out")
 @controller_file_option
 @json_option  # fmt: skip
 def run(config, out_dir, ts, cutoff, force, controller_file, as_json) -> None:

@@ -7,6 +7,7 @@ import click
 from waveabsorb.cli.common import (
     config_argument,
     disturbance_option,
+    force_option,
     json_option,
     print_json,
     print_table,
@@ -32,8 +33,14 @@ peak_closed_rad, peak_moment_nm (within the 20/f record); with --csv also csv.
     show_default=True,
     help="Disturbance moment amplitude (N·m).",
 )
-@click.option("--csv", "csv_path", default=None, help="Write the time series to this CSV file.")
-@click.option("--force", is_flag=True, help="Overwrite an existing CSV file.")
+@click.option(
+    "--csv",
+    "csv_path",
+    default=None,
+    metavar="FILE.csv",
+    help="Write the time series to this file.",
+)
+@force_option("an existing --csv file")
 @json_option  # fmt: skip
 def simulate(config, settings, disturbance_hz, amplitude_nm, csv_path, force, as_json) -> None:
     """Response of θ to d = A sin(2πft) N·m at the actuator, without and with control."""

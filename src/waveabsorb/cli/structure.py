@@ -9,7 +9,14 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import config_argument, echo, json_option, print_json, print_table
+from waveabsorb.cli.common import (
+    config_argument,
+    echo,
+    json_option,
+    print_json,
+    print_table,
+    scheduler_option,
+)
 
 _TWO_PI = 6.283185307179586
 
@@ -214,17 +221,18 @@ JSON keys: modes, placements (nodes, min_damping, damping per mode), best first.
 
 @click.command(epilog=_PLACEMENT_KEYS)
 @config_argument
-@click.option("--candidates", required=True, help="Comma-separated joint node ids to try.")
+@click.option(
+    "--candidates", required=True, metavar="N1,N2,…", help="Comma-separated joint node ids to try."
+)
 @click.option("--actuators", type=int, default=2, show_default=True, help="Joints to control.")
-@click.option("--count", type=int, default=5, show_default=True, help="Modes to damp.")
+@click.option(
+    "--count", type=int, default=5, show_default=True, help="Number of modes to damp (the first N)."
+)
 @click.option(
     "--kind", type=click.Choice(["moment", "force"]), default="moment", show_default=True,
     help="Actuator at each joint.",
 )  # fmt: skip
-@click.option(
-    "--scheduler", default="serial", show_default=True,
-    help="serial, processes (a local Dask cluster) or tcp://host:port.",
-)  # fmt: skip
+@scheduler_option("serial")
 @json_option
 def placement(config, candidates, actuators, count, kind, scheduler, as_json) -> None:
     """Which joints of the structure in CONFIG to control: every set of --actuators joints

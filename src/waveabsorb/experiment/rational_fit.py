@@ -112,7 +112,7 @@ def vector_fit(
     if omega.size < 4 * pairs + 2:
         raise ValueError(
             f"modes = {pairs} needs at least {4 * pairs + 2} frequencies in the band "
-            f"(got {omega.size}): widen --band or lengthen --segment-s"
+            f"(got {omega.size}): widen --band-hz or lengthen --segment-s"
         )
     w = np.ones_like(omega) if weights is None else np.sqrt(np.clip(weights, 0.0, None))
     scale = float(omega.max())

@@ -197,7 +197,7 @@ def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=Non
         raise ValueError(
             "objective max-damping is infeasible: no controller of order "
             f"{spec.order} found stable on every model of the set with a nominal gain margin "
-            f"of {spec.gain_margin_db:g} dB (try a larger --order, a smaller set or margin)"
+            f"of {spec.gain_margin_db:g} dB (try a larger --fit-order, a smaller set or margin)"
         )
     designed, optimizer, refinement = sections_zpk(best_x, spec.order, fit.sign), _DE, None
     if spec.refine_runs:  # the population's best, refined by the smooth epigraph program
