@@ -15,6 +15,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "waveabsorb"
 #: The layers in the order data flows; a module may import its own layer and earlier ones.
 LAYERS = (
     "_checks",
+    "_display",  # how result objects print (repr, notebook HTML): below every layer using it
     "beam",
     "waves",
     "controllers",
@@ -71,7 +72,7 @@ def test_every_module_sits_in_a_known_layer():
     for name in MODULES:
         assert layer(name) >= 0, name
     loose = [p.name for p in PACKAGE.glob("*.py")]
-    assert sorted(loose) == ["__init__.py", "__main__.py", "_checks.py", "config.py"]
+    assert sorted(loose) == ["__init__.py", "__main__.py", "_checks.py", "_display.py", "config.py"]
 
 
 @pytest.mark.parametrize("name", sorted(MODULES))

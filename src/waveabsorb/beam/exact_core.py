@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from waveabsorb._display import Rows, Summary, count, num
 from waveabsorb.beam.exact_segment import unit_segment_stiffness
 
 DENSE_LIMIT = 40
@@ -39,8 +40,8 @@ CHUNK = 8192
 _CONSTRAINED = {"clamped": (0, 1), "pinned": (0,), "guided": (1,), "free": ()}
 
 
-@dataclass(frozen=True)
-class ExactBeam:
+@dataclass(frozen=True, repr=False)
+class ExactBeam(Summary):
     """A beam of uniform segments, described for the exact (non-truncated) model.
 
     Attributes
@@ -110,6 +111,41 @@ class ExactBeam:
                 raise ValueError(f"{name} must be non-negative and finite (got {value!r})")
             if value > 0.0 and local in _CONSTRAINED[self.root]:
                 raise ValueError(f"{name}: the {self.root} root already holds that DOF")
+
+    def _summary(self) -> tuple[str, Rows]:
+        x = np.asarray(self.node_positions_m, dtype=float)
+        head = (
+            f"ExactBeam: {count(x.size - 1, 'segment')} over {num(x[-1] - x[0])} m, "
+            f"{self.root} root, {self.tip} tip"
+        )
+        rows = [
+            (
+                "EI, ρA",
+                f"{num(self.flexural_rigidity_n_m2)} N·m², {num(self.linear_density_kg_m)} kg/m",
+            )
+        ]
+        masses = np.asarray(self.node_mass_kg, dtype=float)
+        if np.any(masses > 0):
+            rows.append(
+                ("lumped masses", f"{int(np.sum(masses > 0))}, {num(masses.sum())} kg in all")
+            )
+        springs = (
+            self.root_translational_stiffness_n_per_m,
+            self.root_rotational_stiffness_nm_per_rad,
+        )
+        if any(springs):
+            rows.append(
+                ("root springs", f"k_w {num(springs[0])} N/m, k_θ {num(springs[1])} N·m/rad")
+            )
+        if self.patch_nodes is not None:
+            rows.append(("patch", f"kept nodes {self.patch_nodes[0]}–{self.patch_nodes[1]}"))
+        rows.append(
+            (
+                "Rayleigh damping",
+                f"α = {num(self.rayleigh_alpha_per_s)} 1/s, τ = {num(self.rayleigh_tau_s)} s",
+            )
+        )
+        return head, rows
 
     # Geometry ---------------------------------------------------------------------------
     @property

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from waveabsorb._display import Rows, Summary, count, listing
 from waveabsorb.beam.exact_core import (
     ExactBeam,
     block_pivots,
@@ -46,8 +47,8 @@ MIN_FREQUENCY_FACTOR = 1e-3
 _BISECTION_STEPS = 200
 
 
-@dataclass(frozen=True)
-class ExactModes:
+@dataclass(frozen=True, repr=False)
+class ExactModes(Summary):
     """Exact natural frequencies and nodal mode shapes of the undamped beam.
 
     Attributes
@@ -72,6 +73,14 @@ class ExactModes:
     def damping_ratios(self) -> np.ndarray:
         """ζₙ of each mode under the beam's Rayleigh damping (exact, see exact_core)."""
         return self.beam.damping_ratios(self.natural_frequencies_rad_s)
+
+    def _summary(self) -> tuple[str, Rows]:
+        n = self.natural_frequencies_rad_s.size
+        return f"ExactModes: {count(n, 'mode')} of the exact beam", [
+            ("frequencies", listing(self.frequencies_hz, "Hz")),
+            ("damping ratios", listing(self.damping_ratios)),
+            ("shapes", f"{self.nodal_shapes.shape[0]} × {n} nodal w, θ (.nodal_shapes)"),
+        ]
 
 
 def rigid_body_modes(beam: ExactBeam) -> int:

@@ -22,6 +22,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from waveabsorb._display import Rows, Summary, count, num
+
 if TYPE_CHECKING:
     from waveabsorb.beam.description import Beam
 
@@ -91,8 +93,8 @@ def banded_matvec(ab: np.ndarray, x: np.ndarray) -> np.ndarray:
     return y
 
 
-@dataclass(frozen=True)
-class FEModel:
+@dataclass(frozen=True, repr=False)
+class FEModel(Summary):
     """Assembled finite-element model of a beam.
 
     Attributes
@@ -119,6 +121,24 @@ class FEModel:
     @property
     def n_dof(self) -> int:
         return int(self.free_dofs.size)
+
+    def _summary(self) -> tuple[str, Rows]:
+        b = self.beam
+        head = (
+            f"FEModel of {b.name}: {count(b.n_elements, 'element')}, {self.n_dof} free DOFs, "
+            f"{b.root} root, {b.tip} tip"
+        )
+        rows = [
+            (
+                "beam",
+                f"L = {num(b.total_length_m)} m, EI = {num(b.flexural_rigidity_n_m2)} N·m², "
+                f"ρA = {num(b.linear_density_kg_m)} kg/m",
+            )
+        ]
+        if b.lumped_masses:
+            total = sum(m.mass_kg for m in b.lumped_masses)
+            rows.append(("lumped masses", f"{len(b.lumped_masses)}, {num(total)} kg in all"))
+        return head, rows
 
     @cached_property
     def _full_to_free(self) -> np.ndarray:

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
+from waveabsorb._display import Rows, Summary, count, listing
 from waveabsorb.beam.fe import (
     FEModel,
     assemble,
@@ -67,8 +68,8 @@ RITZ_GUARD_MODES = 20
 """Extra modes computed by shift-invert to form the Rayleigh–Ritz refinement subspace."""
 
 
-@dataclass(frozen=True)
-class ModalModel:
+@dataclass(frozen=True, repr=False)
+class ModalModel(Summary):
     """Natural frequencies and mass-normalized mode shapes of a finite-element model.
 
     Attributes
@@ -104,6 +105,25 @@ class ModalModel:
         if elastic.size == 0:
             raise ValueError("the model has no elastic mode among the computed ones")
         return float(elastic[0])
+
+    def _summary(self) -> tuple[str, Rows]:
+        beam = self.fe.beam
+        rows = [("frequencies", listing(self.frequencies_hz, "Hz"))]
+        rigid = int(np.sum(rigid_modes(self.natural_frequencies_rad_s)))
+        if rigid:
+            rows.append(("rigid-body modes", str(rigid)))
+        rows.append(
+            (
+                "mode shapes",
+                f"{self.mode_shapes.shape[0]} × {self.n_modes}, "
+                "mass-normalized (.mode_shapes, .node_shapes())",
+            )
+        )
+        head = (
+            f"ModalModel of {beam.name}: {count(self.n_modes, 'mode')} of "
+            f"{self.fe.n_dof} DOFs ({count(beam.n_elements, 'element')})"
+        )
+        return head, rows
 
     def participation(self, load: np.ndarray) -> np.ndarray:
         """Modal participation Φᵀf of a nodal load vector, shape ``(n_modes, ...)``."""

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from waveabsorb._display import Rows, Summary, num
 from waveabsorb.beam.description import Beam
 from waveabsorb.calibrate.measured import MAX_MODE, MeasuredMode
 from waveabsorb.calibrate.parameters import (
@@ -84,8 +85,8 @@ class DampingRow:
     model: float
 
 
-@dataclass(frozen=True)
-class Calibration:
+@dataclass(frozen=True, repr=False)
+class Calibration(Summary):
     """Result of :func:`calibrate` (see the module docstring for every statistic)."""
 
     parameters: tuple[FittedParameter, ...]
@@ -105,6 +106,29 @@ class Calibration:
     beam: Beam
     model: str
     at_bounds: tuple[str, ...] = ()
+
+    def _summary(self) -> tuple[str, Rows]:
+        verdict = "identifiable" if self.identifiable else "NOT identifiable"
+        head = (
+            f"Calibration of {self.beam.name} ({self.model} model): {verdict}, "
+            f"{len(self.modes)} modes, {self.evaluations} evaluations"
+        )
+        rows = []
+        for p in self.parameters[:5]:
+            se = f" ± {num(p.standard_error)}" if p.determined else " (not determined)"
+            rows.append((p.name, f"{num(p.value, 6)}{se}, from {num(p.start, 6)}"))
+        if len(self.parameters) > 5:
+            rows.append(("", f"… {len(self.parameters) - 5} more in .parameters"))
+        worst = max((abs(m.residual) for m in self.modes), default=float("nan"))
+        rows.append(
+            (
+                "fit",
+                f"largest |residual| {num(worst)}, condition number {num(self.condition_number)}",
+            )
+        )
+        if not self.identifiable and self.reason:
+            rows.append(("why", self.reason))
+        return head, rows
 
     def vary_specs(self) -> tuple[str, ...]:
         """``--vary`` specs for ``waveabsorb robust`` from the fit: lognormal(value, se/value)

@@ -110,35 +110,50 @@ def _summary(job, written: list[str]) -> None:
     )
     echo(
         f"wave design: κ = {design.kappa_hinf:.6g} N·m·s^½/rad (X = {design.x_opt:.6g}, "
-        f"σ̄ = {design.sigma_min:.6g}; BEAM.M kh = {design.kh_beam_m} is "
-        f"{100 * design.kh_relative_difference:.2f} % lower); absorbs "
-        f"{design.absorbed_fraction_hinf:.3g} of incident power, the power-optimal "
-        f"{design.kappa_power:.4g} absorbs {design.absorbed_fraction_power:.3g}"
+        f"σ̄ = {design.sigma_min:.6g})"
     )
-    rows = []
+    echo(
+        f"  absorbs {design.absorbed_fraction_hinf:.3g} of the incident power; the "
+        f"power-optimal κ = {design.kappa_power:.4g} absorbs {design.absorbed_fraction_power:.3g}"
+    )
+    if design.kh_comparison is not None:  # BEAM.M's kh is the FSS beam's
+        echo(f"  {design.kh_comparison}")
+    names = [law.law for law in job.laws]
+    quantities = {
+        "stable": [],
+        "ζ1 open loop": [],
+        "ζ1 closed loop": [],
+        "ζ2 closed loop": [],
+        "1-Hz reduction (dB)": [],
+        "max stable gain": [],
+        "ζ1 at the best gain": [],
+    }
     for law in job.laws:
         analysis = law.analysis
         k = analysis.first_elastic_mode - 1
         mode1, mode2 = analysis.modes[k], analysis.modes[k + 1]
-        rows.append(
+        gain = law.sweep.max_stable_gain
+        for key, value in zip(
+            quantities,
             (
-                law.law,
                 "yes" if analysis.stable else "NO",
                 mode1.open_loop_damping_ratio,
                 mode1.damping_ratio,
                 mode2.damping_ratio,
                 law.forced.reduction_db if law.forced.stable else "unstable",
-                f"≥ {law.sweep.max_stable_gain:g}"
-                if law.sweep.all_stable
-                else law.sweep.max_stable_gain,
+                f"≥ {gain:.4g}" if law.sweep.all_stable else gain,
                 law.sweep.max_stable_mode1_damping,
-            )
-        )
+            ),
+            strict=True,
+        ):
+            quantities[key].append(value)
     print_table(
-        "Gain 1 (wave-absorbing design), sensor filter "
-        f"{job.cutoff_rad_s:g} rad/s, 1-Hz disturbance",
-        ["law", "stable", "ζ1 open", "ζ1 closed", "ζ2 closed", "1-Hz reduction (dB)",
-         "max stable gain", "ζ1 at best stable gain"],
-        rows,
-    )  # fmt: skip
+        f"Gain 1 (wave-absorbing design), sensor filter {job.cutoff_rad_s:g} rad/s",
+        ["", *names],
+        [(key, *values) for key, values in quantities.items()],
+        digits=4,
+        labels=True,
+    )
+    echo("ζ1, ζ2: damping ratios of the first two elastic modes; reduction: of the steady")
+    echo("1-Hz response; best gain: the stable gain of the sweep that damps mode 1 most")
     echo("figures: " + ", ".join(written))

@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 
 from waveabsorb._checks import check_count, check_positive
+from waveabsorb._display import Rows, Summary, num
 from waveabsorb.controllers import fractional
 from waveabsorb.controllers.discretize import _matched, _tustin, matched, tustin
 from waveabsorb.controllers.fractional import DEFAULT_BAND_RAD_S, DEFAULT_ORDER, MAX_ORDER
@@ -127,8 +128,8 @@ def sqrt_approximation(
     raise ValueError(f"approximation must be one of {APPROXIMATIONS} (got {approximation!r})")
 
 
-@dataclass(frozen=True)
-class ControlLaw:
+@dataclass(frozen=True, repr=False)
+class ControlLaw(Summary):
     """A continuous control law C(s) = M/θ (N·m/rad) with its ideal (irrational) form.
 
     The law is designed at gain factor 1 (the wave-absorbing design κ√s); the gain of a loop
@@ -156,6 +157,20 @@ class ControlLaw:
     cutoff_rad_s: float | None
     approximation: str | None
     rational: Zpk
+
+    def _summary(self) -> tuple[str, Rows]:
+        rows = []
+        if self.cutoff_rad_s is not None:
+            rows.append(("sensor filter", f"cutoff {num(self.cutoff_rad_s)} rad/s"))
+        if self.reference_rad_s is not None:
+            rows.append(("scaled at", f"ω_r = {num(self.reference_rad_s)} rad/s"))
+        if self.approximation is not None:
+            rows.append(("√s approximation", self.approximation))
+        r = self.rational
+        rows.append(
+            ("rational", f"order {r.order}, {r.zeros.size} zeros, gain {num(r.gain)} (.rational)")
+        )
+        return f"ControlLaw {self.law}: κ = {num(self.kappa_nm_s05_per_rad, 6)} N·m·s^½/rad", rows
 
     def ideal(self, s) -> np.ndarray:
         """The law with the exact √s (principal branch, cut along the negative real axis).

@@ -14,6 +14,7 @@ from functools import cached_property
 import numpy as np
 
 from waveabsorb._checks import read_only
+from waveabsorb._display import Rows, Summary, count, num, roots
 
 _PAIR_TOLERANCE = 1e-9
 
@@ -38,8 +39,8 @@ def _pair_conjugates(roots: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarr
     return np.sort(real), upper
 
 
-@dataclass(frozen=True)
-class Zpk:
+@dataclass(frozen=True, repr=False)
+class Zpk(Summary):
     """A rational transfer function ``gain · Π(x − zᵢ) / Π(x − pᵢ)``.
 
     Parameters
@@ -76,6 +77,16 @@ class Zpk:
     @property
     def order(self) -> int:
         return int(self.poles.size)
+
+    def _summary(self) -> tuple[str, Rows]:
+        where = f"discrete, T = {self.dt:g} s" if self.dt is not None else "continuous"
+        unit = "" if self.dt is not None else " rad/s"
+        head = (
+            f"Zpk: {count(self.order, 'pole')}, {count(self.zeros.size, 'zero')}, "
+            f"gain {num(self.gain)}, {where}"
+        )
+        rows = [("poles" + unit, roots(self.poles)), ("zeros" + unit, roots(self.zeros))]
+        return head, ([("name", self.name)] if self.name else []) + rows
 
     @property
     def is_discrete(self) -> bool:

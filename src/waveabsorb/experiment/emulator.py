@@ -38,14 +38,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from waveabsorb._checks import check_count
+from waveabsorb._display import Rows, Summary, num
 from waveabsorb.controllers.realtime import DiscreteController
 from waveabsorb.experiment.hardware import Hardware
 from waveabsorb.experiment.kernels import cascade_layout, plant_layout, run_loop
 from waveabsorb.plant.sampled import DiscreteModalPlant
 
 
-@dataclass(frozen=True)
-class EmulatorResult:
+@dataclass(frozen=True, repr=False)
+class EmulatorResult(Summary):
     """One emulated run.
 
     Attributes
@@ -95,6 +96,32 @@ class EmulatorResult:
     def saturation_events(self) -> int:
         """Samples at which the D/A or the amplifier saturated."""
         return self.dac_saturations + self.amplifier_saturations
+
+    def _summary(self) -> tuple[str, Rows]:
+        t = self.time_s
+        span = float(t[-1] - t[0]) if t.size else 0.0
+
+        def peak(x: np.ndarray) -> str:
+            return num(float(np.max(np.abs(x)))) if x.size else "—"
+
+        return f"EmulatorResult: {t.size} samples over {span:g} s", [
+            (
+                "peak",
+                f"|θ| {peak(self.theta_rad)} rad, |M| {peak(self.moment_nm)} N·m, "
+                f"|V| {peak(self.actuator_v)} V to the amplifier",
+            ),
+            (
+                "clipping",
+                f"A/D {self.adc_clips}, D/A {self.dac_saturations}, amplifier "
+                f"{self.amplifier_saturations} samples",
+            ),
+            ("largest voltage step", f"{num(self.max_voltage_step_v)} V"),
+            (
+                "records",
+                ".time_s, .outputs (" + ", ".join(self.output_names) + "), .sensor_v, "
+                ".actuator_v, .moment_nm",
+            ),
+        ]
 
 
 def band_limited_noise(

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from waveabsorb._checks import read_input_text
+from waveabsorb._display import Rows, Summary, count, num
 from waveabsorb.experiment.rational_fit import PoleResidueFit, vector_fit
 from waveabsorb.experiment.records import MAX_RECORD_BYTES, MAX_RECORD_ROWS, check_record
 
@@ -55,8 +56,8 @@ class FittedMode:
     residue_imag: float
 
 
-@dataclass(frozen=True)
-class FrfEstimate:
+@dataclass(frozen=True, repr=False)
+class FrfEstimate(Summary):
     """H1, coherence and the modal fit of a record.
 
     Attributes
@@ -91,6 +92,26 @@ class FrfEstimate:
     fit_relative_error: float
     model: PoleResidueFit
     stability: tuple[StabilityOrder, ...] = ()
+
+    def _summary(self) -> tuple[str, Rows]:
+        low, high = self.band_hz
+        head = (
+            f"FrfEstimate {self.output_name}/{self.input_name}: {count(len(self.modes), 'mode')} "
+            f"fitted in {num(low)}–{num(high)} Hz"
+        )
+        rows = [
+            (f"mode {m.mode}", f"{num(m.frequency_hz)} Hz, ζ {num(m.damping_ratio)}")
+            for m in self.modes[:4]
+        ]
+        if len(self.modes) > 4:
+            rows.append(("", f"… {len(self.modes) - 4} more in .modes"))
+        rows += [
+            ("fit", f"relative error {num(self.fit_relative_error)}, mean γ² "
+                    f"{num(self.mean_coherence_in_band)} in the band"),
+            ("Welch", f"{self.segments} segments of {self.segment_s:g} s at "
+                      f"{self.sample_rate_hz:g} Hz (.frequency_hz, .h1, .coherence)"),
+        ]  # fmt: skip
+        return head, rows
 
 
 def read_columns(path: str | Path, names: tuple[str, ...]) -> tuple[np.ndarray, ...]:

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from waveabsorb._display import Rows, Summary, num
 from waveabsorb.experiment.filters import isolate
 from waveabsorb.experiment.records import check_record
 
@@ -307,8 +308,8 @@ def envelope_fit(
     return EnvelopeFit(f, sigma, float(np.exp(intercept)), float(zeta), int(keep.sum()))
 
 
-@dataclass(frozen=True)
-class DecayEstimate:
+@dataclass(frozen=True, repr=False)
+class DecayEstimate(Summary):
     """The result of :func:`identify_decay` (frequencies in Hz)."""
 
     frequency_hz: float
@@ -319,6 +320,25 @@ class DecayEstimate:
     peaks_used: int
     samples: int
     highpass_hz: float | None
+
+    def _summary(self) -> tuple[str, Rows]:
+        filtered = "" if self.highpass_hz is None else f", high-passed at {self.highpass_hz:g} Hz"
+        return (
+            f"DecayEstimate: {num(self.frequency_hz)} Hz, ζ {num(self.damping_ratio_envelope)}",
+            [
+                (
+                    "ζ",
+                    f"{num(self.damping_ratio_envelope)} envelope fit, "
+                    f"{num(self.damping_ratio_log_decrement)} log decrement",
+                ),
+                (
+                    "decay",
+                    f"σ = {num(self.decay_rate_per_s)} 1/s "
+                    f"from amplitude {num(self.initial_amplitude)}",
+                ),
+                ("record", f"{self.samples} samples, {self.peaks_used} peaks used{filtered}"),
+            ],
+        )
 
 
 def identify_decay(

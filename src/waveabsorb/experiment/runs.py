@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from waveabsorb._display import Rows, Summary, num
 from waveabsorb.beam.description import Beam
 from waveabsorb.experiment.hardware import ExperimentSettings
 from waveabsorb.experiment.published import PUBLISHED, FreeDecayRow, Published
@@ -124,8 +125,8 @@ class Forced:
     records: dict[str, EmulatorResult]
 
 
-@dataclass(frozen=True)
-class ExperimentResult:
+@dataclass(frozen=True, repr=False)
+class ExperimentResult(Summary):
     """Every run of :func:`run_experiment`, the rig and the published values."""
 
     rig: Rig
@@ -134,6 +135,32 @@ class ExperimentResult:
     forced: Forced
     forced_1hz: Forced
     published: Published
+
+    def _summary(self) -> tuple[str, Rows]:
+        thesis = self.published
+        rows = [
+            (
+                "Table 3, free ζ",
+                ", ".join(
+                    f"mode {row.mode} {num(row.damping_ratio)} (thesis {num(ref.damping_ratio)})"
+                    for row, ref in zip(self.free_decay.rows, thesis.free_decay, strict=False)
+                ),
+            )
+        ]
+        decay_ref = {row.law: row.damping_ratio for row in thesis.initial_condition}
+        for row in self.initial_condition.rows:
+            ref = f" (thesis {num(decay_ref[row.law])})" if row.law in decay_ref else ""
+            grows = ", mode 2 grows" if row.mode2_growing else ""
+            rows.append((f"Table 4, {row.law}", f"ζ {num(row.damping_ratio)}{ref}{grows}"))
+        forced_ref = {row.law: row.reduction_db for row in thesis.forced}
+        for row in self.forced.rows:
+            ref = f" (thesis {num(forced_ref[row.law])})" if row.law in forced_ref else ""
+            rows.append((f"Table 5, {row.law}", f"{num(row.reduction_db)} dB{ref}"))
+        head = (
+            f"ExperimentResult: the thesis' experiment on the emulated rig (gain "
+            f"{num(self.initial_condition.gain)}, wheel at {num(self.forced.frequency_hz)} Hz)"
+        )
+        return head, rows
 
 
 def _emulate(rig: Rig, rate_hz: float, steps: int, controller=None, **kwargs):

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from waveabsorb._display import Rows, Summary, num
 from waveabsorb.export import reference
 from waveabsorb.export.c_code import c_identifier, c_sources
 from waveabsorb.export.quantize import (
@@ -99,8 +100,8 @@ def test_inputs(count: int, amplitude: float) -> np.ndarray:
     return values
 
 
-@dataclass(frozen=True)
-class ExportedController:
+@dataclass(frozen=True, repr=False)
+class ExportedController(Summary):
     """An export: the stored controller, its quantization report, the files of the target."""
 
     target: str
@@ -108,6 +109,24 @@ class ExportedController:
     report: QuantizationReport
     test_vector: tuple[tuple[float, float], ...]
     files: dict[str, str]
+
+    def _summary(self) -> tuple[str, Rows]:
+        r = self.report
+        stable = "stable" if r.loop_stable else "UNSTABLE"
+        return f"ExportedController: {self.target} target, {r.precision}", [
+            ("files", ", ".join(self.files) + " (.files: name → text)"),
+            (
+                "stored controller",
+                f"poles moved ≤ {num(r.max_pole_shift)}, zeros ≤ "
+                f"{num(r.max_zero_shift)}, |C| within {num(r.max_magnitude_error_db)} dB",
+            ),
+            (
+                "closed loop",
+                f"{stable}, mode-1 ζ {num(r.mode1_damping)} "
+                f"(designed {num(r.mode1_damping_design)})",
+            ),
+            ("test vector", f"{len(self.test_vector)} input/output pairs"),
+        ]
 
 
 def export_controller(

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from waveabsorb._display import Rows, Summary, num
 from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.plant.modal import ModalPlant
 from waveabsorb.plant.sampled import DiscreteModalPlant
@@ -32,8 +33,8 @@ def closed_loop_response(
     return g / (1.0 + controller.frequency_response(omega_rad_s) * g)
 
 
-@dataclass(frozen=True)
-class Margins:
+@dataclass(frozen=True, repr=False)
+class Margins(Summary):
     """Classical stability margins of L = C·G over (0, Nyquist) or (0, ω_max).
 
     ``gain_margin_db`` is the smallest −20 log10|L| where L crosses the negative real axis
@@ -46,6 +47,25 @@ class Margins:
     phase_margin_deg: float
     phase_crossover_rad_s: float
     gain_crossover_rad_s: float
+
+    def _summary(self) -> tuple[str, Rows]:
+        def at(frequency: float, crossing: str) -> str:
+            if np.isnan(frequency):
+                return f" ({crossing} never crossed)"
+            return f" at {num(frequency)} rad/s ({num(frequency / (2 * np.pi))} Hz)"
+
+        head = f"Margins: gain {num(self.gain_margin_db)} dB, phase {num(self.phase_margin_deg)}°"
+        return head, [
+            (
+                "gain margin",
+                f"{num(self.gain_margin_db)} dB"
+                + at(self.phase_crossover_rad_s, "the negative real axis"),
+            ),
+            (
+                "phase margin",
+                f"{num(self.phase_margin_deg)}°" + at(self.gain_crossover_rad_s, "|L| = 1"),
+            ),
+        ]
 
 
 REFINEMENT_STEPS = 16

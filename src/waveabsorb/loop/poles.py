@@ -12,6 +12,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from waveabsorb._display import Rows, Summary, count, num
 from waveabsorb.beam.modal import rigid_modes
 from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.loop.assembly import close_loop
@@ -86,8 +87,12 @@ sample) has no resolvable angle: the eigenvalue computation is accurate to ~1e-1
 absolute terms. Its frequency and damping are reported as not computable (NaN)."""
 
 
-@dataclass(frozen=True)
-class LoopAnalysis:
+MODES_SHOWN = 4
+"""Modes a printed :class:`LoopAnalysis` lists (the rest are one attribute away)."""
+
+
+@dataclass(frozen=True, repr=False)
+class LoopAnalysis(Summary):
     """Poles, per-mode damping and the stability verdict of a closed loop.
 
     Attributes
@@ -120,6 +125,37 @@ class LoopAnalysis:
     def first_elastic_mode(self) -> int:
         """Number of the first mode that is not an uncoupled rigid-body mode."""
         return next(m.mode for m in self.modes if m.mode not in self.rigid_modes)
+
+    def _summary(self) -> tuple[str, Rows]:
+        if self.dt is None:
+            where, radius = "continuous", f"max Re s = {num(self.spectral_radius)} 1/s"
+        else:
+            where, radius = f"T = {self.dt:g} s", f"max |z| = {num(self.spectral_radius, 6)}"
+        verdict = "stable" if self.stable else "UNSTABLE"
+        head = f"LoopAnalysis: {verdict}, {where}, {count(len(self.modes), 'mode')}, {radius}"
+        rows = mode_rows(self.modes, self.rigid_modes)
+        if self.unstable:
+            rows.insert(0, ("unstable", ", ".join(self.unstable)))
+        return head, rows
+
+
+def mode_rows(modes: tuple[ModeDamping, ...], rigid: tuple[int, ...] = ()) -> Rows:
+    """``mode k: f₀ → f Hz, ζ₀ → ζ`` for the first :data:`MODES_SHOWN` modes."""
+    rows = []
+    for m in modes[:MODES_SHOWN]:
+        if m.mode in rigid:
+            rows.append((f"mode {m.mode}", "rigid-body, not coupled to the loop"))
+            continue
+        rows.append(
+            (
+                f"mode {m.mode}",
+                f"{num(m.open_loop_frequency_hz)} → {num(m.frequency_hz)} Hz, "
+                f"ζ {num(m.open_loop_damping_ratio)} → {num(m.damping_ratio)}",
+            )
+        )
+    if len(modes) > MODES_SHOWN:
+        rows.append(("", f"… {len(modes) - MODES_SHOWN} more in .modes"))
+    return rows
 
 
 def _uncoupled_rigid_modes(plant: ModalPlant | DiscreteModalPlant) -> np.ndarray:
@@ -185,6 +221,11 @@ def analyse(
     >>> result = wa.analyse(setup.plant, setup.controller)
     >>> result.stable, round(result.modes[0].damping_ratio, 4)
     (True, 0.0071)
+    >>> print(result)  # doctest: +ELLIPSIS
+    LoopAnalysis: stable, T = 0.01 s, 16 modes, max |z| = 0.999544
+      mode 1: 1.013 → 1.022 Hz, ζ 0.0036 → 0.007103
+      mode 2: 17.75 → 17.74 Hz, ζ 0.0036 → 0.003352
+    ...
     """
     rigid = _uncoupled_rigid_modes(plant)
     if rigid.any() and not rigid.all():

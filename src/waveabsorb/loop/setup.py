@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from waveabsorb._checks import check_count, check_positive
+from waveabsorb._display import Rows, Summary, listing, num
 from waveabsorb.beam.modal import ModalModel, default_mode_count, modal_analysis
 from waveabsorb.controllers.discretize import _matched
 from waveabsorb.controllers.fractional import check_band
@@ -202,8 +203,8 @@ class LoopSettings:
         return replace(self, **changes)
 
 
-@dataclass(frozen=True)
-class LoopSetup:
+@dataclass(frozen=True, repr=False)
+class LoopSetup(Summary):
     """What :func:`build_loop` produces.
 
     Attributes
@@ -238,6 +239,44 @@ class LoopSetup:
         if isinstance(self.plant, DiscreteModalPlant):
             return self.plant.continuous
         return self.plant
+
+    def _summary(self) -> tuple[str, Rows]:
+        s, plant, c = self.settings, self.continuous_plant, self.controller
+        if isinstance(self.plant, DiscreteModalPlant):
+            where = f"T = {self.plant.dt:g} s ({self.plant.method} plant)"
+        else:
+            where = "continuous"
+        rows = [
+            (
+                "plant",
+                f"{plant.n_modes} of {self.modal.n_modes} modes, "
+                + listing(plant.natural_frequencies_rad_s / (2 * np.pi), "Hz"),
+            ),
+            (
+                "controller",
+                f"order {c.order}, {'discrete' if c.is_discrete else 'continuous'}, "
+                f"gain {num(c.gain)} (.controller)",
+            ),
+        ]
+        if self.law is not None:
+            rows.append(
+                (
+                    "law",
+                    f"κ = {num(self.law.kappa_nm_s05_per_rad, 6)} N·m·s^½/rad"
+                    + (
+                        f", filter cutoff {s.cutoff_rad_s:g} rad/s"
+                        if self.law.cutoff_rad_s is not None
+                        else ""
+                    )
+                    + (
+                        f", {self.law.approximation} √s of order {s.order}"
+                        if self.law.approximation is not None
+                        else ""
+                    ),
+                )
+            )
+        head = f"LoopSetup: {s.law} at gain {s.gain:g} ({s.convention}), {where}"
+        return head, rows
 
     @property
     def modes_above_nyquist(self) -> int | None:

@@ -11,8 +11,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from waveabsorb._display import Rows, Summary, num
 from waveabsorb.loop.frequency import Margins, margins
-from waveabsorb.loop.poles import LoopAnalysis, analyse
+from waveabsorb.loop.poles import MODES_SHOWN, LoopAnalysis, analyse, mode_rows
 from waveabsorb.loop.setup import LoopSettings, LoopSetup, build_loop
 from waveabsorb.loop.sweep import SweepResult, gain_sweep
 
@@ -26,8 +27,8 @@ MAX_SWEEP_WORK = 1e9
 """gains × states³ of a sweep: 10,000 gains of the 40-state FSS loop are 6e8 (about 2 s)."""
 
 
-@dataclass(frozen=True)
-class LoopStudy:
+@dataclass(frozen=True, repr=False)
+class LoopStudy(Summary):
     """A loop, its analysis at the set gain, its margins and optionally a gain sweep."""
 
     setup: LoopSetup
@@ -39,6 +40,26 @@ class LoopStudy:
     def settings(self) -> LoopSettings:
         """The settings of the loop."""
         return self.setup.settings
+
+    def _summary(self) -> tuple[str, Rows]:
+        s, a, m = self.settings, self.analysis, self.margins
+        where = "continuous" if s.dt is None else f"T = {s.dt:g} s"
+        verdict = "stable" if a.stable else "UNSTABLE (" + ", ".join(a.unstable) + ")"
+        rows = mode_rows(a.modes, a.rigid_modes)[: MODES_SHOWN - 1]
+        rows.append(
+            ("margins", f"gain {num(m.gain_margin_db)} dB, phase {num(m.phase_margin_deg)}°")
+        )
+        if self.sweep is not None:
+            top = ("≥ " if self.sweep.all_stable else "") + num(self.sweep.max_stable_gain)
+            rows.append(
+                (
+                    "sweep",
+                    f"max stable gain {top}, best ζ of mode "
+                    f"{self.sweep.first_elastic_mode} {num(self.sweep.max_stable_mode1_damping)}",
+                )
+            )
+        rows.append(("", "details: .analysis, .margins, .sweep, .setup"))
+        return f"LoopStudy: {s.law} at gain {s.gain:g}, {where}: {verdict}", rows
 
 
 def sweep_gains(low: float, high: float, count: int) -> np.ndarray:

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from waveabsorb._display import Rows, Summary, count, num
 from waveabsorb.controllers.laws import MAX_GAIN
 from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.loop.poles import RESOLVED_RADIUS, _unalias
@@ -38,8 +39,8 @@ _CHUNK_BYTES = 1 << 25
 """Memory for one chunk's stack of closed-loop matrices (and its mode-to-pole costs)."""
 
 
-@dataclass(frozen=True)
-class SweepResult:
+@dataclass(frozen=True, repr=False)
+class SweepResult(Summary):
     """Damping of every mode against the controller gain factor.
 
     Attributes
@@ -68,6 +69,26 @@ class SweepResult:
     max_stable_mode1_damping: float
     all_stable: bool
     first_elastic_mode: int = 1
+
+    def _summary(self) -> tuple[str, Rows]:
+        n, k = self.gains.size, self.first_elastic_mode
+        grid = (
+            f"{count(n, 'gain')} {num(self.gains[0])} to {num(self.gains[-1])}" if n else "no gain"
+        )
+        if self.all_stable:
+            top = f"≥ {num(self.max_stable_gain)} (every gain of the grid is stable)"
+        else:
+            top = (
+                f"{num(self.max_stable_gain)} ({int(np.sum(self.stable))} of {n} grid gains stable)"
+            )
+        return f"SweepResult: {grid}, {self.damping_ratios.shape[1]} modes", [
+            ("max stable gain", top),
+            (
+                f"best ζ of mode {k}",
+                f"{num(self.max_stable_mode1_damping)} (over the stable gains)",
+            ),
+            ("arrays", ".gains, .stable, .damping_ratios (gain × mode)"),
+        ]
 
 
 @dataclass(frozen=True)

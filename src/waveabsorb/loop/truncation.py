@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from waveabsorb._display import Rows, Summary, listing, num
 from waveabsorb.beam.description import Beam
 from waveabsorb.beam.exact import ExactBeam, exact_beam, exact_modes
 from waveabsorb.beam.exact_modes import rigid_body_modes
@@ -34,8 +35,8 @@ MAX_MODE_NODES = 500_000
 node (half a million mode-nodes take about 5 s)."""
 
 
-@dataclass(frozen=True)
-class TruncationReport:
+@dataclass(frozen=True, repr=False)
+class TruncationReport(Summary):
     """Exact against truncated, mode by mode (see the module docstring).
 
     Attributes
@@ -76,6 +77,33 @@ class TruncationReport:
     poles_truncated: np.ndarray | None = None
     residual_exact: np.ndarray | None = None
     residual_rational: np.ndarray | None = None
+
+    def _summary(self) -> tuple[str, Rows]:
+        n = self.frequencies_hz.size
+        head = (
+            f"TruncationReport of {self.beam_name}: {n} exact modes against "
+            f"{self.fe_modes_retained} FE modes"
+        )
+        rows = [("exact frequencies", listing(self.frequencies_hz, "Hz"))]
+        error = np.abs(self.relative_error)
+        if np.any(np.isfinite(error)):
+            k = int(np.nanargmax(error))
+            rows.append(("worst FE error", f"{num(self.relative_error[k])} (mode {k + 1})"))
+        if self.law is not None and self.poles_exact is not None:
+            rows.append(("law", f"{self.law.law} at gain {self.gain:g}"))
+
+            def zeta(poles: np.ndarray | None) -> str:
+                p = complex(poles[0]) if poles is not None and poles.size else complex("nan")
+                return num(-p.real / abs(p)) if abs(p) > 0 else "—"
+
+            rows.append(
+                (
+                    "mode 1 ζ closed",
+                    f"exact {zeta(self.poles_exact)}, rational "
+                    f"{zeta(self.poles_rational)}, truncated {zeta(self.poles_truncated)}",
+                )
+            )
+        return head, rows
 
 
 def truncated_plant(beam: Beam, model: ExactBeam, modal: ModalModel, modes: int):

@@ -27,12 +27,13 @@ from functools import cached_property
 import numpy as np
 
 from waveabsorb._checks import read_only
+from waveabsorb._display import Rows, Summary, count, listing
 from waveabsorb.beam.fe import FEModel
 from waveabsorb.beam.modal import ModalModel
 
 
-@dataclass(frozen=True)
-class ModalPlant:
+@dataclass(frozen=True, repr=False)
+class ModalPlant(Summary):
     """A linear plant in modal form.
 
     Attributes
@@ -62,6 +63,9 @@ class ModalPlant:
     @property
     def n_states(self) -> int:
         return 2 * self.n_modes
+
+    def _summary(self) -> tuple[str, Rows]:
+        return f"ModalPlant: {count(self.n_modes, 'mode')}, continuous", plant_rows(self)
 
     @property
     def _scale(self) -> np.ndarray:
@@ -239,3 +243,15 @@ def modal_plant(
         input_names=tuple(inputs),
         output_names=tuple(outputs),
     )
+
+
+def plant_rows(plant: ModalPlant) -> Rows:
+    """The printed rows of a modal plant: frequencies, damping, inputs and outputs."""
+    zeta = np.asarray(plant.damping_ratios, dtype=float)
+    same = zeta.size > 0 and np.all(zeta == zeta[0])
+    return [
+        ("frequencies", listing(plant.natural_frequencies_rad_s / (2 * np.pi), "Hz")),
+        ("damping ratios", f"{zeta[0]:.4g} for every mode" if same else listing(zeta)),
+        ("inputs", ", ".join(plant.input_names)),
+        ("outputs", ", ".join(plant.output_names)),
+    ]

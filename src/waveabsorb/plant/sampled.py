@@ -16,14 +16,15 @@ from typing import Literal
 import numpy as np
 
 from waveabsorb._checks import bilinear_constant, check_dt, read_only
-from waveabsorb.plant.modal import ModalPlant
+from waveabsorb._display import Rows, Summary, count
+from waveabsorb.plant.modal import ModalPlant, plant_rows
 
 PlantDiscretization = Literal["zoh", "tustin"]
 PLANT_DISCRETIZATIONS: tuple[str, ...] = ("zoh", "tustin")
 
 
-@dataclass(frozen=True)
-class DiscreteModalPlant:
+@dataclass(frozen=True, repr=False)
+class DiscreteModalPlant(Summary):
     """A discrete plant with block-diagonal state matrix.
 
     Attributes
@@ -51,6 +52,15 @@ class DiscreteModalPlant:
     @property
     def n_modes(self) -> int:
         return self.continuous.n_modes
+
+    def _summary(self) -> tuple[str, Rows]:
+        nyquist_hz = 0.5 / self.dt
+        above = int(np.sum(self.continuous.natural_frequencies_rad_s / (2 * np.pi) > nyquist_hz))
+        head = (
+            f"DiscreteModalPlant: {count(self.n_modes, 'mode')}, {self.method} at "
+            f"T = {self.dt:g} s, {above} above the Nyquist {nyquist_hz:g} Hz"
+        )
+        return head, plant_rows(self.continuous)
 
     def state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(A, B, C, D)`` with A block diagonal (read-only, cached)."""

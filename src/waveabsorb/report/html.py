@@ -118,9 +118,12 @@ def _design(report: Report) -> str:
         ["worst absorbed fraction at κ", _g(d.absorbed_fraction_hinf, 3)],
         ["power-optimal gain (N·m·s^½/rad)", _g(d.kappa_power, 4)],
         ["worst absorbed fraction at it", _g(d.absorbed_fraction_power, 3)],
-        ["BEAM.M's kh (N·m·s^½/rad)", _g(d.kh_beam_m, 6)],
-        ["(κ − kh)/kh", f"{100 * d.kh_relative_difference:.2f} %"],
     ]
+    if d.kh_beam_m is not None:  # BEAM.M's kh belongs to the FSS beam alone
+        rows += [
+            ["BEAM.M's kh (N·m·s^½/rad)", _g(d.kh_beam_m, 6)],
+            ["(κ − kh)/kh", f"{100 * d.kh_relative_difference:.2f} %"],
+        ]
     return (
         "<h2>2. The wave design</h2>\n"
         f"<p>Root junction <b>{escape(d.junction)}</b>, {escape(d.method)} design over "

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from waveabsorb._checks import check_positive
+from waveabsorb._display import Rows, Summary, num
 from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.loop.assembly import close_loop
 from waveabsorb.loop.frequency import plant_response
@@ -64,8 +65,8 @@ def simulate_loop(
     return y[:, 0], y[:, -1]
 
 
-@dataclass(frozen=True)
-class ForcedResponse:
+@dataclass(frozen=True, repr=False)
+class ForcedResponse(Summary):
     """Open- and closed-loop response to a sinusoidal disturbance moment at the actuator.
 
     Attributes
@@ -110,6 +111,32 @@ class ForcedResponse:
     def peak_moment_nm(self) -> float:
         """Largest |M| of the control moment within the record (N·m)."""
         return float(np.max(np.abs(self.moment_closed_nm)))
+
+    def _summary(self) -> tuple[str, Rows]:
+        if self.stable:
+            verdict = f"stable, reduction {num(self.reduction_db)} dB"
+            steady = (
+                f"{num(self.amplitude_open_rad)} rad open, "
+                f"{num(self.amplitude_closed_rad)} rad closed"
+            )
+        else:
+            verdict, steady = "UNSTABLE", "none (the closed loop is unstable)"
+        return f"ForcedResponse at {self.frequency_hz:g} Hz: {verdict}", [
+            ("steady amplitude", steady),
+            (
+                "peak in the record",
+                f"{num(self.peak_open_rad)} rad open, "
+                f"{num(self.peak_closed_rad)} rad closed, |M| {num(self.peak_moment_nm)} N·m",
+            ),
+            ("closed-loop poles", f"max |z| = {num(self.spectral_radius, 6)}"),
+            ("record", _record(self.time_s) + " (.time_s, .theta_open_rad, .theta_closed_rad)"),
+        ]
+
+
+def _record(time_s: np.ndarray) -> str:
+    """``1001 samples over 10 s``."""
+    span = float(time_s[-1] - time_s[0]) if time_s.size else 0.0
+    return f"{time_s.size} samples over {span:g} s"
 
 
 def forced_response(
@@ -202,14 +229,26 @@ def modal_initial_state(plant_modes: int, amplitudes: np.ndarray, omega: np.ndar
     return state
 
 
-@dataclass(frozen=True)
-class InitialConditionResponse:
+@dataclass(frozen=True, repr=False)
+class InitialConditionResponse(Summary):
     """Free response from an initial plant state, open and closed loop (θ in rad)."""
 
     time_s: np.ndarray
     theta_open_rad: np.ndarray
     theta_closed_rad: np.ndarray
     moment_closed_nm: np.ndarray
+
+    def _summary(self) -> tuple[str, Rows]:
+        def peak(x: np.ndarray) -> str:
+            return num(float(np.max(np.abs(x)))) if x.size else "—"
+
+        return f"InitialConditionResponse: {_record(self.time_s)}", [
+            (
+                "peak |θ|",
+                f"{peak(self.theta_open_rad)} rad open, {peak(self.theta_closed_rad)} rad closed",
+            ),
+            ("peak |M|", f"{peak(self.moment_closed_nm)} N·m"),
+        ]
 
 
 def initial_condition_response(

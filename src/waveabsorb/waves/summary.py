@@ -22,6 +22,8 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
+from waveabsorb._display import Summary, num
+from waveabsorb.beam.reference import is_fss_beam
 from waveabsorb.waves.gain import KH_BEAM_M, kappa_hinf
 
 if TYPE_CHECKING:
@@ -43,8 +45,8 @@ DesignMethod = Literal["auto", "closed-form", "numerical"]
 METHODS: tuple[str, ...] = ("auto", "closed-form", "numerical")
 
 
-@dataclass(frozen=True)
-class RootDesign:
+@dataclass(frozen=True, repr=False)
+class RootDesign(Summary):
     """The wave-absorbing design at a beam's root junction.
 
     Attributes
@@ -72,7 +74,9 @@ class RootDesign:
     kappa_power_over_kappa_hinf
         Their ratio (3 at the thesis junction).
     kh_beam_m, kh_relative_difference
-        BEAM.M's hard-coded ``kh`` (N·m·s^½/rad) and ``(kappa_hinf − kh)/kh``.
+        BEAM.M's hard-coded ``kh`` (N·m·s^½/rad) and ``(kappa_hinf − kh)/kh`` (positive:
+        κ above kh); ``None`` unless the beam is the FSS beam BEAM.M was written for
+        (:func:`~waveabsorb.beam.reference.is_fss_beam`), since kh belongs to that beam.
     """
 
     beam: str
@@ -90,8 +94,51 @@ class RootDesign:
     kappa_power: float
     absorbed_fraction_power: float
     kappa_power_over_kappa_hinf: float
-    kh_beam_m: float
-    kh_relative_difference: float
+    kh_beam_m: float | None
+    kh_relative_difference: float | None
+
+    @property
+    def kh_comparison(self) -> str | None:
+        """κ against BEAM.M's kh in words; ``None`` but for the FSS beam.
+
+        Examples
+        --------
+        >>> import waveabsorb as wa
+        >>> wa.design(wa.fss(), points=3).kh_comparison
+        "κ is 1.79 % above BEAM.M's kh = 0.182926"
+        """
+        if self.kh_beam_m is None or self.kh_relative_difference is None:
+            return None
+        side = "above" if self.kh_relative_difference >= 0 else "below"
+        return (
+            f"κ is {100 * abs(self.kh_relative_difference):.2f} % {side} "
+            f"BEAM.M's kh = {self.kh_beam_m:g}"
+        )
+
+    def _summary(self) -> tuple[str, list[tuple[str, str]]]:
+        alpha = self.controller_exponent
+        unit = "N·m·s^½/rad" if alpha == 0.5 else f"N·m·s^α/rad, α = {num(alpha)}"
+        rows = [
+            ("junction", self.junction),
+            (
+                "grid",
+                f"{num(self.frequency_min_hz)}–{num(self.frequency_max_hz)} Hz, "
+                f"{self.points} points",
+            ),
+            ("X, σ̄", f"{num(self.x_opt)}, {num(self.sigma_min)}"),
+            (
+                "absorbed power",
+                f"{num(self.absorbed_fraction_hinf)} at κ, "
+                f"{num(self.absorbed_fraction_power)} at the power optimum "
+                f"{num(self.kappa_power)} ({num(self.kappa_power_over_kappa_hinf)} κ)",
+            ),
+        ]
+        if self.kh_comparison is not None:
+            rows.append(("BEAM.M", self.kh_comparison))
+        return (
+            f"RootDesign of {self.beam}: κ = {num(self.kappa_hinf, 6)} {unit} ({self.method})",
+            rows,
+        )
 
 
 def check_grid(fmin_hz: float, fmax_hz: float, points: int) -> np.ndarray:
@@ -162,6 +209,11 @@ def root_design(
     >>> design = wa.design(wa.fss())
     >>> round(design.kappa_hinf, 6), design.method
     (0.186209, 'closed-form')
+    >>> design  # doctest: +ELLIPSIS
+    RootDesign of fss: κ = 0.186209 N·m·s^½/rad (closed-form)
+      junction: pinned root, moment actuator
+      ...
+      BEAM.M: κ is 1.79 % above BEAM.M's kh = 0.182926
     """
     from waveabsorb.waves.basis import WaveMedium
     from waveabsorb.waves.junction import root_junction
@@ -199,6 +251,7 @@ def root_design(
             power = (power_kappa, float(np.min(power_fraction)))
 
     family = _power_family(exponent)
+    fss = is_fss_beam(beam)
     fraction_hinf = absorbed_fraction(junction, medium, omega, lambda z: kappa * family(z))
     return RootDesign(
         beam=beam.name,
@@ -216,8 +269,8 @@ def root_design(
         kappa_power=power[0],
         absorbed_fraction_power=power[1],
         kappa_power_over_kappa_hinf=power[0] / kappa,
-        kh_beam_m=KH_BEAM_M,
-        kh_relative_difference=(kappa - KH_BEAM_M) / KH_BEAM_M,
+        kh_beam_m=KH_BEAM_M if fss else None,
+        kh_relative_difference=(kappa - KH_BEAM_M) / KH_BEAM_M if fss else None,
     )
 
 
