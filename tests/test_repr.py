@@ -55,6 +55,8 @@ def fss_results():
         "ExportedController": wa.export_controller(beam, settings, target="json"),
         "ExperimentResult": experiment,
         "EmulatorResult": next(iter(experiment.free_decay.records.values())),
+        "MainJob": (job := wa.main_job(beam)),
+        "LawResult": job.laws[1],
     }
 
 
@@ -62,7 +64,8 @@ NAMES = [
     "LoopAnalysis", "LoopSetup", "Margins", "SweepResult", "LoopStudy", "ForcedResponse",
     "InitialConditionResponse", "ModalModel", "FEModel", "ExactBeam", "ExactModes",
     "ControlLaw", "Zpk", "ModalPlant", "DiscreteModalPlant", "TruncationReport", "RootDesign",
-    "DecayEstimate", "ExportedController", "ExperimentResult", "EmulatorResult",
+    "DecayEstimate", "ExportedController", "ExperimentResult", "EmulatorResult", "MainJob",
+    "LawResult",
 ]  # fmt: skip
 
 
@@ -124,6 +127,11 @@ def test_the_other_summaries_name_their_key_numbers(fss_results):
     assert "T = 0.01 s" in repr(fss_results["Zpk"])
     assert "13 above the Nyquist 50 Hz" in repr(fss_results["DiscreteModalPlant"])
     assert "(thesis 0.0037)" in repr(fss_results["ExperimentResult"])
+    job = fss_results["MainJob"]
+    assert "16 (13 above Nyquist)" in repr(job) and "0.186209 N·m·s^½/rad" in repr(job)
+    derivative = job.laws[1].analysis.modes[1].damping_ratio
+    assert "UNSTABLE (mode 2); ζ1 0.0036 → " in repr(fss_results["LawResult"])
+    assert f"ζ2 → {derivative:.4g}" in repr(job)  # the negative ζ, not hidden
 
 
 class _Checker(HTMLParser):

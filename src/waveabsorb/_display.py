@@ -27,7 +27,8 @@ class Summary:
     __slots__ = ()
 
     def _summary(self) -> tuple[str, Rows]:
-        raise NotImplementedError
+        # Every class that inherits this defines it; a class that forgot fails loudly.
+        raise TypeError(f"{type(self).__name__} defines no _summary()")
 
     def __repr__(self) -> str:
         head, rows = _bounded(*self._summary())

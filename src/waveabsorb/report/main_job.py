@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from waveabsorb._display import Rows, Summary, num
 from waveabsorb.controllers.laws import COMPARED_LAWS as LAWS
 from waveabsorb.controllers.laws import DEFAULT_CUTOFF_RAD_S
 from waveabsorb.loop.setup import DEFAULT_DT_S
@@ -34,8 +35,8 @@ FIGURES = ("bode", "forced_response", "gain_sweep", "approximation")
 the same SVG."""
 
 
-@dataclass(frozen=True)
-class LawResult:
+@dataclass(frozen=True, repr=False)
+class LawResult(Summary):
     """One law of the main job: its loop, analysis, forced response and gain sweep."""
 
     law: str
@@ -44,9 +45,22 @@ class LawResult:
     forced: ForcedResponse
     sweep: SweepResult
 
+    def _line(self) -> str:
+        a = self.analysis
+        k = a.first_elastic_mode - 1
+        mode1, mode2 = a.modes[k], a.modes[k + 1]
+        verdict = "stable" if a.stable else "UNSTABLE (" + ", ".join(a.unstable) + ")"
+        limit = ("≥ " if self.sweep.all_stable else "") + num(self.sweep.max_stable_gain)
+        return (f"{verdict}; ζ1 {num(mode1.open_loop_damping_ratio)} → "
+                f"{num(mode1.damping_ratio)}, ζ2 → {num(mode2.damping_ratio)}; "
+                f"max stable gain {limit}")  # fmt: skip
 
-@dataclass(frozen=True)
-class MainJob:
+    def _summary(self) -> tuple[str, Rows]:
+        return f"LawResult: {self.law} at gain 1", [("loop", self._line())]
+
+
+@dataclass(frozen=True, repr=False)
+class MainJob(Summary):
     """Everything ``waveabsorb run`` reports, and its figures (PNG bytes by file name)."""
 
     beam_name: str
@@ -59,6 +73,17 @@ class MainJob:
     figures: dict[str, str]
     """The figures as inline SVG text, by name (:data:`FIGURES`); one rendering serves the
     report and, through :func:`~waveabsorb.report.figures.standalone_svg`, the files."""
+
+    def _summary(self) -> tuple[str, Rows]:
+        head = (f"MainJob: {self.beam_name}, T = {self.dt:g} s, cutoff "
+                f"{self.cutoff_rad_s:g} rad/s")  # fmt: skip
+        rows = [
+            ("modes", f"{self.frequencies_hz.size} ({self.modes_above_nyquist} above Nyquist)"),
+            ("κ (H∞)", f"{num(self.design.kappa_hinf, 6)} N·m·s^½/rad"),
+        ]
+        rows += [(law.law, law._line()) for law in self.laws]
+        rows.append(("figures", ", ".join(self.figures) + " (SVG text)"))
+        return head, rows
 
 
 SETTLING_TIME_CONSTANTS = 5.0
