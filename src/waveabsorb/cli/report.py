@@ -47,7 +47,7 @@ def report(config, settings, disturbance_hz, out_dir, force, as_json) -> None:
     beam = load_study(config).beam
     built = build_report(beam, settings, disturbance_hz=disturbance_hz)
     document = report_document(built)
-    files = {"report.html": report_html(built), "report.json": dumps(document)}
+    files = {"report.html": report_html(built), "report.json": dumps(document, ensure_ascii=False)}
     written = write_outputs(out_dir, files, force)
     if as_json:
         print_json(document | {"files": written})

@@ -43,7 +43,7 @@ def _steps(as_json: bool):
 
 @click.command(epilog=_KEYS_HELP)
 @config_argument
-@out_option("the figures (PNG) and the report (report.html, report.json)", writes=True)
+@out_option("the figures (SVG) and the report (report.html, report.json)", writes=True)
 @ts_option()
 @cutoff_option(f"{CUTOFF_HELP} (both laws).")
 @force_option("figures and report files already in --out")
@@ -63,6 +63,7 @@ def run(config, out_dir, ts, cutoff, force, controller_file, as_json) -> None:
     from waveabsorb.cli.report import REPORT_FILES
     from waveabsorb.config import load_study
     from waveabsorb.loop.setup import LoopSettings
+    from waveabsorb.report.figures import standalone_svg
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.full_report import build_report
     from waveabsorb.report.html import report_html
@@ -70,7 +71,7 @@ def run(config, out_dir, ts, cutoff, force, controller_file, as_json) -> None:
     from waveabsorb.report.serialize import dumps, run_document
     from waveabsorb.report.serialize_report import report_document
 
-    check_outputs(out_dir, (*FIGURES, *REPORT_FILES), force)
+    check_outputs(out_dir, (*(f"{name}.svg" for name in FIGURES), *REPORT_FILES), force)
     settings = LoopSettings(dt=ts, cutoff_rad_s=cutoff)  # the √s+filter loop, checked early
     designed = None
     if controller_file is not None:
@@ -85,10 +86,10 @@ def run(config, out_dir, ts, cutoff, force, controller_file, as_json) -> None:
                 progress.add_task(text, total=None)
 
         job = main_job(beam, ts, cutoff, progress=step, designed=designed)
-        built = build_report(beam, settings, job=job, progress=step)
-        files = dict(job.figures)
+        built = build_report(beam, settings, job=job, experiment=False, progress=step)
+        files = {f"{name}.svg": standalone_svg(svg) for name, svg in job.figures.items()}
         files["report.html"] = report_html(built)
-        files["report.json"] = dumps(report_document(built))
+        files["report.json"] = dumps(report_document(built), ensure_ascii=False)  # a file: UTF-8
         written = write_outputs(out_dir, files, force)
     figures, reports = written[: len(job.figures)], written[len(job.figures) :]
     if as_json:
