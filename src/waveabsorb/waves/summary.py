@@ -23,7 +23,6 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 
 from waveabsorb._display import Summary, num
-from waveabsorb.beam.reference import is_fss_beam
 from waveabsorb.waves.gain import KH_BEAM_M, kappa_hinf
 
 if TYPE_CHECKING:
@@ -251,6 +250,8 @@ def root_design(
             power = (power_kappa, float(np.min(power_fraction)))
 
     family = _power_family(exponent)
+    from waveabsorb.beam.reference import is_fss_beam  # reads the preset: only when asked
+
     fss = is_fss_beam(beam)
     fraction_hinf = absorbed_fraction(junction, medium, omega, lambda z: kappa * family(z))
     return RootDesign(
