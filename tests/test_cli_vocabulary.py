@@ -349,6 +349,21 @@ def test_design_choices_are_the_librarys():
     assert CHOICES == OBJECTIVES and MAX_FIT_ORDER == MAX_DESIGN_ORDER
 
 
+def test_design_help_states_the_weighted_designs_band():
+    import dataclasses
+
+    from click.testing import CliRunner
+
+    from waveabsorb.cli.design import WEIGHTED_BAND
+    from waveabsorb.robust.design_spec import DesignSpec
+
+    spec = {f.name: f.default for f in dataclasses.fields(DesignSpec)}
+    assert WEIGHTED_BAND == {name: spec[name] for name in WEIGHTED_BAND}
+    text = " ".join(CliRunner().invoke(cli, ["design", "--help"]).output.split())
+    assert f"the weighted design's: {spec['fmin_hz']:g}" in text
+    assert f"the weighted design's: {spec['points']}" in text
+
+
 # Old spellings, kept for one release ------------------------------------------------------
 
 #: command, the old spellings with their values, the same with the new spellings, more args.

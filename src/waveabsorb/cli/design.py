@@ -72,6 +72,12 @@ _DESIGN_FIELDS = {
 }  # fmt: skip
 
 
+WEIGHTED_BAND = {"fmin_hz": 0.3, "fmax_hz": 8.0, "points": 60}
+"""DesignSpec's own band, which the weighted design uses where --fmin-hz, --fmax-hz and
+--points are not typed (the closed-form design's defaults are the ones shown). Written out so
+that --help does not import the design layer; tests/test_cli_vocabulary.py checks it."""
+
+
 def _spec(field: str):
     """The default of :class:`~waveabsorb.robust.design_spec.DesignSpec`'s ``field``, read
     when it is needed (``--help`` or a run): the design layer is not imported at start-up."""
@@ -120,21 +126,21 @@ def parse_weight(text: str):
     type=float,
     default=DEFAULT_FMIN_HZ,
     show_default=True,
-    help="Lowest design frequency (Hz).",
+    help=f"Lowest design frequency (Hz); the weighted design's: {WEIGHTED_BAND['fmin_hz']:g}.",
 )
 @click.option(
     "--fmax-hz",
     type=float,
     default=DEFAULT_FMAX_HZ,
     show_default=True,
-    help="Highest design frequency (Hz).",
+    help=f"Highest design frequency (Hz); the weighted design's: {WEIGHTED_BAND['fmax_hz']:g}.",
 )
 @click.option(
     "--points",
     type=int,
     default=DEFAULT_POINTS,
     show_default=True,
-    help="Design frequencies (log-spaced).",
+    help=f"Design frequencies (log-spaced); the weighted design's: {WEIGHTED_BAND['points']}.",
 )
 @click.option(
     "--method",
