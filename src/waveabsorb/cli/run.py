@@ -67,7 +67,7 @@ def run(config, out_dir, ts, cutoff, force, controller_file, as_json) -> None:
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.full_report import build_report
     from waveabsorb.report.html import report_html
-    from waveabsorb.report.main_job import FIGURES, main_job
+    from waveabsorb.report.main_job import FIGURES
     from waveabsorb.report.serialize import dumps, run_document
     from waveabsorb.report.serialize_report import report_document
 
@@ -85,8 +85,8 @@ def run(config, out_dir, ts, cutoff, force, controller_file, as_json) -> None:
             if progress is not None:
                 progress.add_task(text, total=None)
 
-        job = main_job(beam, ts, cutoff, progress=step, designed=designed)
-        built = build_report(beam, settings, job=job, experiment=False, progress=step)
+        built = build_report(beam, settings, designed=designed, experiment=False, progress=step)
+        job = built.job
         files = {f"{name}.svg": standalone_svg(svg) for name, svg in job.figures.items()}
         files["report.html"] = report_html(built)
         files["report.json"] = dumps(report_document(built), ensure_ascii=False)  # a file: UTF-8

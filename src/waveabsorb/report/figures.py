@@ -71,9 +71,11 @@ _NAMESPACES = (
 
 
 def _plain_log_ticks(fig) -> None:
-    """Log axes labelled 1, 10, 100 in plain text: matplotlib's default 10^k labels go
-    through mathtext, whose parsing was a seventh of the main job's rendering time."""
-    from matplotlib.ticker import FuncFormatter, NullFormatter
+    """Log axes labelled 1, 10, 100 in plain text, with minor ticks at 2 and 5 of each
+    decade: matplotlib's default 10^k labels go through mathtext (a seventh of the main
+    job's rendering time), and its eight minor ticks a decade, each an object with two
+    markers, a grid line and two labels, were a quarter of a Bode plot's."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
     def label(value: float, _position) -> str:
         return f"{value:g}"
@@ -82,6 +84,7 @@ def _plain_log_ticks(fig) -> None:
         for which, scale in ((axis.xaxis, axis.get_xscale()), (axis.yaxis, axis.get_yscale())):
             if scale == "log":
                 which.set_major_formatter(FuncFormatter(label))
+                which.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
                 which.set_minor_formatter(NullFormatter())
 
 

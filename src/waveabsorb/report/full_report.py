@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -62,6 +63,7 @@ def build_report(
     *,
     disturbance_hz: float = BEAM_M_DISTURBANCE_HZ,
     job: MainJob | None = None,
+    designed=None,
     experiment: bool = True,
     progress: Callable[[str], None] | None = None,
 ) -> Report:
@@ -77,7 +79,11 @@ def build_report(
     disturbance_hz
         Frequency of BEAM.M's disturbance for the user's loop (Hz).
     job
-        The main job, when the caller has run it already (``waveabsorb run``).
+        The main job, when the caller has run it already; else it is run here (with
+        ``designed`` beside its two laws, as :func:`~waveabsorb.report.main_job.main_job`),
+        while a forked child computes the exact beam's modes.
+    designed
+        A designed controller for the main job (when ``job`` is ``None``).
     experiment
         Run the emulated lab experiment for the built-in beam (Tables 3–5). ``run`` leaves
         it out: it would be 0.8 s of its 2-s budget; ``waveabsorb report`` includes it.
@@ -92,11 +98,11 @@ def build_report(
     from waveabsorb.beam.fe import assemble
     from waveabsorb.beam.modal import modal_analysis
     from waveabsorb.config import default_beam
-    from waveabsorb.controllers.fractional import compare_approximations
     from waveabsorb.loop.study import loop_study
     from waveabsorb.loop.truncation import truncation_report
+    from waveabsorb.report import figures, report_figures
     from waveabsorb.report.main_job import main_job
-    from waveabsorb.report.parallel import render_all
+    from waveabsorb.report.parallel import Workers, render_all
     from waveabsorb.simulate.explore import explore_update
 
     def step(text: str) -> None:
@@ -106,43 +112,61 @@ def build_report(
     if settings.dt is None:
         raise ValueError("dt must be set: the report studies the sampled loop")
     modal = modal_analysis(assemble(beam))
-    if job is None:
-        job = main_job(beam, settings.dt, settings.cutoff_rad_s, progress=progress)
-    step("your loop")
-    update = explore_update(beam, settings, disturbance_hz=disturbance_hz, modal=modal)
-    study = loop_study(beam, settings, modal=modal)
-    step("exact beam")
-    truncation = None
-    if beam.root in SUPPORTED_ENDS and beam.tip in SUPPORTED_ENDS:
-        truncation = truncation_report(beam, min(EXACT_MODES, modal.n_modes))
-    approximations = compare_approximations(0.5, settings.band_rad_s, settings.order)
-    frequency_hz, hinf, power = _absorption(beam, job)
-    builtin = beam == default_beam()
-    emulated = None
-    if builtin and experiment:
-        from waveabsorb.experiment.runs import run_experiment
-
-        step("emulated experiment")
-        emulated = run_experiment(beam)
-    step("report figures")
-    shared = _job_law_of(update, job)
-    drawings = _figures(update, truncation, approximations, frequency_hz, hinf, power, job,
-                        shared)  # fmt: skip
+    exact = beam.root in SUPPORTED_ENDS and beam.tip in SUPPORTED_ENDS
+    count = min(EXACT_MODES, modal.n_modes)
+    # Two workers, started now, import matplotlib while this process computes the loops:
+    # the first free one computes the exact beam's modes (a root search, and SciPy's
+    # optimizers to import), which need nothing else, and both draw every figure while
+    # this process goes on.
+    with Workers(2 if job is None else 0, initializer=figures.load_matplotlib) as workers:
+        exact_modes = workers.submit(partial(truncation_report, beam, count)) if exact else None
+        if job is None:
+            job = main_job(beam, settings.dt, settings.cutoff_rad_s, progress=progress,
+                           designed=designed)  # fmt: skip
+        step("your loop")
+        update = explore_update(beam, settings, disturbance_hz=disturbance_hz, modal=modal)
+        study = loop_study(beam, settings, modal=modal)
+        approximations, emulated, rest = _rest(beam, settings, job, experiment, step)
+        step("report figures")
+        shared = _job_law_of(update, job)
+        drawings = _figures(update, approximations, *rest, job, shared)
+        drawn = render_all(drawings, prepare=figures.load_matplotlib)
+        step("exact beam")
+        truncation = None if exact_modes is None else exact_modes.result()
+        first = {} if truncation is None else render_all(
+            {"fe_exact": partial(report_figures.fe_against_exact, truncation)})  # fmt: skip
     return Report(
         beam_name=beam.name,
-        builtin=builtin,
+        builtin=beam == default_beam(),
         job=job,
         loop=update,
         study=study,
         truncation=truncation,
         approximations=approximations,
-        power_frequency_hz=frequency_hz,
-        absorbed_hinf=hinf,
-        absorbed_power=power,
+        power_frequency_hz=rest[0],
+        absorbed_hinf=rest[1],
+        absorbed_power=rest[2],
         experiment=emulated,
-        figures=render_all(drawings),
+        figures={**first, **drawn},  # all drawn: the workers' block has closed
         loop_is_job_law=shared,
     )
+
+
+def _rest(beam, settings, job, experiment: bool, step):
+    """The √s approximations, the emulated experiment (built-in beam, when asked) and the
+    absorbed power against frequency."""
+    from waveabsorb.config import default_beam
+    from waveabsorb.controllers.fractional import compare_approximations
+
+    approximations = compare_approximations(0.5, settings.band_rad_s, settings.order)
+    frequency_hz, hinf, power = _absorption(beam, job)
+    emulated = None
+    if experiment and beam == default_beam():
+        from waveabsorb.experiment.runs import run_experiment
+
+        step("emulated experiment")
+        emulated = run_experiment(beam)
+    return approximations, emulated, (frequency_hz, hinf, power)
 
 
 def _absorption(beam: Beam, job: MainJob) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -182,7 +206,7 @@ def _job_law_of(update: ExploreUpdate, job: MainJob) -> str | None:
     return None
 
 
-def _figures(update, truncation, approximations, frequency_hz, hinf, power, job,
+def _figures(update, approximations, frequency_hz, hinf, power, job,
              shared: str | None) -> dict:  # fmt: skip
     """The report's own figures, as functions that draw them (the caller renders them)."""
     from waveabsorb.report import figures, report_figures
@@ -194,20 +218,23 @@ def _figures(update, truncation, approximations, frequency_hz, hinf, power, job,
     forced = update.forced
     sweep = update.sweep
     design = job.design
+    # Partials of module-level functions on plain data: picklable, for the workers.
     drawings = {}
-    if truncation is not None:
-        drawings["fe_exact"] = lambda: report_figures.fe_against_exact(truncation)
-    drawings["pole_map"] = lambda: report_figures.pole_map(
+    drawings["pole_map"] = partial(
+        report_figures.pole_map,
         analysis,
         update.open_poles,
         update.folded_modes,
         title=f"Closed-loop poles, z-plane, T = {settings.dt:g} s",
     )
-    drawings["damping"] = lambda: report_figures.damping_bars(
-        analysis, title=f"Damping per mode, {settings.law} gain {settings.gain:g}"
+    drawings["damping"] = partial(
+        report_figures.damping_bars,
+        analysis,
+        title=f"Damping per mode, {settings.law} gain {settings.gain:g}",
     )
     if shared is None:  # else the main job's figures of that law show this loop
-        drawings["loop_bode"] = lambda: figures.bode_figure(
+        drawings["loop_bode"] = partial(
+            figures.bode_figure,
             update.omega_rad_s,
             [("open loop", update.open_loop), (closed_name, update.closed_loop)],
             title=f"θ/M (rad/(N·m)), T = {settings.dt:g} s",
@@ -215,7 +242,8 @@ def _figures(update, truncation, approximations, frequency_hz, hinf, power, job,
             unstable=marked,
             fmt="svg",
         )
-        drawings["loop_forced"] = lambda: figures.time_response_figure(
+        drawings["loop_forced"] = partial(
+            figures.time_response_figure,
             forced.time_s,
             [("open loop", forced.theta_open_rad), (closed_name, forced.theta_closed_rad)],
             title=f"Response to 0.05 sin(2π·{forced.frequency_hz:g}t) N·m",
@@ -223,16 +251,18 @@ def _figures(update, truncation, approximations, frequency_hz, hinf, power, job,
             unstable=marked,
             fmt="svg",
         )
-        drawings["loop_trade_off"] = lambda: figures.sweep_figure(
+        drawings["loop_trade_off"] = partial(
+            figures.sweep_figure,
             sweep.gains,
             [(settings.law, sweep.damping_ratios[:, sweep.first_elastic_mode - 1], sweep.stable)],
             title="Mode-1 damping vs gain",
             current_gain=settings.gain,
             fmt="svg",
         )
-    drawings["absorbed_power"] = lambda: report_figures.absorbed_power(
+    drawings["absorbed_power"] = partial(
+        report_figures.absorbed_power,
         frequency_hz,
         [(f"κ_H∞ = {design.kappa_hinf:.4g}", hinf), (f"κ_power = {design.kappa_power:.4g}", power)],
     )
-    drawings["approximation_error"] = lambda: report_figures.approximation_errors(approximations)
+    drawings["approximation_error"] = partial(report_figures.approximation_errors, approximations)
     return drawings  # fmt: skip

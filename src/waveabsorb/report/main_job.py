@@ -7,8 +7,9 @@ the √s approximations (Fig. 4).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from functools import partial
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -70,7 +71,7 @@ class MainJob(Summary):
     modes_above_nyquist: int
     design: RootDesign
     laws: tuple[LawResult, ...]
-    figures: dict[str, str]
+    figures: Mapping[str, str]
     """The figures as inline SVG text, by name (:data:`FIGURES`); one rendering serves the
     report and, through :func:`~waveabsorb.report.figures.standalone_svg`, the files."""
 
@@ -185,7 +186,6 @@ def main_job(
     gains = np.linspace(*SWEEP_GAINS[:2], SWEEP_GAINS[2])
     sweeps = [gain_sweep(s.plant, s.unit_controller, gains) for s in setups]
     step("figures")
-    figures.load_matplotlib()
     modes = _resonances(analyses[0].modes)
     nyquist = np.pi / dt
     omega_n = np.array([2 * np.pi * f for f, _ in modes])
@@ -220,21 +220,23 @@ def main_job(
         ("Oustaloup n=6, 0.1–1000 rad/s", fractional.oustaloup(0.5, (0.1, 1e3), 6)),
         ("thesis eq. 2.67 (unscaled)", fractional.thesis_sqrt()),
     ]
+    # Partials of module-level functions on plain data: picklable, so that a worker
+    # process can draw them (report.parallel).
     drawings = {
-        "bode": lambda: figures.bode_figure(
+        "bode": partial(figures.bode_figure,
             omega, responses, title=f"θ/M, T = {dt:g} s (thesis Fig. 9)",
             nyquist_rad_s=np.pi / dt, unstable=marked, fmt="svg",
         ),
-        "forced_response": lambda: figures.time_response_figure(
+        "forced_response": partial(figures.time_response_figure,
             record[0].time_s, series, ylabel="θ (rad)",
             title=f"Response to 0.05 sin(2π·{DISTURBANCE_HZ:g}t) N·m (thesis Fig. 10)",
             unstable=marked, fmt="svg",
         ),
-        "gain_sweep": lambda: figures.sweep_figure(
+        "gain_sweep": partial(figures.sweep_figure,
             gains, curves, title=f"Mode-1 damping vs gain, T = {dt:g} s", current_gain=1.0,
             max_stable_gains=[sweep.max_stable_gain for sweep in sweeps], fmt="svg",
         ),
-        "approximation": lambda: figures.approximation_figure(
+        "approximation": partial(figures.approximation_figure,
             w, [(n, tf.frequency_response(w)) for n, tf in candidates], 0.5,
             title="Rational estimates of √s (thesis Fig. 4)", fmt="svg",
         ),
@@ -249,5 +251,5 @@ def main_job(
         laws=tuple(
             LawResult(*parts) for parts in zip(laws, setups, analyses, forced, sweeps, strict=True)
         ),
-        figures=render_all(drawings),
+        figures=render_all(drawings, prepare=figures.load_matplotlib),
     )
