@@ -5,14 +5,64 @@ from __future__ import annotations
 
 import numpy as np
 
+MAX_SHOWN_ITEMS = 6
+"""Items of an array or list a message shows (then ``…``): the culprit is among the first."""
+
+
+def shown(value) -> str:
+    """A value as a message shows it: plain Python text, never a NumPy repr.
+
+    ``np.float64(0.99)`` is ``0.99``, ``array([inf])`` is ``[inf]``, a complex number
+    ``(1+2j)``; strings keep their quotes (``'abc'``), so an empty or blank one is visible.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> shown(np.float64(0.99)), shown(np.array([np.inf, 1.0])), shown((np.int64(3), None))
+    ('0.99', '[inf, 1.0]', '(3, None)')
+    """
+    if isinstance(value, np.ndarray) and value.ndim:
+        flat = value.ravel()
+        return _listed([shown(v) for v in flat[:MAX_SHOWN_ITEMS].tolist()], flat.size, "[]")
+    if isinstance(value, np.ndarray | np.generic):
+        value = value.item()
+    if isinstance(value, list | tuple):
+        items = [shown(v) for v in value[:MAX_SHOWN_ITEMS]]
+        if isinstance(value, tuple):
+            return _listed(items, len(value), "()") if len(value) != 1 else f"({items[0]},)"
+        return _listed(items, len(value), "[]")
+    return repr(value)
+
+
+def _listed(items: list[str], size: int, brackets: str) -> str:
+    if size > len(items):
+        items.append(f"… {size} in all")
+    return brackets[0] + ", ".join(items) + brackets[1]
+
+
+def describe_validation_error(error) -> str:
+    """One line naming the first offending field of a ``pydantic.ValidationError``, its
+    problem and the value given (config files and measured files alike)."""
+    # An unknown key usually explains the "missing" ones (a typo), so name it first.
+    errors = sorted(error.errors(include_url=False), key=lambda e: e["type"] != "extra_forbidden")
+    first = errors[0]
+    location = ".".join(str(part) for part in first["loc"])
+    message = first["msg"].removeprefix("Value error, ")
+    given = first.get("input")
+    text = f"{location}: {message}" if location else message
+    if first["type"] not in ("value_error", "missing") and not isinstance(given, dict):
+        text += f" (got {shown(given)})"
+    more = error.error_count() - 1
+    return text + (f" (and {more} more problem{'s' * (more > 1)})" if more else "")
+
 
 def check_positive(value: float, name: str, unit: str = "") -> float:
     """A finite number > 0."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise ValueError(f"{name} must be a number (got {value!r})")
+        raise ValueError(f"{name} must be a number (got {shown(value)})")
     if not (np.isfinite(value) and value > 0):
         suffix = f" ({unit.removeprefix('in ')})" if unit else ""
-        raise ValueError(f"{name} must be a finite positive number{suffix} (got {value!r})")
+        raise ValueError(f"{name} must be a finite positive number{suffix} (got {shown(value)})")
     return float(value)
 
 
@@ -24,7 +74,7 @@ def check_dt(dt: float) -> float:
 def check_count(value: int, name: str, low: int = 1, high: int | None = None) -> int:
     """An integer in [low, high]."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise ValueError(f"{name} must be an integer (got {value!r})")
+        raise ValueError(f"{name} must be an integer (got {shown(value)})")
     if value < low or (high is not None and value > high):
         span = f"in {low}..{high}" if high is not None else f"at least {low}"
         raise ValueError(f"{name} must be an integer {span} (got {value})")
@@ -45,7 +95,7 @@ def bilinear_constant(dt: float, prewarp_rad_s: float | None) -> float:
     w0 = float(prewarp_rad_s)
     if not (np.isfinite(w0) and 0 < w0 < np.pi / dt):
         raise ValueError(
-            f"prewarp_rad_s must lie in (0, Nyquist = {np.pi / dt:g} rad/s) (got {w0!r})"
+            f"prewarp_rad_s must lie in (0, Nyquist = {np.pi / dt:g} rad/s) (got {shown(w0)})"
         )
     return float(np.tan(w0 * dt / 2.0) / w0)
 

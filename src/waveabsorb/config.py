@@ -13,7 +13,7 @@ from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
-from waveabsorb._checks import read_input_text
+from waveabsorb._checks import describe_validation_error, read_input_text
 from waveabsorb.beam.description import Beam
 from waveabsorb.experiment.hardware import ExperimentSettings
 
@@ -52,21 +52,6 @@ def preset_text(name: str) -> str:
     if name not in preset_names():
         raise ConfigError(f"unknown preset {name!r} (available: {', '.join(preset_names())})")
     return resources.files("waveabsorb.presets").joinpath(f"{name}.toml").read_text("utf-8")
-
-
-def describe_validation_error(error: ValidationError) -> str:
-    """One line naming the first offending field, its problem and the value given."""
-    # An unknown key usually explains the "missing" ones (a typo), so name it first.
-    errors = sorted(error.errors(include_url=False), key=lambda e: e["type"] != "extra_forbidden")
-    first = errors[0]
-    location = ".".join(str(part) for part in first["loc"])
-    message = first["msg"].removeprefix("Value error, ")
-    given = first.get("input")
-    text = f"{location}: {message}" if location else message
-    if first["type"] not in ("value_error", "missing") and not isinstance(given, dict):
-        text += f" (got {given!r})"
-    more = error.error_count() - 1
-    return text + (f" (and {more} more problem{'s' * (more > 1)})" if more else "")
 
 
 def parse_study(text: str, source: str = "<config>") -> Study:

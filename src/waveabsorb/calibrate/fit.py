@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from waveabsorb._checks import shown
 from waveabsorb._display import Rows, Summary, num
 from waveabsorb.beam.description import Beam
 from waveabsorb.calibrate.measured import MAX_MODE, MeasuredMode
@@ -41,6 +42,10 @@ from waveabsorb.calibrate.statistics import jacobian_statistics
 
 DEFAULT_BOUND_FACTOR = 100.0
 """Without --bounds a parameter may move a factor 100 either way from its start."""
+NOISE_PERCENT = (1e-6, 100.0)
+"""Accepted stated noise (%): a frequency known to 1e-8 is beyond any lab's resolution (and
+the variances it gives, ~1e-16 of the frequency², stay normal doubles); above 100 % a
+measurement says nothing. A value of 1e308 overflowed the variance."""
 DIFF_STEP = 1e-6
 """Finite-difference step in ln p: exact-model frequencies are accurate to ~1e-14, so the
 Jacobian is accurate to ~1e-8."""
@@ -218,8 +223,9 @@ def calibrate(
     bounds
         ``{name: (low, high)}`` in the parameter's unit; default a factor 100 around the start.
     noise_percent
-        Stated relative standard deviation (%) of a measured frequency of unit weight; the
-        standard errors then scale with it instead of with the residual variance.
+        Stated relative standard deviation (%) of a measured frequency of unit weight, in
+        :data:`NOISE_PERCENT`; the standard errors then scale with it instead of with the
+        residual variance.
     model
         ``"exact"`` (default; no mesh error) or ``"fe"`` (the config's mesh; needed for a
         hub root).
@@ -252,12 +258,20 @@ def calibrate(
     bounds = dict(bounds or {})
     names, damping = _check_request(beam, measured, fit, bounds)
     if model not in MODELS:
-        raise ValueError(f"model must be one of {MODELS} (got {model!r})")
+        raise ValueError(f"model must be one of {MODELS} (got {shown(model)})")
     mounted = (lambda b: b) if mount is None else mount
     if model == "exact" and mounted(beam).root == "hub":
         raise ValueError("the exact model has no hub: calibrate a hub root with model 'fe'")
-    if noise_percent is not None and not (np.isfinite(noise_percent) and noise_percent > 0.0):
-        raise ValueError(f"noise_percent must be positive (got {noise_percent!r})")
+    low_noise, high_noise = NOISE_PERCENT
+    if noise_percent is not None and not (
+        isinstance(noise_percent, int | float | np.number)
+        and not isinstance(noise_percent, bool)
+        and low_noise <= noise_percent <= high_noise
+    ):
+        raise ValueError(
+            f"noise_percent must be positive, {low_noise:g} … {high_noise:g} % "
+            f"(got {shown(noise_percent)})"
+        )
     start, low, high = _start_and_bounds(beam, names, bounds)
     data = beam_data(beam)
     numbers = np.array([m.mode for m in measured])

@@ -10,6 +10,12 @@ or the same as TOML, an array of tables ``[[modes]]`` with those keys. ``mode`` 
 elastic mode number (1 = the lowest non-rigid mode); ``weight`` (default 1) multiplies the
 squared relative residual of that frequency, e.g. 1/σ² for a relative uncertainty σ.
 
+Values follow a config's number rules (:data:`waveabsorb.beam.description.Real`): a number
+is a TOML integer or float — never ``true`` or a string such as ``"0.95"`` — and finite;
+``mode`` is an integer (``1``, not ``1.0``). A CSV cell is read as the decimal it spells
+(``2``, ``0.95``, ``.5``, ``1e-3``), so the same rules apply to it. A refusal names the
+file, the row (``modes.0`` in TOML, ``line 3`` in CSV) and the key.
+
 Measured mode shapes (TOML only) pair the modes by MAC instead of by number: a top-level
 ``shape_dofs = ["w:7", "w:8", ...]`` names where the shape was measured (``w:N``,
 ``theta:N`` at beam node N, ``tip``) and each mode gives ``shape = [...]`` there (any
@@ -19,11 +25,15 @@ scale, any sign). ``mode`` is then only a label.
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from waveabsorb._checks import read_input_text
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from waveabsorb._checks import describe_validation_error, read_input_text, shown
+from waveabsorb.beam.description import Real
 
 COLUMNS = ("mode", "frequency_hz", "damping_ratio", "weight")
 SHAPE = "shape"
@@ -46,61 +56,97 @@ class MeasuredMode:
     shape_dofs: tuple[str, ...] = ()
 
 
+class _Row(BaseModel):
+    """A row's values under the config's number rules (:data:`~waveabsorb.beam.description.Real`
+    and its strict integers): a number is a TOML integer or float, never ``true`` or a
+    string such as ``"0.95"``; NaN and infinity are refused; ``mode`` is an integer."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    mode: int = Field(strict=True)
+    frequency_hz: Real
+    damping_ratio: Real | None = None
+    weight: Real | None = None
+    shape: list[Real] | None = None
+
+
+def _check_count(count: int, source: str) -> None:
+    if count > MAX_MODE:
+        raise ValueError(
+            f"{source}: {count} measured modes; at most {MAX_MODE} (modes 1..{MAX_MODE}, each "
+            "listed once)"
+        )
+
+
+def _check_columns(row: dict[str, object], source: str, place: str) -> None:
+    """Every key a known column, and the required ones given (an empty cell is ``None``)."""
+    unknown = [key for key in row if key not in (*COLUMNS, SHAPE)]
+    if unknown:
+        raise ValueError(f"{source}: unknown column {unknown[0]!r} (columns: {', '.join(COLUMNS)})")
+    for key in REQUIRED:
+        if row.get(key) is None:
+            raise ValueError(f"{source}: {place} has no {key}")
+
+
+def _typed(row: dict[str, object], where: str) -> _Row:
+    try:
+        return _Row.model_validate(row)
+    except ValidationError as exc:
+        raise ValueError(f"{where}{describe_validation_error(exc)}") from None
+
+
 def check_modes(
-    rows: list[dict[str, object]], source: str, shape_dofs: tuple[str, ...] = ()
+    rows: list[dict[str, object]],
+    source: str,
+    shape_dofs: tuple[str, ...] = (),
+    places: list[str] | None = None,
 ) -> tuple[MeasuredMode, ...]:
     """Validate rows of ``{column: value}`` (see the module docstring) into measured modes.
+
+    ``places`` names each row in messages (``modes.0`` for a TOML table, ``line 3`` for a
+    CSV line; default ``row 1``, ``row 2``, …).
 
     Raises
     ------
     ValueError
-        Unknown or missing columns, a mode number that is not 1..50 or repeats, a
-        frequency that is not positive, a damping ratio outside [0, 1), a weight ≤ 0.
+        Unknown or missing columns, a value that is not a number (a boolean, a string,
+        NaN or infinity; a mode that is not an integer), a mode number that is not 1..50
+        or repeats, a frequency that is not positive, a damping ratio outside [0, 1), a
+        weight ≤ 0. The message names the file, the row and the key.
     """
     if not rows:
         raise ValueError(f"{source}: no measured modes")
+    _check_count(len(rows), source)
+    places = places or [f"row {number}" for number in range(1, len(rows) + 1)]
     found = []
-    for number, row in enumerate(rows, start=1):
-        unknown = [key for key in row if key not in (*COLUMNS, SHAPE)]
-        if unknown:
+    for row, place in zip(rows, places, strict=True):
+        _check_columns(row, source, place)
+        separator = "." if place.startswith("modes.") else ": "
+        values = _typed({k: v for k, v in row.items() if v is not None}, source + ": " + place
+                        + separator)  # fmt: skip
+        mode = values.mode
+        if not 1 <= mode <= MAX_MODE:
             raise ValueError(
-                f"{source}: unknown column {unknown[0]!r} (columns: {', '.join(COLUMNS)})"
+                f"{source}: {place}: mode must be an integer 1..{MAX_MODE} (got {mode})"
             )
-        for key in REQUIRED:
-            if row.get(key) is None:
-                raise ValueError(f"{source}: row {number} has no {key}")
-        try:
-            values = {
-                k: None if v is None else float(v)  # type: ignore[arg-type]
-                for k, v in row.items()
-                if k != SHAPE
-            }
-        except (TypeError, ValueError):
-            raise ValueError(f"{source}: row {number} is not numbers ({row})") from None
-        mode = values["mode"]
-        if not (float(mode).is_integer() and 1 <= mode <= MAX_MODE):
+        frequency = values.frequency_hz
+        if not frequency > 0.0:
             raise ValueError(
-                f"{source}: row {number}: mode must be an integer 1..{MAX_MODE} (got {row['mode']})"
+                f"{source}: mode {mode}: a natural frequency must be positive "
+                f"(got frequency_hz = {shown(frequency)})"
             )
-        frequency = values["frequency_hz"]
-        if not (math.isfinite(frequency) and frequency > 0.0):
+        zeta = values.damping_ratio
+        if zeta is not None and not 0.0 <= zeta < 1.0:
             raise ValueError(
-                f"{source}: mode {int(mode)}: a natural frequency must be positive "
-                f"(got {frequency:g} Hz)"
+                f"{source}: mode {mode}: damping_ratio must be in [0, 1) (got {shown(zeta)})"
             )
-        zeta = values.get("damping_ratio")
-        if zeta is not None and not (math.isfinite(zeta) and 0.0 <= zeta < 1.0):
+        weight = 1.0 if values.weight is None else values.weight
+        if not weight > 0.0:
             raise ValueError(
-                f"{source}: mode {int(mode)}: damping_ratio must be in [0, 1) (got {zeta:g})"
+                f"{source}: mode {mode}: weight must be positive (got {shown(weight)})"
             )
-        weight = values.get("weight")
-        weight = 1.0 if weight is None else weight
-        if not (math.isfinite(weight) and weight > 0.0):
-            raise ValueError(
-                f"{source}: mode {int(mode)}: weight must be positive (got {weight:g})"
-            )
-        shape = _check_shape(row.get(SHAPE), shape_dofs, f"{source}: mode {int(mode)}")
-        found.append(MeasuredMode(int(mode), frequency, zeta, weight, shape, shape_dofs))
+        shape = _check_shape(values.shape, shape_dofs, f"{source}: mode {mode}")
+        found.append(MeasuredMode(mode, frequency, zeta, weight, shape, shape_dofs))
     numbers = [m.mode for m in found]
     if len(set(numbers)) != len(numbers):
         twice = next(n for n in numbers if numbers.count(n) > 1)
@@ -127,16 +173,16 @@ def _check_shape(shape, dofs: tuple[str, ...], where: str) -> tuple[float, ...] 
 
 
 def parse_measured(text: str, source: str) -> tuple[MeasuredMode, ...]:
-    """Measured modes from CSV or TOML text (TOML if it has a ``[[modes]]`` table)."""
-    if "[[modes]]" in text:
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"{source}: malformed TOML: {exc}") from None
+    """Measured modes from CSV or TOML text (TOML if it has a ``[[modes]]`` table or is a
+    TOML document with keys, such as ``modes = [{mode = 1, frequency_hz = 0.95}]``)."""
+    data = _toml(text, source)
+    if data:
         extra = [key for key in data if key not in ("modes", "shape_dofs")]
         if extra:
             raise ValueError(f"{source}: unknown key {extra[0]!r} (only [[modes]], shape_dofs)")
-        rows = data["modes"]
+        rows = data.get("modes")
+        if rows is None:
+            raise ValueError(f"{source}: no [[modes]] table")
         if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
             raise ValueError(f"{source}: modes must be an array of tables [[modes]]")
         dofs = data.get("shape_dofs", [])
@@ -146,25 +192,56 @@ def parse_measured(text: str, source: str) -> tuple[MeasuredMode, ...]:
             raise ValueError(
                 f"{source}: shape_dofs must be at most {MAX_SHAPE_DOFS} distinct names"
             )
-        return check_modes(rows, source, tuple(dofs))
-    lines = [line.strip() for line in text.splitlines() if line.strip()]
-    lines = [line for line in lines if not line.startswith("#")]
+        return check_modes(rows, source, tuple(dofs), [f"modes.{k}" for k in range(len(rows))])
+    lines = [(number, line.strip()) for number, line in enumerate(text.splitlines(), start=1)]
+    lines = [(number, line) for number, line in lines if line and not line.startswith("#")]
     if not lines:
         raise ValueError(f"{source}: the file is empty")
-    header = [cell.strip() for cell in lines[0].split(",")]
+    header = [cell.strip() for cell in lines[0][1].split(",")]
     if len(set(header)) != len(header):
-        raise ValueError(f"{source}: a column is named twice in the header {lines[0]!r}")
-    rows = []
-    for number, line in enumerate(lines[1:], start=2):
+        raise ValueError(f"{source}: a column is named twice in the header {lines[0][1]!r}")
+    _check_count(len(lines) - 1, source)  # before reading them
+    rows, places = [], []
+    for number, line in lines[1:]:
         cells = [cell.strip() for cell in line.split(",")]
         if len(cells) != len(header):
             raise ValueError(
                 f"{source}: line {number} has {len(cells)} cells for {len(header)} columns"
             )
-        rows.append({k: (v if v != "" else None) for k, v in zip(header, cells, strict=True)})
+        rows.append({k: _cell(v) for k, v in zip(header, cells, strict=True)})
+        places.append(f"line {number}")
     if not rows:  # an empty table still names its columns: check those first
-        check_modes([dict.fromkeys(header, "1")], source)
-    return check_modes(rows, source)
+        _check_columns(dict.fromkeys(header, ""), source, "the header")
+    return check_modes(rows, source, (), places)
+
+
+_INTEGER = re.compile(r"[+-]?\d{1,18}")  # a 64-bit integer; longer ones are read as floats
+_DECIMAL = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[+-]?(?:nan|inf|infinity)", re.I)
+
+
+def _cell(text: str) -> object:
+    """A CSV cell as the value it spells: an integer (``2``), a float (``0.95``, ``.5``,
+    ``1e-3``; ``nan`` and ``inf`` too, which the number rules then refuse), ``None`` for an
+    empty cell, else the text itself (``true`` is not a number)."""
+    if text == "":
+        return None
+    if _INTEGER.fullmatch(text):
+        return int(text)
+    if _DECIMAL.fullmatch(text):
+        return float(text)
+    return text
+
+
+def _toml(text: str, source: str) -> dict | None:
+    """The TOML document of a measured file, or ``None`` for CSV text (which is no TOML)."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        if "[[modes]]" in text:
+            raise ValueError(f"{source}: malformed TOML: {exc}") from None
+        return None
+    except RecursionError:  # tomllib recurses once per nesting level
+        raise ValueError(f"{source}: arrays or tables nested too deeply") from None
 
 
 def read_measured(path: str | Path) -> tuple[MeasuredMode, ...]:

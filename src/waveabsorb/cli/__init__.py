@@ -85,6 +85,7 @@ OPTION_OF_ARGUMENT: dict[str, str | tuple[str, ...]] = {
     "highpass_hz": "--highpass-hz",
     "saturation": "--saturation-v",
     "input_range": "--input-range",
+    "name": "--name",
     "samples": "--samples",
     "vary": "--vary",
     "scheduler": "--scheduler",

@@ -15,7 +15,7 @@ from waveabsorb.cli.common import (
 )
 from waveabsorb.cli.loop_options import law_options
 from waveabsorb.export.quantize import PRECISIONS
-from waveabsorb.export.targets import TARGETS
+from waveabsorb.export.targets import TARGETS, check_options
 
 _KEYS_HELP = """\b
 JSON keys: target, precision, files, sections, sample_period_s, input_unit, output_unit,
@@ -23,6 +23,17 @@ saturation, test_vector (input, output), quantization (max_pole_shift, max_zero_
 max_pole_radius, max_magnitude_error_db, controller_stable, loop_stable_design,
 loop_stable, mode1_damping_design, mode1_damping).
 """
+
+
+def _refuse_ignored(precision: str) -> None:
+    """Options typed that the chosen precision would ignore (as the law options do)."""
+    context = click.get_current_context()
+    typed = context.get_parameter_source("input_range") == click.core.ParameterSource.COMMANDLINE
+    if typed and precision != "q31":
+        raise click.UsageError(
+            f"these options would be ignored: --input-range (precision {precision} is floating "
+            "point; only q31 has an input full scale)"
+        )
 
 
 @click.command(epilog=_KEYS_HELP)
@@ -78,8 +89,9 @@ def export(
 
     if settings.dt is None:
         raise click.UsageError("export needs a sampled loop (drop --continuous)")
-    if saturation is not None and not saturation > 0:
-        raise ValueError(f"saturation must be a positive output limit (got {saturation!r})")
+    _refuse_ignored(precision)
+    check_options(saturation=saturation, input_range=input_range, precision=precision,
+                  name=name, target=target)  # fmt: skip
     beam = load_study(config).beam
     exported = export_controller(
         beam, settings, target=target, precision=precision, saturation=saturation,

@@ -159,6 +159,8 @@ def settings_from_options(kwargs: dict):
         from waveabsorb.controllers.designed import load_controller
 
         designed = load_controller(path)
+        if not continuous and ts is not None and ts > 0:  # a bad --ts is refused below
+            designed.check_sampling(ts)
         kwargs["law"] = "designed"
         zeros, poles = designed.zeros_rad_s, designed.poles_rad_s
         rational_gain = designed.gain

@@ -15,6 +15,8 @@ from waveabsorb._checks import bilinear_constant, check_dt
 from waveabsorb.controllers.zpk import Zpk
 
 _ORIGIN_TOLERANCE = 1e-12
+MAX_EXPONENT = 700.0
+"""Largest Re(r)·T of a root the matched map e^{rT} takes: e^709.8 is double's largest value."""
 
 
 def _continuous(tf: Zpk) -> Zpk:
@@ -34,6 +36,23 @@ def matched(tf: Zpk, dt: float) -> Zpk:
     return _matched(_continuous(tf), check_dt(dt))
 
 
+def beyond_matched(roots, dt: float) -> int | None:
+    """Index of the first root whose matched image e^{rT} overflows (Re(r)·T above
+    :data:`MAX_EXPONENT`), or ``None``."""
+    roots = np.asarray(roots, dtype=complex)
+    beyond = np.flatnonzero(roots.real * dt > MAX_EXPONENT)
+    return int(beyond[0]) if beyond.size else None
+
+
+def matched_overflow(root: complex, dt: float) -> str:
+    """Why ``root`` (rad/s) has no matched discretization at ``dt``: the end of a message."""
+    where = f"{root.real:g}" if root.imag == 0 else f"{root.real:g}{root.imag:+g}j"
+    return (
+        f"at {where} rad/s has no matched discretization at T = {dt:g} s: e^(rT) = "
+        f"e^{root.real * dt:.4g} overflows (Re(r)·T must be at most {MAX_EXPONENT:g})"
+    )
+
+
 def _matched(tf: Zpk, dt: float) -> Zpk:
     """Matched pole–zero discretization (thesis §III.B, eq. 3.18 with corrected signs).
 
@@ -43,6 +62,10 @@ def _matched(tf: Zpk, dt: float) -> Zpk:
     ``A·s^{−m}`` (m = poles minus zeros at the origin) against ``A·((z − 1)/T)^{−m}``,
     so integrators and differentiators are matched too.
     """
+    for kind, roots in (("zero", tf.zeros), ("pole", tf.poles)):
+        index = beyond_matched(roots, dt)
+        if index is not None:
+            raise ValueError(f"a controller {kind} {matched_overflow(roots[index], dt)}")
     m_poles, poles = _split_origin(tf.poles)
     m_zeros, zeros = _split_origin(tf.zeros)
     excess = tf.poles.size - tf.zeros.size

@@ -13,7 +13,7 @@ from functools import cached_property
 
 import numpy as np
 
-from waveabsorb._checks import read_only
+from waveabsorb._checks import read_only, shown
 from waveabsorb._display import Rows, Summary, count, num, roots
 
 _PAIR_TOLERANCE = 1e-9
@@ -22,7 +22,7 @@ _PAIR_TOLERANCE = 1e-9
 def _as_roots(values, name: str) -> np.ndarray:
     roots = np.atleast_1d(np.asarray(values, dtype=complex)).ravel()
     if not np.all(np.isfinite(roots)):
-        raise ValueError(f"{name} must be finite (got {values!r})")
+        raise ValueError(f"{name} must be finite (got {shown(values)})")
     return roots
 
 
@@ -63,10 +63,10 @@ class Zpk(Summary):
         object.__setattr__(self, "zeros", _as_roots(self.zeros, "zeros"))
         object.__setattr__(self, "poles", _as_roots(self.poles, "poles"))
         if not np.isfinite(self.gain):
-            raise ValueError(f"gain must be finite (got {self.gain!r})")
+            raise ValueError(f"gain must be finite (got {shown(self.gain)})")
         object.__setattr__(self, "gain", float(self.gain))
         if self.dt is not None and not (np.isfinite(self.dt) and self.dt > 0):
-            raise ValueError(f"dt must be a positive sampling period in s (got {self.dt!r})")
+            raise ValueError(f"dt must be a positive sampling period in s (got {shown(self.dt)})")
         if self.zeros.size > self.poles.size:
             raise ValueError(
                 f"improper transfer function: {self.zeros.size} zeros > {self.poles.size} poles"

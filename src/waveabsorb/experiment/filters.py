@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from waveabsorb._checks import shown
 from waveabsorb.experiment.records import check_record
 
 MAX_TAPS = 100_001
@@ -45,11 +46,15 @@ def isolate(
     fs = (t.size - 1) / (t[-1] - t[0])
     low = highpass_hz if band_hz is None else band_hz[0]
     cutoffs = [low] if band_hz is None else list(band_hz)
+    name = "highpass_hz" if band_hz is None else "band_hz"
     for value in cutoffs:
-        if not (np.isfinite(value) and 0 < value < 0.5 * fs):
-            raise ValueError(f"cutoff {value!r} Hz must lie in (0, Nyquist {0.5 * fs:g} Hz)")
+        number = not isinstance(value, bool) and isinstance(value, int | float | np.number)
+        if not (number and np.isfinite(value) and 0 < value < 0.5 * fs):
+            raise ValueError(
+                f"{name} must lie in (0, Nyquist {0.5 * fs:g} Hz) (got {shown(value)} Hz)"
+            )
     if band_hz is not None and not band_hz[0] < band_hz[1]:
-        raise ValueError(f"band_hz must be (low, high) with low < high (got {band_hz})")
+        raise ValueError(f"band_hz must be (low, high) with low < high (got {shown(band_hz)})")
     taps = numtaps if numtaps is not None else int(4 * fs / low) | 1
     if taps > MAX_TAPS:
         raise ValueError(

@@ -13,12 +13,13 @@ The record is a CSV file with a header row naming its columns; the first column 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from waveabsorb._checks import read_input_text
+from waveabsorb._checks import read_input_text, shown
 from waveabsorb._display import Rows, Summary, count, num
 from waveabsorb.experiment.rational_fit import PoleResidueFit, vector_fit
 from waveabsorb.experiment.records import MAX_RECORD_BYTES, MAX_RECORD_ROWS, check_record
@@ -26,6 +27,13 @@ from waveabsorb.experiment.records import MAX_RECORD_BYTES, MAX_RECORD_ROWS, che
 MIN_SEGMENTS = 4
 """Welch segments at least: fewer gives a coherence of ~1 whatever the noise."""
 DEFAULT_SEGMENTS = 8
+MIN_SEGMENT_SAMPLES = 16
+"""Samples of a Welch segment at least: fewer resolve nothing (a 16-point spectrum has 9
+lines)."""
+MAX_RESPONSE_RATIO = 1e150
+"""Largest ratio of the output's to the input's peak amplitude (and its inverse): H1 and the
+fit's residues (H·rad/s) and mass line (H·rad²/s²) are that ratio times their unit-scale
+values, which keeps them normal double-precision numbers."""
 MAX_MODES = 20
 STABLE_FREQUENCY = 0.01
 STABLE_DAMPING = 0.05
@@ -223,44 +231,55 @@ def estimate_frf(
         or not isinstance(modes, int | np.integer)
         or not (1 <= modes <= MAX_MODES)
     ):
-        raise ValueError(f"modes must be an integer in 1..{MAX_MODES} (got {modes!r})")
+        raise ValueError(f"modes must be an integer in 1..{MAX_MODES} (got {shown(modes)})")
     if segment_s is None:
         segment_s = duration / DEFAULT_SEGMENTS
-    if not (np.isfinite(segment_s) and 0.0 < segment_s):
-        raise ValueError(f"segment_s must be positive (got {segment_s!r})")
-    per_segment = round(segment_s * rate)
-    segments = int((t.size - per_segment) // (per_segment // 2) + 1) if per_segment else 0
-    if per_segment < 16 or segments < MIN_SEGMENTS:
-        raise ValueError(
-            f"segment_s = {segment_s:g} s gives {segments} Welch segments of {per_segment} "
-            f"samples in {duration:.4g} s (need ≥ {MIN_SEGMENTS} of ≥ 16): shorten it"
-        )
+    per_segment, segments = _check_segment(segment_s, t.size, rate)
+    # Welch and the fit run on the record scaled to unit amplitude (H1's value is the ratio
+    # of the scales times the unit-scale one): a record of any amplitude gives the same
+    # answer, and LAPACK never sees values near the ends of double's range (where its least
+    # squares fails, printing diagnostics on stdout).
+    x_scale, y_scale = float(np.max(np.abs(x))), float(np.max(np.abs(y)))
+    ratio = _response_scale(y_scale, x_scale, names)
     options = dict(fs=rate, window="hann", nperseg=per_segment, noverlap=per_segment // 2)
-    frequency, pxy = csd(x, y, **options)
-    _, pxx = welch(x, **options)
-    _, pyy = welch(y, **options)
+    frequency, pxy = csd(x / x_scale, y / y_scale, **options)
+    _, pxx = welch(x / x_scale, **options)
+    _, pyy = welch(y / y_scale, **options)
     if not np.all(pxx[1:] > 0.0):
         raise ValueError(f"the input {names[0]!r} has no power at some frequencies")
     with np.errstate(divide="ignore", invalid="ignore"):
-        h1 = pxy / pxx
+        unit_h1 = pxy / pxx
         coherence = np.where(pxx * pyy > 0.0, np.abs(pxy) ** 2 / (pxx * pyy), 0.0)
     nyquist = rate / 2.0
     if band_hz is None:
-        band_hz = (frequency[1], 0.8 * nyquist)
+        band_hz = (float(frequency[1]), 0.8 * nyquist)
     low, high = (float(v) for v in band_hz)
     if not (0.0 < low < high <= nyquist):
         raise ValueError(
-            f"band_hz must satisfy 0 < low < high ≤ Nyquist = {nyquist:g} Hz (got {band_hz})"
+            f"band_hz must satisfy 0 < low < high ≤ Nyquist = {nyquist:g} Hz "
+            f"(got {shown(tuple(band_hz))})"
         )
     inside = (frequency >= low) & (frequency <= high)
     omega = 2.0 * np.pi * frequency[inside]
-    model = vector_fit(omega, h1[inside], int(modes), weights=coherence[inside])
+    unit_model = vector_fit(omega, unit_h1[inside], int(modes), weights=coherence[inside])
+    h1 = unit_h1 * ratio
+    model = PoleResidueFit(
+        unit_model.poles_rad_s, unit_model.residues * ratio, unit_model.constant * ratio,
+        unit_model.mass_line * ratio,
+    )  # fmt: skip
     fitted = np.full(frequency.shape, np.nan + 0j)
-    fitted[inside] = model.evaluate(omega)
+    fitted[inside] = unit_model.evaluate(omega) * ratio
     weight = np.sqrt(coherence[inside])
-    error = np.linalg.norm(weight * (h1[inside] - fitted[inside])) / np.linalg.norm(
-        weight * h1[inside]
+    error = np.linalg.norm(weight * (unit_h1[inside] - unit_model.evaluate(omega))) / (
+        np.linalg.norm(weight * unit_h1[inside])
     )
+    numbers = (h1[1:], model.residues, model.constant, model.mass_line, fitted[inside])
+    if not all(np.all(np.isfinite(v)) for v in numbers):
+        raise ValueError(
+            f"{names[1]!r}/{names[0]!r}: H1 or its fit is not a finite number (the input has "
+            f"next to no power at some frequencies, or the columns' amplitude ratio {ratio:.3g} "
+            "is extreme)"
+        )
     found = []
     for k, (pole, residue) in enumerate(zip(model.poles_rad_s, model.residues, strict=True)):
         wn = abs(pole)
@@ -292,6 +311,55 @@ def estimate_frf(
     )
 
 
+def _check_segment(segment_s, samples: int, rate: float) -> tuple[int, int]:
+    """Samples per Welch segment and the number of half-overlapping segments, or a message
+    that says which way ``segment_s`` is wrong and by how much."""
+    number = not isinstance(segment_s, bool) and isinstance(segment_s, int | float | np.number)
+    if not (number and np.isfinite(segment_s) and segment_s > 0.0):
+        raise ValueError(f"segment_s must be a positive number of seconds (got {shown(segment_s)})")
+    # The longest segment that leaves MIN_SEGMENTS: (n − L) // (L // 2) + 1 ≥ MIN_SEGMENTS.
+    longest = 2 * samples // (MIN_SEGMENTS + 1)
+    while (
+        longest > MIN_SEGMENT_SAMPLES and (samples - longest) // (longest // 2) + 1 < MIN_SEGMENTS
+    ):
+        longest -= 1
+    if longest < MIN_SEGMENT_SAMPLES or (samples - longest) // (longest // 2) + 1 < MIN_SEGMENTS:
+        raise ValueError(
+            f"the record is too short for a Welch estimate: {samples} samples (need at least "
+            f"{MIN_SEGMENTS} half-overlapping segments of {MIN_SEGMENT_SAMPLES} samples)"
+        )
+    low_s, high_s = MIN_SEGMENT_SAMPLES / rate, longest / rate
+    per_segment = round(min(segment_s * rate, samples + 1.0))
+    if per_segment < MIN_SEGMENT_SAMPLES:
+        raise ValueError(
+            f"segment_s = {shown(segment_s)} s is too short: a segment needs at least "
+            f"{MIN_SEGMENT_SAMPLES} samples, {low_s:.4g} s at {rate:.4g} Hz (at most "
+            f"{high_s:.4g} s in this record)"
+        )
+    segments = (samples - per_segment) // (per_segment // 2) + 1 if per_segment <= samples else 0
+    if segments < MIN_SEGMENTS:
+        raise ValueError(
+            f"segment_s = {shown(segment_s)} s is too long: Welch averaging needs at least "
+            f"{MIN_SEGMENTS} half-overlapping segments, and the record holds {max(segments, 0)} "
+            f"of that length; at most {high_s:.4g} s (at least {low_s:.4g} s)"
+        )
+    return int(per_segment), int(segments)
+
+
+def _response_scale(y_scale: float, x_scale: float, names: tuple[str, str]) -> float:
+    """The ratio of the output's peak amplitude to the input's, within 1/R … R
+    (R = :data:`MAX_RESPONSE_RATIO`)."""
+    with np.errstate(over="ignore", under="ignore"):
+        ratio = y_scale / x_scale
+    if not (1.0 / MAX_RESPONSE_RATIO <= ratio <= MAX_RESPONSE_RATIO):
+        raise ValueError(
+            f"the output {names[1]!r} peaks at {y_scale:.3g} and the input {names[0]!r} at "
+            f"{x_scale:.3g}: their ratio must lie within 1e±{math.log10(MAX_RESPONSE_RATIO):.0f} "
+            "(H1 and its fit would leave double precision; rescale a column)"
+        )
+    return ratio
+
+
 def _stability(omega, h, weights, orders: int | None) -> tuple[StabilityOrder, ...]:
     """Fits of 1 … ``orders`` pole pairs, each pole marked stable against the order below."""
     if orders is None:
@@ -301,7 +369,9 @@ def _stability(omega, h, weights, orders: int | None) -> tuple[StabilityOrder, .
         or not isinstance(orders, int | np.integer)
         or not (1 <= orders <= MAX_MODES)
     ):
-        raise ValueError(f"stability_orders must be an integer in 1..{MAX_MODES} (got {orders!r})")
+        raise ValueError(
+            f"stability_orders must be an integer in 1..{MAX_MODES} (got {shown(orders)})"
+        )
     found: list[StabilityOrder] = []
     previous_f, previous_z = np.zeros(0), np.zeros(0)
     for order in range(1, int(orders) + 1):

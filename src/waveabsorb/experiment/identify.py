@@ -3,8 +3,8 @@
 A record of one decaying mode is x(t) ≈ A₀ e^{−σt} cos(ω_d t + φ) with σ = ζω_n and
 ω_d = ω_n √(1 − ζ²). From it:
 
-* :func:`frequency_hz` — ω_d/2π from the spectrum (Hann window, interpolated peak) or from
-  zero crossings;
+* :func:`~waveabsorb.experiment.spectrum.frequency_hz` — ω_d/2π from the spectrum (Hann
+  window, interpolated peak) or from zero crossings;
 * :func:`log_decrement` — eq. 4.2 between two amplitudes, ζ = ln(A₀/A)/(ω_n t), with ω_n
   from the measured ω_d: ζ = δ/√((ω_d t)² + δ²), δ = ln(A₀/A) (exact for the envelope; the
   printed ω_n t form assumes ω_n is known);
@@ -26,9 +26,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from waveabsorb._checks import shown
 from waveabsorb._display import Rows, Summary, num
 from waveabsorb.experiment.filters import isolate
 from waveabsorb.experiment.records import check_record
+from waveabsorb.experiment.spectrum import check_near, frequency_hz, spectral_peak
 
 MIN_CYCLES = 3
 """Fewest cycles of the mode a record must hold."""
@@ -36,56 +38,6 @@ MIN_CYCLES = 3
 
 PEAK_FLOOR = 0.1
 """The envelope fit stops at the first peak below this fraction of the largest (noise)."""
-
-
-def frequency_hz(
-    time_s, signal, *, near_hz: float | None = None, method: str = "spectrum"
-) -> float:
-    """Dominant frequency (Hz) of a record: ``"spectrum"`` or ``"zero-crossings"``.
-
-    The spectrum is tapered by a falling half-Hann window (a decay's start kept),
-    zero-padded ×8, and the peak (the largest, or the largest within ±30 % of
-    ``near_hz``) refined by a parabola through the log magnitudes.
-    Zero crossings of the de-meaned record are located by linear interpolation; crossings
-    closer than a quarter of the median spacing (noise) are merged.
-    """
-    t, x = check_record(time_s, signal)
-    dt = (t[-1] - t[0]) / (t.size - 1)
-    x = x - x.mean()
-    if method == "zero-crossings":
-        sign = np.signbit(x)
-        idx = np.flatnonzero(sign[1:] != sign[:-1])
-        if idx.size < 3:
-            raise ValueError("too few zero crossings to measure a frequency")
-        crossings = t[idx] - x[idx] * dt / (x[idx + 1] - x[idx])
-        spacing = np.median(np.diff(crossings))
-        kept = [crossings[0]]
-        for c in crossings[1:]:
-            if c - kept[-1] > 0.25 * spacing:
-                kept.append(c)
-        kept = np.asarray(kept)
-        half_periods = np.arange(kept.size)
-        slope = np.polyfit(half_periods, kept, 1)[0]
-        return float(0.5 / slope)
-    if method != "spectrum":
-        raise ValueError(f"method must be 'spectrum' or 'zero-crossings' (got {method!r})")
-    n_fft = 8 * 2 ** math.ceil(math.log2(x.size))
-    # A falling half-Hann taper: 1 at the start, where a decay is strongest, 0 at the end.
-    taper = 0.5 * (1.0 + np.cos(np.pi * np.arange(x.size) / x.size))
-    spectrum = np.abs(np.fft.rfft(x * taper, n_fft))
-    freqs = np.fft.rfftfreq(n_fft, dt)
-    search = np.ones(freqs.size, dtype=bool)
-    search[0] = False
-    if near_hz is not None:
-        if not (np.isfinite(near_hz) and 0 < near_hz < 0.5 / dt):
-            raise ValueError(f"near_hz must be in (0, Nyquist {0.5 / dt:g} Hz) (got {near_hz!r})")
-        search &= (freqs > 0.7 * near_hz) & (freqs < 1.3 * near_hz)
-    k = int(np.flatnonzero(search)[np.argmax(spectrum[search])])
-    if 0 < k < freqs.size - 1:
-        a, b, c = np.log(spectrum[k - 1 : k + 2] + 1e-300)
-        offset = 0.5 * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) != 0 else 0.0
-        return float(freqs[k] + offset * (freqs[1] - freqs[0]))
-    return float(freqs[k])
 
 
 @dataclass(frozen=True)
@@ -275,7 +227,7 @@ def envelope_fit(
     t, x = check_record(time_s, signal)
     f = frequency_hz(t, x) if frequency is None else float(frequency)
     if not (np.isfinite(f) and f > 0):
-        raise ValueError(f"frequency must be a positive number in Hz (got {f!r})")
+        raise ValueError(f"frequency must be a positive number in Hz (got {shown(f)})")
     if (t[-1] - t[0]) * f < MIN_CYCLES:
         raise ValueError(
             f"record too short: {(t[-1] - t[0]) * f:.3g} cycles of {f:.4g} Hz "
@@ -302,7 +254,7 @@ def envelope_fit(
         slope, intercept = np.polyfit(times - t[0], np.log(amplitude), 1, w=amplitude)
         sigma = -float(slope)
     else:
-        raise ValueError(f"method must be 'peaks' or 'hilbert' (got {method!r})")
+        raise ValueError(f"method must be 'peaks' or 'hilbert' (got {shown(method)})")
     omega_d = 2 * math.pi * f
     zeta = sigma / math.hypot(omega_d, sigma)
     return EnvelopeFit(f, sigma, float(np.exp(intercept)), float(zeta), int(keep.sum()))
@@ -379,6 +331,8 @@ def identify_decay(
     (1.0, 0.004)
     """
     t, x = check_record(time_s, signal)
+    if mode_hz is not None:  # before any filtering: a bad value is refused at once
+        check_near(mode_hz, (t[-1] - t[0]) / (t.size - 1), "mode_hz")
     if highpass_hz is not None:
         t, x = isolate(t, x, highpass_hz=highpass_hz)
     # Fit a record of unit scale: damping is scale-free, and LAPACK's least squares fails
@@ -387,7 +341,7 @@ def identify_decay(
     if scale == 0.0:
         raise ValueError("no decay: the signal is zero")
     x = x / scale
-    rough = frequency_hz(t, x, near_hz=mode_hz)
+    rough = spectral_peak(t, x, mode_hz, "mode_hz")
     fit = envelope_fit(t, x, frequency=rough)
     # A decay must be measurable: at least 1 % amplitude loss over the record.
     if fit.decay_rate_per_s * (t[-1] - t[0]) < 0.01:

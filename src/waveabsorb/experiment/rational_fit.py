@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from waveabsorb._checks import shown
+
 ITERATIONS = 30
 """Pole relocations (converged poles move by < 1e-10 relative; the loop stops early then)."""
 START_DAMPING = 0.01
@@ -106,9 +108,14 @@ def vector_fit(
     omega = np.asarray(omega_rad_s, dtype=float)
     h = np.asarray(response, dtype=complex)
     if isinstance(pairs, bool) or not isinstance(pairs, int | np.integer) or pairs < 1:
-        raise ValueError(f"modes must be a positive integer (got {pairs!r})")
-    if omega.ndim != 1 or omega.shape != h.shape or np.any(omega <= 0.0):
+        raise ValueError(f"modes must be a positive integer (got {shown(pairs)})")
+    if omega.ndim != 1 or omega.shape != h.shape or not np.all(omega > 0.0):
         raise ValueError("omega_rad_s must be positive and match the response's shape")
+    # LAPACK's least squares and eigensolvers print diagnostics on stdout for NaN or inf.
+    if not (np.all(np.isfinite(omega)) and np.all(np.isfinite(h))):
+        raise ValueError("response and omega_rad_s must be finite")
+    if weights is not None and not np.all(np.isfinite(weights)):
+        raise ValueError("weights must be finite")
     if omega.size < 4 * pairs + 2:
         raise ValueError(
             f"modes = {pairs} needs at least {4 * pairs + 2} frequencies in the band "

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from waveabsorb._checks import read_input_text
+from waveabsorb._checks import read_input_text, shown
 
 MIN_SAMPLES = 32
 """Shortest record accepted."""
@@ -18,7 +18,10 @@ def check_record(time_s, signal) -> tuple[np.ndarray, np.ndarray]:
     t = np.asarray(time_s, dtype=float)
     x = np.asarray(signal, dtype=float)
     if t.ndim != 1 or x.ndim != 1 or t.size != x.size:
-        raise ValueError(f"time and signal must be 1-D of equal length (got {t.shape}, {x.shape})")
+        raise ValueError(
+            f"time and signal must be 1-D of equal length (got shapes {shown(t.shape)} and "
+            f"{shown(x.shape)})"
+        )
     if t.size < MIN_SAMPLES:
         raise ValueError(f"record too short: {t.size} samples (need at least {MIN_SAMPLES})")
     for name, values in (("time", t), ("signal", x)):
@@ -28,7 +31,7 @@ def check_record(time_s, signal) -> tuple[np.ndarray, np.ndarray]:
     steps = np.diff(t)
     if np.any(steps <= 0):
         row = int(np.flatnonzero(steps <= 0)[0]) + 1
-        raise ValueError(f"time is not strictly increasing (at row {row}: {t[row]!r})")
+        raise ValueError(f"time is not strictly increasing (at row {row}: {shown(t[row])})")
     if np.max(np.abs(steps - steps.mean())) > 1e-3 * steps.mean():
         raise ValueError("time is not uniformly sampled (steps differ by more than 0.1 %)")
     if np.ptp(x) == 0:

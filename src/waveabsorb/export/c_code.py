@@ -241,7 +241,7 @@ def _q31_sources(stored: StoredController, prefix: str, n: int, comment: str, gu
     rows = ",\n".join("    {" + ", ".join(str(v) for v in c) + "}" for c in fp.coefficients)
     fracs = ", ".join(str(f) for f in fp.fracs)
     limit = stored.sections.saturation
-    limit_q = None if limit is None else min(2**31 - 1, round(limit / fp.output_scale * 2**31))
+    limit_q = fp.limit_code(limit)
     header = f"""{comment}#ifndef {guard}
 #define {guard}
 

@@ -23,7 +23,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from waveabsorb.export.sections import ControllerSections, sections_zpk
+from waveabsorb._checks import shown
+from waveabsorb.export.reference import Q31_MAX
+from waveabsorb.export.sections import ControllerSections, check_scale, sections_zpk
 
 if TYPE_CHECKING:
     from waveabsorb.loop.setup import LoopSetup
@@ -62,6 +64,16 @@ class FixedPoint:
         """Full scale of the output (output units)."""
         return self.scales[-1]
 
+    def limit_code(self, saturation: float | None) -> int | None:
+        """The output limit as a Q31 code (``None`` for none): a limit at or above the full
+        scale never binds, so it is the largest code (the ratio is not formed then: it can
+        exceed double's range)."""
+        if saturation is None:
+            return None
+        if saturation >= self.output_scale:
+            return Q31_MAX
+        return min(Q31_MAX, round(saturation / self.output_scale * Q31))
+
 
 @dataclass(frozen=True)
 class StoredController:
@@ -97,22 +109,31 @@ def store(
     precision
         One of :data:`PRECISIONS`.
     input_range
-        R, the largest |input| the target sees (input units); required for ``q31``.
+        R, the largest |input| the target sees (input units), in
+        :data:`~waveabsorb.export.sections.EXPORT_SCALE`; required for ``q31``, ignored
+        otherwise.
 
     Returns
     -------
     StoredController
     """
     if precision not in PRECISIONS:
-        raise ValueError(f"precision must be one of {PRECISIONS} (got {precision!r})")
+        raise ValueError(f"precision must be one of {PRECISIONS} (got {shown(precision)})")
     sos = sections.sos
     if precision == "float64":
         return StoredController(precision, sections, sos.copy())
     if precision == "float32":
         return StoredController(precision, sections, sos.astype(np.float32).astype(float))
-    if input_range is None or not (np.isfinite(input_range) and input_range > 0):
-        raise ValueError(f"input_range must be a positive input full scale (got {input_range!r})")
-    fixed = _fixed_point(sos, float(input_range))
+    if input_range is None:
+        raise ValueError("input_range must be given for q31: the input full scale")
+    fixed = _fixed_point(sos, check_scale(input_range, "input_range", "input full scale"))
+    limit = sections.saturation
+    if limit is not None and fixed.limit_code(limit) == 0:
+        raise ValueError(
+            f"saturation = {shown(limit)} is below the q31 output's resolution "
+            f"({fixed.output_scale / Q31:.3g}, its full scale / 2³¹): the output would be "
+            "held at zero"
+        )
     return StoredController(precision, sections, _effective(fixed), fixed)
 
 
@@ -136,7 +157,9 @@ def node_bounds(sos: np.ndarray) -> np.ndarray:
     if radius >= 1.0:
         raise ValueError("the controller has a pole on or outside the unit circle: no bounded "
                          "fixed-point scaling exists (export it in floating point)")  # fmt: skip
-    length = int(min(L1_MAX_SAMPLES, max(256, math.ceil(60.0 / max(-math.log(radius), 1e-12)))))
+    # Poles at z = 0 (a pole far left of the s-plane maps to e^(pT) = 0) decay at once.
+    decay = -math.log(radius) if radius > 0.0 else math.inf
+    length = int(min(L1_MAX_SAMPLES, max(256, math.ceil(60.0 / max(decay, 1e-12)))))
     impulse = np.zeros(length)
     impulse[0] = 1.0
     x = impulse

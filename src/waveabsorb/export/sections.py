@@ -21,11 +21,32 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from waveabsorb._checks import shown
 from waveabsorb.controllers.zpk import Zpk
 
 if TYPE_CHECKING:
     from waveabsorb.beam.description import Beam
     from waveabsorb.loop.setup import LoopSetup
+
+
+EXPORT_SCALE = (1e-12, 1e12)
+"""Accepted output limit (``saturation``) and q31 input full scale (``input_range``), in the
+exported units (V, rad or N·m). Wider than any real D/A or sensor range, and the span the
+transducer constants (1e-12 … 1e6 per volt) give volts of 1e-6 … 1e6 V, the hardware's
+range; beyond it a value is a typo, and q31's scales (input range × the controller's gain
+sums) would leave double precision's comfortable range."""
+
+
+def check_scale(value, name: str, what: str) -> float:
+    """A positive finite number within :data:`EXPORT_SCALE` (``what``: e.g. "output limit")."""
+    low, high = EXPORT_SCALE
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ValueError(f"{name} must be a number (got {shown(value)})")
+    if not (np.isfinite(value) and low <= value <= high):
+        raise ValueError(
+            f"{name} must be a positive {what} in [{low:g}, {high:g}] (got {shown(value)})"
+        )
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -164,7 +185,7 @@ def export_sections(
     transducers
         Input sensor volts and output actuator volts instead of rad and N·m.
     saturation
-        Output limit (output units), > 0; ``None`` for none.
+        Output limit (output units) in :data:`EXPORT_SCALE`; ``None`` for none.
 
     Returns
     -------
@@ -182,8 +203,8 @@ def export_sections(
     settings = setup.settings
     if settings.dt is None:
         raise ValueError("only a sampled loop can be exported: give a sampling period dt")
-    if saturation is not None and not (np.isfinite(saturation) and saturation > 0):
-        raise ValueError(f"saturation must be a positive output limit (got {saturation!r})")
+    if saturation is not None:
+        saturation = check_scale(saturation, "saturation", "output limit")
     scale, units = -1.0, ("rad", "N·m")
     if transducers:
         if beam.patch is None:

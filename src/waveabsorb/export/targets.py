@@ -5,12 +5,16 @@ from __future__ import annotations
 
 import inspect
 import json
+import keyword
 import math
+import re
+import sys
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from waveabsorb._checks import shown
 from waveabsorb._display import Rows, Summary, num
 from waveabsorb.export import reference
 from waveabsorb.export.c_code import c_identifier, c_sources
@@ -21,7 +25,7 @@ from waveabsorb.export.quantize import (
     quantization_report,
     store,
 )
-from waveabsorb.export.sections import export_sections
+from waveabsorb.export.sections import check_scale, export_sections
 
 if TYPE_CHECKING:
     from waveabsorb.beam.description import Beam
@@ -30,6 +34,66 @@ if TYPE_CHECKING:
 TARGETS: tuple[str, ...] = ("c", "json", "python")
 DEFAULT_INPUT_RANGE_V = 10.0
 """The A/D's ±10 V (thesis §IV.A): the q31 input full scale with transducer scaling."""
+MAX_NAME_CHARACTERS = 40
+"""Longest ``name``: with the longest suffix (``_cmsis_coefficients``) a symbol stays within
+the 63 initial characters C99 guarantees significant in an identifier."""
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+_STANDARD_MODULES = frozenset(m.lower() for m in sys.stdlib_module_names)
+
+
+def check_options(
+    *, saturation, input_range, precision: str, name: str | None, target: str
+) -> tuple[float | None, float | None]:
+    """The checks of :func:`export_controller`'s options that need no beam: the target and
+    precision known, ``saturation`` and ``input_range`` within
+    :data:`~waveabsorb.export.sections.EXPORT_SCALE` (``input_range`` for q31 only), a
+    given ``name`` an identifier (:func:`check_name`). Returns the two numbers as floats."""
+    if target not in TARGETS:
+        raise ValueError(f"target must be one of {TARGETS} (got {shown(target)})")
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {PRECISIONS} (got {shown(precision)})")
+    if saturation is not None:
+        saturation = check_scale(saturation, "saturation", "output limit")
+    if input_range is not None:
+        if precision != "q31":
+            raise ValueError(
+                f"input_range is the q31 input full scale: precision {precision} has none "
+                "(it would be ignored)"
+            )
+        input_range = check_scale(input_range, "input_range", "input full scale")
+    if name is not None:
+        check_name(name, "", target)
+    return saturation, input_range
+
+
+def check_name(name: str | None, beam_name: str, target: str) -> str:
+    """The symbol prefix and file name of an export: ``name`` (lower-cased), or the beam's
+    name made an identifier (``fss-beam`` → ``fss_beam``) when ``name`` is ``None``.
+
+    A given ``name`` must be an ASCII identifier of at most :data:`MAX_NAME_CHARACTERS`;
+    for the Python target the module must not be a keyword or shadow a standard-library
+    module (``os.py`` would be imported instead of ``os`` by every script beside it; the
+    comparison ignores case, as macOS and Windows file systems do).
+    """
+    if name is not None:
+        if not isinstance(name, str) or not _IDENTIFIER.fullmatch(name):
+            raise ValueError(
+                f"name must be an identifier: ASCII letters, digits and _, not starting with a "
+                f"digit (got {shown(name)})"
+            )
+        if len(name) > MAX_NAME_CHARACTERS:
+            raise ValueError(
+                f"name must be at most {MAX_NAME_CHARACTERS} characters (got {len(name)})"
+            )
+    prefix = c_identifier(name if name is not None else beam_name)
+    if target == "python" and (keyword.iskeyword(prefix) or prefix in _STANDARD_MODULES):
+        what = "a Python keyword" if keyword.iskeyword(prefix) else "a standard-library module"
+        given = f"name {name!r}" if name is not None else f"the beam's name {beam_name!r}"
+        advice = "choose another" if name is not None else "pass --name"
+        raise ValueError(
+            f"{given} would write {prefix}.py, which is {what}: {advice} (e.g. {prefix}_ctl)"
+        )
+    return prefix
 
 
 class ReferenceController:
@@ -61,11 +125,7 @@ class ReferenceController:
         else:
             self._coefficients = [tuple(c) for c in fixed.coefficients]
             self._fracs = list(fixed.fracs)
-            self._limit = (
-                None
-                if sections.saturation is None
-                else min(reference.Q31_MAX, round(sections.saturation / fixed.output_scale * 2**31))
-            )
+            self._limit = fixed.limit_code(sections.saturation)
         self.reset()
 
     def reset(self) -> None:
@@ -151,14 +211,17 @@ def export_controller(
     precision
         ``"float64"``, ``"float32"`` or ``"q31"``.
     saturation
-        Output limit (output units, > 0) with anti-windup, or ``None``.
+        Output limit (output units) with anti-windup, or ``None``; in
+        :data:`~waveabsorb.export.sections.EXPORT_SCALE`.
     transducers
         Sensor volts in, actuator volts out (the patch's gains), instead of rad and N·m.
     input_range
-        The q31 input full scale (input units); default ±10 V of the A/D with transducers,
-        else the angle the sensor reads at 10 V.
+        The q31 input full scale (input units), in
+        :data:`~waveabsorb.export.sections.EXPORT_SCALE`; default ±10 V of the A/D with
+        transducers, else the angle the sensor reads at 10 V. Only q31 has one: a value for
+        a floating-point precision is refused, not ignored.
     name
-        The symbol prefix and file name (default: the beam's name).
+        The symbol prefix and file name (default: the beam's name); see :func:`check_name`.
 
     Returns
     -------
@@ -174,10 +237,11 @@ def export_controller(
     """
     from waveabsorb.loop.setup import build_loop
 
-    if target not in TARGETS:
-        raise ValueError(f"target must be one of {TARGETS} (got {target!r})")
-    if precision not in PRECISIONS:
-        raise ValueError(f"precision must be one of {PRECISIONS} (got {precision!r})")
+    saturation, input_range = check_options(
+        saturation=saturation, input_range=input_range, precision=precision, name=name,
+        target=target,
+    )  # fmt: skip
+    prefix = check_name(name, beam.name, target)
     setup = build_loop(beam, settings)
     sections = export_sections(setup, beam, transducers=transducers, saturation=saturation)
     if precision == "q31" and input_range is None:
@@ -191,7 +255,6 @@ def export_controller(
         amplitude = 1e-3  # a milliradian: the scale of the FSS sensor angle
     inputs = test_inputs(16, amplitude)
     vector = tuple((float(x), float(controller.step(x))) for x in inputs)
-    prefix = c_identifier(name or beam.name)
     if target == "c":
         files = c_sources(stored, prefix, list(vector)).files
     elif target == "json":
@@ -226,7 +289,19 @@ def json_text(stored: StoredController, report: QuantizationReport, vector) -> s
             "input_scale": fp.input_scale,
             "section_scales": list(fp.scales),
         }
-    return json.dumps(document, indent=1, allow_nan=False, default=str) + "\n"
+    return json.dumps(_finite(document), indent=1, allow_nan=False, default=str) + "\n"
+
+
+def _finite(value):
+    """JSON has no infinity or NaN: such a number (a gain-0 controller's magnitude error,
+    an undefined damping ratio) is written as ``null``."""
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def python_module(stored: StoredController, vector) -> str:
@@ -246,6 +321,7 @@ def python_module(stored: StoredController, vector) -> str:
         "FRACS": list(fixed.fracs) if fixed else None,
         "INPUT_SCALE": fixed.input_scale if fixed else None,
         "OUTPUT_SCALE": fixed.output_scale if fixed else None,
+        "SATURATION_Q31": fixed.limit_code(stored.sections.saturation) if fixed else None,
         "TEST_VECTOR": [list(v) for v in vector],
     }
     constants = "\n".join(f"{k} = {v!r}" for k, v in data.items())
@@ -277,10 +353,7 @@ class Controller:
         q = value / INPUT_SCALE * 2147483648.0
         code = int(q + 0.5) if q >= 0 else int(q - 0.5)
         code = max(Q31_MIN, min(Q31_MAX, code))
-        limit = None
-        if SATURATION is not None:
-            limit = min(Q31_MAX, round(SATURATION / OUTPUT_SCALE * 2**31))
-        y = step_q31(COEFFICIENTS, FRACS, self.states, code, limit)
+        y = step_q31(COEFFICIENTS, FRACS, self.states, code, SATURATION_Q31)
         return y / 2147483648.0 * OUTPUT_SCALE
 
 

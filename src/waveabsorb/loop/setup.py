@@ -25,9 +25,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from waveabsorb._checks import check_count, check_positive
+from waveabsorb._checks import check_count, check_positive, shown
 from waveabsorb._display import Rows, Summary, listing, num
 from waveabsorb.beam.modal import ModalModel, default_mode_count, modal_analysis
+from waveabsorb.controllers.designed import MAX_CONTROLLER_ROOTS, MAX_ROOT_RAD_S
 from waveabsorb.controllers.discretize import _matched
 from waveabsorb.controllers.fractional import check_band
 from waveabsorb.controllers.laws import (
@@ -59,13 +60,13 @@ DEFAULT_DT_S = 0.01
 
 def _number(value, name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise ValueError(f"{name} must be a number (got {value!r})")
+        raise ValueError(f"{name} must be a number (got {shown(value)})")
     return float(value)
 
 
-MAX_ROOT_RAD_S = 1e10
-MAX_ROOTS = 64
-"""A rational law's roots: at most 64, each of magnitude ≤ 1e10 rad/s (the band's limit)."""
+MAX_ROOTS = MAX_CONTROLLER_ROOTS
+"""A rational law's roots: at most 64, each of magnitude ≤ 1e10 rad/s (the band's limit),
+as a controller file's (:mod:`waveabsorb.controllers.designed` holds the bounds)."""
 
 
 def _roots(values, name: str) -> tuple[complex, ...]:
