@@ -6,6 +6,7 @@ line on stderr and exit with status 2; there are no tracebacks for user mistakes
 
 from __future__ import annotations
 
+import errno
 import re
 import sys
 from signal import SIGTERM
@@ -101,6 +102,8 @@ OPTION_OF_ARGUMENT: dict[str, str | tuple[str, ...]] = {
     "refine_runs": "--refine-runs",
     "check_points": "--check-points",
     "min_decay_per_s": "--min-decay-per-s",
+    "candidates": "--candidates",
+    "actuators": "--actuators",
 }
 # Where a library message names an argument: at its start, before " = " or " must", or,
 # for names with an underscore (never ordinary words), anywhere.
@@ -245,13 +248,14 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         return _fail(option_message(str(exc), _options_of(args)))
     except FileExistsError as exc:
-        return _fail(f"{exc.filename} exists; pass --force to overwrite it")
+        return _fail(_exists_message(exc, args))
     except BrokenPipeError:  # the reader went away (e.g. `| head`): nothing more to say
         _silence_stdout()
         return 0
     except OSError as exc:  # missing files, unwritable paths, a full disk
         detail = f"{exc.filename}: {exc.strerror}" if exc.filename and exc.strerror else exc
-        return _fail(str(detail))
+        blocked = _blocked(exc.filename) if exc.errno in _BLOCKED_ERRNOS else None
+        return _fail(blocked or str(detail))
     except Exception as exc:
         cause = _interrupted_cause(exc)
         if cause is not None:  # an interrupt that surfaced through a compiled call
@@ -264,6 +268,32 @@ def main(argv: list[str] | None = None) -> int:
         for signum, handler in previous.items():
             signal.signal(signum, handler)
     return result if isinstance(result, int) else 0
+
+
+_BLOCKED_ERRNOS = (errno.ENOTDIR, errno.EEXIST, errno.EACCES, errno.EPERM, errno.EROFS)
+"""Errors of an output path that :func:`_blocked` may explain better than strerror."""
+
+
+def _blocked(filename) -> str | None:
+    """The real reason an output path cannot be made (a folder above it is a file, ...)."""
+    from waveabsorb.report.files import blocked_path
+
+    return blocked_path(filename) if isinstance(filename, str) and filename else None
+
+
+def _exists_message(exc: FileExistsError, args: list[str]) -> str:
+    """The message for a path in the way: "pass --force" only where --force would help, not
+    where a folder above the path is a file, nor where the path is a file that a folder was
+    to be made in (--force given)."""
+    from pathlib import Path
+
+    name = exc.filename
+    reason = _blocked(name)
+    if reason is not None:
+        return reason
+    if name and "--force" in args and Path(name).exists() and not Path(name).is_dir():
+        return f"{name} is a file where a folder is needed (--force replaces files, not that)"
+    return f"{name} exists; pass --force to overwrite it"
 
 
 def _silence_stdout() -> None:

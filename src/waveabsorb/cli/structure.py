@@ -7,6 +7,8 @@ something for a beam are refused for a structure rather than ignored.
 
 from __future__ import annotations
 
+import contextlib
+
 import click
 
 from waveabsorb.cli.common import (
@@ -189,6 +191,13 @@ def run_command(structure, out_dir: str, force: bool, as_json: bool) -> None:
 
     names = (STRUCTURE_MODES, STRUCTURE_DAMPING) if structure.actuators else (STRUCTURE_MODES,)
     check_outputs(out_dir, names, force)
+    if structure.actuators:  # refuse a model too large for the loop before any work
+        from waveabsorb.structure.closed_loop import check_loop_size
+        from waveabsorb.structure.fe import check_all_modes
+        from waveabsorb.structure.sensors import with_sensor_nodes
+
+        check_loop_size(structure)
+        check_all_modes(with_sensor_nodes(structure)[0])
     modes = _modes(structure, 10)
     files = {STRUCTURE_MODES: mode_shapes_png(modes)}
     document = {"modes": structure_modes_document(modes)}
@@ -222,8 +231,9 @@ JSON keys: modes, placements (nodes, min_damping, damping per mode), best first.
 @click.command(epilog=_PLACEMENT_KEYS)
 @config_argument
 @click.option(
-    "--candidates", required=True, metavar="N1,N2,…", help="Comma-separated joint node ids to try."
-)
+    "--candidates", required=True, metavar="N1,N2,…",
+    help="Comma-separated joint node ids to try, each once.",
+)  # fmt: skip
 @click.option("--actuators", type=int, default=2, show_default=True, help="Joints to control.")
 @click.option(
     "--count", type=int, default=5, show_default=True, help="Number of modes to damp (the first N)."
@@ -237,7 +247,10 @@ JSON keys: modes, placements (nodes, min_damping, damping per mode), best first.
 def placement(config, candidates, actuators, count, kind, scheduler, as_json) -> None:
     """Which joints of the structure in CONFIG to control: every set of --actuators joints
     among --candidates, each designed joint by joint, ranked by the smallest closed-loop
-    damping of the first --count modes (exact model)."""
+    damping of the first --count modes (exact model).
+
+    At most 1,000 sets (docs/limits.md). Once the first set is done, an estimate of the
+    whole study's time is printed on stderr; on a terminal a progress bar follows it."""
     from waveabsorb.report.serialize_structure import placement_document
     from waveabsorb.structure.study import placement_study
 
@@ -245,7 +258,10 @@ def placement(config, candidates, actuators, count, kind, scheduler, as_json) ->
     if structure is None:
         raise click.UsageError("placement needs a structure config ([structure] table)")
     nodes = [c.strip() for c in candidates.split(",") if c.strip()]
-    results = placement_study(structure, nodes, actuators, count, kind=kind, scheduler=scheduler)
+    with _placement_progress(as_json) as progress:
+        results = placement_study(
+            structure, nodes, actuators, count, kind=kind, scheduler=scheduler, progress=progress
+        )
     document = placement_document(results, count)
     if as_json:
         print_json(document)
@@ -253,3 +269,66 @@ def placement(config, candidates, actuators, count, kind, scheduler, as_json) ->
     rows = [(", ".join(p.nodes), p.score, *p.damping) for p in results]
     columns = ["joints", "min_damping"] + [f"mode {k + 1}" for k in range(count)]
     print_table(f"{structure.name}: placements, best first", columns, rows)
+
+
+def duration_text(seconds: float) -> str:
+    """A duration as a person reads it: ``0.42 s``, ``38 s``, ``7.8 min``, ``2.1 h``."""
+    if seconds < 10:
+        return f"{seconds:.2g} s"
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 90 * 60:
+        return f"{seconds / 60:.2g} min"
+    return f"{seconds / 3600:.2g} h"
+
+
+@contextlib.contextmanager
+def _placement_progress(as_json: bool):
+    """The study's ``progress``: the estimate line on stderr once the first placement is
+    timed, and a rich progress bar on stderr, only on a terminal and never with --json
+    (stdout keeps the one JSON document or the table)."""
+    import sys
+    import time
+
+    from waveabsorb.structure.study import estimate_s
+
+    bar = None
+    state: dict = {}
+
+    def progress(done: int, total: int, workers: int) -> None:
+        nonlocal bar
+        if done == 0:
+            state["start"] = time.perf_counter()
+            return
+        if done == 1 and total > 1:
+            first = time.perf_counter() - state["start"]
+            guess = estimate_s(first, total, workers)
+            click.echo(
+                f"waveabsorb: placement: {total:,} placements; the first took "
+                f"{duration_text(first)}: about {duration_text(guess)} in all",
+                err=True,
+            )
+            if not as_json and sys.stderr.isatty():
+                from rich.console import Console
+                from rich.progress import (
+                    BarColumn,
+                    MofNCompleteColumn,
+                    Progress,
+                    TextColumn,
+                    TimeRemainingColumn,
+                )
+
+                bar = Progress(
+                    TextColumn("placements"), BarColumn(), MofNCompleteColumn(),
+                    TimeRemainingColumn(), console=Console(stderr=True), transient=True,
+                )  # fmt: skip
+                bar.start()
+                state["task"] = bar.add_task("placements", total=total, completed=1)
+        if bar is not None:
+            bar.update(state["task"], completed=done)
+
+    try:
+        yield progress
+    finally:
+        if bar is not None:
+            bar.stop()

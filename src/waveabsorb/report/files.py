@@ -51,9 +51,41 @@ def _check_path(path: str | Path, what: str) -> Path:
     return Path(path)
 
 
+def blocked_path(path: str | Path) -> str | None:
+    """Why ``path`` cannot be created whatever ``force`` says, or ``None``: a folder above it
+    that is a file (or a link to nothing, a device), or one that cannot be written.
+
+    Only the folders above ``path`` are examined (``path`` itself is the caller's to judge).
+    The message names ``path`` and the folder at fault, e.g. ``cannot write out/a.csv: out
+    is a file, not a folder``. Unwritable is what :func:`os.access` says (the superuser may
+    write where the permission bits say no; a read-only file system refuses everyone).
+    """
+    target = Path(path)
+    for folder in target.parents:
+        if folder.is_symlink() and not folder.exists():
+            return f"cannot write {target}: {folder} is a link to nothing, not a folder"
+        if not folder.exists():
+            continue
+        if not folder.is_dir():
+            kind = "a file" if folder.is_file() else "a special file"
+            return f"cannot write {target}: {folder} is {kind}, not a folder"
+        if not os.access(folder, os.W_OK | os.X_OK):
+            return f"cannot write {target}: the folder {folder} is not writable"
+        return None
+    return None
+
+
+def _unblocked(path: Path) -> None:
+    reason = blocked_path(path)
+    if reason is not None:
+        raise ValueError(reason)
+
+
 def check_file(path: str | Path, force: bool) -> Path:
-    """Refuse early an output file that exists (without ``force``) or names a folder."""
+    """Refuse early an output file that exists (without ``force``), names a folder, or
+    cannot be created (a folder above it is a file or is not writable)."""
     target = _check_path(path, "file")
+    _unblocked(target)
     if target.is_dir():
         raise ValueError(f"{target} is a folder, not a file name")
     if target.is_symlink() or (target.exists() and not target.is_file()):
@@ -86,7 +118,8 @@ def write_atomic(path: str | Path, data: str | bytes, *, force: bool = False) ->
     FileExistsError
         If ``path`` exists and ``force`` is false.
     ValueError
-        If ``path`` is empty or a folder.
+        If ``path`` is empty or a folder, or a folder above it is a file or not writable
+        (:func:`blocked_path`).
     """
     target = check_file(path, force)
     try:
@@ -95,7 +128,8 @@ def write_atomic(path: str | Path, data: str | bytes, *, force: bool = False) ->
             dir=target.parent, prefix=f".{target.name}.", suffix=".tmp"
         )
     except OSError as exc:  # name the target, not the hidden temporary file
-        raise OSError(exc.errno, exc.strerror, str(target)) from None
+        _unblocked(target)  # a file put in the way since the check: say so, not "exists"
+        raise _named(exc, target) from None
     try:
         with os.fdopen(handle, "wb") as stream:
             stream.write(_encode(data))
@@ -107,9 +141,16 @@ def write_atomic(path: str | Path, data: str | bytes, *, force: bool = False) ->
     except BaseException as exc:
         Path(temporary).unlink(missing_ok=True)
         if isinstance(exc, OSError):
-            raise OSError(exc.errno, exc.strerror, str(target)) from None
+            raise _named(exc, target) from None
         raise
     return target
+
+
+def _named(exc: OSError, target: Path) -> OSError:
+    """``exc`` naming ``target``. Never a FileExistsError: that means "pass force" to the
+    command line, and whatever went wrong here, force would not have changed it."""
+    errno_ = errno.EIO if exc.errno == errno.EEXIST else exc.errno
+    return OSError(errno_, exc.strerror or "cannot be written", str(target))
 
 
 def _digest(path: Path) -> str | None:
@@ -163,14 +204,21 @@ def check_outputs(folder: str | Path, names: Iterable[str], force: bool) -> None
     FileExistsError
         A file in ``folder`` would be replaced without ``force``.
     ValueError
-        ``folder`` is empty or exists and is not a folder.
+        ``folder`` is empty, exists and is not a folder, or cannot be written (it, or the
+        nearest folder above it that exists, is not writable; a folder above it is a file:
+        :func:`blocked_path`).
     """
     target = _check_path(folder, "folder")
     names = _check_names(names)
+    if target.is_symlink() and not target.exists():
+        raise ValueError(f"{target} is a link to nothing, not a folder")
     if target.exists() and not target.is_dir():
         raise ValueError(f"{target} exists and is not a folder")
     if not target.exists():
+        _unblocked(target)
         return
+    if not os.access(target, os.W_OK | os.X_OK):
+        raise ValueError(f"cannot write into {target}: the folder is not writable")
     for name in [*names, MANIFEST]:
         path = target / name
         if path.is_symlink() or (path.exists() and not path.is_file()):
@@ -210,7 +258,8 @@ def write_outputs(folder: str | Path, files: Mapping[str, bytes | str], force: b
         target.mkdir(parents=True, exist_ok=True)
         staging = Path(tempfile.mkdtemp(prefix=".waveabsorb-staging-", dir=target))
     except OSError as exc:
-        raise OSError(exc.errno, exc.strerror, str(target)) from None
+        check_outputs(folder, files, force)  # something put in the way since: say what
+        raise _named(exc, target) from None
     try:
         digests = {}
         for name, data in files.items():
@@ -228,8 +277,8 @@ def write_outputs(folder: str | Path, files: Mapping[str, bytes | str], force: b
         shutil.rmtree(staging, ignore_errors=True)
         if created:
             shutil.rmtree(target, ignore_errors=True)
-        if isinstance(exc, OSError) and exc.filename is None:
-            raise OSError(exc.errno, exc.strerror, str(target)) from None
+        if isinstance(exc, OSError) and (exc.filename is None or exc.errno == errno.EEXIST):
+            raise _named(exc, target) from None
         raise
     shutil.rmtree(staging, ignore_errors=True)
     return [str(target / name) for name in files]

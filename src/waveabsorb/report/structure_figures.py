@@ -13,6 +13,12 @@ STRUCTURE_DAMPING = "structure_damping.png"
 MODES_SHOWN = 4
 
 
+def _literal(text: str) -> str:
+    """A name as matplotlib should show it: a ``$`` in it is a dollar sign, not the start
+    of mathtext (``"$\\frac{a$"`` would otherwise fail the figure, and the command)."""
+    return text.replace("$", r"\$")
+
+
 def _node_xy(structure) -> dict[str, tuple[float, float]]:
     return {n.id: (n.x_m, n.y_m) for n in structure.nodes}
 
@@ -54,7 +60,7 @@ def mode_shapes_png(modes: StructureModes) -> bytes:
         axis.set_title(f"mode {k + 1}: {modes.fe_rad_s[k] / (2 * np.pi):.4g} Hz", fontsize="small")
         axis.set_xticks([])
         axis.set_yticks([])
-    fig.suptitle(f"{structure.name}: FE mode shapes (□ controlled joints, ▲ supports)")
+    fig.suptitle(f"{_literal(structure.name)}: FE mode shapes (□ controlled joints, ▲ supports)")
     return _png(fig)
 
 
@@ -70,8 +76,8 @@ def damping_png(study: StructureStudy) -> bytes:
     axis.set_xticks(modes)
     axis.set_xlabel("mode")
     axis.set_ylabel("damping ratio ζ")
-    nodes = ", ".join(c.node for c in loop.controllers)
-    axis.set_title(f"{loop.structure.name}: wave-absorbing control at {nodes}")
+    nodes = _literal(", ".join(c.node for c in loop.controllers))
+    axis.set_title(f"{_literal(loop.structure.name)}: wave-absorbing control at {nodes}")
     axis.grid(True, alpha=0.3)
     axis.legend(fontsize="small")
     return _png(fig)

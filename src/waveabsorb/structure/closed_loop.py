@@ -26,11 +26,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from waveabsorb.structure.control import JointController
-from waveabsorb.structure.description import Structure, with_sensor_nodes
-from waveabsorb.structure.dofs import actuator_vectors
+from waveabsorb.structure.description import Structure
+from waveabsorb.structure.dofs import actuator_vectors, joint_dofs
 from waveabsorb.structure.exact import exact_frame
 from waveabsorb.structure.exact_modes import natural_frequencies
-from waveabsorb.structure.fe import assemble_frame, frame_modes
+from waveabsorb.structure.fe import all_modes, assemble_frame, frame_modes
+from waveabsorb.structure.sensors import with_sensor_nodes
 
 CONTINUATION_STEPS = 12
 NEWTON_STEPS = 30
@@ -161,6 +162,26 @@ def _newton(
     return s
 
 
+MAX_LOOP_DOFS = 300
+"""Joint DOFs (offset sensors' nodes included) of a structure whose exact closed loop is
+followed (``loop``, ``run``, ``placement``): each continuation step solves the dense loop
+matrix at every followed mode many times. Measured for 10 modes on trusses of 1-element
+members (one core): 60 DOFs 2.3 processor s, 150 3.6 s, 300 14 s, 450 78 s, 600 over
+10 minutes."""
+
+
+def check_loop_size(structure: Structure) -> None:
+    """Refuse (before any work) a structure too large for the exact closed loop."""
+    split, _ = with_sensor_nodes(structure)
+    n_dof = joint_dofs(split).n_dof
+    if n_dof > MAX_LOOP_DOFS:
+        raise ValueError(
+            f"structure {structure.name!r} has {n_dof:,} joint DOFs; its exact closed loop "
+            f"takes at most {MAX_LOOP_DOFS} (a dense solve per mode and step: 14 processor s "
+            "at 300; docs/limits.md)"
+        )
+
+
 def exact_closed_loop_poles(
     structure: Structure, controllers, count: int
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -169,8 +190,10 @@ def exact_closed_loop_poles(
     Raises
     ------
     ValueError
-        If a root cannot be followed (Newton fails to converge at some gain step).
+        If a root cannot be followed (Newton fails to converge at some gain step), or the
+        structure is too large (:data:`MAX_LOOP_DOFS`).
     """
+    check_loop_size(structure)
     split, _ = with_sensor_nodes(structure)
     frame = exact_frame(split)
     b, c = _signals(structure, frame.joints)
@@ -187,8 +210,11 @@ def exact_closed_loop_poles(
         if moved is None:
             increment /= 2.0
             if increment < 1e-4:
+                gains = ", ".join(f"{k.gain:.3g} at {k.node}" for k in controllers)
                 raise ValueError(
-                    f"closed-loop poles could not be followed beyond gain fraction {scale:.3g}"
+                    f"closed-loop poles could not be followed beyond gain fraction {scale:.3g} "
+                    f"(controller gains {gains}): a gain far above its joint's design moves "
+                    "them too far to follow; lower [[structure.actuators]] gain"
                 )
             continue
         s, scale = moved, target
@@ -205,8 +231,7 @@ def fe_closed_loop(structure: Structure, controllers, modes: int | None = None):
     """
     split, _ = with_sensor_nodes(structure)
     fe = assemble_frame(split)
-    count = fe.n_dof if modes is None else modes
-    modal = frame_modes(fe, count)
+    modal = all_modes(fe) if modes is None else frame_modes(fe, modes)
     b, c = _signals(structure, fe.joints)
     phi = modal.shapes
     bq = phi.T @ fe.joint_vector(b)  # (n_m, n_act)

@@ -11,7 +11,24 @@ clockwise, the same in local and global axes).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
+
+from waveabsorb.structure.bounds import (
+    AXIAL_RIGIDITY_RANGE_N,
+    FLEXURAL_RIGIDITY_RANGE_N_M2,
+    LENGTH_RANGE_M,
+    LINEAR_DENSITY_RANGE_KG_M,
+    MAX_COORDINATE_M,
+    MAX_ELEMENT_RATIO,
+    MAX_ELEMENTS_PER_MEMBER,
+    MAX_LUMPED,
+    MAX_MEMBERS,
+    _finite,
+    _identifier,
+    _in_range,
+    _positive,
+    split_elements,
+)
 
 SUPPORTS = ("clamped", "pinned", "free")
 """``clamped``: u = v = θ = 0; ``pinned``: u = v = 0; ``free``: no constraint."""
@@ -22,24 +39,6 @@ ACTUATOR_KINDS = ("moment", "force")
 """``moment``: a moment on the member end's rotation, sensing the rotation at the sensor
 point; ``force``: a force along the member axis at its end, sensing the axial displacement
 there (an active strut end)."""
-MAX_ELEMENTS_PER_MEMBER = 2000
-MAX_MEMBERS = 5000
-
-
-def _positive(value: object, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ValueError(f"{what} must be a number (got {value!r})")
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{what} must be positive and finite (got {value!r})")
-    return float(value)
-
-
-def _finite(value: object, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ValueError(f"{what} must be a number (got {value!r})")
-    if not math.isfinite(value):
-        raise ValueError(f"{what} must be finite (got {value!r})")
-    return float(value)
 
 
 @dataclass(frozen=True)
@@ -53,10 +52,14 @@ class Node:
     joint: str = "rigid"
 
     def __post_init__(self) -> None:
-        if not isinstance(self.id, str) or not self.id or len(self.id) > 100:
-            raise ValueError(f"node id must be a non-empty string (got {self.id!r})")
-        object.__setattr__(self, "x_m", _finite(self.x_m, f"node {self.id!r} x_m"))
-        object.__setattr__(self, "y_m", _finite(self.y_m, f"node {self.id!r} y_m"))
+        _identifier(self.id, "node id")
+        for name in ("x_m", "y_m"):
+            value = _finite(getattr(self, name), f"node {self.id!r} {name}")
+            if abs(value) > MAX_COORDINATE_M:
+                raise ValueError(
+                    f"node {self.id!r} {name} = {value:g} m must be within ±{MAX_COORDINATE_M:g} m"
+                )
+            object.__setattr__(self, name, value)
         if self.support not in SUPPORTS:
             raise ValueError(f"node {self.id!r}: support must be one of {SUPPORTS}")
         if self.joint not in JOINTS:
@@ -87,12 +90,22 @@ class Member:
     id: str = ""
 
     def __post_init__(self) -> None:
+        for name in ("start", "end"):
+            _identifier(getattr(self, name), f"member {name}")
         if not self.id:
             object.__setattr__(self, "id", f"{self.start}-{self.end}")
+        _identifier(self.id, "member id", 201)
         for name in ("youngs_modulus_pa", "second_moment_m4", "area_m2", "density_kg_m3"):
             object.__setattr__(
                 self, name, _positive(getattr(self, name), f"member {self.id!r} {name}")
             )
+        what = f"member {self.id!r}:"
+        _in_range(self.flexural_rigidity_n_m2, FLEXURAL_RIGIDITY_RANGE_N_M2,
+                  f"{what} EI = youngs_modulus_pa × second_moment_m4", "N·m²")  # fmt: skip
+        _in_range(self.axial_rigidity_n, AXIAL_RIGIDITY_RANGE_N,
+                  f"{what} EA = youngs_modulus_pa × area_m2", "N")  # fmt: skip
+        _in_range(self.linear_density_kg_m, LINEAR_DENSITY_RANGE_KG_M,
+                  f"{what} ρA = density_kg_m3 × area_m2", "kg/m")  # fmt: skip
         if isinstance(self.elements, bool) or not isinstance(self.elements, int):
             raise ValueError(f"member {self.id!r} elements must be an integer")
         if not 1 <= self.elements <= MAX_ELEMENTS_PER_MEMBER:
@@ -123,10 +136,14 @@ class NodeMass:
     rotary_inertia_kg_m2: float = 0.0
 
     def __post_init__(self) -> None:
+        _identifier(self.node, "lumped mass node")
         for name in ("mass_kg", "rotary_inertia_kg_m2"):
             value = _finite(getattr(self, name), f"lumped mass at {self.node!r} {name}")
-            if value < 0.0:
-                raise ValueError(f"lumped mass at {self.node!r} {name} must be ≥ 0 (got {value})")
+            if not 0.0 <= value <= MAX_LUMPED:
+                raise ValueError(
+                    f"lumped mass at {self.node!r} {name} must be in 0 … {MAX_LUMPED:g} "
+                    f"(got {value:g})"
+                )
             object.__setattr__(self, name, value)
 
 
@@ -146,6 +163,8 @@ class Actuator:
     gain: float | None = None
 
     def __post_init__(self) -> None:
+        _identifier(self.node, "actuator node")
+        _identifier(self.member, f"actuator at node {self.node!r}: member")
         if self.kind not in ACTUATOR_KINDS:
             raise ValueError(
                 f"actuator at node {self.node!r}: kind must be one of {ACTUATOR_KINDS}"
@@ -172,9 +191,12 @@ class Structure:
     Raises
     ------
     ValueError
-        Duplicate ids, a member to an unknown node or of zero length, a node on no member,
-        a structure in several pieces, a lumped mass or actuator on an unknown node, an
-        actuator on a node that is not an end of its member; the message names them.
+        Duplicate ids, a member to an unknown node, of zero length or outside
+        :data:`LENGTH_RANGE_M` (its elements too), finite elements more than
+        :data:`MAX_ELEMENT_RATIO` apart in length, a node on no member, a structure in
+        several pieces, a lumped mass or actuator on an unknown node, an actuator on a node
+        that is not an end of its member or given twice, an offset sensor that would split
+        its member into elements outside those bounds; the message names them.
     """
 
     name: str
@@ -183,8 +205,13 @@ class Structure:
     lumped_masses: tuple[NodeMass, ...] = ()
     actuators: tuple[Actuator, ...] = ()
     _index: dict = field(init=False, compare=False, repr=False, hash=False)
+    _members: dict = field(init=False, compare=False, repr=False, hash=False)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not 1 <= len(self.name) <= 200:
+            raise ValueError(f"structure name must be 1–200 characters (got {self.name!r})")
+        if not self.name.isprintable():
+            raise ValueError(f"structure name must be printable characters (got {self.name!r})")
         for name in ("nodes", "members", "lumped_masses", "actuators"):
             object.__setattr__(self, name, tuple(getattr(self, name)))
         if not self.nodes:
@@ -199,16 +226,18 @@ class Structure:
                 raise ValueError(f"node id {node.id!r} is given twice")
             index[node.id] = k
         object.__setattr__(self, "_index", index)  # own dict: replace() must not share it
-        ids = set()
-        for member in self.members:
-            if member.id in ids:
+        members: dict[str, int] = {}
+        for k, member in enumerate(self.members):
+            if member.id in members:
                 raise ValueError(f"member id {member.id!r} is given twice")
-            ids.add(member.id)
+            members[member.id] = k
             for end in (member.start, member.end):
                 if end not in index:
                     raise ValueError(f"member {member.id!r} ends at unknown node {end!r}")
             if member.start == member.end or self.member_length_m(member) == 0.0:
                 raise ValueError(f"member {member.id!r} has zero length")
+        object.__setattr__(self, "_members", members)
+        self._check_lengths()
         used = {n for m in self.members for n in (m.start, m.end)}
         for node in self.nodes:
             if node.id not in used:
@@ -217,6 +246,7 @@ class Structure:
         for lumped in self.lumped_masses:
             if lumped.node not in index:
                 raise ValueError(f"lumped mass at unknown node {lumped.node!r}")
+        placed = set()
         for actuator in self.actuators:
             if actuator.node not in index:
                 raise ValueError(f"actuator at unknown node {actuator.node!r}")
@@ -226,11 +256,63 @@ class Structure:
                     f"actuator at node {actuator.node!r}: member {member.id!r} does not end "
                     f"there (it joins {member.start!r} and {member.end!r})"
                 )
-            if actuator.sensor_offset_m >= self.member_length_m(member):
+            where = (actuator.node, actuator.member, actuator.kind)
+            if where in placed:
+                raise ValueError(
+                    f"actuator at node {actuator.node!r}: a {actuator.kind} actuator on member "
+                    f"{member.id!r} is given twice (two controllers on one DOF)"
+                )
+            placed.add(where)
+            length = self.member_length_m(member)
+            if actuator.sensor_offset_m >= length:
                 raise ValueError(
                     f"actuator at node {actuator.node!r}: sensor_offset_m "
                     f"{actuator.sensor_offset_m:g} m is not inside member {member.id!r}"
                 )
+            if actuator.sensor_offset_m > 0.0:
+                self._check_sensor_split(actuator, member, length)
+
+    def _element_lengths(self) -> tuple[float, float]:
+        lengths = [self.member_length_m(m) / m.elements for m in self.members]
+        return min(lengths), max(lengths)
+
+    def _check_lengths(self) -> None:
+        low, high = LENGTH_RANGE_M
+        for member in self.members:
+            length = self.member_length_m(member)
+            if not low <= length <= high:
+                raise ValueError(
+                    f"member {member.id!r} is {length:.4g} m long (members must be "
+                    f"{low:g} … {high:g} m)"
+                )
+            if length / member.elements < low:
+                raise ValueError(
+                    f"member {member.id!r}: its {member.elements} elements would be "
+                    f"{length / member.elements:.4g} m long (at least {low:g} m)"
+                )
+        shortest, longest = self._element_lengths()
+        if longest > MAX_ELEMENT_RATIO * shortest:
+            raise ValueError(
+                f"the longest finite element ({longest:.4g} m) is {longest / shortest:.4g} times "
+                f"the shortest ({shortest:.4g} m): at most {MAX_ELEMENT_RATIO:g} (give the "
+                "members elements in proportion to their lengths)"
+            )
+
+    def _check_sensor_split(self, actuator: Actuator, member: Member, length: float) -> None:
+        """An offset sensor splits its member (:func:`with_sensor_nodes`): both pieces must
+        be elements the FE model can take."""
+        near, far = split_elements(member.elements, actuator.sensor_offset_m / length)
+        pieces = (actuator.sensor_offset_m / near, (length - actuator.sensor_offset_m) / far)
+        shortest, longest = self._element_lengths()
+        shortest, longest = min(shortest, *pieces), max(longest, *pieces)
+        if min(pieces) < LENGTH_RANGE_M[0] or longest > MAX_ELEMENT_RATIO * shortest:
+            raise ValueError(
+                f"actuator at node {actuator.node!r}: sensor_offset_m "
+                f"{actuator.sensor_offset_m:.4g} m splits member {member.id!r} into elements "
+                f"of {pieces[0]:.4g} m and {pieces[1]:.4g} m (each at least "
+                f"{LENGTH_RANGE_M[0]:g} m, and at most {MAX_ELEMENT_RATIO:g}× apart from every "
+                "other element): move the sensor or change the member's elements"
+            )
 
     def _check_connected(self) -> None:
         neighbours: dict[str, set[str]] = {n.id: set() for n in self.nodes}
@@ -261,13 +343,14 @@ class Structure:
         return self._index[node_id]
 
     def member(self, member_id: str) -> Member:
-        for member in self.members:
-            if member.id == member_id:
-                return member
-        raise ValueError(f"unknown member {member_id!r}")
+        try:
+            return self.members[self._members[member_id]]
+        except (KeyError, TypeError):
+            raise ValueError(f"unknown member {member_id!r}") from None
 
     def member_number(self, member_id: str) -> int:
-        return self.members.index(self.member(member_id))
+        self.member(member_id)
+        return self._members[member_id]
 
     def member_length_m(self, member: Member) -> float:
         a, b = self.node(member.start), self.node(member.end)
@@ -302,48 +385,3 @@ class Structure:
                 f"structure {self.name!r} is not supported: its supports leave {free} "
                 "rigid-body motion(s) free; give a node support = 'clamped' or two 'pinned'"
             )
-
-
-def with_sensor_nodes(structure: Structure) -> tuple[Structure, tuple[str, ...]]:
-    """The structure with a node inserted at each offset sensor, and each actuator's sensor node.
-
-    A member carrying an offset sensor is split in two at the sensor point (elements shared
-    in proportion, at least one each); a collocated sensor's node is the actuator's node.
-    """
-    members = list(structure.members)
-    nodes = list(structure.nodes)
-    sensors = []
-    actuators = []
-    for k, actuator in enumerate(structure.actuators):
-        if actuator.sensor_offset_m == 0.0:
-            sensors.append(actuator.node)
-            actuators.append(actuator)
-            continue
-        member = next(m for m in members if m.id == actuator.member)
-        length = structure.member_length_m(member)
-        far = member.end if actuator.node == member.start else member.start
-        a, b = structure.node(actuator.node), structure.node(far)
-        t = actuator.sensor_offset_m / length
-        sensor = Node(
-            f"{actuator.node}~s{k}", a.x_m + t * (b.x_m - a.x_m), a.y_m + t * (b.y_m - a.y_m)
-        )
-        nodes.append(sensor)
-        near_elements = min(max(1, round(member.elements * t)), max(1, member.elements - 1))
-        near = replace(
-            member, start=actuator.node, end=sensor.id, elements=near_elements, id=member.id
-        )
-        rest = replace(
-            member,
-            start=sensor.id,
-            end=far,
-            elements=max(1, member.elements - near_elements),
-            id=f"{member.id}~{k}",
-        )
-        members[members.index(member)] = near
-        members.append(rest)
-        sensors.append(sensor.id)
-        actuators.append(replace(actuator, sensor_offset_m=0.0))  # the sensor is a node now
-    split = Structure(
-        structure.name, tuple(nodes), tuple(members), structure.lumped_masses, tuple(actuators)
-    )
-    return split, tuple(sensors)

@@ -219,9 +219,15 @@ def exact_frame(structure: Structure) -> ExactFrame:
     Raises
     ------
     ValueError
-        More than :data:`MAX_DOFS` joint DOFs.
+        No free joint DOF, or more than :data:`MAX_DOFS`.
     """
     joints = joint_dofs(structure)
+    if joints.n_dof == 0:
+        raise ValueError(
+            f"structure {structure.name!r} has no free joint DOFs (its supports fix every "
+            "joint): the exact model follows the joints; free one, or split a member at a "
+            "free node"
+        )
     if joints.n_dof > MAX_DOFS:
         raise ValueError(
             f"structure {structure.name!r} has {joints.n_dof} joint DOFs; the exact model "

@@ -29,7 +29,53 @@ _RELATIVE_TOLERANCE = 1e-13
 own resolution near a crossing, where an eigenvalue of D passes zero linearly)."""
 _ILLINOIS_STEPS = 100
 _LOW_FACTOR = 1e-4
-"""The search starts at this fraction of the stiffest member's √(EI/ρAL⁴)."""
+"""The search starts at this fraction of the stiffest member's √(EI/ρAL⁴), or, where a mode
+lies below that, of the structure's own scale (:func:`lowest_scale_rad_s`); a mode below
+both is a rigid-body motion or a mechanism."""
+
+
+_SINGULAR = 1e-14
+"""Smallest over largest |eigenvalue| of the joint stiffness at the search's start below
+which it is singular to rounding: a mechanism gives 1e-19…4e-16 (a hinged cantilever, an
+L-frame with a hinge, a four-bar), elastic frames ≥ 1.7e-12 (a cantilever cut into 400
+members, 1,200 DOFs; a truss 4.7e-5). A mechanism's mode sits at zero, below any start of
+the count; when ω²m there is below rounding the count cannot see it, this does."""
+
+
+def lowest_scale_rad_s(frame: ExactFrame) -> float:
+    """A frequency no elastic mode of the structure lies far below: √(EI_min / (m L³)),
+    with L the farthest any node is from a support along the members and m the whole mass
+    (members, lumped masses, rotary inertias as J/L²) — a cantilever that long, of the
+    softest section, all the mass at its tip. Not the stiffest member's √(EI/ρAL⁴): a
+    cantilever cut into 200 members has its first mode at 1/200² of that."""
+    p = frame._properties
+    structure = frame.structure
+    reach = _reach_m(structure, p["length"])
+    mass = float((p["rho_a"] * p["length"]).sum())
+    for lumped in structure.lumped_masses:
+        mass += lumped.mass_kg + lumped.rotary_inertia_kg_m2 / reach**2
+    return float(np.sqrt(p["ei"].min() / (mass * reach**3)))
+
+
+def _reach_m(structure, lengths: np.ndarray) -> float:
+    """The largest distance along the members from a supported node to any node (m)."""
+    import heapq
+
+    links: dict[str, list[tuple[str, float]]] = {n.id: [] for n in structure.nodes}
+    for member, length in zip(structure.members, lengths, strict=True):
+        links[member.start].append((member.end, float(length)))
+        links[member.end].append((member.start, float(length)))
+    distance = {n.id: 0.0 for n in structure.nodes if n.support != "free"}
+    queue = [(0.0, node) for node in distance]
+    while queue:
+        here, node = heapq.heappop(queue)
+        if here > distance[node]:
+            continue
+        for other, length in links[node]:
+            if here + length < distance.get(other, np.inf):
+                distance[other] = here + length
+                heapq.heappush(queue, (here + length, other))
+    return max(max(distance.values(), default=0.0), float(lengths.max()))
 
 
 def member_clamped_count(frame: ExactFrame, omega: np.ndarray) -> np.ndarray:
@@ -69,9 +115,21 @@ def natural_frequencies(frame: ExactFrame, count: int) -> np.ndarray:
     reference = float(np.max(np.sqrt(p["ei"] / (p["rho_a"] * p["length"] ** 4))))
     low = _LOW_FACTOR * reference
     if mode_count(frame, np.array([low]))[0] != 0:
+        # Below the members' own scale (far below it, their exact stiffness loses digits,
+        # so only where needed): the structure's, of many members end to end.
+        lower = _LOW_FACTOR * lowest_scale_rad_s(frame)
+        if not lower < low or mode_count(frame, np.array([lower]))[0] != 0:
+            raise ValueError(
+                f"structure {frame.structure.name!r} is not supported: it has a mode below "
+                f"{min(low, lower):.3g} rad/s (a rigid-body motion or a mechanism)"
+            )
+        low = lower
+    static = np.abs(np.linalg.eigvalsh(frame.dynamic_stiffness(np.array([1j * low])).real[0]))
+    if static.min() < _SINGULAR * static.max():
         raise ValueError(
-            f"structure {frame.structure.name!r} is not supported: it has a mode below "
-            f"{low:.3g} rad/s (a rigid-body motion or a mechanism)"
+            f"structure {frame.structure.name!r} is not supported: its stiffness is singular "
+            "to rounding (a mechanism, e.g. a pinned joint free to turn, or members whose "
+            "stiffnesses span more than 14 orders of magnitude)"
         )
     high = reference
     while mode_count(frame, np.array([high]))[0] < count:

@@ -172,6 +172,65 @@ class FrameModes:
 
 DENSE_EIGEN_LIMIT = 800
 """Up to this many DOFs the generalized eigenproblem is solved densely (LAPACK)."""
+_ZERO_EIGENVALUE = 1e-14
+"""ω² below this fraction of the model's largest scale (max Kᵢᵢ/Mᵢᵢ, above its highest
+mode) is a zero eigenvalue to rounding. Not a fraction of the highest mode computed: with
+every mode kept that is the axial mode of the shortest element, and an L-frame's soft first
+mode (1e-12 of it) was refused as a mechanism; a cantilever in 400 members is 7e-12."""
+MAX_ALL_MODES_DOFS = 1500
+"""FE DOFs at most of a model whose every mode is wanted (the FE and sampled closed loops
+keep them all): dense LAPACK beyond ARPACK's reach, and a closed-loop state matrix of twice
+that size. Measured (one core): eigh at 1,500 DOFs 1.0 processor s, the eigenvalues of the
+3,016-state loop 13.6 s; at 2,400 DOFs 4.4 s and 49 s."""
+
+
+def fe_dof_count(structure: Structure) -> int:
+    """The FE model's DOFs, without assembling it."""
+    interior = sum(m.elements - 1 for m in structure.members)
+    return joint_dofs(structure).n_dof + 3 * interior
+
+
+def check_all_modes(structure: Structure) -> None:
+    """Refuse (before any work) a structure whose FE model is too large to keep every mode
+    (more than :data:`MAX_ALL_MODES_DOFS` DOFs); the message says how to get fewer."""
+    n_dof = fe_dof_count(structure)
+    if n_dof > MAX_ALL_MODES_DOFS:
+        raise ValueError(
+            f"structure {structure.name!r}: its FE model has {n_dof:,} DOFs; the FE "
+            f"closed loop keeps every mode and takes at most {MAX_ALL_MODES_DOFS:,} (a dense "
+            "state matrix of twice that): give the members fewer elements (the exact loop "
+            "does not depend on them)"
+        )
+
+
+def all_modes(fe: FrameFE) -> FrameModes:
+    """Every mode of the FE model (for a closed loop that keeps them all).
+
+    Raises
+    ------
+    ValueError
+        More than :data:`MAX_ALL_MODES_DOFS` DOFs (:func:`check_all_modes`), or an
+        unsupported structure.
+    """
+    check_all_modes(fe.structure)
+    return frame_modes(fe, fe.n_dof)
+
+
+def _shift_invert(fe: FrameFE, sigma: float):
+    """(K − σM)⁻¹ as a linear operator, for ARPACK. K − σM is symmetric positive definite
+    (σ < 0), so it is factored with diagonal pivots on a symmetric ordering: SuperLU's
+    default partial pivoting fills in a frame's LU thirty-fold (6 s instead of 0.08 s for
+    1,770 members meeting at 60 joints)."""
+    from scipy.sparse.linalg import LinearOperator, splu
+
+    shifted = (fe.stiffness - sigma * fe.mass).tocsc()
+    lu = splu(
+        shifted,
+        permc_spec="MMD_AT_PLUS_A",
+        diag_pivot_thresh=0.0,
+        options={"SymmetricMode": True},
+    )
+    return LinearOperator(shifted.shape, matvec=lu.solve, dtype=float)
 
 
 def frame_modes(fe: FrameFE, count: int) -> FrameModes:
@@ -193,7 +252,11 @@ def frame_modes(fe: FrameFE, count: int) -> FrameModes:
         or not 1 <= count <= fe.n_dof
     ):
         raise ValueError(f"count must be an integer in 1..{fe.n_dof} (got {count!r})")
-    if fe.n_dof <= DENSE_EIGEN_LIMIT:
+    if count >= fe.n_dof - 1 and fe.n_dof > MAX_ALL_MODES_DOFS:
+        raise ValueError(
+            f"count must be below {fe.n_dof - 1} for a model this large ({fe.n_dof:,} DOFs)"
+        )
+    if fe.n_dof <= DENSE_EIGEN_LIMIT or count >= fe.n_dof - 1:
         # Solve Mx = μKx (μ = 1/ω², largest first): Cholesky of K makes the low modes
         # accurate relative to themselves, where K x = ω²Mx would be accurate only
         # relative to the stiffest (axial) entries — 1e-8 off for the FSS beam's mode 1.
@@ -211,16 +274,17 @@ def frame_modes(fe: FrameFE, count: int) -> FrameModes:
         vectors = vectors[:, ::-1]
         vectors /= np.sqrt(np.einsum("ik,ik->k", vectors, fe.mass @ vectors))
     else:
-        if count >= fe.n_dof - 1:
-            raise ValueError(f"count must be below {fe.n_dof - 1} for a model this large")
         scale = abs(fe.stiffness.diagonal()).max() / abs(fe.mass.diagonal()).max()
+        sigma = -1e-9 * scale
         values, vectors = scipy.sparse.linalg.eigsh(
-            fe.stiffness, k=count, M=fe.mass, sigma=-1e-9 * scale, which="LM"
-        )
+            fe.stiffness, k=count, M=fe.mass, sigma=sigma, which="LM",
+            OPinv=_shift_invert(fe, sigma),
+        )  # fmt: skip
         order = np.argsort(values)
         values, vectors = values[order], vectors[:, order]
-    top = max(abs(values[-1]), 1e-300)
-    if values[0] <= 1e-10 * top:
+    k_diag, m_diag = fe.stiffness.diagonal(), fe.mass.diagonal()
+    top = float(np.max(k_diag[m_diag > 0] / m_diag[m_diag > 0], initial=abs(values[-1])))
+    if values[0] <= _ZERO_EIGENVALUE * top:
         raise ValueError(
             f"structure {fe.structure.name!r} is not supported: its stiffness has a zero "
             "eigenvalue (a rigid-body motion or a mechanism)"

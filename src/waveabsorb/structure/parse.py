@@ -8,7 +8,14 @@ from __future__ import annotations
 
 from dataclasses import MISSING, fields
 
-from waveabsorb.structure.description import Actuator, Member, Node, NodeMass, Structure
+from waveabsorb.structure.description import (
+    MAX_MEMBERS,
+    Actuator,
+    Member,
+    Node,
+    NodeMass,
+    Structure,
+)
 
 _TABLES = {
     "nodes": Node,
@@ -61,11 +68,15 @@ def parse_structure(table: object) -> Structure:
         entries = table.get(key, [])
         if not isinstance(entries, list):
             raise ValueError(f"structure.{key} must be an array of tables ([[structure.{key}]])")
-        if len(entries) > MAX_ENTRIES:
-            raise ValueError(f"structure.{key}: {len(entries)} entries (at most {MAX_ENTRIES})")
+        most = MAX_MEMBERS if key == "members" else MAX_ENTRIES
+        if len(entries) > most:  # before any entry is read
+            raise ValueError(f"structure.{key}: {len(entries):,} entries (at most {most:,})")
         parts[key] = tuple(
             _entry(kind, data, f"structure.{key}.{k}") for k, data in enumerate(entries)
         )
-    return Structure(
-        name, parts["nodes"], parts["members"], parts["lumped_masses"], parts["actuators"]
-    )
+    try:
+        return Structure(
+            name, parts["nodes"], parts["members"], parts["lumped_masses"], parts["actuators"]
+        )
+    except ValueError as exc:  # names the member or node; the table is the structure's
+        raise ValueError(f"structure: {exc}") from None

@@ -23,8 +23,9 @@ from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.plant.modal import ModalPlant
 from waveabsorb.plant.sampled import discretize_plant
 from waveabsorb.structure.closed_loop import _signals
-from waveabsorb.structure.description import Structure, with_sensor_nodes
-from waveabsorb.structure.fe import assemble_frame, frame_modes
+from waveabsorb.structure.description import Structure
+from waveabsorb.structure.fe import all_modes, assemble_frame, frame_modes
+from waveabsorb.structure.sensors import with_sensor_nodes
 
 METHODS = ("matched", "tustin")
 
@@ -111,7 +112,7 @@ def sampled_closed_loop(
         )
     split, _ = with_sensor_nodes(structure)
     fe = assemble_frame(split)
-    modal = frame_modes(fe, fe.n_dof if modes is None else min(modes, fe.n_dof))
+    modal = all_modes(fe) if modes is None else frame_modes(fe, min(modes, fe.n_dof))
     b, c = _signals(structure, fe.joints)
     phi = modal.shapes
     bq = phi.T @ fe.joint_vector(b)

@@ -4,23 +4,37 @@ every joint controller, and a placement study over candidate joints."""
 from __future__ import annotations
 
 import itertools
+import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from waveabsorb.structure.closed_loop import StructureLoop, closed_loop
+from waveabsorb.structure.closed_loop import (
+    StructureLoop,
+    _signals,
+    check_loop_size,
+    closed_loop,
+)
 from waveabsorb.structure.control import design_controllers
 from waveabsorb.structure.description import Actuator, Structure
+from waveabsorb.structure.dofs import joint_dofs
 from waveabsorb.structure.exact import exact_frame
 from waveabsorb.structure.exact_modes import natural_frequencies
-from waveabsorb.structure.fe import assemble_frame, frame_modes
+from waveabsorb.structure.fe import assemble_frame, check_all_modes, frame_modes
 from waveabsorb.structure.sampled import SampledStructureLoop, sampled_closed_loop
+from waveabsorb.structure.sensors import with_sensor_nodes
 
 MAX_COUNT = 100
 """Modes a command reports at most (the exact count itself goes to 500)."""
 BAND_MARGIN = 3.0
 """The controllers' design band spans the followed modes, widened by this factor each way."""
-MAX_PLACEMENTS = 2000
+MAX_PLACEMENTS = 1000
+"""Sets of joints a placement study tries at most: C(candidates, actuators). Each is one
+local design and one exact closed loop; on ``truss10`` at the default 5 modes that is
+0.3–0.5 processor seconds (median 0.4, measured over 24 placements of 1, 2 and 3 actuators),
+so 1,000 placements are about 7 processor minutes. Beyond that the count grows
+combinatorially (20 candidates: 1,140 sets of 3, 4,845 of 4): narrow the candidates."""
 
 
 def _check_count(count: int) -> int:
@@ -110,6 +124,9 @@ def structure_loop(
     structure.require_supported()
     if not structure.actuators:
         raise ValueError(f"structure {structure.name!r} has no actuators ([[structure.actuators]])")
+    check_loop_size(structure)  # refuse a model too large before any work
+    if fe or dt is not None:  # both keep every FE mode
+        check_all_modes(with_sensor_nodes(structure)[0])
     omega = natural_frequencies(exact_frame(structure), count)
     band = (float(omega[0] / BAND_MARGIN), float(omega[-1] * BAND_MARGIN))
     controllers = design_controllers(structure, band, rational=True)
@@ -146,6 +163,75 @@ def _evaluate(structure: Structure, nodes, kind, count, band) -> Placement:
     return Placement(tuple(nodes), loop.exact_damping)
 
 
+def placement_sets(structure: Structure, candidates, actuators: int, kind: str = "moment") -> int:
+    """Check a placement study's candidates and actuator count before any work; returns the
+    number of placements, C(len(candidates), actuators), without listing them.
+
+    Raises
+    ------
+    ValueError
+        No candidate, a candidate given twice, an unknown node, a pinned joint, a joint
+        where the actuator would act on a DOF its support removes, ``actuators`` outside
+        1..len(candidates), or more than :data:`MAX_PLACEMENTS` placements. The message
+        names ``candidates`` or ``actuators``.
+    """
+    candidates = tuple(candidates)
+    if not candidates:
+        raise ValueError("candidates must name at least one joint (got none)")
+    seen = set()
+    for node in candidates:
+        if not isinstance(node, str):
+            raise ValueError(f"candidates must be node ids (got {node!r})")
+        if node in seen:
+            raise ValueError(f"candidates must name each joint once (got {node!r} twice)")
+        seen.add(node)
+        try:
+            structure.node(node)
+        except ValueError:
+            known = [n.id for n in structure.nodes]
+            more = f", … ({len(known)} in all)" if len(known) > 12 else ""
+            listed = ", ".join(known[:12]) + more
+            raise ValueError(
+                f"candidates: {node!r} is not a node of {structure.name!r} (its nodes: {listed})"
+            ) from None
+    if kind not in ("moment", "force"):
+        raise ValueError(f"kind must be 'moment' or 'force' (got {kind!r})")
+    for node in candidates:  # an actuator there must act on a DOF the supports leave free
+        if structure.node(node).joint != "rigid":
+            raise ValueError(
+                f"candidates: {node!r} is a pinned joint; the local design (joint scattering) "
+                "is built for rigid joints"
+            )
+        trial = replace(structure, actuators=(_actuator_at(structure, node, kind),))
+        try:
+            _signals(trial, joint_dofs(trial))
+        except ValueError:
+            support = structure.node(node).support
+            raise ValueError(
+                f"candidates: a {kind} actuator at {node!r} would act on a DOF its support "
+                f"({support}) removes"
+            ) from None
+    n = len(candidates)
+    if isinstance(actuators, bool) or not isinstance(actuators, int) or not 1 <= actuators <= n:
+        raise ValueError(
+            f"actuators must be in 1..{n}, the number of candidates (got {actuators!r})"
+        )
+    sets = math.comb(n, actuators)
+    if sets > MAX_PLACEMENTS:
+        raise ValueError(
+            f"actuators = {actuators} among candidates = {n} joints give C({n}, {actuators}) = "
+            f"{sets:,} placements to try (at most {MAX_PLACEMENTS:,}: each is a closed-loop "
+            "analysis, 0.4 processor s on truss10; docs/limits.md); give fewer candidates "
+            "or actuators"
+        )
+    return sets
+
+
+Progress = Callable[[int, int, int], None]
+"""``progress(done, total, workers)``: called with ``done = 0`` just before the first
+placement, then after each one (``workers``: how many run at once)."""
+
+
 def placement_study(
     structure: Structure,
     candidates,
@@ -154,44 +240,78 @@ def placement_study(
     *,
     kind: str = "moment",
     scheduler: str = "serial",
+    progress: Progress | None = None,
 ) -> tuple[Placement, ...]:
     """Enumerate every set of ``actuators`` joints among ``candidates``; each set gets its
     local designs (ideal √s) and its exact closed loop; best first by the smallest damping
-    over the first ``count`` modes.
+    over the first ``count`` modes (ties keep the order of enumeration).
 
     ``scheduler``: ``serial`` (here), ``processes`` (a Dask ``LocalCluster`` of one
     single-threaded worker per core, as the robustness engine starts) or a running
-    scheduler's ``tcp://host:port``. The result does not depend on it.
+    scheduler's ``tcp://host:port``. The result does not depend on it: the first placement
+    is always evaluated here (its time is what an estimate of the whole study can use), the
+    others where the scheduler says.
+
+    ``progress`` (see :data:`Progress`) is told how far the study is.
+
+    Raises
+    ------
+    ValueError
+        Bad candidates or actuators (:func:`placement_sets`), a bad count or scheduler, or
+        an unsupported structure.
     """
     _check_count(count)
     structure.require_supported()
-    candidates = tuple(dict.fromkeys(candidates))
-    for node in candidates:
-        structure.node(node)
-    if not 1 <= actuators <= len(candidates):
-        raise ValueError(f"actuators must be in 1..{len(candidates)} (got {actuators})")
-    sets = list(itertools.combinations(candidates, actuators))
-    if len(sets) > MAX_PLACEMENTS:
-        raise ValueError(f"{len(sets)} placements to try (at most {MAX_PLACEMENTS})")
-    omega = natural_frequencies(exact_frame(structure), count)
-    band = (float(omega[0] / BAND_MARGIN), float(omega[-1] * BAND_MARGIN))
-    if scheduler == "serial":
-        results = [_evaluate(structure, nodes, kind, count, band) for nodes in sets]
-    else:
-        results = _distributed(scheduler, structure, sets, kind, count, band)
-    return tuple(sorted(results, key=lambda p: -p.score))
-
-
-def _distributed(scheduler: str, structure, sets, kind, count, band) -> list[Placement]:
-    from waveabsorb.robust.execute import dask_client
-
-    if scheduler != "processes" and not scheduler.startswith("tcp://"):
+    if scheduler not in ("serial", "processes") and not str(scheduler).startswith("tcp://"):
         raise ValueError(
             f"scheduler must be serial, processes or tcp://host:port (got {scheduler!r})"
         )
-    with dask_client(scheduler, len(sets)) as client:
-        n = len(sets)
+    candidates = tuple(candidates)
+    total = placement_sets(structure, candidates, actuators, kind)
+    check_loop_size(structure)
+    omega = natural_frequencies(exact_frame(structure), count)
+    band = (float(omega[0] / BAND_MARGIN), float(omega[-1] * BAND_MARGIN))
+    sets = itertools.combinations(candidates, actuators)
+    report = progress or (lambda done, total, workers: None)
+
+    def first(workers: int) -> list[Placement]:  # timed by ``progress``, here in any case
+        report(0, total, workers)
+        result = [_evaluate(structure, next(sets), kind, count, band)]
+        report(1, total, workers)
+        return result
+
+    if scheduler == "serial" or total == 1:
+        results = first(1)
+        for nodes in sets:
+            results.append(_evaluate(structure, nodes, kind, count, band))
+            report(len(results), total, 1)
+    else:
+        job = (kind, count, band)
+        results = _distributed(scheduler, structure, sets, total, job, first, report)
+    return tuple(sorted(results, key=lambda p: -p.score))
+
+
+def _distributed(scheduler: str, structure, sets, total, job, first, report) -> list[Placement]:
+    """The first placement here (``first``), the ``total - 1`` others of ``sets`` on Dask."""
+    from distributed import as_completed
+
+    from waveabsorb.robust.execute import dask_client
+
+    kind, count, band = job
+    with dask_client(scheduler, total - 1) as client:
+        workers = max(1, sum(client.nthreads().values()))
+        results = first(workers)
+        rest = list(sets)
+        n = len(rest)
         futures = client.map(
-            _evaluate, [structure] * n, sets, [kind] * n, [count] * n, [band] * n, pure=False
+            _evaluate, [structure] * n, rest, [kind] * n, [count] * n, [band] * n, pure=False
         )
-        return client.gather(futures)
+        for done, _ in enumerate(as_completed(futures), start=2):
+            report(done, total, workers)
+        return results + client.gather(futures)
+
+
+def estimate_s(first_s: float, total: int, workers: int = 1) -> float:
+    """Wall-clock seconds a study of ``total`` placements takes, from the first one's
+    ``first_s``: the rest, ``workers`` at a time."""
+    return first_s * (1 + math.ceil((total - 1) / max(1, workers)))
