@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import re
+
 import click
+from click.core import ParameterSource
 
 from waveabsorb.cli.common import (
     config_argument,
@@ -23,7 +26,7 @@ _KEYS_HELP = """\b
 JSON keys: samples, valid, probability_unstable, probability_unstable_ci ([low, high], 95 %),
 damping_quantiles (per mode: q05, q50, q95), gain_margin_db_quantiles, worst and
 worst_refined (parameters, min_damping_ratio, mode1_damping_ratio, stable), results_path,
-figures.
+invalid_reasons (reason: designs it refused), figures.
 """
 
 
@@ -35,7 +38,7 @@ figures.
     "vary",
     multiple=True,
     metavar="NAME=SPEC",
-    help="An uncertain parameter: ±5%, LOW:HIGH, normal(M,SD), lognormal(MED,SD).",
+    help="An uncertain parameter, each given once: ±5%, LOW:HIGH, normal(M,SD), lognormal(MED,SD).",
 )
 @click.option("--samples", type=int, default=1000, show_default=True, help="Designs drawn.")
 @click.option(
@@ -52,7 +55,8 @@ figures.
     "grid",
     multiple=True,
     metavar="NAME=LO:HI:COUNT",
-    help="Instead of sampling: a design map over one or two parameters.",
+    help="Instead of sampling: a design map over one or two parameters, each given once "
+    "(not with --vary or any sampling option).",
 )
 @scheduler_option("processes")
 @click.option(
@@ -72,47 +76,54 @@ def robust(
 ) -> None:  # fmt: skip
     """Sample uncertain beam, controller and loop parameters through to each design's closed
     loop (Dask), and summarize: P(unstable) with its 95 % interval, damping per mode and
-    gain margin quantiles, the worst design and a local search from it."""
-    import numpy as np
-
+    gain margin quantiles, the worst design and a local search from it. --grid draws a
+    design map over its own points instead (not with --vary, --samples, --sampling or
+    --seed). A study whose designs all fail to build is an error (status 2)."""
     from waveabsorb.config import load_study
-    from waveabsorb.report.files import write_outputs
+    from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.serialize import robust_document
     from waveabsorb.report.study_figures import robust_pngs
-    from waveabsorb.robust.campaign import run_campaign
-    from waveabsorb.robust.uncertainty import parse_uncertain
+    from waveabsorb.robust.campaign import reasons_text, run_campaign
+    from waveabsorb.robust.uncertainty import check_unique, parse_grid, parse_uncertain
 
+    context = click.get_current_context()
+    if grid:
+        typed = [option for name, option in _SAMPLING_OPTIONS
+                 if context.get_parameter_source(name) is ParameterSource.COMMANDLINE]  # fmt: skip
+        if typed:
+            raise click.UsageError(
+                f"--grid draws a design map over its own points: {', '.join(typed)} "
+                f"{'is' if len(typed) == 1 else 'are'} for sampling; give --grid or --vary, "
+                "not both"
+            )
     if settings.dt is None:
         raise click.UsageError("robust needs a sampled loop (drop --continuous)")
     beam = load_study(config).beam
     loop = {"gain": settings.gain, "cutoff_rad_s": settings.cutoff_rad_s, "ts_s": settings.dt,
             "delay_s": 0.0}  # fmt: skip
-    uncertain = tuple(parse_uncertain(text, beam, loop) for text in vary)
-    axes = None
-    if grid:
-        axes = []
-        for text in grid:
-            name, _, spec = text.partition("=")
-            parse_uncertain(f"{name}={spec.rsplit(':', 1)[0]}", beam, loop)  # name and range
-            try:
-                low, high, count = (float(v) for v in spec.split(":"))
-            except ValueError:
-                raise ValueError(f"grid must be NAME=LO:HI:COUNT (got {text!r})") from None
-            if not (count.is_integer() and 2 <= count <= 200):
-                raise ValueError(f"grid {name}: COUNT must be 2..200 (got {count:g})")
-            axes.append((name.strip(), np.linspace(low, high, int(count))))
-        if len(axes) > 2:
-            raise ValueError("grid: at most two parameters (a map)")
-        axes = tuple(axes)
-    elif not uncertain:
-        raise ValueError("vary: give at least one --vary NAME=SPEC (or a --grid)")
-    summary = run_campaign(
-        beam, settings, uncertain, samples=samples, method=sampling, seed=seed,
-        scheduler=scheduler, folder=out_dir, resume=resume, force=force, grid=axes,
-        chunk_size=chunk,
-    )  # fmt: skip
-    figures = write_outputs(out_dir, robust_pngs(summary, uncertain, axes), True)
-    document = robust_document(summary) | {"figures": figures}
+    try:
+        uncertain, axes = (), None
+        if grid:
+            axes = tuple(parse_grid(text, beam, loop) for text in grid)
+            check_unique((name for name, _ in axes), "grid")
+            if len(axes) > 2:
+                raise ValueError("grid: at most two parameters (a map)")
+        else:
+            uncertain = tuple(parse_uncertain(text, beam, loop) for text in vary)
+            check_unique((u.name for u in uncertain), "vary")
+            if not uncertain:
+                raise ValueError("vary: give at least one --vary NAME=SPEC (or a --grid)")
+        names = [u.name for u in uncertain] or [name for name, _ in axes]
+        check_outputs(out_dir, ["samples.parquet", "study.json", *_figures(names, axes)], force)
+        summary = run_campaign(
+            beam, settings, uncertain, samples=samples, method=sampling, seed=seed,
+            scheduler=scheduler, folder=out_dir, resume=resume, force=force, grid=axes,
+            chunk_size=chunk, outputs=lambda s: robust_pngs(s, uncertain, axes),
+            write=lambda folder, files: write_outputs(folder, files, force),
+        )  # fmt: skip
+    except ValueError as exc:
+        raise click.UsageError(_as_typed(str(exc))) from None
+    document = robust_document(summary) | {"figures": list(summary.figures)}
     if as_json:
         print_json(document)
         return
@@ -121,6 +132,12 @@ def robust(
         f"{summary.valid} of {summary.samples} designs evaluated; P(unstable) = "
         f"{summary.probability_unstable:.4g} (95 %: {low:.4g} to {high:.4g})"
     )
+    if summary.valid < summary.samples:
+        echo(
+            f"{summary.samples - summary.valid} designs could not be built and are not counted "
+            f"({_as_typed(reasons_text(summary.invalid_reasons))}); each reason is in the "
+            "results' reason column"
+        )
     print_table(
         "Damping ratio per mode",
         ["mode", "q05", "q50", "q95"],
@@ -128,5 +145,33 @@ def robust(
     )
     if summary.worst is not None:
         worst = summary.worst
-        echo(f"worst design: {worst.parameters} (min ζ {worst.min_damping_ratio:.4g})")
-    echo("results: " + summary.results_path + "; figures: " + ", ".join(figures))
+        values = ", ".join(f"{k} = {v:.6g}" for k, v in worst.parameters.items())
+        echo(f"worst design: {values} (min ζ {worst.min_damping_ratio:.4g})")
+    echo("results: " + summary.results_path + "; figures: " + ", ".join(summary.figures))
+
+
+_SAMPLING_OPTIONS = (("vary", "--vary"), ("samples", "--samples"), ("sampling", "--sampling"),
+                     ("seed", "--seed"))  # fmt: skip
+#: The library's names at the start of its messages, and this command's options for them.
+_LEADS = {"vary": "--vary", "grid": "--grid", "samples": "--samples", "method": "--sampling",
+          "seed": "--seed", "scheduler": "--scheduler", "chunk_size": "--chunk",
+          "resume": "--resume"}  # fmt: skip
+_LEAD = re.compile(rf"^({'|'.join(_LEADS)})\b")
+
+
+def _as_typed(message: str) -> str:
+    """A library message naming this command's option as typed (``--grid``, ``--chunk``),
+    the parameter names after it as written (``cutoff_rad_s``), and plain numbers."""
+    from waveabsorb.robust.uncertainty import plain_numbers
+
+    return plain_numbers(_LEAD.sub(lambda m: _LEADS[m.group(1)], message, count=1))
+
+
+def _figures(names, axes) -> list[str]:
+    """The figures :func:`robust_pngs` draws for these parameters (checked before the work)."""
+    figures = ["damping_histograms.png"]
+    if "gain" in names and axes is None:
+        figures.append("p_unstable_vs_gain.png")
+    if axes is not None and len(axes) == 2:
+        figures.append("design_map.png")
+    return figures

@@ -9,7 +9,9 @@ from the worst sample inside the parameter box).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections import Counter
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -17,14 +19,17 @@ import numpy as np
 
 from waveabsorb.robust import store
 from waveabsorb.robust.evaluate import Campaign, evaluate_chunk
-from waveabsorb.robust.sampling import chunks, grid_chunks
-from waveabsorb.robust.uncertainty import Uncertain
+from waveabsorb.robust.sampling import check_samples, chunks, grid_chunks
+from waveabsorb.robust.uncertainty import Uncertain, check_delay, check_unique
 
 if TYPE_CHECKING:
     from waveabsorb.beam.description import Beam
     from waveabsorb.loop.setup import LoopSettings
 
 CHUNK_SIZE = 50
+MAX_PARTS = 20_000
+"""Chunks in one study: each is a Dask task, a file and a line of its journal. The default
+chunk reaches the largest study (``MAX_SAMPLES`` / ``CHUNK_SIZE``)."""
 SCHEDULERS = ("serial", "processes")
 REFINEMENT_EVALUATIONS = 60
 
@@ -47,6 +52,9 @@ class RobustSummary:
     ----------
     samples, valid
         Designs evaluated, and of those the ones whose model could be built.
+    invalid_reasons
+        Why the others could not be built: each reason (one line) with how many designs it
+        refused, most common first (at most five).
     probability_unstable, probability_unstable_ci
         The fraction of valid designs that are unstable and its exact (Clopper–Pearson)
         95 % interval.
@@ -59,6 +67,8 @@ class RobustSummary:
         grid).
     results_path
         The Parquet file with every sample.
+    figures
+        The figures written beside it.
     """
 
     samples: int
@@ -70,6 +80,8 @@ class RobustSummary:
     worst: Worst | None
     worst_refined: Worst | None
     results_path: str
+    invalid_reasons: dict[str, int] = field(default_factory=dict)
+    figures: tuple[str, ...] = ()
 
 
 def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
@@ -107,6 +119,8 @@ def run_campaign(
     grid: tuple[tuple[str, np.ndarray], ...] | None = None,
     chunk_size: int = CHUNK_SIZE,
     refine: bool = True,
+    outputs: Callable[[RobustSummary], Mapping[str, bytes]] | None = None,
+    write: store.Writer | None = None,
 ) -> RobustSummary:
     """Sample (or grid) the uncertain parameters, evaluate every design, summarize.
 
@@ -115,53 +129,141 @@ def run_campaign(
     beam, settings
         The nominal design (a sampled loop).
     uncertain
-        The parameters that vary (:func:`waveabsorb.robust.uncertainty.parse_uncertain`).
+        The parameters that vary (:func:`waveabsorb.robust.uncertainty.parse_uncertain`),
+        each once; ignored with a ``grid``.
     samples, method, seed
         How many designs, drawn how (``mc``, ``lhs``, ``sobol``), from which seed.
     scheduler
         ``"serial"``, ``"processes"`` (a local Dask cluster) or a scheduler address.
     folder
-        Where the Parquet results and the study record go.
+        Where the Parquet results and the study record go (:mod:`waveabsorb.robust.store`).
     resume, force
-        Continue the study in ``folder`` / replace a study there.
+        Continue the study in ``folder`` / replace a study there (only once the new one is
+        complete).
     grid
         Instead of sampling: axes ``(name, values)`` of a full factorial design map.
     chunk_size
-        Designs per task.
+        Designs per task (at most :data:`MAX_PARTS` tasks).
     refine
         Search for a worse design near the worst sample.
+    outputs
+        Files to write with the results (the figures), made from the summary.
+    write
+        ``write(folder, {name: bytes}) -> paths``: how the results go into ``folder``, all
+        at once (default: file by file, each atomically).
 
     Returns
     -------
     RobustSummary
+
+    Raises
+    ------
+    ValueError
+        Bad specs (a parameter twice, a delay beyond its bound), too many tasks, a folder
+        that cannot be used as asked, or no design that could be built (then nothing is
+        kept).
     """
+    from waveabsorb.robust.evaluate import result_columns
+    from waveabsorb.robust.execute import check_scheduler
+
     if settings.dt is None:
         raise ValueError("robust needs a sampled loop: give a sampling period")
+    check_scheduler(scheduler)
+    option = "vary" if grid is None else "grid"
     modes = min(settings.modes or 16, 2 * beam.n_elements + 2)
     names = tuple(u.name for u in uncertain) if grid is None else tuple(n for n, _ in grid)
-    delay = 0.0
-    campaign = Campaign(beam.model_dump(), settings, names, modes, delay)
+    check_unique(names, option)
+    loop = {"ts_s": settings.dt, "delay_s": 0.0}
+    ranges = {u.name: u.support() for u in uncertain} if grid is None else {
+        n: (float(np.min(v)), float(np.max(v))) for n, v in grid}  # fmt: skip
+    check_delay(ranges, loop, option)
+    if grid is None:
+        check_samples(samples)
+    _check_chunking(samples if grid is None else math.prod(len(v) for _, v in grid), chunk_size)
+    campaign = Campaign(beam.model_dump(), settings, names, modes, 0.0)
+    common = {"version": store.code_version(), "beam": beam.model_dump(mode="json"),
+              "settings": repr(settings), "names": list(names), "modes": modes,
+              "chunk": chunk_size}  # fmt: skip
     if grid is None:
         work = chunks(uncertain, samples, method, seed, chunk_size)
-        description = {"beam": beam.model_dump(mode="json"), "settings": repr(settings),
-                       "uncertain": [u.__dict__ for u in uncertain], "samples": samples,
-                       "method": method, "seed": seed, "chunk": chunk_size}  # fmt: skip
+        description = common | {"uncertain": [u.__dict__ for u in uncertain],
+                                 "samples": samples, "method": method, "seed": seed}  # fmt: skip
     else:
         work = grid_chunks(grid, chunk_size)
-        description = {"beam": beam.model_dump(mode="json"), "settings": repr(settings),
-                       "grid": [(n, list(v)) for n, v in grid], "chunk": chunk_size}  # fmt: skip
+        description = common | {"grid": [(n, [float(x) for x in v]) for n, v in grid]}
     folder = Path(folder)
-    finished = store.prepare(folder, description, resume, force)
-    pending = [c for c in work if c.index not in finished]
-    from waveabsorb.robust.execute import run_chunks
+    study = store.open_study(folder, description, work, result_columns(names, modes),
+                             resume=resume, force=force)  # fmt: skip
+    try:
+        return _finish(study, campaign, scheduler, option, refine and grid is None, uncertain,
+                       outputs, write)  # fmt: skip
+    except OSError as exc:  # a full disk, say: name the file, and what is kept
+        kept = len(study.finished) if study.complete is None and study.parts.is_dir() else 0
+        if not (kept and exc.filename):
+            raise
+        raise OSError(
+            exc.errno,
+            f"{exc.strerror}; the {kept} finished chunks are kept: --resume continues",
+            exc.filename,
+        ) from None
 
-    run_chunks(campaign, pending, scheduler, lambda k, cols: store.write_part(folder, k, cols))
-    path = store.consolidate(folder)
-    table = store.read_samples(folder)
-    summary = _summarize(table, modes, names, str(path))
-    if refine and grid is None and summary.worst is not None:
+
+def _finish(study, campaign, scheduler, option, refine, uncertain, outputs, write):
+    """Evaluate what is pending, summarize, write: :func:`run_campaign` past its checks."""
+    from waveabsorb.robust.execute import connect, run_chunks
+
+    folder, modes, names = study.folder, campaign.modes, campaign.names
+    if study.complete is not None:  # resumed a complete study: its verified results
+        table, data = store.read_samples(folder), None
+    else:
+        pending = [c for c in study.chunks if c.index not in study.finished]
+        with connect(scheduler, len(pending)) as client:
+            try:
+                store.begin(study)
+                run_chunks(campaign, pending, client, lambda k, c: store.write_part(study, k, c))
+            except BaseException:
+                store.abandon(study)
+                raise
+        table, data = store.consolidate(study)
+    summary = _summarize(table, modes, names, str(folder / store.SAMPLES))
+    if summary.valid == 0:
+        store.abandon(study, everything=True)
+        raise ValueError(f"{option}: {_none_valid(summary)}")
+    if refine and summary.worst is not None:
         summary = _refined(summary, campaign, uncertain)
-    return summary
+    staged = str((folder if data is None else study.parts) / store.SAMPLES)
+    extra = dict(outputs(replace(summary, results_path=staged))) if outputs else {}
+    figures = store.commit(study, data, extra, write)
+    return replace(summary, figures=tuple(figures))
+
+
+def _check_chunking(designs: int, chunk_size: int) -> None:
+    if (
+        isinstance(chunk_size, bool)
+        or not isinstance(chunk_size, int | np.integer)
+        or chunk_size < 1
+    ):
+        raise ValueError(f"chunk_size must be a whole number >= 1 (got {chunk_size!r})")
+    tasks = math.ceil(designs / chunk_size)
+    if tasks > MAX_PARTS:
+        raise ValueError(
+            f"chunk_size {chunk_size} cuts {designs} designs into {tasks} parts, but a study "
+            f"has at most {MAX_PARTS} (each is a file and a task): give "
+            f"{math.ceil(designs / MAX_PARTS)} or more"
+        )
+
+
+def _none_valid(summary: RobustSummary) -> str:
+    return (
+        f"none of the {summary.samples} designs could be built, so the study has no answer "
+        f"({reasons_text(summary.invalid_reasons)}); nothing was kept"
+    )
+
+
+def reasons_text(reasons: dict[str, int]) -> str:
+    """The most common reason a design was refused, as a phrase."""
+    reason, count = next(iter(reasons.items()), ("no reason recorded", 1))
+    return f"most often, {count} of them: {reason}" if count > 1 else f"for example: {reason}"
 
 
 def _columns(table, names):
@@ -186,6 +288,7 @@ def _summarize(table, modes: int, names, path: str) -> RobustSummary:
     keys += [f"damping_ratio_mode_{k + 1}" for k in range(modes)]
     columns = _columns(table, keys)
     valid = columns["valid"]
+    reasons = table.column("reason").to_numpy(zero_copy_only=False).astype(str)
     n_valid = int(valid.sum())
     unstable = int((valid & ~columns["stable"]).sum())
     stable = valid & columns["stable"]
@@ -202,13 +305,12 @@ def _summarize(table, modes: int, names, path: str) -> RobustSummary:
         worst=_worst_of(columns, names, modes),
         worst_refined=None,
         results_path=path,
+        invalid_reasons=dict(Counter(reasons[~valid].tolist()).most_common(5)),
     )
 
 
 def _refined(summary: RobustSummary, campaign: Campaign, uncertain) -> RobustSummary:
     """A bounded local search (Powell, inside the parameter box) from the worst sample."""
-    from dataclasses import replace
-
     from scipy.optimize import minimize
 
     lows = np.array([u.support()[0] for u in uncertain])

@@ -7,7 +7,8 @@ built, its poles matched to the modes, its gain margin found. An added loop dela
 loop cannot hold a fraction of a sample without a modified z-transform; the rounding is
 stated in the results as ``delay_samples``). A sample whose design is refused (e.g. a
 sampling period that puts the filter above Nyquist) is recorded with ``valid = False`` and
-its reason, never dropped.
+its reason, never dropped. A reason is the library's one-line message, a refused beam
+field named by its config path (``youngs_modulus_pa: ...``), numbers as plain numbers.
 """
 
 from __future__ import annotations
@@ -43,6 +44,30 @@ class Campaign:
     names: tuple[str, ...]
     modes: int
     delay_s: float = 0.0
+
+
+def result_columns(names: tuple[str, ...], modes: int) -> list[str]:
+    """The columns :func:`evaluate_chunk` returns, in order."""
+    columns = ["sample", *names, "valid", "reason", "stable", "spectral_radius",
+               "gain_margin_db", "delay_samples"]  # fmt: skip
+    for k in range(modes):
+        columns += [f"damping_ratio_mode_{k + 1}", f"frequency_hz_mode_{k + 1}"]
+    return columns
+
+
+def _reason(exc: ValueError) -> str:
+    """One line saying why a design was refused (a beam's field by its config path)."""
+    from pydantic import ValidationError
+
+    from waveabsorb.robust.uncertainty import plain_numbers
+
+    text = str(exc).strip()
+    if isinstance(exc, ValidationError) and exc.errors():
+        first = exc.errors(include_url=False)[0]
+        location = ".".join(str(part) for part in first["loc"])
+        message = first["msg"].removeprefix("Value error, ")
+        text = f"{location}: {message}" if location else message
+    return plain_numbers(text.splitlines()[0] if text else "refused")[:200]
 
 
 def _design(campaign: Campaign, values: np.ndarray):
@@ -96,6 +121,7 @@ def evaluate_chunk(campaign: Campaign, first: int, values: np.ndarray) -> dict[s
     from waveabsorb.loop.poles import analyse
     from waveabsorb.loop.setup import build_loop
     from waveabsorb.robust.kernels import loop_gain_function
+    from waveabsorb.robust.uncertainty import MAX_DELAY_SAMPLES
 
     n = values.shape[0]
     modes = campaign.modes
@@ -117,13 +143,18 @@ def evaluate_chunk(campaign: Campaign, first: int, values: np.ndarray) -> dict[s
             setup = build_loop(beam, settings.with_(modes=min(modes, modal.n_modes)), modal)
             controller = setup.controller
             delays[i] = round(delay_s / settings.dt) if settings.dt else 0
+            if delays[i] > MAX_DELAY_SAMPLES:  # parse_uncertain's bound, for direct callers
+                raise ValueError(
+                    f"delay_s = {delay_s:g} s is {int(delays[i])} sampling periods; at most "
+                    f"{MAX_DELAY_SAMPLES}"
+                )
             if delays[i]:
                 controller = controller * Zpk([], [0.0] * int(delays[i]), 1.0, settings.dt)
             analysis = analyse(setup.plant, controller)
             gain = loop_gain_function(setup.plant, controller)
             margin = margins_of(gain, search_grid(setup.plant))
         except ValueError as exc:
-            reason[i] = str(exc).splitlines()[0][:200]
+            reason[i] = _reason(exc)
             continue
         valid[i] = True
         stable[i] = analysis.stable

@@ -13,6 +13,7 @@ every finished chunk. The evaluation is deterministic, so the three give the sam
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
@@ -20,31 +21,55 @@ from waveabsorb.robust.evaluate import Campaign, evaluate_chunk
 from waveabsorb.robust.sampling import Chunk
 
 CONNECT_TIMEOUT_S = 5.0
+_ADDRESS = re.compile(r"^[a-z][a-z0-9+.-]*://\S+$")
 
 
 def run_chunks(
     campaign: Campaign,
     pending: list[Chunk],
-    scheduler: str,
+    client,
     done: Callable[[int, dict], None],
 ) -> None:
-    """Evaluate ``pending`` chunks and hand each result to ``done(index, columns)``."""
+    """Evaluate ``pending`` chunks and hand each result to ``done(index, columns)``: here,
+    one after another (``client`` ``None``), or on the ``distributed.Client`` given
+    (:func:`connect`)."""
     if not pending:
         return
-    if scheduler == "serial":
+    if client is None:
         for chunk in pending:
             done(chunk.index, evaluate_chunk(campaign, chunk.first, chunk.values))
         return
     from distributed import as_completed
 
-    with dask_client(scheduler, len(pending)) as client:
-        remote = client.scatter(campaign, broadcast=True)
-        futures = {
-            client.submit(evaluate_chunk, remote, c.first, c.values, pure=False): c.index
-            for c in pending
-        }
-        for future in as_completed(futures):
-            done(futures[future], future.result())
+    remote = client.scatter(campaign, broadcast=True)
+    futures = {
+        client.submit(evaluate_chunk, remote, c.first, c.values, pure=False): c.index
+        for c in pending
+    }
+    for future in as_completed(futures):
+        done(futures[future], future.result())
+
+
+def check_scheduler(scheduler: str) -> str:
+    """``serial``, ``processes`` or an address ``SCHEME://HOST:PORT``, else a ValueError."""
+    if scheduler in ("serial", "processes") or _ADDRESS.match(str(scheduler)):
+        return scheduler
+    raise ValueError(
+        f"scheduler {scheduler!r} is not serial, processes or a scheduler's address tcp://HOST:PORT"
+    )
+
+
+@contextmanager
+def connect(scheduler: str, tasks: int) -> Iterator:
+    """The client to run ``tasks`` chunks on: ``None`` for ``serial`` or no task, else a
+    :func:`dask_client`. Opened before a campaign touches its folder, so a scheduler that
+    cannot be reached leaves nothing behind."""
+    check_scheduler(scheduler)
+    if scheduler == "serial" or tasks == 0:
+        yield None
+        return
+    with dask_client(scheduler, tasks) as client:
+        yield client
 
 
 @contextmanager

@@ -55,8 +55,7 @@ def chunks(
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS} (got {method!r})")
-    if isinstance(samples, bool) or not 1 <= int(samples) <= MAX_SAMPLES:
-        raise ValueError(f"samples must be in 1..{MAX_SAMPLES} (got {samples!r})")
+    check_samples(samples)
     if not uncertain:
         raise ValueError("vary: give at least one uncertain parameter")
     count = math.ceil(samples / size)
@@ -80,6 +79,15 @@ def chunks(
         Chunk(k, k * size, np.column_stack([u.values(unit[:, j]) for j, u in enumerate(uncertain)]))
         for k, unit in enumerate(units)
     ]
+
+
+def check_samples(samples: int) -> int:
+    """A number of designs: a whole number 1 … :data:`MAX_SAMPLES`."""
+    if isinstance(samples, bool) or not isinstance(samples, int | np.integer):
+        raise ValueError(f"samples must be a whole number (got {type(samples).__name__})")
+    if not 1 <= int(samples) <= MAX_SAMPLES:
+        raise ValueError(f"samples must be in 1..{MAX_SAMPLES} (got {int(samples)})")
+    return int(samples)
 
 
 def grid_chunks(axes: tuple[tuple[str, np.ndarray], ...], size: int) -> list[Chunk]:

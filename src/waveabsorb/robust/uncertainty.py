@@ -15,6 +15,14 @@ A spec whose support reaches a non-physical value (a modulus ≤ 0, a damping ra
 is refused when it is parsed, naming the parameter and the limit: samples are never
 silently clipped. Every distribution is a map from the unit interval (its inverse CDF), so
 Monte Carlo, Latin hypercube and Sobol points all go through the same code.
+
+A design map (``--grid``) gives a parameter as ``NAME=LO:HI:COUNT`` (:func:`parse_grid`):
+COUNT evenly spaced values from LO to HI, checked against the same limits. A parameter is
+given once: a second spec for the same name is refused (:func:`check_unique`), never
+silently preferred. The loop settings have physical bounds (:data:`LOOP_PARAMETERS`); an
+added loop delay is at most :data:`MAX_DELAY_SAMPLES` sampling periods
+(:func:`check_delay`), which also bounds each design's work (a delay of d samples adds d
+states to its closed loop).
 """
 
 from __future__ import annotations
@@ -26,17 +34,38 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from waveabsorb.controllers.laws import CUTOFF_LIMITS_RAD_S, MAX_GAIN
+
 if TYPE_CHECKING:
+    from collections.abc import Iterable
+
     from waveabsorb.beam.description import Beam
 
+MAX_TS_S = math.pi / CUTOFF_LIMITS_RAD_S[0]
+"""The longest sampling period (s), π / 1e-6 rad/s ≈ 3.1e6 s: beyond it the Nyquist
+frequency π/T lies below every filter cutoff a loop accepts, so no sampled loop exists."""
+MAX_DELAY_SAMPLES = 100
+"""The longest added loop delay, in sampling periods. A real controller's latency
+(conversion, computation, transport, the amplifier) is a few periods; 100 periods (1 s at
+the thesis' 100 Hz) is far beyond any loop worth analysing, and keeps each design's closed
+loop at most 100 states larger than the undelayed one (about 3x the work of a design; a
+delay of 500 periods made a design 50x slower)."""
 LOOP_PARAMETERS = {
-    "gain": (0.0, 1e9),
-    "cutoff_rad_s": (1e-6, 1e9),
-    "ts_s": (1e-9, math.inf),
-    "delay_s": (0.0, math.inf),
+    "gain": (0.0, MAX_GAIN),
+    "cutoff_rad_s": CUTOFF_LIMITS_RAD_S,
+    "ts_s": (1e-9, MAX_TS_S),
+    "delay_s": (0.0, MAX_DELAY_SAMPLES * MAX_TS_S),
 }
-"""Loop settings that may vary, with their valid ranges."""
+"""Loop settings that may vary, with their valid ranges (the loop's own limits: the gain's,
+the filter cutoff's, and :data:`MAX_TS_S`; a delay is bounded in sampling periods by
+:func:`check_delay`)."""
+MAX_SPEC_CHARS = 200
+"""The longest ``NAME=SPEC`` text: a spec is a few numbers; a longer one is a mistake (and
+would make the number patterns' matching needlessly slow)."""
+MAX_GRID_POINTS = 200
+"""Values per design-map axis (at most two axes: 40,000 designs)."""
 TRUNCATION_SIGMAS = 6.0
+_LARGEST_EXPONENT = 709.0  # math.exp overflows a double beyond e^709.78
 _POSITIVE = (0.0, math.inf)
 _BEAM_RANGES = {
     "youngs_modulus_pa": _POSITIVE,
@@ -95,6 +124,8 @@ class Uncertain:
             spread = TRUNCATION_SIGMAS * self.second
             return self.first - spread, self.first + spread
         spread = TRUNCATION_SIGMAS * self.second
+        if spread > _LARGEST_EXPONENT:  # exp overflows: the support is unbounded
+            return 0.0, math.inf
         return self.first * math.exp(-spread), self.first * math.exp(spread)
 
     def values(self, unit: np.ndarray) -> np.ndarray:
@@ -116,6 +147,7 @@ _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _PERCENT = re.compile(rf"^(?:±|\+-|\+/-)\s*({_NUMBER})\s*%$")
 _INTERVAL = re.compile(rf"^({_NUMBER})\s*:\s*({_NUMBER})$")
 _CALL = re.compile(rf"^(normal|lognormal)\(\s*({_NUMBER})\s*,\s*({_NUMBER})\s*\)$")
+_AXIS = re.compile(rf"^({_NUMBER})\s*:\s*({_NUMBER})\s*:\s*({_NUMBER})$")
 _PATH = re.compile(r"^(lumped_masses)\[(\d+)\]\.(mass_kg|rotary_inertia_kg_m2)$")
 
 
@@ -152,7 +184,9 @@ def _range(name: str) -> tuple[float, float]:
     return _BEAM_RANGES[key]
 
 
-def parse_uncertain(text: str, beam: Beam, loop: dict[str, float]) -> Uncertain:
+def parse_uncertain(
+    text: str, beam: Beam, loop: dict[str, float], option: str = "vary"
+) -> Uncertain:
     """Parse ``NAME=SPEC`` (see the module docstring) against a beam and its loop.
 
     Parameters
@@ -163,6 +197,8 @@ def parse_uncertain(text: str, beam: Beam, loop: dict[str, float]) -> Uncertain:
         The configured beam (nominal values; which parameters exist).
     loop
         The configured loop settings ``gain``, ``cutoff_rad_s``, ``ts_s``, ``delay_s``.
+    option
+        The name messages begin with (``"vary"``; the command line names its option).
 
     Returns
     -------
@@ -172,7 +208,8 @@ def parse_uncertain(text: str, beam: Beam, loop: dict[str, float]) -> Uncertain:
     ------
     ValueError
         An unknown name (the valid ones are listed), a malformed spec, or a spec that
-        reaches a non-physical value (which one is said).
+        reaches a non-physical value (which one is said). Every message begins with
+        ``option``.
 
     Examples
     --------
@@ -182,43 +219,188 @@ def parse_uncertain(text: str, beam: Beam, loop: dict[str, float]) -> Uncertain:
     >>> spec.kind, round(spec.first / 71e9, 3), round(spec.second / 71e9, 3)
     ('uniform', 0.95, 1.05)
     """
-    name, sep, spec = text.partition("=")
-    name, spec = name.strip(), spec.strip()
-    if not sep or not name or not spec:
-        raise ValueError(f"vary must be NAME=SPEC, e.g. youngs_modulus_pa=±5% (got {text!r})")
-    valid = parameter_names(beam)
-    if name not in valid:
-        raise ValueError(f"vary: unknown parameter {name!r} (valid: {', '.join(valid)})")
+    name, spec = _split(text, beam, option, "SPEC", "youngs_modulus_pa=±5%")
     if (match := _PERCENT.match(spec)) is not None:
-        nominal = nominal_value(beam, name, loop)
+        try:
+            nominal = nominal_value(beam, name, loop)
+        except ValueError as exc:
+            raise ValueError(f"{option} {name}={spec}: {exc}") from None
         fraction = float(match.group(1)) / 100.0
         low, high = sorted((nominal * (1 - fraction), nominal * (1 + fraction)))
+        if not low < high:
+            raise ValueError(
+                f"{option} {name}={spec} is no range (the configured {name} is "
+                f"{_plain(nominal)}): give LOW:HIGH"
+            )
         uncertain = Uncertain(name, "uniform", low, high)
     elif (match := _INTERVAL.match(spec)) is not None:
         low, high = float(match.group(1)), float(match.group(2))
         if not low < high:
-            raise ValueError(f"vary {name}: the interval {spec!r} needs low < high")
+            raise ValueError(f"{option} {name}: the interval {spec!r} needs low < high")
         uncertain = Uncertain(name, "uniform", low, high)
     elif (match := _CALL.match(spec)) is not None:
         kind, first, second = match.group(1), float(match.group(2)), float(match.group(3))
         if not second > 0:
-            raise ValueError(f"vary {name}: the spread of {spec!r} must be positive")
+            raise ValueError(f"{option} {name}: the spread of {spec!r} must be positive")
         if kind == "lognormal" and not first > 0:
-            raise ValueError(f"vary {name}: a lognormal's median must be positive ({spec!r})")
+            raise ValueError(f"{option} {name}: a lognormal's median must be positive ({spec!r})")
         uncertain = Uncertain(name, kind, first, second)
     else:
         raise ValueError(
-            f"vary {name}: cannot read {spec!r} (use ±5%, LOW:HIGH, normal(MEAN,SD) or "
+            f"{option} {name}: cannot read {spec!r} (use ±5%, LOW:HIGH, normal(MEAN,SD) or "
             "lognormal(MEDIAN,SD_OF_LOG))"
         )
-    low, high = uncertain.support()
-    valid_low, valid_high = _range(name)
-    too_low = low < valid_low or (low == valid_low and name in _OPEN_AT_LOW)
-    too_high = high > valid_high or (high == valid_high and name in _OPEN_AT_HIGH)
-    if not (math.isfinite(low) and math.isfinite(high)) or too_low or too_high:
-        bound = f"> {valid_low:g}" if too_low else f"< {valid_high:g}"
-        raise ValueError(
-            f"vary {name}={spec} reaches {low:.4g}..{high:.4g}, but {name} must be {bound} "
-            "(the normal and lognormal are truncated at ±6σ)"
-        )
+    _check_support(uncertain, f"{name}={spec}", option)
     return uncertain
+
+
+def parse_grid(
+    text: str, beam: Beam, loop: dict[str, float], option: str = "grid"
+) -> tuple[str, np.ndarray]:
+    """Parse a design-map axis ``NAME=LO:HI:COUNT``: COUNT evenly spaced values, LO to HI.
+
+    Parameters
+    ----------
+    text
+        E.g. ``"gain=1:15:15"``.
+    beam, loop
+        As for :func:`parse_uncertain`.
+    option
+        The name messages begin with.
+
+    Returns
+    -------
+    (str, numpy.ndarray)
+        The parameter and its ``(COUNT,)`` values.
+
+    Raises
+    ------
+    ValueError
+        A malformed axis, an unknown name, COUNT outside 2 … :data:`MAX_GRID_POINTS`, or a
+        range that reaches a non-physical value; every message begins with ``option``.
+
+    Examples
+    --------
+    >>> import waveabsorb as wa
+    >>> loop = {"gain": 1.0, "cutoff_rad_s": 30.0, "ts_s": 0.01, "delay_s": 0.0}
+    >>> name, values = parse_grid("gain=1:15:3", wa.fss(), loop)
+    >>> name, values.tolist()
+    ('gain', [1.0, 8.0, 15.0])
+    """
+    name, spec = _split(text, beam, option, "LO:HI:COUNT", "gain=1:15:15")
+    match = _AXIS.match(spec)
+    if match is None:
+        raise ValueError(f"{option} {name}: cannot read {spec!r} (give LO:HI:COUNT, e.g. 1:15:15)")
+    low, high, count = (float(match.group(k)) for k in (1, 2, 3))
+    if not (count.is_integer() and 2 <= count <= MAX_GRID_POINTS):
+        raise ValueError(
+            f"{option} {name}: COUNT must be a whole number 2..{MAX_GRID_POINTS} "
+            f"(got {match.group(3)})"
+        )
+    if not low < high:
+        raise ValueError(f"{option} {name}: the range {spec!r} needs LO < HI")
+    _check_support(Uncertain(name, "uniform", low, high), f"{name}={spec}", option)
+    return name, np.linspace(low, high, int(count))
+
+
+def check_unique(names: Iterable[str], option: str) -> None:
+    """Refuse a parameter named twice (the later spec would silently replace the earlier).
+
+    Raises
+    ------
+    ValueError
+        Naming the parameter; the message begins with ``option``.
+    """
+    seen: set[str] = set()
+    for name in names:
+        if name in seen:
+            raise ValueError(f"{option}: {name} is given twice: give each parameter once")
+        seen.add(name)
+
+
+def check_delay(
+    ranges: dict[str, tuple[float, float]], loop: dict[str, float], option: str
+) -> None:
+    """Refuse an added loop delay of more than :data:`MAX_DELAY_SAMPLES` sampling periods.
+
+    Parameters
+    ----------
+    ranges
+        The varying parameters' smallest and largest values (``delay_s``, ``ts_s`` read).
+    loop
+        The configured loop settings (the nominal ``ts_s`` and ``delay_s``).
+    option
+        The name messages begin with.
+
+    Raises
+    ------
+    ValueError
+        The longest delay, at the shortest sampling period, exceeds the bound.
+    """
+    delay_high = ranges.get("delay_s", (loop["delay_s"], loop["delay_s"]))[1]
+    ts_low = ranges.get("ts_s", (loop["ts_s"], loop["ts_s"]))[0]
+    if not ts_low > 0:
+        return  # no sampled loop: refused where the loop is built
+    periods = delay_high / ts_low
+    if periods > MAX_DELAY_SAMPLES + 0.5:  # the delay is rounded to whole periods
+        raise ValueError(
+            f"{option} delay_s reaches {_plain(delay_high)} s, {_plain(periods)} sampling "
+            f"periods of {_plain(ts_low)} s, but an added loop delay is at most "
+            f"{MAX_DELAY_SAMPLES} sampling periods (docs/limits.md)"
+        )
+
+
+def _split(text: str, beam: Beam, option: str, form: str, example: str) -> tuple[str, str]:
+    if not isinstance(text, str):
+        raise ValueError(f"{option} must be NAME={form} text (got a {type(text).__name__})")
+    if len(text) > MAX_SPEC_CHARS:
+        raise ValueError(
+            f"{option}: a NAME={form} is at most {MAX_SPEC_CHARS} characters (got {len(text)})"
+        )
+    name, sep, spec = text.partition("=")
+    name, spec = name.strip(), spec.strip()
+    if not sep or not name or not spec:
+        raise ValueError(f"{option} must be NAME={form}, e.g. {example} (got {text!r})")
+    valid = parameter_names(beam)
+    if name not in valid:
+        raise ValueError(f"{option}: unknown parameter {name!r} (valid: {', '.join(valid)})")
+    return name, spec
+
+
+def _check_support(uncertain: Uncertain, spec: str, option: str) -> None:
+    name = uncertain.name
+    low, high = uncertain.support()
+    truncated = (
+        "" if uncertain.kind == "uniform" else " (the normal and lognormal are truncated at ±6σ)"
+    )
+    if not (math.isfinite(low) and math.isfinite(high)):
+        raise ValueError(
+            f"{option} {spec} reaches {low:.4g}..{high:.4g}: {name} must stay finite{truncated}"
+        )
+    valid_low, valid_high = _range(name)
+    open_low, open_high = name in _OPEN_AT_LOW, name in _OPEN_AT_HIGH
+    if low < valid_low or (low == valid_low and open_low):
+        bound = f"{'>' if open_low else '>='} {valid_low:g}"
+    elif high > valid_high or (high == valid_high and open_high):
+        bound = f"{'<' if open_high else '<='} {valid_high:g}"
+    else:
+        return
+    raise ValueError(
+        f"{option} {spec} reaches {low:.4g}..{high:.4g}, but {name} must be {bound}{truncated}"
+    )
+
+
+def _plain(value: float) -> str:
+    """A number as text a reader expects: ``0.99``, never ``np.float64(0.99)``."""
+    return f"{float(value):.6g}"
+
+
+_NUMPY_SCALAR = re.compile(r"np\.(?:float|int|uint|complex|bool_?)\d*\(([^()]*)\)")
+_NUMPY_ARRAY = re.compile(r"array\((\[[^()]*\])(?:, dtype=\w+)?\)")
+
+
+def plain_numbers(message: str) -> str:
+    """``message`` with NumPy's reprs as plain numbers: ``np.float64(0.99)`` → ``0.99``,
+    ``array([inf])`` → ``[inf]`` (a library message may format a value with ``!r``; the
+    robust campaign reports every message it passes on in this form)."""
+    return _NUMPY_ARRAY.sub(r"\1", _NUMPY_SCALAR.sub(r"\1", message))
