@@ -53,9 +53,9 @@ def dumps(document: Document, *, ensure_ascii: bool = True) -> str:
     """The document as indented JSON text with a final newline.
 
     With ``ensure_ascii`` (the default, the command line's output) every non-ASCII
-    character is written as a ``\\uXXXX`` escape, which any terminal or pipe shows;
-    without it (the HTML report's appendix, UTF-8 text) it is written as itself (``§``, not
-    ``\\u00a7``). Both parse to the same document.
+    character is written as a backslash-u escape (``§`` as ``\\u00a7``), which any terminal
+    or pipe shows; without it (the HTML report's appendix and the report files, UTF-8 text)
+    it is written as itself. Both parse to the same document.
     """
     return json.dumps(jsonable(document), indent=2, ensure_ascii=ensure_ascii) + "\n"
 
