@@ -126,7 +126,9 @@ def build_report(
         step("your loop")
         update = explore_update(beam, settings, disturbance_hz=disturbance_hz, modal=modal)
         study = loop_study(beam, settings, modal=modal)
-        approximations, emulated, rest = _rest(beam, settings, job, experiment, step)
+        builtin = beam == default_beam()
+        approximations, emulated, rest = _rest(beam, settings, job, experiment and builtin,
+                                               step)  # fmt: skip
         step("report figures")
         shared = _job_law_of(update, job)
         drawings = _figures(update, approximations, *rest, job, shared)
@@ -137,7 +139,7 @@ def build_report(
             {"fe_exact": partial(report_figures.fe_against_exact, truncation)})  # fmt: skip
     return Report(
         beam_name=beam.name,
-        builtin=beam == default_beam(),
+        builtin=builtin,
         job=job,
         loop=update,
         study=study,
@@ -153,15 +155,14 @@ def build_report(
 
 
 def _rest(beam, settings, job, experiment: bool, step):
-    """The √s approximations, the emulated experiment (built-in beam, when asked) and the
-    absorbed power against frequency."""
-    from waveabsorb.config import default_beam
+    """The √s approximations, the emulated experiment (when asked: the built-in beam) and
+    the absorbed power against frequency."""
     from waveabsorb.controllers.fractional import compare_approximations
 
     approximations = compare_approximations(0.5, settings.band_rad_s, settings.order)
     frequency_hz, hinf, power = _absorption(beam, job)
     emulated = None
-    if experiment and beam == default_beam():
+    if experiment:
         from waveabsorb.experiment.runs import run_experiment
 
         step("emulated experiment")
