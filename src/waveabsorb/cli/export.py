@@ -17,23 +17,28 @@ from waveabsorb.cli.loop_options import law_options
 from waveabsorb.export.quantize import PRECISIONS
 from waveabsorb.export.targets import TARGETS, check_options
 
+
+def _limit_rows(report) -> list[tuple]:
+    rows = []
+    if report.precision == "q31":
+        rows.append(("zero input leaves |output| at most (LSB)", "", report.zero_input_residue_lsb))
+    if report.limit_applied is not None:
+        rows += [
+            ("output limit applied", "", report.limit_applied),
+            ("anti-windup contraction rho", "", report.antiwindup_contraction),
+            ("recovery: samples per decade", "", report.recovery_samples_per_decade),
+        ]
+    return rows
+
+
 _KEYS_HELP = """\b
 JSON keys: target, precision, files, sections, sample_period_s, input_unit, output_unit,
-saturation, test_vector (input, output), quantization (max_pole_shift, max_zero_shift,
+saturation, input_range, test_vector (input, output), quantization (max_pole_shift, max_zero_shift,
 max_pole_radius, max_magnitude_error_db, controller_stable, loop_stable_design,
-loop_stable, mode1_damping_design, mode1_damping).
+loop_stable, mode1_damping_design, mode1_damping, arithmetic_error_bound,
+zero_input_residue_lsb, output_bound, limit_applied, antiwindup_contraction,
+recovery_samples_per_decade).
 """
-
-
-def _refuse_ignored(precision: str) -> None:
-    """Options typed that the chosen precision would ignore (as the law options do)."""
-    context = click.get_current_context()
-    typed = context.get_parameter_source("input_range") == click.core.ParameterSource.COMMANDLINE
-    if typed and precision != "q31":
-        raise click.UsageError(
-            f"these options would be ignored: --input-range (precision {precision} is floating "
-            "point; only q31 has an input full scale)"
-        )
 
 
 @click.command(epilog=_KEYS_HELP)
@@ -65,7 +70,8 @@ def _refuse_ignored(precision: str) -> None:
     "--input-range",
     type=float,
     default=None,
-    help="q31: the input full scale (input units) [default: the ±10 V A/D].",
+    help="Input range ± (input units): inputs beyond are clipped; q31's full scale "
+    "[default: the ±10 V A/D].",
 )
 @click.option(
     "--name",
@@ -74,7 +80,9 @@ def _refuse_ignored(precision: str) -> None:
     help="Symbol prefix and file name [default: the beam's].",
 )
 @out_option("the exported files", writes=True)
-@force_option("files already in --out, and export even if quantization changes the loop's verdict")
+@force_option(
+    "files already in --out, and export a loop that is unstable (as designed or as stored)"
+)
 @json_option
 def export(
     config, settings, target, precision, saturation, transducers, input_range, name, out_dir,
@@ -89,7 +97,6 @@ def export(
 
     if settings.dt is None:
         raise click.UsageError("export needs a sampled loop (drop --continuous)")
-    _refuse_ignored(precision)
     check_options(saturation=saturation, input_range=input_range, precision=precision,
                   name=name, target=target)  # fmt: skip
     beam = load_study(config).beam
@@ -99,6 +106,12 @@ def export(
     )  # fmt: skip
     check_outputs(out_dir, exported.files, force)
     report = exported.report
+    if not report.loop_stable_design and not force:
+        raise ValueError(
+            f"the loop is unstable as designed (law {settings.law}, gain {settings.gain:g}, "
+            f"T = {settings.dt:g} s), before any quantization: its controller would drive the "
+            "structure unstable; pass --force to export it anyway"
+        )
     if report.verdict_changed and not force:
         what = (
             "the stored controller is unstable"
@@ -123,6 +136,9 @@ def export(
             ("largest pole shift", "", report.max_pole_shift),
             ("largest zero shift", "", report.max_zero_shift),
             ("worst magnitude error (dB)", "", report.max_magnitude_error_db),
+            ("arithmetic rounding, at most (output units)", "", report.arithmetic_error_bound),
+            ("largest |output| for inputs in range", "", report.output_bound),
+            *_limit_rows(report),
         ],
     )
     echo("files: " + ", ".join(written))

@@ -10,30 +10,28 @@
   own scale; each section's coefficients are integers with as many fractional bits (at most
   30) as its largest coefficient leaves.
 
-:func:`quantization_report` recomputes the controller's poles and zeros from the stored
-coefficients, its frequency response and the closed loop, and compares them with the
-design.
+:mod:`waveabsorb.export.fidelity` reports what storing them does to the controller and the
+loop.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from waveabsorb._checks import shown
-from waveabsorb.export.reference import Q31_MAX
-from waveabsorb.export.sections import ControllerSections, check_scale, sections_zpk
-
-if TYPE_CHECKING:
-    from waveabsorb.loop.setup import LoopSetup
+from waveabsorb.export.antiwindup import Tracking, tracking_gains
+from waveabsorb.export.reference import Q31_MAX, f32
+from waveabsorb.export.sections import ControllerSections, check_scale
 
 PRECISIONS: tuple[str, ...] = ("float64", "float32", "q31")
 Q31 = 2.0**31
 MAX_FRAC = 30
 """Fractional bits of a q31 coefficient at most: three 61-bit products sum in 64 bits."""
+MAX_TRACKING_FRAC = 62
+"""Fractional bits of a q31 anti-windup gain at most: a 64-bit floor shift."""
 L1_MAX_SAMPLES = 1 << 21
 """Impulse-response samples summed for an L1 norm; the tail beyond is bounded geometrically."""
 
@@ -65,14 +63,23 @@ class FixedPoint:
         return self.scales[-1]
 
     def limit_code(self, saturation: float | None) -> int | None:
-        """The output limit as a Q31 code (``None`` for none): a limit at or above the full
-        scale never binds, so it is the largest code (the ratio is not formed then: it can
+        """The output limit as a Q31 code (``None`` for none). :func:`store` passes only a
+        limit the output can reach, which is below the output's full scale; a larger one
+        would never bind and is the largest code (the ratio is not formed then: it can
         exceed double's range)."""
         if saturation is None:
             return None
         if saturation >= self.output_scale:
             return Q31_MAX
         return min(Q31_MAX, round(saturation / self.output_scale * Q31))
+
+    def input_factor(self) -> float:
+        """f32(2³¹/R): the float32 wrapper's input → Q31 code factor."""
+        return f32(Q31 / self.input_scale)
+
+    def output_factor(self) -> float:
+        """f32(U/2³¹): the float32 wrapper's Q31 code → output factor."""
+        return f32(self.output_scale / Q31)
 
 
 @dataclass(frozen=True)
@@ -89,12 +96,29 @@ class StoredController:
         The sections the stored coefficients implement, as float64 ``(n, 6)``.
     fixed_point
         The integer realization for ``q31``, else ``None``.
+    input_range
+        R: inputs beyond ±R are clipped (input units); ``None``: no clipping.
+    output_bound
+        R·‖h‖₁: the largest |output| any input can give (output units); inf without R.
+    limit
+        The output limit the code applies: ``sections.saturation`` when the output can
+        reach it, else ``None`` (a limit at or above ``output_bound`` never binds).
+    tracking
+        The anti-windup gains and their recovery guarantee, with ``limit``; else ``None``.
+    tracking_stored
+        The gains as the target stores them, per section two entries: floats of the
+        target's type, or ``(integer, fractional bits)`` for q31.
     """
 
     precision: str
     sections: ControllerSections
     effective_sos: np.ndarray
     fixed_point: FixedPoint | None = None
+    input_range: float | None = None
+    output_bound: float = math.inf
+    limit: float | None = None
+    tracking: Tracking | None = None
+    tracking_stored: tuple = ()
 
 
 def store(
@@ -120,21 +144,86 @@ def store(
     if precision not in PRECISIONS:
         raise ValueError(f"precision must be one of {PRECISIONS} (got {shown(precision)})")
     sos = sections.sos
-    if precision == "float64":
-        return StoredController(precision, sections, sos.copy())
-    if precision == "float32":
-        return StoredController(precision, sections, sos.astype(np.float32).astype(float))
-    if input_range is None:
+    if input_range is not None:
+        input_range = check_scale(input_range, "input_range", "input full scale")
+    elif precision == "q31":
         raise ValueError("input_range must be given for q31: the input full scale")
-    fixed = _fixed_point(sos, check_scale(input_range, "input_range", "input full scale"))
+    fixed = None
+    if precision == "float64":
+        effective = sos.copy()
+    elif precision == "float32":
+        effective = sos.astype(np.float32).astype(float)
+        input_range = None if input_range is None else f32(input_range)
+    else:
+        fixed = _fixed_point(sos, input_range)
+        effective = _effective(fixed)
+    bound = math.inf if input_range is None else input_range * output_l1(effective)
     limit = sections.saturation
-    if limit is not None and fixed.limit_code(limit) == 0:
+    if limit is not None and limit >= bound:
+        limit = None  # never reached: no saturation code (the header says why)
+    if fixed is not None and limit is not None and fixed.limit_code(limit) == 0:
         raise ValueError(
             f"saturation = {shown(limit)} is below the q31 output's resolution "
             f"({fixed.output_scale / Q31:.3g}, its full scale / 2³¹): the output would be "
             "held at zero"
         )
-    return StoredController(precision, sections, _effective(fixed), fixed)
+    tracking, stored_gains = None, ()
+    if limit is not None:
+        exact = tracking_gains(effective).gains
+        gains, stored_gains = _stored_gains(exact, precision, fixed)
+        tracking = tracking_gains(effective, gains)
+        if precision == "float32":
+            limit = f32(limit)
+    return StoredController(
+        precision, sections, effective, fixed, input_range, bound, limit, tracking,
+        stored_gains,
+    )  # fmt: skip
+
+
+def _stored_gains(exact: np.ndarray, precision: str, fixed: FixedPoint | None):
+    """The tracking gains as the target stores them, and the float64 gains they implement.
+
+    q31: state j of section k is in codes of U_k, the excess in codes of the output's U,
+    so its gain is K·U/U_k, stored as an integer of at most 2³⁰ with its fractional bits."""
+    if precision == "float64":
+        pairs = exact.reshape(-1, 2)
+        return exact.copy(), tuple((float(a), float(b)) for a, b in pairs)
+    if precision == "float32":
+        rounded = np.array([f32(v) for v in exact])
+        return rounded, tuple((float(a), float(b)) for a, b in rounded.reshape(-1, 2))
+    effective, stored = [], []
+    for index, value in enumerate(exact):
+        ratio = fixed.output_scale / fixed.scales[index // 2]
+        scaled = value * ratio
+        frac = 30 - math.ceil(math.log2(abs(scaled))) if scaled != 0.0 else 30
+        frac = min(MAX_TRACKING_FRAC, max(1, frac))
+        code = max(-(2**30), min(2**30, round(scaled * 2.0**frac)))
+        stored.append((int(code), int(frac)))
+        effective.append(code * 2.0**-frac / ratio)
+    pairs = tuple((stored[2 * k], stored[2 * k + 1]) for k in range(len(stored) // 2))
+    return np.array(effective), pairs
+
+
+def output_l1(sos: np.ndarray) -> float:
+    """‖h‖₁ of the cascade's impulse response: the largest |output| per unit input bound."""
+    from scipy.signal import sosfilt
+
+    radius = _radius(sos)
+    if radius >= 1.0:
+        return math.inf
+    impulse = np.zeros(_l1_length(radius))
+    impulse[0] = 1.0
+    return _l1(sosfilt(np.asarray(sos, dtype=float), impulse), radius)
+
+
+def _radius(sos: np.ndarray) -> float:
+    return max((float(np.max(np.abs(np.roots([1.0, a1, a2])))) for *_, a1, a2 in sos), default=0.0)
+
+
+def _l1_length(radius: float) -> int:
+    # Poles at z = 0 (a pole far left of the s-plane maps to e^(pT) = 0) decay at once.
+    decay = -math.log(radius) if radius > 0.0 else math.inf
+    return int(min(L1_MAX_SAMPLES, max(256, math.ceil(60.0 / max(decay, 1e-12)))))
 
 
 def _l1(h: np.ndarray, radius: float) -> float:
@@ -151,16 +240,11 @@ def node_bounds(sos: np.ndarray) -> np.ndarray:
     states (the largest node magnitude per unit input bound), ``(n_sections,)``."""
     from scipy.signal import sosfilt
 
-    radius = max(
-        (float(np.max(np.abs(np.roots([1.0, a1, a2])))) for *_, a1, a2 in sos), default=0.0
-    )
+    radius = _radius(sos)
     if radius >= 1.0:
         raise ValueError("the controller has a pole on or outside the unit circle: no bounded "
                          "fixed-point scaling exists (export it in floating point)")  # fmt: skip
-    # Poles at z = 0 (a pole far left of the s-plane maps to e^(pT) = 0) decay at once.
-    decay = -math.log(radius) if radius > 0.0 else math.inf
-    length = int(min(L1_MAX_SAMPLES, max(256, math.ceil(60.0 / max(decay, 1e-12)))))
-    impulse = np.zeros(length)
+    impulse = np.zeros(_l1_length(radius))
     impulse[0] = 1.0
     x = impulse
     bounds = []
@@ -187,6 +271,11 @@ def _fixed_point(sos: np.ndarray, input_range: float) -> FixedPoint:
         largest = max(abs(v) for v in values)
         frac = MAX_FRAC - max(0, math.ceil(math.log2(largest)) if largest > 0 else 0)
         frac = min(MAX_FRAC, frac)
+        if frac < 1:
+            raise ValueError(
+                f"a q31 section's coefficient is {largest:.3g} (scaled): more than 2^29, it leaves "
+                "no fractional bit; export in floating point"
+            )
         coefficients.append(tuple(round(v * 2.0**frac) for v in values))
         fracs.append(frac)
         previous = scale
@@ -207,107 +296,3 @@ def _effective(fixed: FixedPoint) -> np.ndarray:
         )
         previous = scale
     return np.array(rows)
-
-
-# The report ------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class QuantizationReport:
-    """What storing the coefficients in a precision does to the controller and the loop.
-
-    Attributes
-    ----------
-    precision
-        The precision reported on.
-    max_pole_shift, max_zero_shift
-        Largest |Δz| of a controller pole or zero (z-plane, dimensionless).
-    max_pole_radius
-        Largest |z| of the stored controller's poles.
-    max_magnitude_error_db
-        Worst |20 log10(|C_stored| / |C|)| from 1e-3 to 0.5 of the Nyquist frequency (dB);
-        above, the discretized filter's zeros at z = −1 make any relative error unbounded.
-    controller_stable
-        Every stored pole strictly inside the unit circle.
-    loop_stable_design, loop_stable
-        The closed loop's verdict with the designed and with the stored controller.
-    mode1_damping_design, mode1_damping
-        The first elastic mode's damping ratio in both loops.
-    """
-
-    precision: str
-    max_pole_shift: float
-    max_zero_shift: float
-    max_pole_radius: float
-    max_magnitude_error_db: float
-    controller_stable: bool
-    loop_stable_design: bool
-    loop_stable: bool
-    mode1_damping_design: float
-    mode1_damping: float
-
-    @property
-    def verdict_changed(self) -> bool:
-        """The stored controller is unstable, or it turns a stable loop unstable."""
-        return not self.controller_stable or (self.loop_stable_design and not self.loop_stable)
-
-
-def _matched_shift(design: np.ndarray, stored: np.ndarray) -> float:
-    """Largest distance of each designed root to its (one-to-one, nearest-first) match."""
-    if design.size == 0:
-        return 0.0
-    cost = np.abs(design[:, None] - stored[None, :])
-    shift, used_rows, used_cols = 0.0, set(), set()
-    for flat in np.argsort(cost, axis=None):
-        i, j = divmod(int(flat), stored.size)
-        if i not in used_rows and j not in used_cols:
-            used_rows.add(i)
-            used_cols.add(j)
-            shift = max(shift, float(cost[i, j]))
-    return shift
-
-
-def quantization_report(stored: StoredController, setup: LoopSetup) -> QuantizationReport:
-    """Controller roots, frequency response and closed loop with the stored coefficients.
-
-    Parameters
-    ----------
-    stored
-        The controller in a precision (:func:`store`).
-    setup
-        The loop it was exported from.
-
-    Returns
-    -------
-    QuantizationReport
-    """
-    from waveabsorb.loop.poles import analyse
-
-    dt = stored.sections.dt_s
-    design = sections_zpk(stored.sections.sos, dt)
-    quantized = sections_zpk(stored.effective_sos, dt)
-    nyquist = math.pi / dt
-    omega = np.geomspace(1e-3 * nyquist, 0.5 * nyquist, 2000)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.abs(quantized.frequency_response(omega)) / np.abs(
-            design.frequency_response(omega)
-        )
-    error_db = float(np.max(np.abs(20 * np.log10(ratio))))
-    # The exported sections are scale·C (scale = −1, or with the transducers); the loop is
-    # closed with C itself.
-    loop_design = analyse(setup.plant, setup.controller)
-    loop_stored = analyse(setup.plant, quantized * (1.0 / stored.sections.scale))
-    first = loop_design.first_elastic_mode - 1
-    radius = float(np.max(np.abs(quantized.poles))) if quantized.poles.size else 0.0
-    return QuantizationReport(
-        precision=stored.precision,
-        max_pole_shift=_matched_shift(design.poles, quantized.poles),
-        max_zero_shift=_matched_shift(design.zeros, quantized.zeros),
-        max_pole_radius=radius,
-        max_magnitude_error_db=error_db if math.isfinite(error_db) else math.inf,
-        controller_stable=radius < 1.0,
-        loop_stable_design=loop_design.stable,
-        loop_stable=loop_stored.stable,
-        mode1_damping_design=loop_design.modes[first].damping_ratio,
-        mode1_damping=loop_stored.modes[first].damping_ratio,
-    )

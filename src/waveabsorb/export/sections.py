@@ -62,6 +62,8 @@ class Provenance:
     cutoff_rad_s: float
     input_unit: str
     output_unit: str
+    design_file: str = ""
+    design_sha256: str = ""
 
 
 @dataclass(frozen=True)
@@ -221,6 +223,8 @@ def export_sections(
         cutoff_rad_s=settings.cutoff_rad_s,
         input_unit=units[0],
         output_unit=units[1],
+        design_file=getattr(settings, "controller_source", ""),
+        design_sha256=getattr(settings, "controller_sha256", ""),
     )
     sos = to_sections(setup.controller, scale)
     return ControllerSections(sos, settings.dt, saturation, provenance, scale)

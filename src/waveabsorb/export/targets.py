@@ -18,13 +18,8 @@ from waveabsorb._checks import shown
 from waveabsorb._display import Rows, Summary, num
 from waveabsorb.export import reference
 from waveabsorb.export.c_code import c_identifier, c_sources
-from waveabsorb.export.quantize import (
-    PRECISIONS,
-    QuantizationReport,
-    StoredController,
-    quantization_report,
-    store,
-)
+from waveabsorb.export.fidelity import QuantizationReport, quantization_report
+from waveabsorb.export.quantize import PRECISIONS, StoredController, store
 from waveabsorb.export.sections import check_scale, export_sections
 
 if TYPE_CHECKING:
@@ -33,7 +28,10 @@ if TYPE_CHECKING:
 
 TARGETS: tuple[str, ...] = ("c", "json", "python")
 DEFAULT_INPUT_RANGE_V = 10.0
-"""The A/D's ±10 V (thesis §IV.A): the q31 input full scale with transducer scaling."""
+"""The A/D's ±10 V (thesis §IV.A): the input range with transducer scaling (inputs beyond
+are clipped; q31's input full scale)."""
+VECTOR_SAMPLES = (16, 24, 8)
+"""The test vector: step and ramp, a burst towards the output's bound, zero input."""
 MAX_NAME_CHARACTERS = 40
 """Longest ``name``: with the longest suffix (``_cmsis_coefficients``) a symbol stays within
 the 63 initial characters C99 guarantees significant in an identifier."""
@@ -46,8 +44,8 @@ def check_options(
 ) -> tuple[float | None, float | None]:
     """The checks of :func:`export_controller`'s options that need no beam: the target and
     precision known, ``saturation`` and ``input_range`` within
-    :data:`~waveabsorb.export.sections.EXPORT_SCALE` (``input_range`` for q31 only), a
-    given ``name`` an identifier (:func:`check_name`). Returns the two numbers as floats."""
+    :data:`~waveabsorb.export.sections.EXPORT_SCALE`, a given ``name`` an identifier
+    (:func:`check_name`). Returns the two numbers as floats."""
     if target not in TARGETS:
         raise ValueError(f"target must be one of {TARGETS} (got {shown(target)})")
     if precision not in PRECISIONS:
@@ -55,11 +53,6 @@ def check_options(
     if saturation is not None:
         saturation = check_scale(saturation, "saturation", "output limit")
     if input_range is not None:
-        if precision != "q31":
-            raise ValueError(
-                f"input_range is the q31 input full scale: precision {precision} has none "
-                "(it would be ignored)"
-            )
         input_range = check_scale(input_range, "input_range", "input full scale")
     if name is not None:
         check_name(name, "", target)
@@ -98,7 +91,8 @@ def check_name(name: str | None, beam_name: str, target: str) -> str:
 
 class ReferenceController:
     """The exported controller stepped by :mod:`waveabsorb.export.reference`: what every
-    target computes, sample for sample (output = −C(z)·input, saturated if asked).
+    target computes, sample for sample (output = −C(z)·input, clipped input, saturated
+    output with anti-windup, faults counted).
 
     Examples
     --------
@@ -108,44 +102,59 @@ class ReferenceController:
     >>> controller = ReferenceController(exported.stored)
     >>> round(controller.step(1e-3), 9), round(controller.step(0.0), 9)
     (-3.3798e-05, -0.000104298)
+    >>> controller.step(float("nan")), controller.faults
+    (0.0, [1, 0, 0])
     """
 
     def __init__(self, stored: StoredController) -> None:
         self.stored = stored
-        sections = stored.sections
         fixed = stored.fixed_point
+        self._tracking = list(stored.tracking_stored) or None
         if fixed is None:
             self._coefficients = [
                 (b0, b1, b2, a1, a2) for b0, b1, b2, _, a1, a2 in stored.effective_sos.tolist()
             ]
             self._single = stored.precision == "float32"
-            limit = sections.saturation
-            # The limit is a constant of the target's type (a float in the float32 code).
-            self._limit = reference.f32(limit) if self._single and limit is not None else limit
         else:
             self._coefficients = [tuple(c) for c in fixed.coefficients]
             self._fracs = list(fixed.fracs)
-            self._limit = fixed.limit_code(sections.saturation)
+            self._limit = fixed.limit_code(stored.limit)
+            self._in, self._out = fixed.input_factor(), fixed.output_factor()
         self.reset()
 
     def reset(self) -> None:
-        """Back to rest."""
+        """Back to rest: states, kept bits and fault counts zero."""
         zero = 0 if self.stored.fixed_point is not None else 0.0
         self._states = [[zero, zero] for _ in self._coefficients]
+        self._remainders = [[0, 0, 0] for _ in self._coefficients]
+        self.faults = [0, 0, 0]
+        """Non-finite inputs, clipped inputs, saturated outputs (as the C state's counts)."""
+
+    @property
+    def states(self) -> list[list[float]]:
+        """The sections' states ``[[s0, s1], …]`` (the target's type: ints for q31)."""
+        return [list(s) for s in self._states]
 
     def step(self, value: float) -> float:
         """One sample: the output for this input (physical units)."""
-        fixed = self.stored.fixed_point
-        if fixed is None:
+        stored = self.stored
+        if stored.fixed_point is None:
             x = reference.f32(value) if self._single else float(value)
             return reference.step_float(
-                self._coefficients, self._states, x, self._limit, self._single
-            )
-        q = value / fixed.input_scale * 2147483648.0
-        code = math.trunc(q + 0.5) if q >= 0 else math.trunc(q - 0.5)
-        code = max(reference.Q31_MIN, min(reference.Q31_MAX, code))
-        y = reference.step_q31(self._coefficients, self._fracs, self._states, code, self._limit)
-        return y / 2147483648.0 * fixed.output_scale
+                self._coefficients, self._tracking, self._states, x, stored.limit,
+                stored.input_range, self._single, self.faults,
+            )  # fmt: skip
+        code = reference.q31_code(reference.f32(value), self._in, self.faults)
+        if code is None:
+            return 0.0
+        return reference.q31_value(self.step_q31(code), self._out)
+
+    def step_q31(self, code: int) -> int:
+        """q31: one sample in codes (the target's ``step_q31``)."""
+        return reference.step_q31(
+            self._coefficients, self._fracs, self._tracking, self._states, self._remainders,
+            code, self._limit, self.faults,
+        )  # fmt: skip
 
     def run(self, inputs) -> np.ndarray:
         """Outputs for a sequence of inputs (the state carries on)."""
@@ -158,6 +167,21 @@ def test_inputs(count: int, amplitude: float) -> np.ndarray:
     values = amplitude * (0.5 + 0.4 * np.sin(0.3 * k) * (k / max(count, 1)))
     values[: max(1, count // 4)] = amplitude
     return values
+
+
+def vector_inputs(stored: StoredController, amplitude: float) -> np.ndarray:
+    """The test vector's inputs: :func:`test_inputs`, then a burst of ±R whose signs match
+    the impulse response reversed (the input that drives the output hardest: it saturates
+    whenever a limit is reachable in that many samples), one input of 10³⁰ (clipped: the
+    fault policy), then zero input (the recovery)."""
+    from scipy.signal import sosfilt
+
+    ramp, burst, rest = VECTOR_SAMPLES
+    impulse = np.zeros(burst)
+    impulse[0] = 1.0
+    signs = np.sign(sosfilt(stored.effective_sos, impulse))[::-1]
+    full = stored.input_range if stored.input_range is not None else 2 * amplitude
+    return np.concatenate([test_inputs(ramp, amplitude), full * signs, [1e30], np.zeros(rest)])
 
 
 @dataclass(frozen=True, repr=False)
@@ -216,10 +240,9 @@ def export_controller(
     transducers
         Sensor volts in, actuator volts out (the patch's gains), instead of rad and N·m.
     input_range
-        The q31 input full scale (input units), in
+        R: inputs beyond ±R are clipped, and q31's input full scale (input units), in
         :data:`~waveabsorb.export.sections.EXPORT_SCALE`; default ±10 V of the A/D with
-        transducers, else the angle the sensor reads at 10 V. Only q31 has one: a value for
-        a floating-point precision is refused, not ignored.
+        transducers, else the angle the sensor reads at 10 V.
     name
         The symbol prefix and file name (default: the beam's name); see :func:`check_name`.
 
@@ -244,16 +267,13 @@ def export_controller(
     prefix = check_name(name, beam.name, target)
     setup = build_loop(beam, settings)
     sections = export_sections(setup, beam, transducers=transducers, saturation=saturation)
-    if precision == "q31" and input_range is None:
+    if input_range is None:
         sensor = abs(beam.patch.sensor_gain_rad_per_v) if beam.patch is not None else 1e-3
         input_range = DEFAULT_INPUT_RANGE_V * (1.0 if transducers else sensor)
     stored = store(sections, precision, input_range)
     report = quantization_report(stored, setup)
     controller = ReferenceController(stored)
-    amplitude = 0.5 * (stored.fixed_point.input_scale if stored.fixed_point else 1.0)
-    if stored.fixed_point is None and not transducers:
-        amplitude = 1e-3  # a milliradian: the scale of the FSS sensor angle
-    inputs = test_inputs(16, amplitude)
+    inputs = vector_inputs(stored, 0.05 * stored.input_range)
     vector = tuple((float(x), float(controller.step(x))) for x in inputs)
     if target == "c":
         files = c_sources(stored, prefix, list(vector)).files
@@ -275,6 +295,15 @@ def json_text(stored: StoredController, report: QuantizationReport, vector) -> s
         "output_unit": sections.provenance.output_unit,
         "sign": "output = -C(z) * input (the loop's negative feedback included)",
         "saturation": sections.saturation,
+        "input_range": stored.input_range,
+        "output_bound": stored.output_bound,
+        "saturation_applied": stored.limit,
+        "antiwindup": {
+            "scheme": "tracking: new states += gains * (sat(u) - u) while saturated",
+            "gains": [list(pair) for pair in stored.tracking_stored],
+        },
+        "fault_policy": "non-finite input: output 0, states kept, counted; beyond "
+        "±input_range: clipped, counted",
         "sections_sos": stored.effective_sos.tolist(),
         "sections_layout": "[b0, b1, b2, 1, a1, a2] as scipy.signal.sosfilt",
         "provenance": asdict(sections.provenance),
@@ -312,22 +341,26 @@ def python_module(stored: StoredController, vector) -> str:
     data = {
         "PRECISION": stored.precision,
         "SAMPLE_PERIOD_S": stored.sections.dt_s,
-        "SATURATION": stored.sections.saturation,
+        "SATURATION": stored.limit,
+        "INPUT_RANGE": stored.input_range,
         "COEFFICIENTS": (
             [list(c) for c in fixed.coefficients]
             if fixed
             else [[b0, b1, b2, a1, a2] for b0, b1, b2, _, a1, a2 in stored.effective_sos.tolist()]
         ),
+        "TRACKING": [[list(g) if fixed else g for g in pair] for pair in stored.tracking_stored]
+        or None,
         "FRACS": list(fixed.fracs) if fixed else None,
-        "INPUT_SCALE": fixed.input_scale if fixed else None,
-        "OUTPUT_SCALE": fixed.output_scale if fixed else None,
-        "SATURATION_Q31": fixed.limit_code(stored.sections.saturation) if fixed else None,
+        "INPUT_FACTOR": fixed.input_factor() if fixed else None,
+        "OUTPUT_FACTOR": fixed.output_factor() if fixed else None,
+        "SATURATION_Q31": fixed.limit_code(stored.limit) if fixed else None,
         "TEST_VECTOR": [list(v) for v in vector],
     }
     constants = "\n".join(f"{k} = {v!r}" for k, v in data.items())
     return f'''"""Controller exported by waveabsorb: beam {p.beam!r}, law {p.law}, gain {p.gain:g},
 T = {p.dt_s:g} s; input {p.input_unit}, output {p.output_unit} (output = -C(z) * input).
-Dependency-free: ``Controller().step(x)`` per sample.
+Dependency-free: ``Controller().step(x)`` per sample; ``Controller().faults`` counts
+non-finite inputs, clipped inputs and saturated outputs.
 """
 {source.split('"""', 2)[2]}
 
@@ -343,18 +376,22 @@ class Controller:
     def reset(self):
         zero = 0 if PRECISION == "q31" else 0.0
         self.states = [[zero, zero] for _ in COEFFICIENTS]
+        self.remainders = [[0, 0, 0] for _ in COEFFICIENTS]
+        self.faults = [0, 0, 0]
 
     def step(self, value):
         if PRECISION != "q31":
             single = PRECISION == "float32"
             x = f32(value) if single else float(value)
-            limit = f32(SATURATION) if single and SATURATION is not None else SATURATION
-            return step_float(COEFFICIENTS, self.states, x, limit, single)
-        q = value / INPUT_SCALE * 2147483648.0
-        code = int(q + 0.5) if q >= 0 else int(q - 0.5)
-        code = max(Q31_MIN, min(Q31_MAX, code))
-        y = step_q31(COEFFICIENTS, FRACS, self.states, code, SATURATION_Q31)
-        return y / 2147483648.0 * OUTPUT_SCALE
+            return step_float(COEFFICIENTS, TRACKING, self.states, x, SATURATION, INPUT_RANGE,
+                              single, self.faults)
+        code = q31_code(f32(value), INPUT_FACTOR, self.faults)
+        if code is None:
+            return 0.0
+        tracking = [tuple(tuple(g) for g in pair) for pair in TRACKING] if TRACKING else None
+        y = step_q31(COEFFICIENTS, FRACS, tracking, self.states, self.remainders, code,
+                     SATURATION_Q31, self.faults)
+        return q31_value(y, OUTPUT_FACTOR)
 
 
 def self_test():
