@@ -40,6 +40,7 @@ MEANINGS = {
     "--out": "folder for",
     "--plant-discretization": "plant discretization",
     "--poles": "poles (rad/s)",
+    "--resample": "differs from the file's design ts_s",
     "--scheduler": "where the designs run",
     "--seed": "seed of",
     "--ts": "sampling period t (s)",
@@ -73,7 +74,8 @@ DISTINCT = {
     "(nor calibrate's --fit)",
     "--check-points": "the points of design's check grid over the model set, not its "
     "frequencies (--points)",
-    "--input-range": "export's q31 input full scale, not frf's input column (--input)",
+    "--input-range": "export's input range (clipped beyond; q31's full scale), not frf's "
+    "input column (--input)",
     "--damping-target": "the damping ratios design aims for, not export's --target",
 }
 #: Shared options whose default is the command's own, and why.

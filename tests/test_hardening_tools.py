@@ -101,8 +101,8 @@ def test_a_measured_csv_still_reads_what_it_read(tmp_path):
 @pytest.mark.parametrize(
     ("args", "fragment"),
     [
-        (("--input-range", "5"), "--input-range"),  # float64 has no input full scale
-        (("--precision", "float32", "--input-range", "5"), "--input-range"),
+        (("--input-range", "1e308"), "--input-range"),  # every precision clips at it
+        (("--precision", "float32", "--input-range", "-5"), "--input-range"),
         (("--precision", "q31", "--saturation-v", "1e308"), "--saturation-v"),  # OverflowError
         (("--saturation-v", "1e308"), "--saturation-v"),
         (("--precision", "q31", "--saturation-v", "1e-300"), "--saturation-v"),  # rounds to 0

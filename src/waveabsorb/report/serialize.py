@@ -257,6 +257,7 @@ def export_document(exported: ExportedController) -> Document:
         "input_unit": sections.provenance.input_unit,
         "output_unit": sections.provenance.output_unit,
         "saturation": sections.saturation,
+        "input_range": stored.input_range,
         "test_vector": [{"input": x, "output": y} for x, y in exported.test_vector],
         "quantization": jsonable(exported.report),
     }
