@@ -107,6 +107,12 @@ def read_input_text(path, limit_bytes: int, what: str) -> tuple[str, str]:
     ``limit_bytes`` are read. Every failure is a ``ValueError`` naming ``what`` (e.g.
     ``"config file"``) and the path.
     """
+    return decode_input(*read_input_bytes(path, limit_bytes, what))
+
+
+def read_input_bytes(path, limit_bytes: int, what: str) -> tuple[bytes, str]:
+    """The bytes of a user's input file and the name to call it by in messages (as
+    :func:`read_input_text`, undecoded: what a hash of the file is taken of)."""
     import sys
     from pathlib import Path
 
@@ -130,6 +136,12 @@ def read_input_text(path, limit_bytes: int, what: str) -> tuple[str, str]:
     if len(data) > limit_bytes:
         size = f"{limit_bytes >> 20} MiB" if limit_bytes >= 1 << 20 else f"{limit_bytes} bytes"
         raise ValueError(f"{source}: larger than {size}")
+    return data, source
+
+
+def decode_input(data: bytes, source: str) -> tuple[str, str]:
+    """``data`` as UTF-8 text (a byte-order mark dropped), and ``source``; a ``ValueError``
+    naming ``source`` if it is not UTF-8."""
     try:
         return data.decode("utf-8-sig"), source  # a byte-order mark is not content
     except UnicodeDecodeError as exc:

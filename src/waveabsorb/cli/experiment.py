@@ -15,6 +15,7 @@ from waveabsorb.cli.common import (
     print_table,
     seed_option,
 )
+from waveabsorb.cli.loop_options import refuse_resample_alone, resample_option
 
 _KEYS_HELP = """\b
 JSON keys: beam, hub_inertia_kg_m2, hub_radius_m, sample_rate_hz, elastic_frequencies_hz,
@@ -40,8 +41,13 @@ own gain 1) joins initial_condition, initial_condition_linear, forced and forced
     is_flag=True,
     help="Run the exported C controllers, compiled by the system compiler ($CC or cc).",
 )
+@resample_option(
+    "With --controller: run the file's C(s) at the rig's sample rate even where it differs "
+    "from the file's design ts_s (its digital filter was designed at ts_s)."
+)
 @json_option  # fmt: skip
-def experiment(config, out_dir, force, seed, controller_file, compiled, as_json) -> None:
+def experiment(config, out_dir, force, seed, controller_file, compiled, resample,
+               as_json) -> None:  # fmt: skip
     """Free decay, initial-condition and forced responses on the emulated Flexible
     Spacecraft Simulator, next to the thesis' Tables 3, 4 and 5."""
     from waveabsorb.config import load_study
@@ -52,12 +58,20 @@ def experiment(config, out_dir, force, seed, controller_file, compiled, as_json)
 
     if out_dir is not None:
         check_outputs(out_dir, EXPERIMENT_FIGURES, force)
+    refuse_resample_alone(controller_file, resample)
     designed = None
     if controller_file is not None:
         from waveabsorb.controllers.designed import load_controller
 
         designed = load_controller(controller_file)
     study = load_study(config)
+    if designed is not None:  # the rig samples at its own rate: no --ts to follow the file
+        hardware = study.experiment.hardware
+        designed.check_ts(
+            hardware.dt, resample, remedy="--resample",
+            what=f"the rig's sampling period {hardware.dt!r} s ([experiment.hardware] "
+            f"sample_rate_hz = {hardware.sample_rate_hz:g} Hz)",
+        )  # fmt: skip
     result = run_experiment(study.beam, study.experiment, seed=seed, compiled_controller=compiled,
                             designed=designed)  # fmt: skip
     files = []

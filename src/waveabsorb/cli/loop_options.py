@@ -10,6 +10,7 @@ import functools
 import re
 
 import click
+from click.core import ParameterSource
 
 from waveabsorb.cli.common import parse_range
 from waveabsorb.controllers.laws import (
@@ -41,6 +42,64 @@ def cutoff_option(help_text: str = f"{CUTOFF_HELP} (the *-filter laws).", **attr
 def ts_option(**attrs):
     attrs = {"default": DEFAULT_DT_S, "show_default": True} | attrs
     return click.option("--ts", type=float, help="Sampling period T (s).", **attrs)
+
+
+RESAMPLE_HELP = (
+    "With --controller: realize the file's C(s) at --ts even where --ts differs from the "
+    "file's design ts_s (its digital filter was designed at ts_s)."
+)
+
+
+def resample_option(help_text: str = RESAMPLE_HELP):
+    return click.option("--resample", is_flag=True, help=help_text)
+
+
+def given(name: str) -> bool:
+    """Whether the option ``name`` was given (typed), not defaulted; outside a click command
+    every value counts as given."""
+    context = click.get_current_context(silent=True)
+    if context is None:
+        return True
+    source = context.get_parameter_source(name)
+    return source not in (None, ParameterSource.DEFAULT, ParameterSource.DEFAULT_MAP)
+
+
+def refuse_resample_alone(controller_file, resample: bool) -> None:
+    """``--resample`` typed without ``--controller``: refused, as every ignored option."""
+    if controller_file is None and resample:
+        raise click.UsageError(
+            "these options would be ignored: --resample (no --controller file to resample)"
+        )
+
+
+def controller_dt(designed, ts: float | None, ts_given: bool, resample: bool) -> float | None:
+    """The sampling period (s) of a loop with a controller file's controller.
+
+    Parameters
+    ----------
+    designed
+        The :class:`~waveabsorb.controllers.designed.DesignedController`.
+    ts
+        ``--ts`` (s), or ``None`` for a continuous loop.
+    ts_given
+        Whether ``--ts`` was typed: if not, the file's design period ``ts_s`` is used (when
+        the file states one) in place of the default.
+    resample
+        ``--resample``: realize the controller at a typed ``--ts`` other than ``ts_s``.
+
+    Raises
+    ------
+    ValueError
+        A typed ``--ts`` that differs from ``ts_s``, without ``resample`` (one line naming
+        both periods and the file).
+    """
+    if ts is None:
+        return None
+    if not ts_given and designed.ts_s is not None:
+        return designed.ts_s
+    if isinstance(ts, int | float) and ts > 0:  # a bad --ts is refused by LoopSettings
+        designed.check_ts(ts, resample, what=f"--ts {ts!r} s", remedy="--resample")
+    return ts
 
 
 def approximation_option():
@@ -86,6 +145,7 @@ def law_options(func):
         click.option("--controller", "controller_file", default=None, metavar="FILE.json",
                      help="A designed controller ('waveabsorb design --out'), in place of "
                           "--law: the law 'designed'."),
+        resample_option(),
     ]  # fmt: skip
 
     @functools.wraps(func)
@@ -135,10 +195,18 @@ def _refuse_ignored(kwargs: dict) -> None:
     if law not in ("sqrt", "sqrt-filter") or kwargs["approximation"] == "thesis" or thesis:
         why = "eq. 2.67 is fixed" if law in ("sqrt", "sqrt-filter") else f"law {law}"
         ignored += [f"--{n} ({why})" for n in ("order", "band") if typed(n)]
+    if law not in ("sqrt", "sqrt-filter") and typed("approximation"):
+        ignored.append(f"--approximation (law {law} has no √s)")
+    if kwargs["continuous"] and typed("plant_discretization"):
+        ignored.append("--plant-discretization (the loop is continuous)")
     if thesis and typed("plant_discretization"):
         ignored.append("--plant-discretization (the thesis convention is Tustin)")
     if kwargs["continuous"] and typed("ts"):
         ignored.append("--ts (the loop is continuous)")
+    if typed("resample") and kwargs["continuous"]:
+        ignored.append("--resample (the loop is continuous)")
+    if typed("resample") and kwargs.get("controller_file") is None:
+        ignored.append("--resample (no --controller file to resample)")
     if ignored:
         raise click.UsageError("these options would be ignored: " + "; ".join(ignored))
 
@@ -151,25 +219,29 @@ def settings_from_options(kwargs: dict):
     band = parse_range(kwargs.pop("band"), "--band", 2)
     continuous = kwargs.pop("continuous")
     ts = kwargs.pop("ts")
+    ts = None if continuous else ts
+    resample = kwargs.pop("resample", False)
     path = kwargs.pop("controller_file", None)
     zeros = _complex_list(kwargs.pop("zeros"), "--zeros")
     poles = _complex_list(kwargs.pop("poles"), "--poles")
-    rational_gain = 1.0
+    rational_gain, provenance = 1.0, {}
     if path is not None:
         from waveabsorb.controllers.designed import load_controller
 
         designed = load_controller(path)
-        if not continuous and ts is not None and ts > 0:  # a bad --ts is refused below
+        ts = controller_dt(designed, ts, given("ts"), resample)
+        if ts is not None and ts > 0:  # a bad --ts is refused below
             designed.check_sampling(ts)
         kwargs["law"] = "designed"
         zeros, poles = designed.zeros_rad_s, designed.poles_rad_s
         rational_gain = designed.gain
+        provenance = {"controller_source": designed.source, "controller_sha256": designed.sha256}
     return LoopSettings(
         law=kwargs.pop("law"),
         gain=kwargs.pop("gain"),
         cutoff_rad_s=kwargs.pop("cutoff"),
         modes=kwargs.pop("modes"),
-        dt=None if continuous else ts,
+        dt=ts,
         approximation=kwargs.pop("approximation"),
         order=kwargs.pop("order"),
         band_rad_s=band,
@@ -178,4 +250,5 @@ def settings_from_options(kwargs: dict):
         zeros_rad_s=zeros,
         poles_rad_s=poles,
         rational_gain=rational_gain,
+        **provenance,
     )

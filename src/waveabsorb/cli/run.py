@@ -14,7 +14,15 @@ from waveabsorb.cli.common import (
     print_json,
     print_table,
 )
-from waveabsorb.cli.loop_options import CUTOFF_HELP, cutoff_option, ts_option
+from waveabsorb.cli.loop_options import (
+    CUTOFF_HELP,
+    controller_dt,
+    cutoff_option,
+    given,
+    refuse_resample_alone,
+    resample_option,
+    ts_option,
+)
 
 _KEYS_HELP = """\b
 JSON keys: beam, ts_s, cutoff_rad_s, frequencies_hz, modes_above_nyquist, design (as
@@ -48,8 +56,9 @@ def _steps(as_json: bool):
 @cutoff_option(f"{CUTOFF_HELP} (both laws).")
 @force_option("figures and report files already in --out")
 @controller_file_option
+@resample_option()
 @json_option  # fmt: skip
-def run(config, out_dir, ts, cutoff, force, controller_file, as_json) -> None:
+def run(config, out_dir, ts, cutoff, force, controller_file, resample, as_json) -> None:
     """Modes, wave design, √s+filter and derivative+filter loops, Bode, 1-Hz forced
     response and gain trade-off, with figures and the HTML report written to --out."""
     from waveabsorb.cli.structure import refuse_beam_options, structure_of
@@ -72,12 +81,15 @@ def run(config, out_dir, ts, cutoff, force, controller_file, as_json) -> None:
     from waveabsorb.report.serialize_report import report_document
 
     check_outputs(out_dir, (*(f"{name}.svg" for name in FIGURES), *REPORT_FILES), force)
+    refuse_resample_alone(controller_file, resample)
     settings = LoopSettings(dt=ts, cutoff_rad_s=cutoff)  # the √s+filter loop, checked early
     designed = None
     if controller_file is not None:
         from waveabsorb.controllers.designed import load_controller
 
         designed = load_controller(controller_file)
+        # Every law of the run at the design's period, unless --ts says otherwise.
+        settings = settings.with_(dt=controller_dt(designed, ts, given("ts"), resample))
     beam = load_study(config).beam
     with _steps(as_json) as progress:
 

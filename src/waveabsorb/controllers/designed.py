@@ -5,11 +5,17 @@ the implemented continuous controller ``C(s)`` (N·m/rad, ``M = −C θ``) in ze
 form, the sensor filter included: every loop command realizes it as the law ``designed``
 (by matched pole–zero for a sampled loop, as every other law), at gain factor 1 as designed.
 Its state-space form, design record and predictions are for the reader; only ``controller``
-is read.
+and the design's sampling period ``fixed_part.ts_s`` are read.
+
+The design was made for a loop sampled at ``fixed_part.ts_s``: its filter is digital at that
+period, and the same C(s) realized at another period is another controller, whose loop may
+be unstable (the shipped FSS design, made at 0.01 s, is unstable at 0.05 s).
+:meth:`DesignedController.check_ts` refuses such a period unless asked to resample.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import re
@@ -34,6 +40,13 @@ MAX_CONTROLLER_GAIN = 1e100
 1e7 (N·m/rad·(rad/s)^(poles − zeros)); this leaves more than 90 orders of magnitude for
 stiffer beams, and room below double's 1e308 for the products with a design's root factors
 that the discretization and the frequency response form (a gain of 1e308 made them NaN)."""
+MAX_TS_S = 1e6
+"""Longest design sampling period (s) a file may state: far beyond any loop's (a slow
+structure samples at 1 s); it also keeps a huge JSON integer from becoming ``inf``."""
+TS_RELATIVE_TOLERANCE = 1e-12
+"""Sampling periods closer than this (relative) are one period: a period typed as 0.01 and
+one written by ``json`` from 0.01 agree to the last bit, and a period computed as 1/100 Hz
+within a few units of 1e-16; anything wider is a different sampled controller."""
 
 
 @dataclass(frozen=True)
@@ -45,11 +58,21 @@ class DesignedController:
     zpk
         The continuous controller C(s) (N·m/rad), filter included.
     source
-        Where it was read from (for messages).
+        Where it was read from (for messages): the path, or ``"standard input"``.
+    ts_s
+        The sampling period (s) the design was made for (``fixed_part.ts_s``), or ``None``
+        for a file that does not state it (files written before it was read).
+    path
+        The path as given (``"-"`` for standard input), or ``""`` if not read from a file.
+    sha256
+        The SHA-256 (hex) of the file's bytes as read, or ``""``: provenance of an export.
     """
 
     zpk: Zpk
     source: str = ""
+    ts_s: float | None = None
+    path: str = ""
+    sha256: str = ""
 
     @property
     def zeros_rad_s(self) -> tuple[complex, ...]:
@@ -62,6 +85,57 @@ class DesignedController:
     @property
     def gain(self) -> float:
         return self.zpk.gain
+
+    def check_ts(
+        self,
+        dt: float | None,
+        resample: bool = False,
+        *,
+        what: str | None = None,
+        remedy: str = "resample=True",
+    ) -> None:
+        """Refuse a sampling period ``dt`` (s) other than the design's (:attr:`ts_s`).
+
+        Parameters
+        ----------
+        dt
+            The loop's sampling period (s); ``None`` for a continuous loop, which is no
+            mismatch (the design's C(s) is analysed as it is).
+        resample
+            Realize the controller at ``dt`` anyway (no check).
+        what
+            How the message names ``dt`` (the command line: ``"--ts 0.05 s"``); default
+            ``"dt = 0.05 s"``.
+        remedy
+            How the message names ``resample`` (the command line: ``"--resample"``).
+
+        Raises
+        ------
+        ValueError
+            ``dt`` and :attr:`ts_s` differ by more than :data:`TS_RELATIVE_TOLERANCE`
+            (relative): one line naming both and the file.
+
+        Examples
+        --------
+        >>> designed = DesignedController(Zpk([], [-1.0], 1.0), "c.json", ts_s=0.01)
+        >>> designed.check_ts(0.01), designed.check_ts(None), designed.check_ts(0.05, True)
+        (None, None, None)
+        >>> designed.check_ts(0.05)
+        Traceback (most recent call last):
+        ...
+        ValueError: dt = 0.05 s differs from the controller file's design sampling period ...
+        """
+        if dt is None or resample or self.ts_s is None:
+            return
+        if abs(dt - self.ts_s) <= TS_RELATIVE_TOLERANCE * self.ts_s:
+            return
+        period = repr(float(dt))
+        what = f"dt = {period} s" if what is None else what
+        raise ValueError(
+            f"{what} differs from the controller file's design sampling period ts_s = "
+            f"{float(self.ts_s)!r} s ({self.source}): pass {remedy} to realize it at "
+            f"{period} s anyway"
+        )
 
     def check_sampling(self, dt: float) -> None:
         """Refuse, naming the file and the key, a zero whose matched image e^{zT} at the
@@ -111,14 +185,48 @@ def _roots(value, name: str, where: str) -> list[complex]:
     return out
 
 
-def controller_from_document(document: dict, source: str = "controller file") -> DesignedController:
-    """Read the ``controller`` block of a controller document (checked).
+def _design_ts(document: dict, source: str) -> float | None:
+    """``fixed_part.ts_s`` (s), checked: a positive finite number; ``None`` if absent."""
+    fixed = document.get("fixed_part")
+    if fixed is None:
+        return None
+    if not isinstance(fixed, dict):
+        raise ValueError(f"{source}: fixed_part must be an object (got {shown(fixed)})")
+    if "ts_s" not in fixed:
+        return None
+    ts = fixed["ts_s"]
+    if not _is_number(ts):
+        raise ValueError(f"{source}: fixed_part.ts_s must be a number (got {shown(ts)})")
+    # A huge integer is finite but no sampling period: compare before converting.
+    if not (ts > 0 and (isinstance(ts, int) or math.isfinite(ts)) and ts <= MAX_TS_S):
+        raise ValueError(
+            f"{source}: fixed_part.ts_s must be a positive finite sampling period of at most "
+            f"{MAX_TS_S:g} s (got {shown(ts)})"
+        )
+    return float(ts)
+
+
+def controller_from_document(
+    document: dict, source: str = "controller file", *, path: str = "", sha256: str = ""
+) -> DesignedController:
+    """Read the ``controller`` block and ``fixed_part.ts_s`` of a controller document
+    (checked).
+
+    Parameters
+    ----------
+    document
+        The parsed JSON document.
+    source
+        The file's name in messages.
+    path, sha256
+        The file's path as given and the SHA-256 (hex) of its bytes, kept as provenance.
 
     Raises
     ------
     ValueError
         A document that is not a controller file, or a value out of range: every message
-        names ``source`` and the key (``controller.gain``, ``controller.poles_rad_s.2``).
+        names ``source`` and the key (``controller.gain``, ``controller.poles_rad_s.2``,
+        ``fixed_part.ts_s``).
     """
     if not isinstance(document, dict) or document.get("format") != FORMAT:
         raise ValueError(f"{source}: not a waveabsorb controller file (format {FORMAT!r})")
@@ -158,18 +266,39 @@ def controller_from_document(document: dict, source: str = "controller file") ->
     except ValueError as exc:  # roots that are not in conjugate pairs
         message = re.sub(r"^(zeros|poles)\b", r"controller.\1_rad_s", str(exc))
         raise ValueError(f"{source}: {message}") from None
-    return DesignedController(zpk, source)
+    ts = _design_ts(document, source)
+    return DesignedController(zpk, source, ts_s=ts, path=path, sha256=sha256)
+
+
+class _RepeatedKey(ValueError):
+    """A key given twice in one JSON object."""
+
+
+def _unique_keys(pairs: list[tuple[str, object]]) -> dict:
+    """A JSON object, refusing a key given twice: ``json`` keeps the last in silence, so
+    ``{"gain": 5, ..., "gain": 1}`` would be read as gain 1."""
+    document = {}
+    for key, value in pairs:
+        if key in document:
+            raise _RepeatedKey(f"the key {key!r} is given twice in one object")
+        document[key] = value
+    return document
 
 
 def load_controller(path) -> DesignedController:
-    """Read and check a controller file (``-`` for standard input)."""
-    from waveabsorb._checks import read_input_text
+    """Read and check a controller file (``-`` for standard input); the result keeps the
+    path as given and the SHA-256 of the bytes read."""
+    from waveabsorb._checks import decode_input, read_input_bytes
 
-    text, source = read_input_text(path, MAX_CONTROLLER_BYTES, "controller file")
+    data, source = read_input_bytes(path, MAX_CONTROLLER_BYTES, "controller file")
+    digest = hashlib.sha256(data).hexdigest()
+    text, source = decode_input(data, source)
     try:
-        document = json.loads(text)
+        document = json.loads(text, object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as exc:
         raise ValueError(f"{source}: not JSON ({exc.msg}, line {exc.lineno})") from None
+    except _RepeatedKey as exc:
+        raise ValueError(f"{source}: {exc}") from None
     except RecursionError:  # the decoder recurses once per nesting level
         raise ValueError(f"{source}: arrays or objects nested too deeply") from None
     except ValueError:  # an integer beyond Python's conversion limit (4300 digits)
@@ -177,4 +306,4 @@ def load_controller(path) -> DesignedController:
         raise ValueError(
             f"{source}: a number of more than {limit} digits is no gain or root"
         ) from None
-    return controller_from_document(document, source)
+    return controller_from_document(document, source, path=str(path), sha256=digest)

@@ -20,7 +20,7 @@ checked once, here; the Nyquist check of the filter cutoff is made once, here.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -109,6 +109,10 @@ class LoopSettings:
         ``law="designed"`` (rad/s).
     outputs
         Plant outputs; the first must be the sensor the controller reads.
+    controller_source, controller_sha256
+        Provenance only, for ``law="designed"``: the controller file's path and the SHA-256
+        (hex) of its bytes (``""``: none). They take no part in the loop, nor in equality
+        and hashing: two settings of one controller are one loop wherever it was read from.
 
     Examples
     --------
@@ -135,6 +139,8 @@ class LoopSettings:
     poles_rad_s: tuple[complex, ...] = ()
     rational_gain: float = 1.0
     outputs: tuple[str, ...] = ("sensor",)
+    controller_source: str = field(default="", compare=False)
+    controller_sha256: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
         def choose(name: str, options: tuple[str, ...]) -> None:
@@ -156,6 +162,9 @@ class LoopSettings:
         object.__setattr__(self, "poles_rad_s", _roots(self.poles_rad_s, "poles_rad_s"))
         object.__setattr__(self, "rational_gain", _number(self.rational_gain, "rational_gain"))
         object.__setattr__(self, "outputs", tuple(self.outputs))
+        for name in ("controller_source", "controller_sha256"):
+            if not isinstance(getattr(self, name), str):
+                raise ValueError(f"{name} must be a string (got {shown(getattr(self, name))})")
         if self.dt is not None:
             dt = check_positive(self.dt, "dt (sampling period)", "s")
             object.__setattr__(self, "dt", dt)

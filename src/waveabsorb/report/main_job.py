@@ -171,7 +171,9 @@ def main_job(
     if designed is not None:
         settings.append(LoopSettings(law="designed", dt=dt, zeros_rad_s=designed.zeros_rad_s,
                                      poles_rad_s=designed.poles_rad_s,
-                                     rational_gain=designed.gain))  # fmt: skip
+                                     rational_gain=designed.gain,
+                                     controller_source=designed.source,
+                                     controller_sha256=designed.sha256))  # fmt: skip
     step("modal analysis")
     modal = modal_analysis(assemble(beam))
     n_modes = default_mode_count(modal.n_modes)
