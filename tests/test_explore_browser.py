@@ -1,6 +1,7 @@
 """The explorer in a real browser (headless Chromium): the gain slider past the stability
-limit shows the loop unstable and names the mode; after a new sampling period the damping
-on the page equals ``waveabsorb loop --json`` to the digits shown."""
+limit shows the loop unstable and names the mode, and exporting it warns on the page; after
+a new sampling period the damping on the page equals ``waveabsorb loop --json`` to the
+digits shown."""
 
 from __future__ import annotations
 
@@ -53,6 +54,17 @@ def test_explorer_in_chromium(run_json, tmp_path):
         shown = _page_modes(page)
         for label in expected["unstable"]:
             assert "unstable" in shown[int(label.split()[1])][1]  # the offending row is red
+
+        # Exporting this unstable loop still saves the file, and the page says so.
+        with page.expect_download(timeout=SETTLE_MS) as download:
+            page.locator("#export").click()
+        assert download.value.suggested_filename == "fss.json"
+        page.wait_for_function(
+            "document.getElementById('export-status').dataset.stable === 'false'",
+            timeout=SETTLE_MS,
+        )
+        status = page.locator("#export-status")
+        assert "UNSTABLE loop" in status.inner_text() and status.is_visible()
 
         # A new sampling period and a stable gain: the page's damping equals loop --json.
         page.locator("#gain-slider").evaluate(

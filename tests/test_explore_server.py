@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import waveabsorb as wa
-from waveabsorb.explore.app import create_app
+from waveabsorb.explore.app import LOOP_STABLE_HEADER, STORED_STABLE_HEADER, create_app
 from waveabsorb.explore.params import parse_request
 from waveabsorb.explore.server import BackgroundServer
 from waveabsorb.simulate.explore import Requirements, explore_update
@@ -93,6 +93,30 @@ def test_export_downloads_the_json_controller(client):
     assert 'filename="fss.json"' in response.headers["content-disposition"]
     exported = wa.export_controller(wa.fss(), wa.LoopSettings(gain=2.0), target="json")
     assert response.text == exported.files["fss.json"]
+    assert response.headers[LOOP_STABLE_HEADER] == "true"
+    assert response.headers[STORED_STABLE_HEADER] == "true"
+
+
+def test_export_of_an_unstable_loop_says_so(client):
+    # Gain 100 is far past the √s+filter loop's stability limit (about 10.9, as the
+    # browser test's slider finds): the file is still exported, and the response says the
+    # nominal loop is unstable, for the page to warn in the page.
+    assert not wa.analyse(*_plant_and_controller(100.0)).stable
+    response = client.get("/api/export", params={"gain": "100"})
+    assert response.status_code == 200
+    assert response.headers[LOOP_STABLE_HEADER] == "false"
+    exported = wa.export_controller(wa.fss(), wa.LoopSettings(gain=100.0), target="json")
+    assert not exported.report.loop_stable_design
+    assert response.text == exported.files["fss.json"]
+    page = client.get("/").text
+    script = client.get("/static/explore.js").text
+    assert 'id="export-status"' in page
+    assert LOOP_STABLE_HEADER in script and "UNSTABLE loop" in script
+
+
+def _plant_and_controller(gain: float):
+    setup = wa.build_loop(wa.fss(), wa.LoopSettings(gain=gain))
+    return setup.plant, setup.controller
 
 
 def test_requirements_are_judged():

@@ -11,6 +11,8 @@ Safety of a local server:
 * every request's ``Host`` must be ``127.0.0.1:PORT`` or ``localhost:PORT``: a web page on
   another site that rebinds its DNS name to 127.0.0.1 sends its own name and is refused;
 * bad parameters get a 400 with one JSON message (the library's), never a traceback;
+* an export carries the loop's verdict (:data:`LOOP_STABLE_HEADER`): the page warns, in
+  the page, when it exported an unstable loop's controller;
 * updates are computed one at a time, latest first: a request that finds a newer one
   queued behind it answers 409 ("superseded") at once, so a burst of slider events costs
   one computation per settled position and the last settings are always computed fresh.
@@ -43,6 +45,25 @@ STATIC = importlib.resources.files("waveabsorb.explore") / "static"
 
 def _plotly_js() -> str:
     return str(importlib.resources.files("plotly") / "package_data" / "plotly.min.js")
+
+
+LOOP_STABLE_HEADER = "X-Waveabsorb-Loop-Stable"
+"""The export's header: ``true`` or ``false``, the nominal closed loop's verdict (the
+designed controller, before quantization), for the page to warn on an unstable one."""
+STORED_STABLE_HEADER = "X-Waveabsorb-Loop-Stable-Stored"
+"""The export's header: the closed loop's verdict with the controller as stored."""
+
+
+def stability_headers(report) -> dict[str, str]:
+    """The export response's verdict headers, from its quantization report.
+
+    The export still happens for an unstable loop (the page's user asked for it); the page
+    reads :data:`LOOP_STABLE_HEADER` and says so beside the button.
+    """
+    return {
+        LOOP_STABLE_HEADER: "true" if report.loop_stable_design else "false",
+        STORED_STABLE_HEADER: "true" if report.loop_stable else "false",
+    }
 
 
 def _error(message: str, status: int = 400) -> JSONResponse:
@@ -110,6 +131,10 @@ def create_app(beam: Beam, port: int) -> LocalHostOnly:
     explorer = _Explorer(beam)
 
     def parsed(request: Request):
+        names = [name for name, _ in request.query_params.multi_items()]
+        twice = next((name for name in names if names.count(name) > 1), None)
+        if twice is not None:  # a dict keeps the last in silence: ?gain=1&gain=2 was gain 2
+            raise ValueError(f"{twice} is given twice: give each parameter once")
         return parse_request(dict(request.query_params))
 
     async def page(request: Request) -> Response:
@@ -153,7 +178,8 @@ def create_app(beam: Beam, port: int) -> LocalHostOnly:
         return Response(
             text,
             media_type="application/json",
-            headers={"Content-Disposition": f'attachment; filename="{name}"'},
+            headers={"Content-Disposition": f'attachment; filename="{name}"'}
+            | stability_headers(exported.report),
         )
 
     async def report(request: Request) -> Response:

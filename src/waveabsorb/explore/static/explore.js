@@ -217,8 +217,52 @@ function download(path) {
   window.location.href = path + "?" + query();
 }
 
+// The export answers with the nominal loop's verdict (X-Waveabsorb-Loop-Stable): the file
+// is saved either way (the user asked for it), and an unstable loop is said so on the page.
+async function exportController() {
+  const status = document.getElementById("export-status");
+  status.textContent = "exporting…";
+  status.className = "";
+  status.dataset.stable = "";
+  try {
+    const response = await fetch("/api/export?" + query());
+    if (!response.ok) {
+      status.textContent = "export refused: " + (await response.json()).error;
+      status.className = "violated";
+      return;
+    }
+    const stable = response.headers.get("X-Waveabsorb-Loop-Stable") === "true";
+    const stored = response.headers.get("X-Waveabsorb-Loop-Stable-Stored") === "true";
+    const match = /filename="([^"]+)"/.exec(response.headers.get("Content-Disposition") || "");
+    const name = match ? match[1] : "controller.json";
+    const link = document.createElement("a");
+    link.href = URL.createObjectURL(await response.blob());
+    link.download = name;
+    document.body.appendChild(link);
+    link.click();
+    link.remove();
+    setTimeout(() => URL.revokeObjectURL(link.href), 60000);
+    if (!stable) {
+      status.textContent = "WARNING: exported " + name + " for an UNSTABLE loop: the nominal " +
+        "closed loop with this controller is unstable. Do not run it on the structure.";
+      status.className = "unstable-export";
+    } else if (!stored) {
+      status.textContent = "WARNING: exported " + name + ": the loop is stable as designed " +
+        "but UNSTABLE with the coefficients as stored.";
+      status.className = "unstable-export";
+    } else {
+      status.textContent = "exported " + name + " (stable loop)";
+      status.className = "met";
+    }
+    status.dataset.stable = String(stable);
+  } catch (err) {
+    status.textContent = "export failed: " + String(err);
+    status.className = "violated";
+  }
+}
+
 document.getElementById("gain-slider").addEventListener("input", update);
 for (const name of FIELDS) document.getElementById(name).addEventListener("change", update);
-document.getElementById("export").addEventListener("click", () => download("/api/export"));
+document.getElementById("export").addEventListener("click", exportController);
 document.getElementById("report").addEventListener("click", () => download("/api/report"));
 update();
