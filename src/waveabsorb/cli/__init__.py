@@ -25,6 +25,7 @@ from waveabsorb.cli.identify import identify
 from waveabsorb.cli.loop import loop
 from waveabsorb.cli.modes import modes
 from waveabsorb.cli.preset import preset
+from waveabsorb.cli.repeated import repeated_option
 from waveabsorb.cli.report import report
 from waveabsorb.cli.robust import robust
 from waveabsorb.cli.run import run
@@ -102,6 +103,7 @@ OPTION_OF_ARGUMENT: dict[str, str | tuple[str, ...]] = {
     "refine_runs": "--refine-runs",
     "check_points": "--check-points",
     "min_decay_per_s": "--min-decay-per-s",
+    "gain_margin_db": "--gain-margin-db",
     "candidates": "--candidates",
     "actuators": "--actuators",
 }
@@ -229,6 +231,9 @@ def main(argv: list[str] | None = None) -> int:
         for signum in (signal.SIGINT, signal.SIGTERM):
             previous[signum] = signal.signal(signum, _raise_interrupted)
     try:
+        twice = repeated_option(cli, args)
+        if twice is not None:
+            return _fail(twice)
         with warnings.catch_warnings(), json_stdout("--json" in args):
             warnings.simplefilter("ignore")
             result = cli.main(args=args, prog_name="waveabsorb", standalone_mode=False)

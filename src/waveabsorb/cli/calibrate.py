@@ -30,6 +30,8 @@ def _bounds(texts: tuple[str, ...]) -> dict[str, tuple[float, float]]:
         if not sep or not name.strip():
             raise click.BadParameter(f"{text!r} is not NAME=LO:HI", param_hint="--bounds")
         low, high = parse_range(spec, "--bounds", 2)
+        if name.strip() in bounds:  # the later would replace the earlier in silence
+            raise click.BadParameter(f"{name.strip()} is given twice", param_hint="--bounds")
         bounds[name.strip()] = (low, high)
     return bounds
 

@@ -72,6 +72,30 @@ _DESIGN_FIELDS = {
 }  # fmt: skip
 
 
+#: The search options and the objectives whose search reads them: typed for another
+#: objective they would be ignored in silence, so they are refused.
+_SEARCH_OPTIONS = {
+    "damping_target": ("max-damping",), "gain_margin_db": ("max-damping",),
+    "seed": ("max-damping",), "popsize": ("max-damping",), "refine_runs": ("max-damping",),
+    "min_decay_per_s": ("max-damping",), "maxiter": ("max-damping", "absorbed-power"),
+}  # fmt: skip
+
+
+def _refuse_unsearched(typed: set[str], objective: str) -> None:
+    ignored = [
+        "--" + name.replace("_", "-")
+        for name, objectives in _SEARCH_OPTIONS.items()
+        if name in typed and objective not in objectives
+    ]
+    if ignored:
+        why = (
+            "--objective none has no search"
+            if objective == "none"
+            else (f"--objective {objective} does not read them")
+        )
+        raise click.UsageError(f"these options would be ignored: {', '.join(ignored)} ({why})")
+
+
 WEIGHTED_BAND = {"fmin_hz": 0.3, "fmax_hz": 8.0, "points": 60}
 """DesignSpec's own band, which the weighted design uses where --fmin-hz, --fmax-hz and
 --points are not typed (the closed-form design's defaults are the ones shown). Written out so
@@ -266,6 +290,7 @@ def design(config, fmin_hz, fmax_hz, points, method, as_json, force, **options) 
             raise click.UsageError(
                 "--method belongs to the closed-form design, not the weighted one"
             )
+        _refuse_unsearched(typed, options["objective"])
         _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json)
         return
     from waveabsorb.config import load_study
@@ -299,7 +324,9 @@ def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) 
     fields = {}
     for text in options["weight"]:
         name, weight = parse_weight(text)
-        fields[name if name == "effort" else "reflected"] = weight
+        if name in fields:  # the later would replace the earlier in silence
+            raise ValueError(f"--weight {name} is given twice: give each weight once")
+        fields[name] = weight
     for option, field in _DESIGN_FIELDS.items():
         if field is not None and options[option] is not None:
             fields[field] = options[option]

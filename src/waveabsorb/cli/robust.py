@@ -114,6 +114,16 @@ def robust(
             if not uncertain:
                 raise ValueError("vary: give at least one --vary NAME=SPEC (or a --grid)")
         names = [u.name for u in uncertain] or [name for name, _ in axes]
+        if "cutoff_rad_s" in names and not settings.law.endswith("-filter"):
+            where = (
+                " (the controller file's filter is in the file)"
+                if (settings.law == "designed")
+                else ""
+            )
+            raise ValueError(  # every design would be the same: a study of nothing
+                f"{'grid' if grid else 'vary'} cutoff_rad_s: law {settings.law} has no filter "
+                f"whose cutoff could vary{where}"
+            )
         check_outputs(out_dir, ["samples.parquet", "study.json", *_figures(names, axes)], force)
         summary = run_campaign(
             beam, settings, uncertain, samples=samples, method=sampling, seed=seed,

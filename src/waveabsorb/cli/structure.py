@@ -257,7 +257,13 @@ def placement(config, candidates, actuators, count, kind, scheduler, as_json) ->
     structure = structure_of(config)
     if structure is None:
         raise click.UsageError("placement needs a structure config ([structure] table)")
-    nodes = [c.strip() for c in candidates.split(",") if c.strip()]
+    nodes = [c.strip() for c in candidates.split(",")]
+    if "" in nodes and any(nodes):  # "T1,,T2" or "T1,": an id left out, not dropped in silence
+        raise click.BadParameter(
+            f"{candidates!r} has an empty item: give node ids separated by single commas",
+            param_hint="--candidates",
+        )
+    nodes = [n for n in nodes if n]
     with _placement_progress(as_json) as progress:
         results = placement_study(
             structure, nodes, actuators, count, kind=kind, scheduler=scheduler, progress=progress

@@ -52,7 +52,15 @@ def run_chunks(
 
 def check_scheduler(scheduler: str) -> str:
     """``serial``, ``processes`` or an address ``SCHEME://HOST:PORT``, else a ValueError."""
-    if scheduler in ("serial", "processes") or _ADDRESS.match(str(scheduler)):
+    if scheduler in ("serial", "processes"):
+        return scheduler
+    if _ADDRESS.match(str(scheduler)):
+        from urllib.parse import urlsplit
+
+        try:
+            _ = urlsplit(scheduler).port  # a port beyond 65535, a bracket left open
+        except ValueError as exc:
+            raise ValueError(f"scheduler {scheduler!r} is no address ({exc})") from None
         return scheduler
     raise ValueError(
         f"scheduler {scheduler!r} is not serial, processes or a scheduler's address tcp://HOST:PORT"

@@ -226,6 +226,8 @@ def parse_uncertain(
         except ValueError as exc:
             raise ValueError(f"{option} {name}={spec}: {exc}") from None
         fraction = float(match.group(1)) / 100.0
+        if fraction < 0:  # ±-5% would be read as ±5%: a sign typed by mistake
+            raise ValueError(f"{option} {name}={spec}: the ± half-width must not be negative")
         low, high = sorted((nominal * (1 - fraction), nominal * (1 + fraction)))
         if not low < high:
             raise ValueError(

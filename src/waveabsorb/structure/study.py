@@ -262,10 +262,9 @@ def placement_study(
     """
     _check_count(count)
     structure.require_supported()
-    if scheduler not in ("serial", "processes") and not str(scheduler).startswith("tcp://"):
-        raise ValueError(
-            f"scheduler must be serial, processes or tcp://host:port (got {scheduler!r})"
-        )
+    from waveabsorb.robust.execute import check_scheduler
+
+    check_scheduler(scheduler)  # a malformed address, even where one placement runs here
     candidates = tuple(candidates)
     total = placement_sets(structure, candidates, actuators, kind)
     check_loop_size(structure)
