@@ -114,11 +114,31 @@ def load_study(path: str | Path | None = None) -> Study:
     if path_text.startswith("preset:"):
         name = path_text.removeprefix("preset:")
         return parse_study(preset_text(name), f"preset {name}")
+    text, source = _config_text(path)
+    return parse_study(text, source)
+
+
+_READ_ONCE: dict[str, tuple[str, str]] = {}
+"""Configs read from standard input or a pipe (path: text and name): a stream can be read
+only once, and both the structure loader and the beam loader look at it."""
+
+
+def _config_text(path: str | Path) -> tuple[str, str]:
+    """The text of a config file and its name in messages (a stream's from its one read)."""
+    key = str(path)
+    if key in _READ_ONCE:
+        return _READ_ONCE[key]
+    try:
+        regular = key != "-" and Path(key).is_file()
+    except OSError:
+        regular = False
     try:
         text, source = read_input_text(path, MAX_CONFIG_BYTES, "config file")
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
-    return parse_study(text, source)
+    if not regular:
+        _READ_ONCE[key] = (text, source)
+    return text, source
 
 
 def load_beam(path: str | Path | None = None) -> Beam:
@@ -172,9 +192,8 @@ def load_structure(path: str | Path | None):
     Parameters
     ----------
     path
-        A TOML file, ``preset:lframe`` / ``preset:truss10``, or ``None`` / ``-`` / a pipe or
-        device / a beam preset (all taken as beams: ``None`` is returned and nothing is
-        read, so that the beam loader can read a pipe once).
+        A TOML file, ``preset:lframe`` / ``preset:truss10``, ``-`` or a pipe (read once: the
+        beam loader gets the same text), or ``None`` / a beam preset (taken as beams).
 
     Returns
     -------
@@ -195,7 +214,7 @@ def load_structure(path: str | Path | None):
     from waveabsorb.structure.parse import parse_structure
     from waveabsorb.structure.presets import structure_preset
 
-    if path is None or str(path) == "-":
+    if path is None:
         return None
     path_text = str(path)
     if path_text.startswith("preset:"):
@@ -205,16 +224,7 @@ def load_structure(path: str | Path | None):
 
             return structure_from_beam(default_beam())
         return structure_preset(name) if name in STRUCTURE_PRESETS else None
-    try:
-        regular = Path(path_text).is_file()
-    except OSError:
-        regular = False
-    if not regular:  # a pipe or device can be read once: it stays the beam loader's
-        return None
-    try:
-        text, source = read_input_text(path, MAX_CONFIG_BYTES, "config file")
-    except ValueError as exc:
-        raise ConfigError(str(exc)) from None
+    text, source = _config_text(path)  # a stream's text is kept for the beam loader
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -41,6 +41,9 @@ MAX_SHAPE_DOFS = 1000
 REQUIRED = ("mode", "frequency_hz")
 MAX_BYTES = 1 << 20
 MAX_MODE = 50
+MAX_FREQUENCY_HZ = 1e9
+"""Highest measured frequency (Hz): the design grid's bound, above any structure's modes
+(a MEMS cantilever's are MHz); 1e308 Hz had been fitted as a residual of −100 %, exit 0."""
 """Highest mode number accepted (the exact model's mode bound, docs/limits.md)."""
 
 
@@ -135,6 +138,11 @@ def check_modes(
                 f"{source}: mode {mode}: a natural frequency must be positive "
                 f"(got frequency_hz = {shown(frequency)})"
             )
+        if frequency > MAX_FREQUENCY_HZ:
+            raise ValueError(
+                f"{source}: mode {mode}: frequency_hz must be at most {MAX_FREQUENCY_HZ:g} Hz "
+                f"(got {shown(frequency)})"
+            )
         zeta = values.damping_ratio
         if zeta is not None and not 0.0 <= zeta < 1.0:
             raise ValueError(
@@ -215,8 +223,11 @@ def parse_measured(text: str, source: str) -> tuple[MeasuredMode, ...]:
     return check_modes(rows, source, (), places)
 
 
-_INTEGER = re.compile(r"[+-]?\d{1,18}")  # a 64-bit integer; longer ones are read as floats
-_DECIMAL = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[+-]?(?:nan|inf|infinity)", re.I)
+# ASCII digits only: Python's \d and float() also read "١" or "１" as 1.
+_INTEGER = re.compile(r"[+-]?\d{1,18}", re.A)  # a 64-bit integer; longer ones are floats
+_DECIMAL = re.compile(
+    r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[+-]?(?:nan|inf|infinity)", re.I | re.A
+)
 
 
 def _cell(text: str) -> object:

@@ -65,6 +65,11 @@ def frf(
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.serialize_calibration import frf_document
 
+    if input_name == output_name:  # H1 would be 1 at every frequency: no response measured
+        raise click.UsageError(
+            f"--input and --output name the same column {input_name!r}: the response of a "
+            "column to itself is 1"
+        )
     band_hz = parse_range(band, "--band-hz", 2) if band is not None else None
     names = [FIGURE] + ([CHART] if stability is not None else [])
     if out_dir is not None:

@@ -343,6 +343,13 @@ def identify_decay(
     x = x / scale
     rough = spectral_peak(t, x, mode_hz, "mode_hz")
     fit = envelope_fit(t, x, frequency=rough)
+    if highpass_hz is not None and fit.frequency_hz < highpass_hz:
+        # What the filter left of a mode it was asked to remove: its damping is not the
+        # decay of any mode above the cutoff.
+        raise ValueError(
+            f"highpass_hz = {highpass_hz:g} Hz leaves no mode above it: the largest peak left "
+            f"is at {fit.frequency_hz:.4g} Hz, below the cutoff"
+        )
     # A decay must be measurable: at least 1 % amplitude loss over the record.
     if fit.decay_rate_per_s * (t[-1] - t[0]) < 0.01:
         raise ValueError(

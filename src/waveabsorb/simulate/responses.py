@@ -22,6 +22,10 @@ from waveabsorb.simulate.lifted import lifted_response
 MAX_SAMPLES = 4_000_000
 """Longest record a time response may ask for (samples): 4 s and 300 MB at 40 states."""
 BEAM_M_DISTURBANCE_NM = 0.05
+MAX_AMPLITUDE_NM = 1e9
+"""Largest disturbance amplitude (N·m): far beyond any actuator (the FSS's is 0.05 N·m, a
+spacecraft's largest reaction wheels give ~1 N·m); the response is linear in it, and 1e308
+had overflowed the record, whose peaks then read null."""
 """BEAM.M's disturbance amplitude: u = 0.05 sin(2πft) N·m at the plant input."""
 BEAM_M_DISTURBANCE_HZ = 1.0
 """BEAM.M's disturbance frequency f (Hz)."""
@@ -174,12 +178,18 @@ def forced_response(
     """
     f = check_positive(frequency_hz, "frequency_hz", "Hz")
     check_positive(amplitude_nm, "amplitude_nm", "N·m")
+    if amplitude_nm > MAX_AMPLITUDE_NM:
+        raise ValueError(
+            f"amplitude_nm must be at most {MAX_AMPLITUDE_NM:g} N·m (got {amplitude_nm:g})"
+        )
     dt = plant.dt
     if f >= 0.5 / dt:
         raise ValueError(
             f"frequency_hz = {f:g} Hz is not below the Nyquist frequency {0.5 / dt:g} Hz"
         )
     duration = 20.0 / f if duration_s is None else check_positive(duration_s, "duration_s", "s")
+    if not np.isfinite(duration):  # 20/f of a denormal f
+        raise ValueError(f"frequency_hz = {f:g} Hz is too low: its 20/f record has no end")
     time = sample_times(duration, dt)
     d = amplitude_nm * np.sin(2 * np.pi * f * time)
     open_y, _ = simulate_loop(plant, None, d)
@@ -212,13 +222,13 @@ def forced_response(
 
 def sample_times(duration_s: float, dt: float) -> np.ndarray:
     """0, T, 2T, … up to ``duration_s`` (to the nearest sample); at most :data:`MAX_SAMPLES`."""
-    count = int(np.floor(duration_s / dt + 0.5)) + 1
-    if count > MAX_SAMPLES:
+    samples = np.floor(duration_s / dt + 0.5) + 1  # inf for a denormal frequency's 20/f
+    if not samples <= MAX_SAMPLES:
         raise ValueError(
-            f"a {duration_s:g} s record at dt = {dt:g} s is {count:.3g} samples "
+            f"a {duration_s:g} s record at dt = {dt:g} s is {samples:.3g} samples "
             f"(more than {MAX_SAMPLES:.0e}); shorten it or raise the frequency"
         )
-    return np.arange(count) * dt
+    return np.arange(int(samples)) * dt
 
 
 def modal_initial_state(plant_modes: int, amplitudes: np.ndarray, omega: np.ndarray) -> np.ndarray:
