@@ -441,3 +441,23 @@ def test_a_refused_design_says_which_field_and_why():
 def test_help_says_a_design_map_is_not_sampled():
     status, out, _ = run("robust", "--help", cpu_s=REFUSAL_CPU_S)
     assert status == 0 and "--grid" in out and "not with --vary" in " ".join(out.split())
+
+
+# The held-back campaign (issue 24): each failed before its fix -------------------------------
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (("--vary", "gain=±-5%"), "half-width"),  # sampled as ±5 %
+        (("--law", "sqrt", "--vary", "cutoff_rad_s=±5%"), "no filter"),  # a study of nothing
+        (("--law", "derivative", "--grid", "cutoff_rad_s=20:30:2"), "no filter"),
+        (("--vary", "gain=1:2", "--samples", "3", "--samples", "4"), "--samples is given twice"),
+        (("--vary", "gain=1:2", "--scheduler", "tcp://127.0.0.1:99999"), "Port out of range"),
+    ],
+)
+def test_a_question_the_study_would_not_answer_is_refused(tmp_path, args, fragment):
+    extra = () if "--scheduler" in args else SERIAL
+    status, out, err = robust(*args, *extra, "--out", str(tmp_path / "o"), cpu_s=REFUSAL_CPU_S)
+    assert_refused(status, out, err, fragment)
+    assert not (tmp_path / "o").exists()

@@ -464,3 +464,29 @@ def test_a_densely_joined_structure_of_4950_members_fits_in_memory(tmp_path):
     document = json.loads(out)
     assert document["structure"]["members"] == 4950 and len(document["modes"]) == 10
     assert all(abs(m["relative_error"]) < 1e-3 for m in document["modes"])
+
+
+# The held-back campaign (issue 24): each failed before its fix -------------------------------
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (("--candidates", "T1,,T2"), "empty item"),  # the empty id was dropped in silence
+        (("--candidates", "T1,T2", "--scheduler", "tcp://"), "--scheduler"),  # never checked
+        (("--candidates", "T1,T2", "--actuators", "1", "--actuators", "2"), "given twice"),
+    ],
+)
+def test_placement_refuses_what_it_would_drop_or_ignore(args, fragment):
+    status, out, err = run("placement", "preset:truss10", *args, cpu_s=REFUSAL_CPU_S)
+    assert_refused(status, out, err, fragment)
+
+
+@pytest.mark.parametrize("command", ["modes", "exact"])
+def test_a_structure_config_from_standard_input(command):
+    # Before: "a [structure] config works with modes, ...; this command needs a [beam] table".
+    status, out, err = run(command, "-", "--json", stdin=LFRAME)
+    assert status == 0, err
+    assert json.loads(out)["structure"]["name"] == "lframe"
+    status, out, err = run(command, "-", "--json", stdin=LFRAME.replace("0.8", "0.9"))
+    assert status == 0, err

@@ -293,3 +293,120 @@ def test_frf_refuses_a_response_that_overflows(tmp_path):
     status, out, err = run("frf", path, "--input", "force", "--output", "tip", "--json")
     assert_refused(status, out, err, "tip", "force")
     assert "DLASCL" not in err
+
+
+# The held-back campaign (issue 24): each failed before its fix -------------------------------
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("loop", "--gain", "1", "--gain", "2"),  # analysed gain 2
+        ("loop", "--gain=1", "--gain=3"),
+        ("simulate", "--disturbance-hz", "1", "--disturbance-hz", "2"),
+        ("design", "--points", "21", "--points", "30"),
+        ("modes", "--count", "3", "--count", "4"),
+    ],
+)
+def test_a_single_valued_option_given_twice_is_refused(args):
+    status, out, err = run(*args, cpu_s=REFUSAL_CPU_S)
+    assert_refused(status, out, err, "is given twice", args[1].split("=")[0])
+
+
+def test_options_that_collect_values_and_repeated_flags_still_work():
+    status, out, err = run("loop", "--json", "--json", "--gain", "2")
+    assert status == 0, err
+    assert json.loads(out)["gain"] == 2.0
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (("design", "--weight", "reflected=1", "--weight", "reflected=2"), "--weight reflected"),
+        (("design", "--seed", "3"), "--seed"),  # no search reads it
+        (("design", "--damping-target", "0.1"), "--damping-target"),
+        (("design", "--objective", "absorbed-power", "--popsize", "4"), "--popsize"),
+        (("loop", "--continuous", "--plant-discretization", "tustin"), "--plant-discretization"),
+        (("loop", "--law", "derivative-filter", "--approximation", "thesis"), "--approximation"),
+    ],
+)
+def test_options_that_would_be_ignored_or_replaced_are_refused(args, fragment):
+    assert_refused(*run(*args, cpu_s=REFUSAL_CPU_S), fragment)
+
+
+def test_calibrate_bounds_given_twice_are_refused():
+    status, out, err = run(
+        "calibrate", "preset:fss", "--measured", "preset:fss-table3", "--fit",
+        "youngs_modulus_pa", "--bounds", "youngs_modulus_pa=1e9:1e12", "--bounds",
+        "youngs_modulus_pa=5e10:8e10", cpu_s=REFUSAL_CPU_S,
+    )  # fmt: skip
+    assert_refused(status, out, err, "--bounds", "given twice")
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (("--disturbance-hz", "1e-320"), "--disturbance-hz"),  # "internal error (OverflowError)"
+        (("--amplitude-nm", "1e308"), "--amplitude-nm"),  # peaks overflowed to null, exit 0
+    ],
+)
+def test_simulate_refuses_what_overflows(tmp_path, args, fragment):
+    csv = tmp_path / "t.csv"
+    status, out, err = run("simulate", *args, "--csv", str(csv), cpu_s=REFUSAL_CPU_S)
+    assert_refused(status, out, err, fragment)
+    assert "internal error" not in err
+    assert not csv.exists()
+
+
+@pytest.mark.parametrize(
+    ("row", "fragment"),
+    [
+        ("1,1e308", "frequency_hz"),  # fitted as a residual of -100 %, exit 0
+        ("1,٠.95", "frequency_hz"),  # an Arabic-Indic digit, read as 0.95
+        ("１,0.95", "mode"),  # a full-width digit, read as mode 1
+    ],
+)
+def test_a_measured_csv_takes_ascii_decimals_within_bounds(tmp_path, row, fragment):
+    path = write(tmp_path, "m.csv", f"mode,frequency_hz\n{row}\n2,17.0\n")
+    assert_refused(*calibrate(path), "m.csv", fragment)
+
+
+def test_frf_refuses_a_column_against_itself(tmp_path):
+    status, out, err = run(
+        "frf", frf_record(tmp_path), "--input", "tip", "--output", "tip", cpu_s=REFUSAL_CPU_S
+    )
+    assert_refused(status, out, err, "--input", "--output", "'tip'")
+
+
+def test_identify_refuses_a_high_pass_above_the_mode_it_finds(tmp_path):
+    # The 1-Hz decay high-passed at 49.99 Hz: what is left is the mode's leakage, and its
+    # damping had been reported as if the filter had kept it.
+    status, out, err = run("identify", decay_record(tmp_path), "--highpass-hz", "49.99")
+    assert_refused(status, out, err, "--highpass-hz", "below the cutoff")
+
+
+def test_a_controller_file_with_a_key_given_twice_is_refused(tmp_path):
+    text = (
+        '{"format": "waveabsorb-controller", "version": 1, "controller": {"gain": 5, '
+        '"zeros_rad_s": [], "poles_rad_s": [[-100, 0], [-200, 0]], "gain": 1}}'
+    )
+    path = write(tmp_path, "c.json", text)
+    status, out, err = run("loop", "--controller", path, cpu_s=REFUSAL_CPU_S)
+    assert_refused(status, out, err, "c.json", "'gain' is given twice")
+
+
+def test_the_explorer_refuses_a_parameter_given_twice():
+    import warnings
+
+    import waveabsorb as wa
+    from waveabsorb.explore.app import create_app
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from starlette.testclient import TestClient
+
+    client = TestClient(create_app(wa.fss(), 8765), base_url="http://127.0.0.1:8765")
+    for path in ("/api/update?gain=1&gain=2", "/api/export?gain=1&gain=2"):
+        response = client.get(path)  # the last had won in silence
+        assert response.status_code == 400, response.text
+        assert "gain is given twice" in response.json()["error"]
