@@ -432,3 +432,13 @@ def test_export_of_a_loop_unstable_as_designed_is_refused_unless_forced(run_cli,
     assert not (tmp_path / "x").exists()
     status, _, err = run_cli("export", "--gain", "200", "--out", str(tmp_path / "x"), "--force")
     assert status == 0, err
+
+
+def test_a_designed_controllers_export_names_its_design_file_and_hash(run_cli, tmp_path):
+    import hashlib
+
+    status, _, err = run_cli("export", "--controller", SHIPPED, "--out", str(tmp_path))
+    assert status == 0, err
+    digest = hashlib.sha256(open(SHIPPED, "rb").read()).hexdigest()
+    header = (tmp_path / "fss.h").read_text()
+    assert f"Designed controller file: {SHIPPED} (sha256 {digest})" in header

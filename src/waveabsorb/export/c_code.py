@@ -328,8 +328,8 @@ void {prefix}_reset({prefix}_state *state);
             const {real} clipped = (u > {lit(0.0)}) ? {lit(limit)} : -{lit(limit)};
             const {real} excess = clipped - u; /* tracking anti-windup */
             for (k = 0; k < {upper}_SECTIONS; ++k) {{
-                next[k][0] = next[k][0] + (tracking[k][0] * excess);
-                next[k][1] = next[k][1] + (tracking[k][1] * excess);
+                state->s[k][0] = state->s[k][0] + (tracking[k][0] * excess);
+                state->s[k][1] = state->s[k][1] + (tracking[k][1] * excess);
             }}
             u = clipped;
             {prefix}_count(&state->saturated_outputs);
@@ -366,22 +366,17 @@ void {prefix}_reset({prefix}_state *state) {{
     if (isfinite(input) == 0) {{
         {prefix}_count(&state->nonfinite_inputs);
     }} else {{
-        {real} next[{upper}_SECTIONS][2];
         {real} x = input;
         int k;
 {clip}        for (k = 0; k < {upper}_SECTIONS; ++k) {{
             const {real} *c = {prefix}_coefficients[k];
             const {real} y = (c[0] * x) + state->s[k][0];
-            next[k][0] = ((c[1] * x) + state->s[k][1]) - (c[3] * y);
-            next[k][1] = (c[2] * x) - (c[4] * y);
+            state->s[k][0] = ((c[1] * x) + state->s[k][1]) - (c[3] * y);
+            state->s[k][1] = (c[2] * x) - (c[4] * y);
             x = y;
         }}
         u = x;
-{saturate}        for (k = 0; k < {upper}_SECTIONS; ++k) {{
-            state->s[k][0] = next[k][0];
-            state->s[k][1] = next[k][1];
-        }}
-    }}
+{saturate}    }}
     return u;
 }}
 """

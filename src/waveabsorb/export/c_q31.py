@@ -36,11 +36,11 @@ def _section(k: int, frac: int) -> str:
           + ((int64_t)state->s[{k}][1] * {one}) + state->r[{k}][1];
     low = (uint64_t)acc & {mask};
     state->r[{k}][1] = (int32_t)low;
-    next[{k}][0] = sat32(floor_shift(acc, {frac}U));
+    state->s[{k}][0] = sat32(floor_shift(acc, {frac}U));
     acc = (((int64_t)c[{k}][2] * x) - ((int64_t)c[{k}][4] * y)) + state->r[{k}][2];
     low = (uint64_t)acc & {mask};
     state->r[{k}][2] = (int32_t)low;
-    next[{k}][1] = sat32(floor_shift(acc, {frac}U));
+    state->s[{k}][1] = sat32(floor_shift(acc, {frac}U));
     x = y;
 """
 
@@ -53,7 +53,7 @@ def _tracking(stored: StoredController, limit_code: int) -> str:
     for k, pair in enumerate(stored.tracking_stored):
         for j, (gain, frac) in enumerate(pair):
             lines.append(
-                f"        next[{k}][{j}] = sat32((int64_t)next[{k}][{j}] + "
+                f"        state->s[{k}][{j}] = sat32((int64_t)state->s[{k}][{j}] + "
                 f"floor_shift({gain}LL * excess, {frac}U));"
             )
     lines += [
@@ -163,17 +163,11 @@ void {prefix}_reset({prefix}_state *state) {{
 
 int32_t {prefix}_step_q31({prefix}_state *state, int32_t input) {{
     const int32_t (*c)[5] = {prefix}_coefficients;
-    int32_t next[{upper}_SECTIONS][2];
     int32_t x = input;
     int32_t y;
     int64_t acc;
     uint64_t low;
-    int k;
-{flag}{sections}{saturate}    for (k = 0; k < {upper}_SECTIONS; ++k) {{
-        state->s[k][0] = next[k][0];
-        state->s[k][1] = next[k][1];
-    }}
-{count}    return x;
+{flag}{sections}{saturate}{count}    return x;
 }}
 
 float {prefix}_step({prefix}_state *state, float input) {{

@@ -223,8 +223,8 @@ def export_sections(
         cutoff_rad_s=settings.cutoff_rad_s,
         input_unit=units[0],
         output_unit=units[1],
-        design_file=getattr(settings, "controller_source", ""),
-        design_sha256=getattr(settings, "controller_sha256", ""),
+        design_file=settings.controller_source,
+        design_sha256=settings.controller_sha256,
     )
     sos = to_sections(setup.controller, scale)
     return ControllerSections(sos, settings.dt, saturation, provenance, scale)
