@@ -46,6 +46,7 @@ nav:
       - The experiment, emulated: experiment.md
       - Frames and trusses: structures.md
       - Calibration: calibration.md
+      - Deploying the controller: deploy.md
       - Limits: limits.md
       - The report and the explorer: explore.md
   - API reference:
