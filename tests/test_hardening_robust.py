@@ -223,8 +223,10 @@ def test_resume_refuses_a_part_it_did_not_write_before_any_work(unfinished, tmp_
     named = damage(folder / "parts")
     before = snapshot(folder)
     # An unreachable scheduler: the parts are checked before the work is even sent anywhere.
-    status, out, err = robust(*STUDY, "--out", str(folder), "--resume", "--scheduler",
-                              "tcp://127.0.0.1:9", cpu_s=REFUSAL_CPU_S)  # fmt: skip
+    # (--scheduler once: a second one is refused as given twice.)
+    unreachable = tuple("tcp://127.0.0.1:9" if a == "serial" else a for a in STUDY)
+    status, out, err = robust(*unreachable, "--out", str(folder), "--resume",
+                              cpu_s=REFUSAL_CPU_S)  # fmt: skip
     assert_refused(status, out, err, "--resume", str(folder / "parts" / named))
     assert "pyarrow" not in err.lower() and "arrow" not in err.lower()
     assert snapshot(folder) == before  # nothing changed, nothing removed
