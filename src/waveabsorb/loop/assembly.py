@@ -19,8 +19,10 @@ class ClosedLoop:
     """A closed loop in state space with its disturbance input and outputs.
 
     Input: a moment disturbance d (N·m) added to the actuator moment. Outputs: the plant
-    outputs (first: the sensor θ, rad), then the control moment M = −C θ (N·m).
-    State: plant states, then controller states.
+    outputs (first: the sensor θ, rad), then the control moment M = −C θ (N·m), as the
+    controller computes it (with a computation delay τ it reaches the actuator τ later;
+    the disturbance acts at the actuator, undelayed). State: plant states (with a delay,
+    the past commands after the structure's), then controller states.
     """
 
     a: np.ndarray
@@ -36,17 +38,31 @@ class ClosedLoop:
         return np.linalg.eigvals(self.a)
 
 
-def feedback(plant: StateSpace, controller: StateSpace) -> StateSpace:
+def feedback(
+    plant: StateSpace,
+    controller: StateSpace,
+    disturbance: tuple[np.ndarray, np.ndarray] | None = None,
+) -> StateSpace:
     """Negative feedback u = −K(y₀) around a single-input plant, disturbance at the input.
 
     Works identically for continuous and discrete realizations. The algebraic loop of
     two direct feedthroughs is solved exactly: u = −(1 + D_c D_p)⁻¹(…).
+
+    Parameters
+    ----------
+    plant, controller
+        ``(A, B, C, D)`` each.
+    disturbance
+        ``(B_w, D_w)`` (``(n, 1)``, ``(p, 1)``): where the disturbance enters the plant
+        when not with u (a delayed plant's undelayed actuator column); default ``(B, D)``.
 
     Returns
     -------
     A, B, C, D
         Input: disturbance; outputs: plant outputs then the control moment u.
     """
+    if disturbance is not None:
+        return _feedback_apart(plant, controller, *disturbance)
     ap, bp, cp, dp = plant
     ac, bc, cc, dc = controller
     if bp.shape[1] != 1:
@@ -74,6 +90,18 @@ def feedback(plant: StateSpace, controller: StateSpace) -> StateSpace:
     return a, b, c, d
 
 
+def _feedback_apart(plant, controller, bw, dw) -> StateSpace:
+    """:func:`feedback` with the disturbance entering at ``(bw, dw)``, not with u."""
+    _, bp, _, dp = plant
+    _, bc, _, dc = controller
+    a, _, c, _ = feedback(plant, controller)
+    loop = 1.0 + float(dc[0, 0] * dp[0, 0])
+    kd = -(dc @ dw[:1]) / loop  # u per unit disturbance (through D_w and D_c)
+    b = np.vstack([bp @ kd + bw, bc @ (dp[:1] @ kd + dw[:1])])
+    d = np.vstack([dp @ kd + dw, kd])
+    return a, b, c, d
+
+
 def close_loop(
     plant: ModalPlant | DiscreteModalPlant, controller: Zpk, gain: float = 1.0
 ) -> ClosedLoop:
@@ -91,13 +119,19 @@ def close_loop(
     ac, bc, cc, dc = controller.state_space()
     if gain != 1.0:
         cc, dc = gain * cc, gain * dc
-    a, b, c, d = feedback(plant.state_space(), (ac, bc, cc, dc))
+    realization = plant.state_space()
+    disturbance = None
+    if discrete and plant.delay_s:  # the disturbance acts at the actuator, undelayed
+        _, b_now, _, d_now = plant.undelayed_state_space()
+        rows = realization[0].shape[0] - b_now.shape[0]
+        disturbance = (np.vstack([b_now[:, :1], np.zeros((rows, 1))]), d_now[:, :1])
+    a, b, c, d = feedback(realization, (ac, bc, cc, dc), disturbance)
     return ClosedLoop(
         a,
         b,
         c,
         d,
         plant.dt if discrete else None,
-        2 * plant.n_modes,
+        realization[0].shape[0],
         (*names, "moment"),
     )

@@ -179,6 +179,9 @@ def _keep_modes(plant: ModalPlant | DiscreteModalPlant, keep: np.ndarray):
             blocks=plant.blocks[keep],
             input_blocks=plant.input_blocks[keep],
             output=output,
+            split_input_blocks=None
+            if plant.split_input_blocks is None
+            else plant.split_input_blocks[keep],
         )
     return replace(
         plant,

@@ -47,6 +47,7 @@ from waveabsorb.controllers.laws import (
     make_law,
 )
 from waveabsorb.controllers.zpk import Zpk
+from waveabsorb.plant.delay import check_delay
 from waveabsorb.plant.modal import ModalPlant, modal_plant
 from waveabsorb.plant.sampled import PLANT_DISCRETIZATIONS, DiscreteModalPlant, _discretize
 
@@ -109,6 +110,12 @@ class LoopSettings:
         ``law="designed"`` (rad/s).
     outputs
         Plant outputs; the first must be the sensor the controller reads.
+    delay_s
+        Computation delay τ (s): the controller's output computed at sample k reaches the
+        D/A at kT + τ. Exact at any fraction of a period (the ZOH interval split at τ, see
+        :mod:`waveabsorb.plant.delay`), at most
+        :data:`~waveabsorb.plant.delay.MAX_DELAY_SAMPLES` periods; a sampled ZOH loop only
+        (a continuous or Tustin loop refuses a nonzero delay).
     controller_source, controller_sha256
         Provenance only, for ``law="designed"``: the controller file's path and the SHA-256
         (hex) of its bytes (``""``: none). They take no part in the loop, nor in equality
@@ -139,6 +146,7 @@ class LoopSettings:
     poles_rad_s: tuple[complex, ...] = ()
     rational_gain: float = 1.0
     outputs: tuple[str, ...] = ("sensor",)
+    delay_s: float = 0.0
     controller_source: str = field(default="", compare=False)
     controller_sha256: str = field(default="", compare=False)
 
@@ -174,6 +182,7 @@ class LoopSettings:
                     f"below the filter's cutoff_rad_s = {cutoff:g} rad/s: sample faster or "
                     "lower the cutoff"
                 )
+        self._check_delay()
         if self.law not in ROOT_LAWS and (self.zeros_rad_s or self.poles_rad_s):
             raise ValueError(
                 f"zeros_rad_s and poles_rad_s belong to law 'rational' (the law is {self.law!r})"
@@ -189,6 +198,23 @@ class LoopSettings:
             )
         if self.convention == "thesis":
             self._check_thesis()
+
+    def _check_delay(self) -> None:
+        if self.dt is None:
+            if isinstance(self.delay_s, int | float) and self.delay_s == 0:
+                object.__setattr__(self, "delay_s", 0.0)
+                return
+            raise ValueError(
+                f"delay_s = {shown(self.delay_s)} s: a computation delay belongs to a sampled "
+                "loop (the continuous loop has none); give a sampling period dt"
+            )
+        delay = check_delay(self.delay_s, self.dt)
+        object.__setattr__(self, "delay_s", delay)
+        if delay and (self.plant_discretization != "zoh" or self.convention == "thesis"):
+            raise ValueError(
+                f"delay_s = {delay:g} s needs the ZOH plant: a computation delay is exact for "
+                "the zero-order hold only (not Tustin, nor the thesis convention)"
+            )
 
     def _check_thesis(self) -> None:
         if self.dt is None:
@@ -254,6 +280,8 @@ class LoopSetup(Summary):
         s, plant, c = self.settings, self.continuous_plant, self.controller
         if isinstance(self.plant, DiscreteModalPlant):
             where = f"T = {self.plant.dt:g} s ({self.plant.method} plant)"
+            if self.plant.delay_s:
+                where += f", delay {self.plant.delay_s:g} s"
         else:
             where = "continuous"
         rows = [
@@ -349,7 +377,8 @@ def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = No
     _check_sampled_phase(plant, dt)
     _check_resolvable(law.rational, dt)
     # Settings are checked: the private cores take dt as it is.
-    discrete_plant = _discretize(plant, dt, settings.plant_discretization)
+    discrete_plant = _discretize(plant, dt, settings.plant_discretization,
+                                 delay_s=settings.delay_s)  # fmt: skip
     return LoopSetup(discrete_plant, _matched(law.rational, dt), law, modal, settings)
 
 

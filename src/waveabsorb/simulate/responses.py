@@ -51,7 +51,9 @@ def simulate_loop(
 
     The disturbance moment (N·m) is added at the actuator; the plant starts from
     ``initial_state`` (``(2 n_modes,)``, default rest) and the controller at rest
-    (``None``: open loop, u = 0).
+    (``None``: open loop, u = 0). With a computation delay τ (``plant.delay_s``) u is the
+    moment computed at each sample, which reaches the actuator τ later (the commands
+    before the start are zero); the disturbance is not delayed.
     """
     if plant.input_blocks.shape[2] != 1:
         raise ValueError("simulate_loop expects a single-input plant (the actuator)")
@@ -59,7 +61,7 @@ def simulate_loop(
     n = 2 * plant.n_modes
     x0 = np.zeros(n) if initial_state is None else np.asarray(initial_state, dtype=float)
     if controller is None:
-        y = lifted_response(plant.state_space(), d, x0)
+        y = lifted_response(plant.undelayed_state_space(), d, x0)
         return y[:, 0], np.zeros(d.size)
     if not controller.is_discrete or abs(controller.dt - plant.dt) > 1e-12 * plant.dt:
         raise ValueError("controller must be discrete with the plant's sampling period")
@@ -196,11 +198,12 @@ def forced_response(
     theta, moment = simulate_loop(plant, controller, d)
     omega = np.array([2 * np.pi * f])
     g = plant_response(plant, omega)[0]
-    steady_open = amplitude_nm * abs(g)
+    g_disturbance = plant_response(plant.without_delay(), omega)[0]  # d is not delayed
+    steady_open = amplitude_nm * abs(g_disturbance)
     radius = float(np.max(np.abs(close_loop(plant, controller).poles)))
     stable = radius < 1.0
     steady_closed = (
-        amplitude_nm * abs(g / (1.0 + controller.frequency_response(omega)[0] * g))
+        amplitude_nm * abs(g_disturbance / (1.0 + controller.frequency_response(omega)[0] * g))
         if stable
         else np.nan
     )
