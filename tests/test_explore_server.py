@@ -228,3 +228,35 @@ def test_explore_command_serves_until_interrupted():
         process.send_signal(signal.SIGINT)
         _, err = process.communicate(timeout=HANG_GUARD_S)
     assert process.returncode == 130 and err.strip().endswith("interrupted"), err
+
+
+def test_a_malformed_chunked_body_is_refused_without_a_traceback():
+    # uvicorn answers 400 itself and closes while the app's 405 is on its way: that second
+    # response used to be logged as an exception in the app, with a traceback.
+    import json
+    import signal
+    import subprocess
+    import sys
+
+    process = subprocess.Popen(
+        [sys.executable, "-m", "waveabsorb", "explore", "--port", "0", "--no-browser", "--json"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        text = ""
+        while not text.endswith("}\n"):
+            line = process.stdout.readline()
+            assert line, process.stderr.read()
+            text += line
+        port = json.loads(text)["port"]
+        raw = (f"POST /api/update HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nTransfer-Encoding: "
+               "chunked\r\nConnection: close\r\n\r\nzz\r\n").encode()  # fmt: skip
+        for _ in range(3):
+            with socket.create_connection(("127.0.0.1", port), timeout=HANG_GUARD_S) as s:
+                s.sendall(raw)
+                assert s.recv(64).startswith(b"HTTP/1.1 400")
+        assert httpx.get(f"http://127.0.0.1:{port}/", timeout=HANG_GUARD_S).status_code == 200
+    finally:
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=HANG_GUARD_S)
+    assert "Traceback" not in err and "LocalProtocolError" not in err, err

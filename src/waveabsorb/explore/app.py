@@ -88,7 +88,23 @@ class LocalHostOnly:
                 )
                 await response(scope, receive, send)
                 return
-        await self.app(scope, receive, send)
+        await self.app(scope, receive, _closing_tolerant(send))
+
+
+def _closing_tolerant(send):
+    """``send`` that drops a response the server can no longer deliver: when a request's
+    body is malformed (a bad chunk), uvicorn answers 400 itself and closes the connection
+    while the app's own answer is on its way; h11 then refuses the second response, and
+    uvicorn would log it as an exception in the app, with a traceback."""
+    from h11 import LocalProtocolError
+
+    async def guarded(message) -> None:
+        try:
+            await send(message)
+        except LocalProtocolError:
+            return
+
+    return guarded
 
 
 class _Explorer:
