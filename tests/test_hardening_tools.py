@@ -410,3 +410,12 @@ def test_the_explorer_refuses_a_parameter_given_twice():
         response = client.get(path)  # the last had won in silence
         assert response.status_code == 400, response.text
         assert "gain is given twice" in response.json()["error"]
+
+
+def test_run_names_the_sampling_period_that_puts_nyquist_below_its_disturbance(tmp_path):
+    # It named the internal `frequency_hz` of the forced response, which run has no option for.
+    out = tmp_path / "out"
+    status, stdout, err = run("run", "--ts", "3", "--cutoff", "0.5", "--out", str(out),
+                              cpu_s=REFUSAL_CPU_S)  # fmt: skip
+    assert_refused(status, stdout, err, "--ts", "1-Hz disturbance", "below 0.5 s")
+    assert "frequency_hz" not in err and not out.exists()

@@ -174,6 +174,12 @@ def main_job(
                                      rational_gain=designed.gain,
                                      controller_source=designed.source,
                                      controller_sha256=designed.sha256))  # fmt: skip
+    if dt is not None and DISTURBANCE_HZ >= 0.5 / dt:
+        raise ValueError(
+            f"dt = {dt:g} s puts the Nyquist frequency ({0.5 / dt:g} Hz) at or below the "
+            f"{DISTURBANCE_HZ:g}-Hz disturbance of the forced response (the thesis' test): a "
+            f"sampling period below {0.5 / DISTURBANCE_HZ:g} s is needed"
+        )
     step("modal analysis")
     modal = modal_analysis(assemble(beam))
     n_modes = default_mode_count(modal.n_modes)
