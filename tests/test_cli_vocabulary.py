@@ -25,6 +25,7 @@ from waveabsorb.cli import cli
 MEANINGS = {
     "--approximation": "√s approximation",
     "--band": "approximation band lo:hi (rad/s)",
+    "--check-points": "check grid over the set's box",
     "--continuous": "continuous-time loop",
     "--controller": "a designed controller",
     "--convention": "gain convention",
@@ -66,6 +67,7 @@ CONCEPTS = {
 #: Options whose names contain a shared option's name but that are another thing, and why.
 DISTINCT = {
     "--gain-sweep": "a range of --gain values, swept",
+    "--compare-law": "a law of the experiment carded beside a controller, not the loop's law",
     "--gain-margin-db": "a requirement on the loop's gain margin, not a gain",
     "--controller-c": "runs the exported C code of the built-in laws, not a controller file",
     "--band-hz": "the band (Hz) frf fits modes in, not the √s approximation band (rad/s)",
@@ -87,6 +89,8 @@ OWN_DEFAULT = {
     "--scheduler": "a robust campaign (thousands of designs) is worth a local Dask cluster; "
     "a placement study (a few dozen) is not",
     "--out": "the folder rule (test_output_folders_follow_one_rule)",
+    "--check-points": "design checks its whole box on a fine grid; the card checks every axis "
+    "value on each loop of its set, so its set is the box's corners",
     "--vary": "design's model set has a default box (issue 15's); a robust campaign samples "
     "only the parameters it is given",
 }

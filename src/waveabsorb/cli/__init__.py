@@ -15,6 +15,7 @@ import click
 
 from waveabsorb.cli.approximation import approximation
 from waveabsorb.cli.calibrate import calibrate
+from waveabsorb.cli.card import card
 from waveabsorb.cli.design import design
 from waveabsorb.cli.exact import exact
 from waveabsorb.cli.experiment import experiment
@@ -53,6 +54,7 @@ cli.add_command(experiment)
 cli.add_command(identify)
 cli.add_command(export)
 cli.add_command(robust)
+cli.add_command(card)
 cli.add_command(placement)
 cli.add_command(frf)
 cli.add_command(calibrate)
@@ -67,6 +69,7 @@ cli.add_command(explore)
 #: ``design``), the first of them that the running command has.
 OPTION_OF_ARGUMENT: dict[str, str | tuple[str, ...]] = {
     "dt": "--ts",
+    "delay_s": "--delay-s",
     "cutoff_rad_s": "--cutoff",
     "filter_cutoff_rad_s": "--cutoff",
     "gain": "--gain",

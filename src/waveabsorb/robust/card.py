@@ -172,7 +172,7 @@ def robustness_card(
 
     if not controller.is_discrete:
         raise ValueError("controller must be discrete (the one that runs, at its dt)")
-    check_count(points, "points", 2)
+    check_count(points, "check_points", 2)
     dt = float(controller.dt)
     names = tuple(SEARCH) if axes is None else tuple(axes)
     unknown = [n for n in names if n not in SEARCH]
