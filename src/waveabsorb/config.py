@@ -108,14 +108,42 @@ def load_study(path: str | Path | None = None) -> Study:
     >>> wa.load_study("preset:fss").experiment.hardware.sample_rate_hz
     100.0
     """
+    text, source, _ = read_config(path)
+    return parse_study(text, source)
+
+
+def read_config(path: str | Path | None = None) -> tuple[str, str, str]:
+    """The text of a config as :func:`load_study` reads it, and how to name it.
+
+    Parameters
+    ----------
+    path
+        As for :func:`load_study`.
+
+    Returns
+    -------
+    text
+        The config's TOML text (a preset's as shipped).
+    source
+        Its name in messages (``"preset fss"``, the path).
+    origin
+        Where it came from, as a record: ``"preset:NAME"`` (``None`` is ``"preset:fss"``),
+        ``"standard input"`` for ``-``, or the path as given.
+
+    Examples
+    --------
+    >>> from waveabsorb.config import read_config
+    >>> read_config()[1:]
+    ('preset fss', 'preset:fss')
+    """
     if path is None:
-        return parse_study(preset_text(DEFAULT_PRESET), f"preset {DEFAULT_PRESET}")
+        path = f"preset:{DEFAULT_PRESET}"
     path_text = str(path)
     if path_text.startswith("preset:"):
         name = path_text.removeprefix("preset:")
-        return parse_study(preset_text(name), f"preset {name}")
+        return preset_text(name), f"preset {name}", path_text
     text, source = _config_text(path)
-    return parse_study(text, source)
+    return text, source, "standard input" if path_text == "-" else path_text
 
 
 _READ_ONCE: dict[str, tuple[str, str]] = {}

@@ -315,10 +315,14 @@ def design(config, fmin_hz, fmax_hz, points, method, as_json, force, **options) 
 
 
 def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) -> None:
-    from waveabsorb.config import load_study
+    from waveabsorb.config import parse_study, read_config
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.serialize import dumps
-    from waveabsorb.report.serialize_design import controller_document, design_controller_document
+    from waveabsorb.report.serialize_design import (
+        controller_document,
+        design_controller_document,
+        design_plant,
+    )
     from waveabsorb.robust.synthesis import DesignSpec, design_controller
 
     fields = {}
@@ -348,12 +352,14 @@ def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) 
     if out_dir is not None:
         check_outputs(out_dir, ["controller.json"], force)
     spec = DesignSpec(**fields)
-    study = load_study(config)
+    text, source, origin = read_config(config)  # the file records this text as its plant
+    study = parse_study(text, source)
     result = design_controller(study.beam, spec, study.experiment)
     files = []
     if out_dir is not None:
-        files = write_outputs(out_dir, {"controller.json": dumps(controller_document(result))},
-                              force)  # fmt: skip
+        plant = design_plant(result, text, origin, study.beam.name)
+        written = {"controller.json": dumps(controller_document(result, plant))}
+        files = write_outputs(out_dir, written, force)
     document = design_controller_document(result, files) | {"beam": study.beam.name}
     if as_json:
         print_json(document)

@@ -4,8 +4,9 @@ The file (``controller.json``, written by :mod:`waveabsorb.report.serialize_desi
 the implemented continuous controller ``C(s)`` (N·m/rad, ``M = −C θ``) in zero-pole-gain
 form, the sensor filter included: every loop command realizes it as the law ``designed``
 (by matched pole–zero for a sampled loop, as every other law), at gain factor 1 as designed.
-Its state-space form, design record and predictions are for the reader; only ``controller``
-and the design's sampling period ``fixed_part.ts_s`` are read.
+Its state-space form, design record and predictions are for the reader; only ``controller``,
+the design's sampling period ``fixed_part.ts_s`` and the plant it was designed for
+(``plant``, :mod:`waveabsorb.controllers.design_plant`; absent from older files) are read.
 
 The design was made for a loop sampled at ``fixed_part.ts_s``: its filter is digital at that
 period, and the same C(s) realized at another period is another controller, whose loop may
@@ -25,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from waveabsorb._checks import shown
+from waveabsorb.controllers.design_plant import DesignPlant, plant_from_document
 from waveabsorb.controllers.zpk import Zpk
 
 FORMAT = "waveabsorb-controller"
@@ -66,6 +68,9 @@ class DesignedController:
         The path as given (``"-"`` for standard input), or ``""`` if not read from a file.
     sha256
         The SHA-256 (hex) of the file's bytes as read, or ``""``: provenance of an export.
+    plant
+        The plant the design was made for (its config, embedded and hashed, and its loop),
+        or ``None`` for a file that does not record it (files written before it was).
     """
 
     zpk: Zpk
@@ -73,6 +78,7 @@ class DesignedController:
     ts_s: float | None = None
     path: str = ""
     sha256: str = ""
+    plant: DesignPlant | None = None
 
     @property
     def zeros_rad_s(self) -> tuple[complex, ...]:
@@ -209,8 +215,8 @@ def _design_ts(document: dict, source: str) -> float | None:
 def controller_from_document(
     document: dict, source: str = "controller file", *, path: str = "", sha256: str = ""
 ) -> DesignedController:
-    """Read the ``controller`` block and ``fixed_part.ts_s`` of a controller document
-    (checked).
+    """Read the ``controller`` block, ``fixed_part.ts_s`` and the ``plant`` block of a
+    controller document (checked).
 
     Parameters
     ----------
@@ -226,7 +232,7 @@ def controller_from_document(
     ValueError
         A document that is not a controller file, or a value out of range: every message
         names ``source`` and the key (``controller.gain``, ``controller.poles_rad_s.2``,
-        ``fixed_part.ts_s``).
+        ``fixed_part.ts_s``, ``plant.config_toml``).
     """
     if not isinstance(document, dict) or document.get("format") != FORMAT:
         raise ValueError(f"{source}: not a waveabsorb controller file (format {FORMAT!r})")
@@ -267,7 +273,8 @@ def controller_from_document(
         message = re.sub(r"^(zeros|poles)\b", r"controller.\1_rad_s", str(exc))
         raise ValueError(f"{source}: {message}") from None
     ts = _design_ts(document, source)
-    return DesignedController(zpk, source, ts_s=ts, path=path, sha256=sha256)
+    plant = plant_from_document(document, source, ts)
+    return DesignedController(zpk, source, ts_s=ts, path=path, sha256=sha256, plant=plant)
 
 
 class _RepeatedKey(ValueError):

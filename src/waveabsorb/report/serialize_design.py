@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from waveabsorb.controllers.design_plant import DesignPlant, text_sha256
 from waveabsorb.controllers.designed import FORMAT, VERSION, roots_to_json
 from waveabsorb.controllers.zpk import Zpk
 
@@ -97,11 +98,30 @@ def _box_worst(design) -> Document | None:
     }
 
 
-def controller_document(design) -> Document:
-    """The file ``controller.json``: the implemented controller and its design record."""
+PLANT_DESCRIPTION = (
+    "the loop the design set was built from: the config's beam on the experiment's hub "
+    "([experiment.hub]; a hub root as it is), every mode, actuator to sensor, exact ZOH at "
+    "loop.ts_s; commands given this file without a config analyse it"
+)
+
+
+def design_plant(design, config_toml: str, source: str, name: str) -> DesignPlant:
+    """The plant of a design (:mod:`waveabsorb.controllers.design_plant`): the config it read
+    (``config_toml``, from ``source``), the beam's ``name`` and the set's nominal loop."""
+    return DesignPlant(
+        name=name, mount="hub", source=source, config_toml=config_toml,
+        sha256=text_sha256(config_toml), ts_s=float(design.models.dt),
+        modes=int(design.models.plants[0].n_modes),
+        delay_s=0.0,  # the set's loops have none (robust.models: the delay is the wave design's)
+    )  # fmt: skip
+
+
+def controller_document(design, plant: DesignPlant | None = None) -> Document:
+    """The file ``controller.json``: the implemented controller, its design record and (if
+    given) the plant it was designed for."""
     spec = design.spec
     a, b, c, d = design.controller.state_space()
-    return {
+    record = {
         "format": FORMAT,
         "version": VERSION,
         "law": "designed",
@@ -127,6 +147,9 @@ def controller_document(design) -> Document:
         "grid": grid_document(design),
         "predicted": predicted_document(design),
     }
+    if plant is not None:
+        record["plant"] = plant.document(PLANT_DESCRIPTION)
+    return record
 
 
 def design_record(design) -> Document:
