@@ -54,6 +54,16 @@ def default_mode_count(available: int) -> int:
     return min(DEFAULT_MODE_COUNT, int(available))
 
 
+def modes_to_compute(fe: FEModel, requested: int | None) -> int | None:
+    """The ``count`` of :func:`modal_analysis` for a loop that retains ``requested`` modes
+    (``None``: the default's, at most :data:`DEFAULT_MODE_COUNT`): more than that when more
+    are asked for (all 17 of the FSS beam on its hub), up to the model's DOFs and
+    :data:`MAX_MODE_COUNT` (beyond, the caller's check of ``requested`` refuses it)."""
+    if requested is None or requested <= DEFAULT_MODE_COUNT:
+        return None
+    return min(int(requested), fe.n_dof, MAX_MODE_COUNT)
+
+
 def rigid_modes(natural_frequencies_rad_s: np.ndarray) -> np.ndarray:
     """Boolean mask of the rigid-body modes among ω (rad/s).
 

@@ -50,7 +50,7 @@ def experiment(config, out_dir, force, seed, controller_file, compiled, resample
                as_json) -> None:  # fmt: skip
     """Free decay, initial-condition and forced responses on the emulated Flexible
     Spacecraft Simulator, next to the thesis' Tables 3, 4 and 5."""
-    from waveabsorb.config import load_study
+    from waveabsorb.cli.controller_plant import experiment_study
     from waveabsorb.experiment.runs import run_experiment
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.serialize import experiment_document
@@ -64,7 +64,7 @@ def experiment(config, out_dir, force, seed, controller_file, compiled, resample
         from waveabsorb.controllers.designed import load_controller
 
         designed = load_controller(controller_file)
-    study = load_study(config)
+    study = experiment_study(config, designed)  # a controller file's plant
     if designed is not None:  # the rig samples at its own rate: no --ts to follow the file
         hardware = study.experiment.hardware
         designed.check_ts(

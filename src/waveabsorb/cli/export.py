@@ -90,7 +90,7 @@ def export(
 ) -> None:  # fmt: skip
     """Export the discrete controller of the loop (law, √s approximation, filter, gain)
     as second-order sections, with a quantization report and a test vector."""
-    from waveabsorb.config import load_study
+    from waveabsorb.cli.controller_plant import loop_plant
     from waveabsorb.export.targets import export_controller
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.serialize import export_document
@@ -99,7 +99,7 @@ def export(
         raise click.UsageError("export needs a sampled loop (drop --continuous)")
     check_options(saturation=saturation, input_range=input_range, precision=precision,
                   name=name, target=target)  # fmt: skip
-    beam = load_study(config).beam
+    beam, settings = loop_plant(config, settings)  # a controller file's plant
     exported = export_controller(
         beam, settings, target=target, precision=precision, saturation=saturation,
         transducers=transducers, input_range=input_range, name=name,

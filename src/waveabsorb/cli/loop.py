@@ -23,7 +23,8 @@ frequency_hz, damping_ratio, open_loop_frequency_hz, open_loop_damping_ratio),
 gain_margin_db, phase_margin_deg, phase_crossover_rad_s, gain_crossover_rad_s,
 modes_above_nyquist (sampled loops); with --gain-sweep also sweep (gain, stable,
 damping_ratios), max_stable_gain, max_stable_mode1_damping, all_sweep_gains_stable;
-with --out also figures.
+with --out also figures; with --controller also plant (source: controller file, or
+config; name, mount, config, sha256 of the plant the file was designed for).
 """
 
 
@@ -49,7 +50,7 @@ def loop(config, settings, gain_sweep, out_dir, force, as_json) -> None:
 
         refuse_beam_options(("out_dir", "force", "as_json", "ts"))
         return loop_command(structure, 10, out_dir, force, as_json, typed_ts())
-    from waveabsorb.config import load_study
+    from waveabsorb.cli.controller_plant import loop_plant, plant_field
     from waveabsorb.loop.study import loop_study, sweep_gains
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.serialize import loop_document
@@ -58,9 +59,9 @@ def loop(config, settings, gain_sweep, out_dir, force, as_json) -> None:
     gains = sweep_gains(*parse_range(gain_sweep, "--gain-sweep", 3)) if gain_sweep else None
     if out_dir is not None:
         check_outputs(out_dir, (LOOP_BODE,), force)
-    beam = load_study(config).beam
+    beam, settings = loop_plant(config, settings)  # a controller file's plant
     study = loop_study(beam, settings, gains=gains)
-    document = loop_document(study)
+    document = loop_document(study) | plant_field()
     if out_dir is not None:
         document["figures"] = write_outputs(out_dir, {LOOP_BODE: loop_bode_png(study.setup)}, force)
     if as_json:

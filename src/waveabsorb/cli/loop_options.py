@@ -226,9 +226,11 @@ def settings_from_options(kwargs: dict):
     poles = _complex_list(kwargs.pop("poles"), "--poles")
     rational_gain, provenance = 1.0, {}
     if path is not None:
+        from waveabsorb.cli.controller_plant import remember
         from waveabsorb.controllers.designed import load_controller
 
         designed = load_controller(path)
+        remember(designed)  # the command analyses the plant it carries (cli.controller_plant)
         ts = controller_dt(designed, ts, given("ts"), resample)
         if ts is not None and ts > 0:  # a bad --ts is refused below
             designed.check_sampling(ts)

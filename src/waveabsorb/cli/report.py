@@ -36,7 +36,7 @@ absorbed_power (frequency_hz, fraction_kappa_hinf, fraction_kappa_power), experi
 def report(config, settings, disturbance_hz, out_dir, force, as_json) -> None:
     """Beam, modes, wave design, approximation, closed loop, forced response, gain trade-off
     and (built-in beam) the thesis' figures and tables, as report.html in --out."""
-    from waveabsorb.config import load_study
+    from waveabsorb.cli.controller_plant import loop_plant
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.full_report import build_report
     from waveabsorb.report.html import report_html
@@ -44,7 +44,7 @@ def report(config, settings, disturbance_hz, out_dir, force, as_json) -> None:
     from waveabsorb.report.serialize_report import report_document
 
     check_outputs(out_dir, REPORT_FILES, force)
-    beam = load_study(config).beam
+    beam, settings = loop_plant(config, settings, keep_modes=False)  # a controller file's plant
     built = build_report(beam, settings, disturbance_hz=disturbance_hz)
     document = report_document(built)
     files = {"report.html": report_html(built), "report.json": dumps(document, ensure_ascii=False)}

@@ -79,7 +79,7 @@ def robust(
     gain margin quantiles, the worst design and a local search from it. --grid draws a
     design map over its own points instead (not with --vary, --samples, --sampling or
     --seed). A study whose designs all fail to build is an error (status 2)."""
-    from waveabsorb.config import load_study
+    from waveabsorb.cli.controller_plant import loop_plant
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.serialize import robust_document
     from waveabsorb.report.study_figures import robust_pngs
@@ -98,7 +98,7 @@ def robust(
             )
     if settings.dt is None:
         raise click.UsageError("robust needs a sampled loop (drop --continuous)")
-    beam = load_study(config).beam
+    beam, settings = loop_plant(config, settings, keep_modes=False)  # a controller file's plant
     loop = {"gain": settings.gain, "cutoff_rad_s": settings.cutoff_rad_s, "ts_s": settings.dt,
             "delay_s": 0.0}  # fmt: skip
     try:

@@ -69,8 +69,8 @@ def run(config, out_dir, ts, cutoff, force, controller_file, resample, as_json) 
 
         refuse_beam_options(("out_dir", "force", "as_json"))
         return run_command(structure, out_dir, force, as_json)
+    from waveabsorb.cli.controller_plant import run_beam
     from waveabsorb.cli.report import REPORT_FILES
-    from waveabsorb.config import load_study
     from waveabsorb.loop.setup import LoopSettings
     from waveabsorb.report.figures import standalone_svg
     from waveabsorb.report.files import check_outputs, write_outputs
@@ -90,7 +90,7 @@ def run(config, out_dir, ts, cutoff, force, controller_file, resample, as_json) 
         designed = load_controller(controller_file)
         # Every law of the run at the design's period, unless --ts says otherwise.
         settings = settings.with_(dt=controller_dt(designed, ts, given("ts"), resample))
-    beam = load_study(config).beam
+    beam = run_beam(config, designed)  # a controller file's plant
     with _steps(as_json) as progress:
 
         def step(text: str) -> None:

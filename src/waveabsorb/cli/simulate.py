@@ -44,7 +44,7 @@ peak_closed_rad, peak_moment_nm (within the 20/f record); with --csv also csv.
 @json_option  # fmt: skip
 def simulate(config, settings, disturbance_hz, amplitude_nm, csv_path, force, as_json) -> None:
     """Response of θ to d = A sin(2πft) N·m at the actuator, without and with control."""
-    from waveabsorb.config import load_study
+    from waveabsorb.cli.controller_plant import loop_plant
     from waveabsorb.loop.setup import build_loop
     from waveabsorb.report.files import check_file, write_atomic
     from waveabsorb.report.serialize import forced_csv, simulate_document
@@ -54,7 +54,7 @@ def simulate(config, settings, disturbance_hz, amplitude_nm, csv_path, force, as
         raise click.UsageError("simulate needs a sampled loop (drop --continuous)")
     if csv_path is not None:
         check_file(csv_path, force)
-    beam = load_study(config).beam
+    beam, settings = loop_plant(config, settings)  # a controller file's plant
     setup = build_loop(beam, settings)
     response = forced_response(
         setup.plant, setup.controller, disturbance_hz, amplitude_nm=amplitude_nm

@@ -27,7 +27,7 @@ import numpy as np
 
 from waveabsorb._checks import check_count, check_positive, shown
 from waveabsorb._display import Rows, Summary, listing, num
-from waveabsorb.beam.modal import ModalModel, default_mode_count, modal_analysis
+from waveabsorb.beam.modal import ModalModel, default_mode_count, modal_analysis, modes_to_compute
 from waveabsorb.controllers.designed import MAX_CONTROLLER_ROOTS, MAX_ROOT_RAD_S
 from waveabsorb.controllers.discretize import _matched
 from waveabsorb.controllers.fractional import check_band
@@ -96,7 +96,8 @@ class LoopSettings:
     cutoff_rad_s
         Cutoff ω_c (rad/s) of the sensor filter of the ``*-filter`` laws; below Nyquist.
     modes
-        Retained modes N (``None``: all the model has, at most 16).
+        Retained modes N (``None``: all the model has, at most 16; above 16, as many are
+        computed, up to the model's DOFs).
     dt
         Sampling period T (s); ``None`` for a continuous-time loop.
     approximation, order, band_rad_s
@@ -351,7 +352,8 @@ def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = No
     if modal is None:
         from waveabsorb.beam.fe import assemble
 
-        modal = modal_analysis(assemble(beam))
+        fe = assemble(beam)
+        modal = modal_analysis(fe, modes_to_compute(fe, settings.modes))
     modes = default_mode_count(modal.n_modes) if settings.modes is None else settings.modes
     check_count(modes, "modes", 1, modal.n_modes)
     plant = modal_plant(modal, modes, outputs=settings.outputs)
