@@ -32,7 +32,8 @@ DOCUMENT = json.loads(REAL.read_text(encoding="utf-8"))
 
 def _copy(tmp_path: Path, ts_s=..., *, fixed_part=...) -> str:
     """The real file with ``fixed_part.ts_s`` replaced (or removed: ``None`` for the key,
-    ``fixed_part=None`` for the whole block)."""
+    ``fixed_part=None`` for the whole block); a replaced period replaces the plant's loop
+    period too (``plant.loop.ts_s``, which must agree with it)."""
     document = json.loads(json.dumps(DOCUMENT))
     if fixed_part is None:
         del document["fixed_part"]
@@ -40,6 +41,8 @@ def _copy(tmp_path: Path, ts_s=..., *, fixed_part=...) -> str:
         del document["fixed_part"]["ts_s"]
     elif ts_s is not ...:
         document["fixed_part"]["ts_s"] = ts_s
+        if isinstance(ts_s, float) and 0 < ts_s < 1e6:
+            document["plant"]["loop"]["ts_s"] = ts_s
     path = tmp_path / "controller.json"
     path.write_text(json.dumps(document), encoding="utf-8")
     return str(path)

@@ -165,10 +165,12 @@ def test_run_shows_the_designed_law_beside_sqrt_and_derivative(run_json, tmp_pat
     payload = run_json("run", "--controller", str(controller_file), "--out", str(tmp_path))
     assert {"sqrt-filter", "derivative-filter", "designed"} <= set(payload)
     assert payload["designed"]["stable"] is True
-    # the same loop as 'loop --controller' (both the clamped beam, gain 1)
-    loop = run_json("loop", "--controller", str(controller_file))
+    # the same loop as 'loop --controller' (both the file's plant, the hub beam, at gain 1;
+    # run retains 16 of its 17 modes, as it says); run lists the elastic modes
+    loop = run_json("loop", "--controller", str(controller_file), "--modes", "16")
+    assert loop["rigid_modes"] == [1]
     assert payload["designed"]["modes"][0]["damping_ratio"] == pytest.approx(
-        loop["modes"][0]["damping_ratio"], rel=1e-12
+        loop["modes"][1]["damping_ratio"], rel=1e-12
     )
 
 
