@@ -442,3 +442,25 @@ def test_a_designed_controllers_export_names_its_design_file_and_hash(run_cli, t
     digest = hashlib.sha256(open(SHIPPED, "rb").read()).hexdigest()
     header = (tmp_path / "fss.h").read_text()
     assert f"Designed controller file: {SHIPPED} (sha256 {digest})" in header
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_the_ctypes_state_is_the_whole_c_struct(precision):
+    # The loaded controller's state buffer held only the states: every step wrote the fault
+    # counts (and q31's kept bits) past its end, and the heap corruption crashed the
+    # garbage collector later in the suite.
+    from waveabsorb.export.c_code import c_sources
+    from waveabsorb.export.compiled import CompiledController
+
+    stored = exported(precision).stored
+    compiled = CompiledController(c_sources(stored, "ctrl", []), precision)
+    try:
+        record = hostile_record(stored.input_range, samples=4000)
+        controller = ReferenceController(stored)
+        ours = [compiled.step(float(x)) for x in record]
+        assert same_bits(np.array(ours), controller.run(record))
+        state = compiled._state
+        counts = [state.nonfinite_inputs, state.clipped_inputs, state.saturated_outputs]
+        assert counts == controller.faults and min(counts) > 0
+    finally:
+        compiled.close()

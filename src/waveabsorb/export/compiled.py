@@ -68,13 +68,14 @@ class CompiledController:
         except BaseException:
             shutil.rmtree(self._folder, ignore_errors=True)
             raise
-        real = {"float64": ctypes.c_double, "float32": ctypes.c_float}.get(precision)
-        cell = real or ctypes.c_int32
+        # q31's physical-units step is float32, its states int32.
+        real = ctypes.c_double if precision == "float64" else ctypes.c_float
+        cell = ctypes.c_int32 if precision == "q31" else real
         sections = int(_macro(sources.header, f"{sources.name.upper()}_SECTIONS"))
-        self._state = (cell * (2 * sections))()
+        self._state = state_struct(cell, sections, precision == "q31")()
         self._step = getattr(self._library, f"{sources.name}_step")
-        self._step.restype = real or ctypes.c_double
-        self._step.argtypes = [ctypes.c_void_p, real or ctypes.c_double]
+        self._step.restype = real
+        self._step.argtypes = [ctypes.c_void_p, real]
         self._reset = getattr(self._library, f"{sources.name}_reset")
         self._reset.argtypes = [ctypes.c_void_p]
         self._reset.restype = None
@@ -94,6 +95,18 @@ class CompiledController:
 
     def __del__(self) -> None:
         self.close()
+
+
+def state_struct(cell, sections: int, q31: bool) -> type[ctypes.Structure]:
+    """The C target's ``{name}_state`` as a ctypes structure (the C ABI's layout): the
+    states, q31's kept bits, the three fault counts. The whole struct must be allocated:
+    the step writes every field."""
+    fields = [("s", cell * 2 * sections)]
+    if q31:
+        fields.append(("r", ctypes.c_int32 * 3 * sections))
+    fields += [(name, ctypes.c_uint32)
+               for name in ("nonfinite_inputs", "clipped_inputs", "saturated_outputs")]  # fmt: skip
+    return type("State", (ctypes.Structure,), {"_fields_": fields})
 
 
 def _macro(header: str, name: str) -> str:
