@@ -15,6 +15,7 @@ import sys
 import numpy as np
 import pytest
 
+from tests.chip import DRIVER
 from waveabsorb.config import default_beam
 from waveabsorb.export.c_code import c_sources
 from waveabsorb.export.compiled import WARNINGS
@@ -39,23 +40,6 @@ def sensor_record(seed: int = 1) -> np.ndarray:
             8.0 * np.sin(2 * np.pi * 1.0 * k * 0.01),
         ]
     )
-
-
-DRIVER = r"""
-#include <stdio.h>
-#include <stdlib.h>
-#include "{name}.h"
-int main(void) {{
-    {name}_state state;
-    double x;
-    {name}_init(&state);
-    while (fread(&x, sizeof x, 1, stdin) == 1) {{
-        double y = (double){name}_step(&state, x);
-        fwrite(&y, sizeof y, 1, stdout);
-    }}
-    return 0;
-}}
-"""
 
 
 def compiled_outputs(tmp_path, exported, inputs, flags=()) -> np.ndarray:
