@@ -140,9 +140,9 @@ def test_a_delay_is_bounded_in_sampling_periods(delay, ts, option):
         check_delay({"delay_s": (0.0, delay), "ts_s": (ts, 2 * ts)}, LOOP, option)
     except ValueError as exc:
         assert_refusal(exc, option)
-        assert delay / ts > MAX_DELAY_SAMPLES + 0.5  # more than 100 once rounded
+        assert delay / ts > MAX_DELAY_SAMPLES  # exact now: no rounding to whole periods
         return
-    assert delay / ts <= MAX_DELAY_SAMPLES + 0.5
+    assert delay / ts <= MAX_DELAY_SAMPLES + 1e-9
 
 
 @settings(

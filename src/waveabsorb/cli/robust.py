@@ -100,7 +100,7 @@ def robust(
         raise click.UsageError("robust needs a sampled loop (drop --continuous)")
     beam, settings = loop_plant(config, settings, keep_modes=False)  # a controller file's plant
     loop = {"gain": settings.gain, "cutoff_rad_s": settings.cutoff_rad_s, "ts_s": settings.dt,
-            "delay_s": 0.0}  # fmt: skip
+            "delay_s": settings.delay_s}  # fmt: skip
     try:
         uncertain, axes = (), None
         if grid:

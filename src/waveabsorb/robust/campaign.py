@@ -173,14 +173,14 @@ def run_campaign(
     modes = min(settings.modes or 16, 2 * beam.n_elements + 2)
     names = tuple(u.name for u in uncertain) if grid is None else tuple(n for n, _ in grid)
     check_unique(names, option)
-    loop = {"ts_s": settings.dt, "delay_s": 0.0}
+    loop = {"ts_s": settings.dt, "delay_s": settings.delay_s}
     ranges = {u.name: u.support() for u in uncertain} if grid is None else {
         n: (float(np.min(v)), float(np.max(v))) for n, v in grid}  # fmt: skip
     check_delay(ranges, loop, option)
     if grid is None:
         check_samples(samples)
     _check_chunking(samples if grid is None else math.prod(len(v) for _, v in grid), chunk_size)
-    campaign = Campaign(beam.model_dump(), settings, names, modes, 0.0)
+    campaign = Campaign(beam.model_dump(), settings, names, modes)
     common = {"version": store.code_version(), "beam": beam.model_dump(mode="json"),
               "settings": repr(settings), "names": list(names), "modes": modes,
               "chunk": chunk_size}  # fmt: skip

@@ -2,13 +2,16 @@
 
 For each sample the parameters are written into the beam description (validated as any
 config is) and the loop settings; the beam gets its own modal analysis; the sampled loop is
-built, its poles matched to the modes, its gain margin found. An added loop delay of
-``delay_s`` is z^{−d} in the controller with d = round(delay_s / T) samples (the sampled
-loop cannot hold a fraction of a sample without a modified z-transform; the rounding is
-stated in the results as ``delay_samples``). A sample whose design is refused (e.g. a
-sampling period that puts the filter above Nyquist) is recorded with ``valid = False`` and
-its reason, never dropped. A reason is the library's one-line message, a refused beam
-field named by its config path (``youngs_modulus_pa: ...``), numbers as plain numbers.
+built, its poles matched to the modes, its gain margin found. A computation delay
+``delay_s`` (the controller's output reaches the D/A ``delay_s`` after its sample) is
+exact at any fraction of a period: the sampled plant's hold interval is split at it
+(:mod:`waveabsorb.plant.delay`, the modified z-transform), so 0.5 ms at T = 10 ms is
+0.5 ms, not rounded to none; a whole number of periods is z^{−d} exactly. Every row states
+the delay it ran with (``delay_s``). A sample whose design is refused (e.g. a sampling
+period that puts the filter above Nyquist, a delay beyond 100 periods) is recorded with
+``valid = False`` and its reason, never dropped. A reason is the library's one-line
+message, a refused beam field named by its config path (``youngs_modulus_pa: ...``),
+numbers as plain numbers.
 """
 
 from __future__ import annotations
@@ -30,26 +33,26 @@ class Campaign:
     beam_data
         The beam as a config dict (``Beam.model_dump()``).
     settings
-        The nominal :class:`~waveabsorb.loop.setup.LoopSettings`.
+        The nominal :class:`~waveabsorb.loop.setup.LoopSettings` (its ``delay_s`` the
+        nominal computation delay).
     names
         The varying parameters, in column order.
     modes
         Retained modes of every loop.
-    delay_s
-        The nominal added loop delay (s).
     """
 
     beam_data: dict
     settings: object
     names: tuple[str, ...]
     modes: int
-    delay_s: float = 0.0
 
 
 def result_columns(names: tuple[str, ...], modes: int) -> list[str]:
     """The columns :func:`evaluate_chunk` returns, in order."""
     columns = ["sample", *names, "valid", "reason", "stable", "spectral_radius",
-               "gain_margin_db", "delay_samples"]  # fmt: skip
+               "gain_margin_db"]  # fmt: skip
+    if "delay_s" not in names:  # the delay each design ran with, varied or not
+        columns.append("delay_s")
     for k in range(modes):
         columns += [f"damping_ratio_mode_{k + 1}", f"frequency_hz_mode_{k + 1}"]
     return columns
@@ -90,8 +93,10 @@ def _design(campaign: Campaign, values: np.ndarray):
     beam = Beam.model_validate(data)
     changes = {k: v for k, v in (("gain", loop.get("gain")), ("cutoff_rad_s",
                loop.get("cutoff_rad_s")), ("dt", loop.get("ts_s"))) if v is not None}  # fmt: skip
+    if "delay_s" in loop:
+        changes["delay_s"] = loop["delay_s"]
     settings = campaign.settings.with_(**changes, modes=None)
-    return beam, settings, loop.get("delay_s", campaign.delay_s)
+    return beam, settings
 
 
 def evaluate_chunk(campaign: Campaign, first: int, values: np.ndarray) -> dict[str, np.ndarray]:
@@ -110,18 +115,16 @@ def evaluate_chunk(campaign: Campaign, first: int, values: np.ndarray) -> dict[s
     -------
     dict of numpy.ndarray
         Columns (one entry per sample): ``sample``, each parameter, ``valid``, ``reason``,
-        ``stable``, ``spectral_radius``, ``gain_margin_db``, ``delay_samples``,
-        ``damping_ratio_mode_k`` and ``frequency_hz_mode_k`` for k = 1 … modes (NaN for a
-        refused design).
+        ``stable``, ``spectral_radius``, ``gain_margin_db``, ``delay_s`` (s, the delay the
+        design ran with; once, when it is a parameter), ``damping_ratio_mode_k`` and
+        ``frequency_hz_mode_k`` for k = 1 … modes (NaN for a refused design).
     """
     from waveabsorb.beam.fe import assemble
     from waveabsorb.beam.modal import modal_analysis
-    from waveabsorb.controllers.zpk import Zpk
     from waveabsorb.loop.frequency import margins_of, search_grid
     from waveabsorb.loop.poles import analyse
     from waveabsorb.loop.setup import build_loop
     from waveabsorb.robust.kernels import loop_gain_function
-    from waveabsorb.robust.uncertainty import MAX_DELAY_SAMPLES
 
     n = values.shape[0]
     modes = campaign.modes
@@ -133,23 +136,16 @@ def evaluate_chunk(campaign: Campaign, first: int, values: np.ndarray) -> dict[s
     stable = np.zeros(n, dtype=bool)
     radius = np.full(n, np.nan)
     margin_db = np.full(n, np.nan)
-    delays = np.zeros(n, dtype=np.int64)
+    delays = np.full(n, np.nan)
     damping = np.full((n, modes), np.nan)
     frequency = np.full((n, modes), np.nan)
     for i in range(n):
         try:
-            beam, settings, delay_s = _design(campaign, values[i])
+            beam, settings = _design(campaign, values[i])
+            delays[i] = settings.delay_s
             modal = modal_analysis(assemble(beam))
             setup = build_loop(beam, settings.with_(modes=min(modes, modal.n_modes)), modal)
             controller = setup.controller
-            delays[i] = round(delay_s / settings.dt) if settings.dt else 0
-            if delays[i] > MAX_DELAY_SAMPLES:  # parse_uncertain's bound, for direct callers
-                raise ValueError(
-                    f"delay_s = {delay_s:g} s is {int(delays[i])} sampling periods; at most "
-                    f"{MAX_DELAY_SAMPLES}"
-                )
-            if delays[i]:
-                controller = controller * Zpk([], [0.0] * int(delays[i]), 1.0, settings.dt)
             analysis = analyse(setup.plant, controller)
             gain = loop_gain_function(setup.plant, controller)
             margin = margins_of(gain, search_grid(setup.plant))
@@ -169,8 +165,9 @@ def evaluate_chunk(campaign: Campaign, first: int, values: np.ndarray) -> dict[s
         "stable": stable,
         "spectral_radius": radius,
         "gain_margin_db": margin_db,
-        "delay_samples": delays,
     }
+    if "delay_s" not in campaign.names:
+        out["delay_s"] = delays
     for k in range(modes):
         out[f"damping_ratio_mode_{k + 1}"] = damping[:, k]
         out[f"frequency_hz_mode_{k + 1}"] = frequency[:, k]

@@ -19,10 +19,11 @@ Monte Carlo, Latin hypercube and Sobol points all go through the same code.
 A design map (``--grid``) gives a parameter as ``NAME=LO:HI:COUNT`` (:func:`parse_grid`):
 COUNT evenly spaced values from LO to HI, checked against the same limits. A parameter is
 given once: a second spec for the same name is refused (:func:`check_unique`), never
-silently preferred. The loop settings have physical bounds (:data:`LOOP_PARAMETERS`); an
-added loop delay is at most :data:`MAX_DELAY_SAMPLES` sampling periods
-(:func:`check_delay`), which also bounds each design's work (a delay of d samples adds d
-states to its closed loop).
+silently preferred. The loop settings have physical bounds (:data:`LOOP_PARAMETERS`); a
+computation delay is at most :data:`MAX_DELAY_SAMPLES` sampling periods
+(:func:`check_delay`; the bound lives with the delayed plant,
+:mod:`waveabsorb.plant.delay`), which also bounds each design's work (a delay of d
+periods and a fraction adds d + 1 states to its closed loop).
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from waveabsorb.controllers.laws import CUTOFF_LIMITS_RAD_S, MAX_GAIN
+from waveabsorb.plant.delay import DELAY_SNAP_PERIODS, MAX_DELAY_SAMPLES
 
 if TYPE_CHECKING:
     from collections.abc import Iterable
@@ -44,12 +46,6 @@ if TYPE_CHECKING:
 MAX_TS_S = math.pi / CUTOFF_LIMITS_RAD_S[0]
 """The longest sampling period (s), π / 1e-6 rad/s ≈ 3.1e6 s: beyond it the Nyquist
 frequency π/T lies below every filter cutoff a loop accepts, so no sampled loop exists."""
-MAX_DELAY_SAMPLES = 100
-"""The longest added loop delay, in sampling periods. A real controller's latency
-(conversion, computation, transport, the amplifier) is a few periods; 100 periods (1 s at
-the thesis' 100 Hz) is far beyond any loop worth analysing, and keeps each design's closed
-loop at most 100 states larger than the undelayed one (about 3x the work of a design; a
-delay of 500 periods made a design 50x slower)."""
 LOOP_PARAMETERS = {
     "gain": (0.0, MAX_GAIN),
     "cutoff_rad_s": CUTOFF_LIMITS_RAD_S,
@@ -323,7 +319,7 @@ def check_unique(names: Iterable[str], option: str) -> None:
 def check_delay(
     ranges: dict[str, tuple[float, float]], loop: dict[str, float], option: str
 ) -> None:
-    """Refuse an added loop delay of more than :data:`MAX_DELAY_SAMPLES` sampling periods.
+    """Refuse a computation delay of more than :data:`MAX_DELAY_SAMPLES` sampling periods.
 
     Parameters
     ----------
@@ -344,10 +340,10 @@ def check_delay(
     if not ts_low > 0:
         return  # no sampled loop: refused where the loop is built
     periods = delay_high / ts_low
-    if periods > MAX_DELAY_SAMPLES + 0.5:  # the delay is rounded to whole periods
+    if periods > MAX_DELAY_SAMPLES + DELAY_SNAP_PERIODS:  # the loop's own bound, exactly
         raise ValueError(
             f"{option} delay_s reaches {_plain(delay_high)} s, {_plain(periods)} sampling "
-            f"periods of {_plain(ts_low)} s, but an added loop delay is at most "
+            f"periods of {_plain(ts_low)} s, but a computation delay is at most "
             f"{MAX_DELAY_SAMPLES} sampling periods (docs/limits.md)"
         )
 
