@@ -98,7 +98,9 @@ def kernel_runs(plant, controller, hw, steps, x0, noise):
     v_meas, v_amp, moment, y, counts = records
     blocks = (np.ascontiguousarray(plant.blocks), np.ascontiguousarray(plant.input_blocks),
               np.ascontiguousarray(plant.output.reshape(1, n_modes, 2)))  # fmt: skip
-    phi, h, gamma, cout, g_out = plant_layout(plant.blocks, plant.input_blocks, plant.output)
+    phi, h, gamma, cout, g_out, now, past = plant_layout(
+        plant.blocks, plant.input_blocks, plant.output
+    )
     layout = cascade_layout(ac, bc, cc)
     active = np.zeros(0, dtype=np.int64)
 
@@ -113,8 +115,9 @@ def kernel_runs(plant, controller, hw, steps, x0, noise):
         counts[:] = 0
         x = np.zeros((2, phi.shape[1]))
         x[:, :n_modes] = x0.reshape(n_modes, 2).T
-        run_loop(phi, h, gamma, cout, g_out, active, *layout, ac, bc, cc, dc, x[0], x[1], xc0,
-                 dist, noise, SG, AG, *limits, 0, y, v_meas, v_amp, moment, counts)  # fmt: skip
+        run_loop(phi, h, gamma, cout, g_out, now, past, active, *layout, ac, bc, cc, dc, x[0],
+                 x[1], xc0, dist, noise, SG, AG, *limits, 0, y, v_meas, v_amp, moment,
+                 counts)  # fmt: skip
         return records
 
     return previous, current

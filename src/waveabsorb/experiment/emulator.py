@@ -10,7 +10,10 @@ Per sample k (period T):
 5. D/A volts M_cmd / (actuator_gain · amplifier_gain), clipped ±D/A range; × amplifier gain,
    clipped ±amplifier limit; applied moment M = V · actuator_gain;
 6. the plant advances exactly over the sample with M (+ disturbance) held (zero-order hold):
-   x_{k+1} = Φ x_k + Γ (M e₀ + d_k).
+   x_{k+1} = Φ x_k + Γ (M e₀ + d_k). With a computation delay τ = dT + τ′ (the plant's
+   ``delay_s``) the held moment switches at τ′ into the sample, d samples late: the
+   interval is integrated in its two parts, x_{k+1} = Φ x_k + Γ₀ M_{k−d} + Γ₁ M_{k−d−1}
+   + Γ d_k (:mod:`waveabsorb.plant.delay`); the disturbances are not delayed.
 
 The loop is a Numba kernel (:func:`~waveabsorb.experiment.kernels.run_loop`) because it
 is a per-sample recursion with branches (saturation, rounding) that no vectorized NumPy or
@@ -172,6 +175,8 @@ def emulate(
     plant
         ZOH-discretized modal plant; input 0 is the actuator moment (N·m), output 0 the
         sensor angle (rad); other inputs (e.g. ``"hub_torque"``) take ``disturbance``.
+        Its ``delay_s`` is the computation delay of the moment (exact, any fraction of
+        a period).
     controller
         The real-time controller (C: rad → N·m, applied as M = −C θ), or ``None`` (open
         loop). Its state is not changed; the run starts from ``controller.state``. Any
@@ -263,7 +268,9 @@ def emulate(
             actuator_gain,
         )  # fmt: skip
     n_out = plant.output.shape[0]
-    phi, h, gamma, cout, g_out = plant_layout(plant.blocks, plant.input_blocks, plant.output)
+    phi, h, gamma, cout, g_out, now, past = plant_layout(
+        plant.blocks, plant.input_blocks, plant.output, moment_blocks(plant)
+    )
     x = np.zeros((2, phi.shape[1]))
     x[:, :n_modes] = x0.reshape(n_modes, 2).T
     active = np.flatnonzero(np.any(dist != 0.0, axis=0)).astype(np.int64)
@@ -277,8 +284,8 @@ def emulate(
     counts = np.zeros(3, dtype=np.int64)
     lsb = hardware.adc_lsb_v
     max_step, xc_end = run_loop(
-        phi, h, gamma, cout, g_out, active, *layout, np.ascontiguousarray(ac), bc, cc, dc,
-        x[0], x[1], xc0, np.ascontiguousarray(dist), noise, sensor_gain, actuator_gain,
+        phi, h, gamma, cout, g_out, now, past, active, *layout, np.ascontiguousarray(ac), bc,
+        cc, dc, x[0], x[1], xc0, np.ascontiguousarray(dist), noise, sensor_gain, actuator_gain,
         hardware.amplifier_gain, hardware.adc_range_v, lsb,
         bool(hardware.quantization and lsb > 0.0), hardware.dac_limit_v,
         hardware.amplifier_limit_v, control_from_step, y, v_meas, v_amp, moment, counts,
@@ -300,6 +307,22 @@ def emulate(
     )
 
 
+def moment_blocks(plant: DiscreteModalPlant) -> np.ndarray | None:
+    """The moment's share of the next state ``(q + 1, n_modes, 2)``: of the moment now
+    (lag 0) and of the moments j = 1 … q samples before, for a delayed plant (``None``
+    without a delay: the moment is input 0)."""
+    if plant.split_input_blocks is None:
+        return None
+    d, fraction = plant.delay_samples, plant.delay_fraction_s > 0.0
+    lags = np.zeros((plant.delay_states + 1, plant.n_modes, 2))
+    if fraction:
+        lags[d] = plant.split_input_blocks[:, :, 0]
+        lags[d + 1] = plant.split_input_blocks[:, :, 1]
+    else:
+        lags[d] = plant.input_blocks[:, :, 0]
+    return lags
+
+
 def _emulate_stepped(
     plant, controller, hardware, dist, noise, x0, control_from, sensor_gain, actuator_gain
 ) -> EmulatorResult:
@@ -307,9 +330,17 @@ def _emulate_stepped(
     from waveabsorb.experiment.stepped import run_stepped
 
     a, b, c, _ = plant.state_space()
+    moment_column = None
+    if plant.delay_s:  # the moment through the delay, the disturbances not
+        moment_column = b[:, 0].copy()
+        _, b_now, _, _ = plant.undelayed_state_space()
+        b = np.zeros_like(b)
+        b[: b_now.shape[0]] = b_now
+        x0 = np.concatenate([x0, np.zeros(a.shape[0] - x0.size)])
     lsb = hardware.adc_lsb_v
     y, v_meas, v_amp, moment, counts, max_step, x = run_stepped(
-        a, b, c, controller, dist, noise, x0, sensor_gain=sensor_gain,
+        a, b, c, controller, dist, noise, x0, moment_column=moment_column,
+        sensor_gain=sensor_gain,
         actuator_gain=actuator_gain, amp_gain=hardware.amplifier_gain,
         adc_range=hardware.adc_range_v, lsb=lsb,
         quantize=bool(hardware.quantization and lsb > 0.0), dac_limit=hardware.dac_limit_v,
@@ -327,7 +358,7 @@ def _emulate_stepped(
         dac_saturations=counts[1],
         amplifier_saturations=counts[2],
         max_voltage_step_v=float(max_step),
-        final_state=x,
+        final_state=x[: 2 * plant.n_modes],
         final_controller_state=np.zeros(0),  # the external controller keeps its own
     )
 

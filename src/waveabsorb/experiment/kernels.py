@@ -11,6 +11,11 @@ a run of independent element-wise products that the compiler vectorizes.
   sample on, less the moment's share): x_{k+1} = p_k + γ m_k,
   p_{k+1} = Φ p_k + h m_k + Γ d_{k+1}, so the next output y_{k+1} = C p_k + (Cγ) m_k is
   one product away from the moment: C p_k is summed while the rest of the sample runs.
+  With a computation delay τ = dT + τ′ the moment reaches the structure later
+  (:mod:`waveabsorb.plant.delay`): γ is the hold's share after its switch τ′ into the
+  sample (Γ₀; zero when d ≥ 1) and ``past[j − 1]`` the share of the moment of j samples
+  before (Γ₁ at j = d + 1, Γ₀ at j = d ≥ 1), added to the free motion from a ring of the
+  last moments; the disturbances are not delayed.
 * Controller (:func:`cascade_layout`): the cascade of first- and second-order sections of
   :meth:`Zpk.state_space <waveabsorb.controllers.zpk.Zpk.state_space>`, read back from
   its block lower-triangular A. Section s (states from ``start[s]``, one or two) is
@@ -42,10 +47,14 @@ LANES = 8
 ULPS = 4.0
 
 
-def plant_layout(blocks, input_blocks, output):
-    """``(phi, h, gamma, cout, g_out)``: the modal plant as rows (see the module).
+def plant_layout(blocks, input_blocks, output, moment_blocks=None):
+    """``(phi, h, gamma, cout, g_out, now, past)``: the modal plant as rows (see the
+    module).
 
-    ``g_out[o]`` = Σᵢ C_o,i γᵢ, the output o one sample after a unit moment.
+    ``moment_blocks`` ``(q + 1, n_modes, 2)``: the moment's column now and j = 1 … q samples
+    late (``None``: the undelayed input 0). ``now`` ``(2, n_pad)`` is γ, ``past``
+    ``(q, 2, n_pad)``; ``g_out[o]`` = Σᵢ C_o,i γᵢ, the output o one sample after a unit
+    moment.
     """
     n_modes, _, n_in = input_blocks.shape
     n_out = output.shape[0]
@@ -54,12 +63,18 @@ def plant_layout(blocks, input_blocks, output):
     phi[:, :n_modes] = blocks.reshape(n_modes, 4).T
     gamma = np.zeros((2, n_in, n_pad))
     gamma[:, :, :n_modes] = np.transpose(input_blocks, (1, 2, 0))
-    h = np.array([phi[0] * gamma[0, 0] + phi[1] * gamma[1, 0],
-                  phi[2] * gamma[0, 0] + phi[3] * gamma[1, 0]])  # fmt: skip
+    if moment_blocks is None:
+        now, past = gamma[:, 0].copy(), np.zeros((0, 2, n_pad))
+    else:
+        columns = np.zeros((moment_blocks.shape[0], 2, n_pad))
+        columns[:, :, :n_modes] = np.transpose(moment_blocks, (0, 2, 1))
+        now, past = columns[0], np.ascontiguousarray(columns[1:])
+    h = np.array([phi[0] * now[0] + phi[1] * now[1],
+                  phi[2] * now[0] + phi[3] * now[1]])  # fmt: skip
     cout = np.zeros((2, n_out, n_pad))
     cout[:, :, :n_modes] = np.transpose(output.reshape(n_out, n_modes, 2), (2, 0, 1))
-    g_out = cout[0] @ gamma[0, 0] + cout[1] @ gamma[1, 0]
-    return phi, h, gamma, cout, g_out
+    g_out = cout[0] @ now[0] + cout[1] @ now[1]
+    return phi, h, gamma, cout, g_out, now, past
 
 
 def cascade_layout(a, b, c):
@@ -100,7 +115,7 @@ def cascade_layout(a, b, c):
 
 @njit(cache=True)
 def run_loop(  # pragma: no cover - compiled
-    phi, h, gamma, cout, g_out, active, start, size, coef, ac, bc, cc, dc, p0, p1, xc0,
+    phi, h, gamma, cout, g_out, now, past, active, start, size, coef, ac, bc, cc, dc, p0, p1, xc0,
     dist, noise, sensor_gain, actuator_gain, amp_gain, adc_range, lsb, quantize, dac_limit,
     amp_limit, control_from, y_out, v_meas, v_amp, moment, counts,
 ):  # fmt: skip
@@ -122,8 +137,11 @@ def run_loop(  # pragma: no cover - compiled
     s = np.empty(n_out)  # C p: the outputs one sample on, less the moment's share
     for o in range(n_out):
         y[o] = output_of(cout, o, p0, p1, q)
-    # p holds x_0; a pass with m = 0 (h·0 adds exact zeros) makes it Φ x_0 + Γ d_0.
+    # p holds x_0; a pass with m = 0 (h·0 adds exact zeros) makes it Φ x_0 + Γ d_0 (the
+    # moments before the start, which a delay would bring in, are zero).
     advance_free_motion(phi, h, gamma, active, dist, 0, 0.0, p0, p1)
+    lags = past.shape[0]
+    ring = np.zeros(max(lags, 1))  # ring[k % lags]: the moment of sample k
     for o in range(n_out):
         s[o] = output_of(cout, o, p0, p1, q)
     if cascade:
@@ -182,9 +200,13 @@ def run_loop(  # pragma: no cover - compiled
         for o in range(1, n_out):
             y[o] = s[o] + g_out[o] * m
         if k + 1 == n_steps:
-            add_input(gamma, 0, m, p0, p1)  # the final state x_n = p + γ m
+            add_column(now, m, p0, p1)  # the final state x_n = p + γ m
             break
         advance_free_motion(phi, h, gamma, active, dist, k + 1, m, p0, p1)
+        if lags:  # the delayed moments' shares: m_{k+1−j} for j = 1 … lags
+            ring[k % lags] = m
+            for j in range(1, min(lags, k + 1) + 1):
+                add_column(past[j - 1], ring[(k + 1 - j) % lags], p0, p1)
         for o in range(n_out):
             s[o] = output_of(cout, o, p0, p1, q)
     counts[0], counts[1], counts[2] = n_adc, n_dac, n_amp
@@ -225,6 +247,14 @@ def advance_free_motion(phi, h, gamma, active, dist, k, m, p0, p1):  # pragma: n
         p1[i] = a1
     for j in active:
         add_input(gamma, j, dist[k, j], p0, p1)
+
+
+@njit(inline="always")
+def add_column(column, value, p0, p1):  # pragma: no cover - compiled
+    """p += column · value (``column`` ``(2, n_pad)``)."""
+    for i in range(p0.size):
+        p0[i] += column[0, i] * value
+        p1[i] += column[1, i] * value
 
 
 @njit(inline="always")

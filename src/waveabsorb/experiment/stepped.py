@@ -29,10 +29,12 @@ class Stepper(Protocol):
 
 def run_stepped(
     a, b, c, controller: Stepper, dist, noise, x0, *, sensor_gain, actuator_gain, amp_gain,
-    adc_range, lsb, quantize, dac_limit, amp_limit, control_from,
+    adc_range, lsb, quantize, dac_limit, amp_limit, control_from, moment_column=None,
 ):  # fmt: skip
     """Step the loop; returns the records, the clip counts, the largest voltage step and the
-    final plant state (``a, b, c`` the discrete plant's full matrices)."""
+    final plant state (``a, b, c`` the discrete plant's full matrices; ``moment_column``,
+    when given, the moment's own column of a delayed plant's B, ``b`` then the undelayed
+    disturbances')."""
     steps = dist.shape[0]
     n_out = c.shape[0]
     y = np.empty((steps, n_out))
@@ -70,6 +72,9 @@ def run_stepped(
         previous = volts
         m = volts * actuator_gain
         moment[k] = m
+        if moment_column is not None:
+            x = a @ x + b @ dist[k] + moment_column * m
+            continue
         inputs = dist[k].copy()
         inputs[0] += m
         x = a @ x + b @ inputs
