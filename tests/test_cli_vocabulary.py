@@ -31,6 +31,7 @@ MEANINGS = {
     "--convention": "gain convention",
     "--count": "number of modes",
     "--cutoff": "cutoff (rad/s) of the sensor low-pass filter",
+    "--delay-s": "computation delay τ (s)",
     "--disturbance-hz": "disturbance frequency",
     "--force": "overwrite",
     "--gain": "gain factor",

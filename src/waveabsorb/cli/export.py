@@ -109,7 +109,9 @@ def export(
     if not report.loop_stable_design and not force:
         raise ValueError(
             f"the loop is unstable as designed (law {settings.law}, gain {settings.gain:g}, "
-            f"T = {settings.dt:g} s), before any quantization: its controller would drive the "
+            f"T = {settings.dt:g} s"
+            + (f", computation delay {settings.delay_s:g} s" if settings.delay_s else "")
+            + "), before any quantization: its controller would drive the "
             "structure unstable; pass --force to export it anyway"
         )
     if report.verdict_changed and not force:

@@ -17,7 +17,7 @@ from waveabsorb.cli.common import (
 from waveabsorb.cli.loop_options import law_options
 
 _KEYS_HELP = """\b
-JSON keys: law, gain, convention, ts_s, plant_discretization, kappa_nm_s05_per_rad,
+JSON keys: law, gain, convention, ts_s, delay_s, plant_discretization, kappa_nm_s05_per_rad,
 controller_order, stable, unstable, rigid_modes, spectral_radius, modes (mode,
 frequency_hz, damping_ratio, open_loop_frequency_hz, open_loop_damping_ratio),
 gain_margin_db, phase_margin_deg, phase_crossover_rad_s, gain_crossover_rad_s,

@@ -1,5 +1,6 @@
 """The control-law options shared by ``loop``, ``simulate``, ``export``, ``robust`` and
-``report``, and their pieces that ``exact``, ``run``, ``design`` and ``approximation`` take.
+``report`` (the sampling period and the computation delay among them), and their pieces
+that ``exact``, ``run``, ``design`` and ``approximation`` take.
 
 Every default and every list of choices is read from the library, where it lives once.
 """
@@ -42,6 +43,17 @@ def cutoff_option(help_text: str = f"{CUTOFF_HELP} (the *-filter laws).", **attr
 def ts_option(**attrs):
     attrs = {"default": DEFAULT_DT_S, "show_default": True} | attrs
     return click.option("--ts", type=float, help="Sampling period T (s).", **attrs)
+
+
+DELAY_HELP = (
+    "Computation delay τ (s): the controller's output reaches the D/A τ after its sample "
+    "(exact at any fraction of T; at most 100 T; sampled ZOH loop only)."
+)
+
+
+def delay_option(help_text: str = DELAY_HELP):
+    return click.option("--delay-s", "delay_s", type=float, default=0.0, show_default=True,
+                        help=help_text)  # fmt: skip
 
 
 RESAMPLE_HELP = (
@@ -129,6 +141,7 @@ def law_options(func):
         click.option("--modes", type=int, default=None,
                      help="Retained modes N [default: all, at most 16]."),
         ts_option(),
+        delay_option(),
         click.option("--continuous", is_flag=True, help="Analyse the continuous-time loop."),
         approximation_option(),
         order_option(),
@@ -203,6 +216,8 @@ def _refuse_ignored(kwargs: dict) -> None:
         ignored.append("--plant-discretization (the thesis convention is Tustin)")
     if kwargs["continuous"] and typed("ts"):
         ignored.append("--ts (the loop is continuous)")
+    if kwargs["continuous"] and typed("delay_s") and kwargs.get("delay_s") == 0:
+        ignored.append("--delay-s (the loop is continuous)")
     if typed("resample") and kwargs["continuous"]:
         ignored.append("--resample (the loop is continuous)")
     if typed("resample") and kwargs.get("controller_file") is None:
@@ -252,5 +267,6 @@ def settings_from_options(kwargs: dict):
         zeros_rad_s=zeros,
         poles_rad_s=poles,
         rational_gain=rational_gain,
+        delay_s=kwargs.pop("delay_s"),
         **provenance,
     )

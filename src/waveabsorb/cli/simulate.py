@@ -16,7 +16,7 @@ from waveabsorb.cli.loop_options import law_options
 from waveabsorb.simulate.responses import BEAM_M_DISTURBANCE_HZ, BEAM_M_DISTURBANCE_NM
 
 _KEYS_HELP = """\b
-JSON keys: law, gain, ts_s, stable, spectral_radius, disturbance_hz, amplitude_open_rad,
+JSON keys: law, gain, ts_s, delay_s, stable, spectral_radius, disturbance_hz, amplitude_open_rad,
 amplitude_closed_rad (steady state; null when unstable), reduction_db, peak_open_rad,
 peak_closed_rad, peak_moment_nm (within the 20/f record); with --csv also csv.
 """

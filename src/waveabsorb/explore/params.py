@@ -19,6 +19,7 @@ _FLOATS = (
     "gain",
     "cutoff_rad_s",
     "ts_s",
+    "delay_s",
     "band_low_rad_s",
     "band_high_rad_s",
     "disturbance_hz",

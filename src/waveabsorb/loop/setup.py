@@ -207,7 +207,7 @@ class LoopSettings:
                 return
             raise ValueError(
                 f"delay_s = {shown(self.delay_s)} s: a computation delay belongs to a sampled "
-                "loop (the continuous loop has none); give a sampling period dt"
+                "loop; the continuous loop has none"
             )
         delay = check_delay(self.delay_s, self.dt)
         object.__setattr__(self, "delay_s", delay)

@@ -130,6 +130,7 @@ def loop_document(study: LoopStudy) -> Document:
         "gain": settings.gain,
         "convention": settings.convention,
         "ts_s": settings.dt,
+        "delay_s": settings.delay_s,
         "plant_discretization": discretization,
         "kappa_nm_s05_per_rad": setup.law.kappa_nm_s05_per_rad if setup.law else None,
         "controller_order": setup.unit_controller.order,
@@ -174,9 +175,8 @@ def forced_document(response: ForcedResponse) -> Document:
 
 def simulate_document(settings: LoopSettings, response: ForcedResponse) -> Document:
     """``waveabsorb simulate``: the loop's law, gain and sampling with the forced response."""
-    return {"law": settings.law, "gain": settings.gain, "ts_s": settings.dt} | forced_document(
-        response
-    )
+    return {"law": settings.law, "gain": settings.gain, "ts_s": settings.dt,
+            "delay_s": settings.delay_s} | forced_document(response)  # fmt: skip
 
 
 def forced_csv(response: ForcedResponse) -> str:

@@ -41,6 +41,7 @@ def explore_document(update: ExploreUpdate) -> Document:
                 "cutoff_rad_s": settings.cutoff_rad_s,
                 "modes": len(analysis.modes),
                 "ts_s": settings.dt,
+                "delay_s": settings.delay_s,
                 "approximation": settings.approximation,
                 "order": settings.order,
                 "band_rad_s": list(settings.band_rad_s),

@@ -2,7 +2,7 @@
 // Only the latest request matters: each new one aborts the one in flight.
 "use strict";
 
-const FIELDS = ["law", "cutoff_rad_s", "modes", "ts_s", "approximation", "order",
+const FIELDS = ["law", "cutoff_rad_s", "modes", "ts_s", "delay_s", "approximation", "order",
   "band_low_rad_s", "band_high_rad_s", "plant_discretization", "disturbance_hz",
   "min_mode1_damping", "min_gain_margin_db"];
 const RED = "#c62828", GREEN = "#2e7d32", GREY = "#9e9e9e", BLUE = "#1565c0";
