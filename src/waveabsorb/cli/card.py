@@ -52,7 +52,7 @@ high, searched, bounded_low, bounded_high)); with --out also files.
 def card(config, controller_file, laws, vary, points, axes, out_dir, force, as_json) -> None:
     """Stability limits along Young's modulus, tip mass, the sampling clock, the loop gain
     and a computation delay, each over every loop of the design set, for each design."""
-    from waveabsorb.config import load_study
+    from waveabsorb.cli.controller_plant import experiment_study
     from waveabsorb.controllers.designed import load_controller
     from waveabsorb.experiment.rig import _controller_zpk, build_rig
     from waveabsorb.report.files import check_outputs, write_outputs
@@ -62,11 +62,11 @@ def card(config, controller_file, laws, vary, points, axes, out_dir, force, as_j
 
     if out_dir is not None:
         check_outputs(out_dir, (CARD_JSON, CARD_SVG), force)
-    study = load_study(config)
+    designed = None if controller_file is None else load_controller(controller_file)
+    study = experiment_study(config, designed)  # a controller file's plant (its rig)
     dt = study.experiment.hardware.dt
     designs = {}
-    if controller_file is not None:
-        designed = load_controller(controller_file)
+    if designed is not None:
         designed.check_ts(dt, what=f"the rig's sampling period {dt!r} s", remedy="another rig")
         designs[controller_file] = discrete_controller(designed.zpk, dt)
     rig = build_rig(study.beam, study.experiment)
