@@ -196,7 +196,7 @@ def test_the_settings_name_the_design_file():
         "law": "sqrt-filter", "gain": 1.0, "cutoff": 30.0, "modes": None, "ts": 0.01,
         "continuous": False, "approximation": "oustaloup", "order": 6, "band": "0.1:1000",
         "plant_discretization": "zoh", "convention": "waveabsorb", "zeros": "", "poles": "",
-        "controller_file": str(REAL), "resample": False,
+        "controller_file": str(REAL), "resample": False, "delay_s": 0.0,
     }  # fmt: skip
     settings = settings_from_options(options)
     assert settings.law == "designed" and settings.dt == 0.01

@@ -16,7 +16,8 @@ from waveabsorb.loop.sweep import batched_analysis
 from waveabsorb.robust.card import robustness_card
 from waveabsorb.robust.models import discrete_controller, set_of
 
-AXES = ("youngs_modulus_factor", "tip_mass_factor", "sample_period_factor", "loop_gain_db")
+AXES = ("youngs_modulus_factor", "tip_mass_factor", "sample_period_factor", "loop_gain_db",
+        "delay_periods")  # fmt: skip
 SHIPPED = "docs/controllers/fss_order10_max_damping.json"
 
 
@@ -41,6 +42,10 @@ def test_the_shipped_designs_limits_are_the_reviews_table(cards):
     assert 0.01 * clock.low == pytest.approx(0.00986, abs=2e-5)
     assert 0.01 * clock.high == pytest.approx(0.01030, abs=2e-5)
     assert card.limit("loop_gain_db").high == pytest.approx(1.38, abs=0.01)  # not 6 dB
+    # The review: 0.5 ms of computation delay stable over the box, 1 ms not; one whole
+    # sample (output at the next tick) far beyond.
+    delay = card.limit("delay_periods")
+    assert 0.05 < delay.high < 0.1 and delay.bounded_high
 
 
 def test_sqrt_filter_is_wider_on_every_axis(cards):
@@ -49,7 +54,9 @@ def test_sqrt_filter_is_wider_on_every_axis(cards):
     assert not sqrt.limit("youngs_modulus_factor").bounded_high  # beyond 1.5
     assert 0.01 * sqrt.limit("sample_period_factor").low == pytest.approx(0.00945, abs=3e-5)
     assert sqrt.limit("loop_gain_db").high == pytest.approx(2.29, abs=0.01)
-    for axis in ("youngs_modulus_factor", "sample_period_factor", "loop_gain_db"):
+    assert not sqrt.limit("delay_periods").bounded_high  # stable to 3 periods
+    for axis in ("youngs_modulus_factor", "sample_period_factor", "loop_gain_db",
+                 "delay_periods"):  # fmt: skip
         a, b = shipped.limit(axis), sqrt.limit(axis)
         assert b.low <= a.low and b.high >= a.high
 
