@@ -75,6 +75,10 @@ class Hardware(BaseModel):
     sensor_filter_rad_s
         Optional extra second-order (ζ = 0.707) digital low-pass on the A/D reading
         before the control law (rad/s); ``None`` for none (the laws carry their own).
+    computation_delay_s
+        The time from a sample to its command reaching the D/A (s): conversion and
+        computation. The hold switches that far into the period (exact delayed ZOH,
+        :mod:`waveabsorb.plant.delay`); 0 for the thesis' rig, at most 100 periods.
     """
 
     model_config = _SETTINGS
@@ -91,14 +95,22 @@ class Hardware(BaseModel):
     amplifier_gain: Real = Field(7.5, ge=GAIN_RANGE[0], le=GAIN_RANGE[1])
     amplifier_limit_v: Real = Field(75.0, ge=VOLTS[0])
     sensor_filter_rad_s: Real | None = Field(None, gt=0)
+    computation_delay_s: Real = Field(0.0, ge=0)
 
     @model_validator(mode="after")
     def _check(self) -> Hardware:
         _finite(
             self,
             ("sample_rate_hz", "sensor_gain_rad_per_v", "actuator_gain_nm_per_v",
-             "noise_rms_v", "amplifier_gain", "sensor_filter_rad_s"),
+             "noise_rms_v", "amplifier_gain", "sensor_filter_rad_s", "computation_delay_s"),
         )  # fmt: skip
+        from waveabsorb.plant.delay import MAX_DELAY_SAMPLES
+
+        if self.computation_delay_s > MAX_DELAY_SAMPLES / self.sample_rate_hz:
+            raise ValueError(
+                f"computation_delay_s = {self.computation_delay_s!r} s is more than "
+                f"{MAX_DELAY_SAMPLES} sampling periods of {1 / self.sample_rate_hz:g} s"
+            )
         for name in ("sensor_gain_rad_per_v", "actuator_gain_nm_per_v"):
             value = getattr(self, name)
             if value is not None and not GAIN_RANGE[0] * 1e-6 <= abs(value) <= GAIN_RANGE[1]:

@@ -111,6 +111,7 @@ def _fit_peaks(
         # Peaks up to the first one below the floor: after it the decay is lost in noise.
         keep = np.logical_and.accumulate(amplitude > floor * np.max(amplitude))
         keep |= np.arange(keep.size) < np.argmax(amplitude)
+        keep &= amplitude > 0.0  # a peak on the far side of the offset has no logarithm
         if keep.sum() < 4:
             raise ValueError(f"no decay: only {int(keep.sum())} usable peaks in the record")
         times, amp = peaks.time_s[keep], amplitude[keep]

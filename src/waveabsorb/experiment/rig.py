@@ -92,18 +92,22 @@ class Rig:
         return self.settings.hardware
 
     def discrete(self, rate_hz: float) -> DiscreteModalPlant:
-        return discretize_plant(self.plant, 1.0 / rate_hz)
+        """The hub plant (every input and output) sampled at ``rate_hz`` with the hardware's
+        computation delay on the actuator (the hub torque, a disturbance, undelayed)."""
+        return discretize_plant(self.plant, 1.0 / rate_hz,
+                                delay_s=self.hardware.computation_delay_s)  # fmt: skip
 
     def analysis_plant(self) -> DiscreteModalPlant:
-        """The linear SISO loop plant (actuator → sensor), ZOH at the hardware rate. The
-        hub's rigid rotation, which the patch neither sees nor drives, is kept: the loop
-        analysis reports it apart and leaves it out of the stability verdict."""
+        """The linear SISO loop plant (actuator → sensor), ZOH at the hardware rate with its
+        computation delay. The hub's rigid rotation, which the patch neither sees nor
+        drives, is kept: the loop analysis reports it apart and leaves it out of the
+        stability verdict."""
         p = self.plant
         siso = ModalPlant(
             p.natural_frequencies_rad_s, p.damping_ratios, p.modal_input[:, :1],
             p.modal_output[:1], p.modal_output_rate[:1], ("actuator",), ("sensor",),
         )  # fmt: skip
-        return discretize_plant(siso, self.hardware.dt)
+        return discretize_plant(siso, self.hardware.dt, delay_s=self.hardware.computation_delay_s)
 
     def controller(self, law: str, gain: float):
         """The real-time controller of ``law`` at ``gain`` (waveabsorb convention): the
