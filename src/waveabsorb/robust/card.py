@@ -189,9 +189,10 @@ def robustness_card(
     rows = np.array([nominal, *corners], dtype=float)
 
     def all_stable(rows_: np.ndarray, period: float, zpk: Zpk, gain: float = 1.0,
-                   delay_s: float = 0.0) -> bool:  # fmt: skip
+                   delay_s: float | None = None) -> bool:  # fmt: skip
+        # delay_s None: the rig's own (its hardware's computation delay).
         for row in rows_:
-            if delay_s:
+            if delay_s is not None:
                 plant = _delayed(beam, set_names, row, period, delay_s, experiment)
             else:
                 plant = set_of(beam, set_names, [row], period, experiment).plants[0]
@@ -228,7 +229,10 @@ def robustness_card(
     searches = {
         "sample_period_factor": (clock, 1.0),
         "loop_gain_db": (lambda db: all_stable(rows, dt, controller, 10.0 ** (db / 20.0)), 0.0),
-        "delay_periods": (lambda k: all_stable(rows, dt, controller, delay_s=k * dt), 0.0),
+        "delay_periods": (
+            lambda k: all_stable(rows, dt, controller, delay_s=k * dt),
+            _hardware_delay(experiment) / dt,
+        ),
     }
     for axis in AXIS_PARAMETERS:
         if axis in names:
@@ -236,6 +240,14 @@ def robustness_card(
     limits = tuple(_axis(name, *searches[name]) for name in names)
     return RobustnessCard(limits, dt, tuple(u.name for u in uncertain),
                           rows if uncertain else None)  # fmt: skip
+
+
+def _hardware_delay(experiment) -> float:
+    """The rig's own computation delay (s): the delay axis' nominal."""
+    from waveabsorb.experiment.hardware import ExperimentSettings
+
+    settings = ExperimentSettings() if experiment is None else experiment
+    return float(settings.hardware.computation_delay_s)
 
 
 def _delayed(beam, names, row, dt: float, delay_s: float, experiment):
