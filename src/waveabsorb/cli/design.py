@@ -53,9 +53,14 @@ design (docs/design.md):
   search                          the objective's optimizer, value, evaluations, seed, and
                                   the epigraph refinement (max-damping: runs, loops it added)
   controller                      the implemented C(s) (zeros_rad_s, poles_rad_s as [re, im])
-  set                             the model set and the damping on each loop
+  set                             the model set: dimensions (beam parameters, delay_s,
+                                  ts_s, loop_gain_db with their ranges), each loop's
+                                  sample_period_s, delay_s, loop_gain_db, damping and
+                                  gain_margin_db; worst_damping_ratios, min_gain_margin_db,
+                                  modes (retained, the FE model's degrees of freedom)
   grid                            the check grid over the set's box: loops, unstable loops,
-                                  largest spectral radius, worst damping ratios
+                                  largest spectral radius, worst damping ratios,
+                                  min_gain_margin_db, loops_below_gain_margin
   predicted                       stable (every loop of the set and the grid),
                                   mode1_damping (nominal), gain_margin_db (nominal, from
                                   the loop's poles)
@@ -208,7 +213,9 @@ def parse_weight(text: str):
     multiple=True,
     metavar="NAME=SPEC",
     help="An uncertain parameter of the model set (max-damping: its corners and the "
-    "nominal) [default: E×[0.85,1.05], tip mass×[0.9,1.1]].",
+    "nominal): a beam parameter, or delay_s=LOW:HIGH (computation delay, s), ts_s=±2% (the "
+    "clock: plant sampled at T′, controller coefficients of T), loop_gain_db=-2:2 (sensor × "
+    "actuator gain error) [default: E×[0.85,1.05], tip mass×[0.9,1.1]].",
 )
 @click.option(
     "--damping-target",
@@ -226,7 +233,7 @@ def parse_weight(text: str):
 @click.option(
     "--gain-margin-db",
     type=float,
-    help="max-damping: nominal gain margin (dB).",
+    help="max-damping: gain margin (dB) on every loop of the set, above its own gain.",
     **_library(default=_spec("gain_margin_db")),
 )
 @seed_option("the search", **_library(default=_spec("seed")))
@@ -382,6 +389,10 @@ def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) 
         ("predicted stable (set and grid)", predicted["stable"]),
         ("predicted mode1_damping (nominal)", predicted["mode1_damping"]),
         ("predicted gain_margin_db (nominal)", predicted["gain_margin_db"]),
+        ("least gain margin (dB): set, grid", f"{document['set']['min_gain_margin_db']}, "
+         f"{'—' if document['grid'] is None else document['grid']['min_gain_margin_db']}"),
+        ("modes retained (FE model's)", f"{document['set']['modes']['retained']} "
+         f"({document['set']['modes']['fe_degrees_of_freedom']})"),
         ("files", ", ".join(files) or "—"),
     ]  # fmt: skip
     print_table(

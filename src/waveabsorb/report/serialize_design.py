@@ -49,21 +49,69 @@ def predicted_document(design) -> Document:
     }
 
 
+def _unit(name: str) -> str:
+    for suffix, unit in (("_db", "dB"), ("_pa", "Pa"), ("_kg_m2", "kg·m²"), ("_kg_m", "kg/m"),
+                         ("_kg", "kg"), ("_m4", "m⁴"), ("_s", "s"), ("_m", "m")):  # fmt: skip
+        if name.endswith(suffix):
+            return unit
+    return ""
+
+
+_KINDS = {"delay_s": "computation delay", "ts_s": "clock (plant sampled at T′, controller "
+          "coefficients of T)", "loop_gain_db": "loop gain (sensor × actuator error)"}  # fmt: skip
+
+
+def dimensions_document(models) -> list[Document]:
+    """The set's dimensions: each parameter, what it is, its range over the set's corners."""
+    corners = models.values[1 : 1 + 2 ** len(models.names)]
+    return [
+        {"name": name, "kind": _KINDS.get(name, "beam"), "unit": _unit(name),
+         "low": float(corners[:, j].min()), "high": float(corners[:, j].max()),
+         "nominal": float(models.values[0, j])}
+        for j, name in enumerate(models.names)
+    ]  # fmt: skip
+
+
+def modes_document(models) -> Document:
+    """How many modes the set's loops keep, and whether any is truncated."""
+    kept, dof = models.modes_retained, models.fe_dof
+    if dof and kept >= dof:
+        note = (f"every loop keeps all {kept} modes of the finite-element model ({dof} degrees "
+                "of freedom, the rigid rotation included): no mode is truncated, so no "
+                "residual term")  # fmt: skip
+    else:
+        note = (f"the loops keep {kept} of the finite-element model's {dof} modes "
+                "(experiment.rig.MAX_RIG_MODES), without a residual term")  # fmt: skip
+    return {"retained": kept, "fe_degrees_of_freedom": dof, "note": note}
+
+
 def set_document(design) -> Document:
-    """The model set and the controller's damping on each of its loops."""
+    """The model set: its dimensions, the controller's damping and gain margin on each of its
+    loops (each at its own T′, delay and gain factor), the worst ζ per mode and the least
+    margin."""
     models, evaluation = design.models, design.evaluation
+    margins = evaluation.gain_margins_db
+    db = 20.0 * np.log10(models.loop_gains)
     return {
         "parameters": list(models.names),
+        "dimensions": dimensions_document(models),
         "models": [
             {
                 **{name: float(v) for name, v in zip(models.names, row, strict=True)},
+                "sample_period_s": float(models.periods[i]),
+                "delay_s": float(models.delays[i]),
+                "loop_gain_db": float(db[i]),
                 "stable": bool(evaluation.stable[i]),
                 "damping_ratios": [_number(z) for z in evaluation.damping_ratios[i]],
+                "gain_margin_db": None if margins is None else _number(margins[i]),
             }
             for i, row in enumerate(models.values)
         ],
         "worst_damping_ratios": [_number(z) for z in evaluation.worst],
         "targets": list(design.spec.targets),
+        "min_gain_margin_db": _number(evaluation.min_gain_margin_db),
+        "gain_margin_db_required": design.spec.gain_margin_db,
+        "modes": modes_document(models),
     }
 
 
@@ -80,8 +128,18 @@ def grid_document(design) -> Document | None:
         "unstable_loops": int(np.count_nonzero(~evaluation.stable)),
         "max_spectral_radius": _number(np.max(evaluation.spectral_radius)),
         "worst_damping_ratios": [_number(z) for z in np.nanmin(evaluation.damping_ratios, 0)],
+        "min_gain_margin_db": _number(evaluation.min_gain_margin_db),
+        "loops_below_gain_margin": _below(evaluation.gain_margins_db, design.spec.gain_margin_db),
         "box_search": _box_worst(design),
     }
+
+
+def _below(margins, required_db: float) -> int | None:
+    """Loops whose gain margin is below ``required_db`` (or unstable), or ``None``."""
+    if margins is None:
+        return None
+    margins = np.asarray(margins, dtype=float)
+    return int(np.count_nonzero(np.isnan(margins) | (margins < required_db - 1e-9)))
 
 
 def _box_worst(design) -> Document | None:

@@ -15,7 +15,8 @@ DEFAULT_TARGETS = (0.037, 0.01, 0.01)
 """Issue 15's targets: mode 1 at the thesis' lab ζ (Table 4), modes 2 and 3 at ζ = 0.01."""
 MAX_DESIGN_ORDER = 32
 MARGIN_PROBES = 15
-"""Gain factors, 1 to the margin's, at which the nominal loop must be stable during a search."""
+"""Gain factors, 1 to the margin's, at which every loop of the set (times its own gain
+factor) must be stable during a search."""
 _DE = "scipy differential_evolution"
 _EPIGRAPH = "SLSQP on the epigraph of the worst ratio (z-sections, exact eigenvalue derivatives)"
 SEARCH_HALF_WIDTH = 4.0
@@ -42,9 +43,11 @@ class DesignSpec:
     objective
         One of :data:`OBJECTIVES`.
     modes, targets, gain_margin_db
-        ``max-damping``: modes 1..k, their ζ targets, and the nominal gain margin (dB).
+        ``max-damping``: modes 1..k, their ζ targets, and the gain margin (dB) every
+        loop of the set must keep above its own gain factor.
     vary
-        The model set's ``NAME=SPEC`` texts (``None``: the default set).
+        The model set's ``NAME=SPEC`` texts (``None``: the default set): beam parameters and
+        ``delay_s``, ``ts_s``, ``loop_gain_db`` (:mod:`~waveabsorb.robust.members`).
     seed, maxiter, popsize
         The search's seed and size.
     check_points

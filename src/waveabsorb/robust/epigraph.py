@@ -1,16 +1,17 @@
 """Multi-model damping design as a smooth nonlinear program: the epigraph of the worst ratio.
 
-The ``max-damping`` objective maximizes ``min over beams k and modes i of ζ_ki / target_i``,
-a minimum of smooth functions, subject to every loop of the set stable and the nominal loop
-stable at every gain factor up to the margin's. A population search
+The ``max-damping`` objective maximizes ``min over members k and modes i of ζ_ki / target_i``,
+a minimum of smooth functions, subject to every loop of the set stable (each member at its
+gain factor g_k, its ζ from its own sampling period) and every member stable at every
+factor g_k·p up to the margin's. A population search
 (:func:`waveabsorb.robust.synthesis.design_controller`'s first stage) treats that minimum as
 a black box. Here it is written as its epigraph, the standard form for fixed-order
 multi-model design (as HIFOO and the nonsmooth-synthesis literature pose it):
 
-    maximize t   subject to   ζ_ki(x)/target_i ≥ t,        every beam k, mode i
+    maximize t   subject to   ζ_ki(x)/target_i ≥ t,        every member k, mode i
                               1 − |λ|(x; k, g) ≥ δ,        the largest few other moduli of
-                                                            every loop (and of the nominal
-                                                            loop at the margin's gains)
+                                                            every loop (and of every member
+                                                            at its worst margin probes)
                               section margins(x) ≥ 0        (poles inside 0.995, real roots > 0)
 
 over the designed part D(z) in z-sections (:mod:`waveabsorb.controllers.discrete_sections`;
@@ -61,6 +62,10 @@ PROBE_MARGIN = 1e-5
 """δ at the gain-margin probes: there only stability is asked."""
 CONSTRAINED_MODULI = 6
 """Largest moduli constrained per loop: the poles that can reach the unit circle in a step."""
+PROBE_CASES = 2
+"""Gain-margin probes of each member whose moduli are constrained: the two of largest pole
+modulus (two, not one, so that the constraint does not jump wholesale where the worst probe
+changes)."""
 ZERO_BOX = 3.0
 """Search box for the zero sections' (c, h): zeros within |z| ≲ 4."""
 GAIN_BOX_DECADES = 2.0
@@ -119,7 +124,17 @@ def _loops(plants) -> list[_Loop]:
 
 class _Problem:
     """The constraint functions of one search (caches the last evaluation: SLSQP asks for
-    the values and the derivatives of the same point separately)."""
+    the values and the derivatives of the same point separately).
+
+    Every member k of the set is closed at its gain factor g_k (``models.loop_gains``), its
+    ζ computed from its own sampling period T′_k (s = ln λ / T′_k; the controller's
+    coefficients are those of the design's T whatever T′_k). The gain margin holds on every
+    member: at each evaluation each member is closed at g_k·p for every probe p (eigenvalues
+    only), and the moduli constraints are written at its :data:`PROBE_CASES` worst probes
+    (the largest pole moduli) — a maximum over the probes, piecewise smooth as the order
+    statistics of the moduli are. Every member, not the worst few: a clock, delay or gain
+    corner can have the least margin while its damping is not the worst (the shipped order-10
+    design: 6.08 dB nominal, 1.38 dB at a corner of its own set)."""
 
     def __init__(
         self, models, targets, order, sign, fixed: Zpk | None, probes,
@@ -128,11 +143,12 @@ class _Problem:
         self.margin = float(margin)
         self.loops = _loops(models.plants)
         self.dt = models.dt
+        self.periods = np.array([float(p.dt) for p in models.plants])
+        self.gains = np.asarray(models.loop_gains, dtype=float)
         self.targets = np.asarray(targets, dtype=float)
         self.order, self.sign = order, sign
         self.fixed = None if fixed is None else fixed.state_space()
-        self.cases = [(k, 1.0) for k in range(len(self.loops))]
-        self.cases += [(0, float(g)) for g in probes]
+        self.probes = np.asarray(probes, dtype=float).reshape(-1)
         self.evaluations = 0
         self._key = None
         self._value = None
@@ -180,55 +196,71 @@ class _Problem:
         key = x.tobytes()
         if key == self._key:
             return self._value
+        self.evaluations += 1
+        rows = ([], [], [], [])
+        controller = self.controller(x)
+        derivatives = self.controller_derivatives(x)
+        for k, loop in enumerate(self.loops):  # the members at their gains, then the probes
+            self._rows(loop, controller, derivatives, float(self.gains[k]), self.periods[k],
+                       True, rows)  # fmt: skip
+        for k, loop in enumerate(self.loops if self.probes.size else ()):
+            g = float(self.gains[k])
+            stack = np.array([self.closed(loop, controller, g * p) for p in self.probes])
+            radius = np.abs(np.linalg.eigvals(stack)).max(axis=1)
+            for j in np.argsort(-radius)[:PROBE_CASES]:
+                self._rows(loop, controller, derivatives, g * float(self.probes[j]),
+                           self.periods[k], False, rows)  # fmt: skip
+        ratio, slack, d_ratio, d_slack = rows
+        self._key = key
+        self._value = (np.array(ratio), np.array(slack), np.array(d_ratio), np.array(d_slack))
+        return self._value
+
+    def _rows(self, loop: _Loop, controller, derivatives, g: float, period: float,
+              targeted: bool, rows) -> None:  # fmt: skip
+        """One closed loop's constraint rows appended to ``rows`` (ratios, slack, their
+        derivatives): with ``targeted`` the ζ ratios of the targeted modes (from ``period``)
+        and δ on the other moduli, else :data:`PROBE_MARGIN` on the largest moduli."""
         import scipy.linalg
 
         from waveabsorb.loop.sweep import assign_modes
 
-        self.evaluations += 1
-        k_modes = self.targets.size
-        ratio, d_ratio, slack, d_slack = [], [], [], []
-        controller = self.controller(x)
-        d_ac, d_bc, d_cc, d_dc = self.controller_derivatives(x)
-        for k, g in self.cases:
-            loop = self.loops[k]
-            a = self.closed(loop, controller, g)
-            lam, left, right = scipy.linalg.eig(a, left=True, right=True)
-            n = loop.a.shape[0]
+        d_ac, d_bc, d_cc, d_dc = derivatives
+        ratio, slack, d_ratio, d_slack = rows
+        a = self.closed(loop, controller, g)
+        lam, left, right = scipy.linalg.eig(a, left=True, right=True)
+        n = loop.a.shape[0]
 
-            def derivative(i: int, left=left, right=right, g=g, loop=loop, n=n) -> np.ndarray:
-                # wᴴ(∂A)v / wᴴv with ∂A = [[−g ∂d_c b cᵀ, −g b ∂c_cᵀ], [∂b_c cᵀ, ∂A_c]]:
-                # only the controller's blocks move, so blockwise, O(p m²).
-                u, v = left[:, i].conj(), right[:, i]
-                ub, cv = u[:n] @ loop.b, loop.c @ v[:n]
-                u2, v2 = u[n:], v[n:]
-                value = -g * ub * (d_dc * cv + d_cc @ v2) + cv * (d_bc @ u2)
-                value = value + np.einsum("pij,i,j->p", d_ac, u2, v2)
-                return value / (u @ v)
+        def derivative(i: int) -> np.ndarray:
+            # wᴴ(∂A)v / wᴴv with ∂A = [[−g ∂d_c b cᵀ, −g b ∂c_cᵀ], [∂b_c cᵀ, ∂A_c]]:
+            # only the controller's blocks move, so blockwise, O(p m²).
+            u, v = left[:, i].conj(), right[:, i]
+            ub, cv = u[:n] @ loop.b, loop.c @ v[:n]
+            u2, v2 = u[n:], v[n:]
+            value = -g * ub * (d_dc * cv + d_cc @ v2) + cv * (d_bc @ u2)
+            value = value + np.einsum("pij,i,j->p", d_ac, u2, v2)
+            return value / (u @ v)
 
-            modulus = np.abs(lam)
-            margin, excluded = PROBE_MARGIN, set()
-            if g == 1.0:  # the targeted modes: constrained by their ζ, not by the margin
-                margin = self.margin
-                upper = lam.imag >= -1e-12 * np.maximum(1.0, modulus)
-                cost = np.abs(np.where(upper, lam, np.inf)[None, :] - loop.open_poles[:, None])
-                picked = assign_modes((cost / loop.scale[:, None])[None])[0]
-                for mode in range(k_modes):
-                    i = int(picked[mode])
-                    excluded |= {i, int(np.argmin(np.abs(lam - np.conj(lam[i]))))}
-                    s = np.log(lam[i]) / self.dt
-                    ds = derivative(i) / (lam[i] * self.dt)
-                    size = abs(s)
-                    # ζ = −σ/|s|: dζ = −dσ/|s| + σ(σ dσ + ω dω)/|s|³
-                    dz = -ds.real / size + s.real * (s.real * ds.real + s.imag * ds.imag) / size**3
-                    ratio.append(-s.real / size / self.targets[mode])
-                    d_ratio.append(dz / self.targets[mode])
-            rest = [i for i in np.argsort(-modulus) if i not in excluded][:CONSTRAINED_MODULI]
-            for i in rest:
-                slack.append(1.0 - modulus[i] - margin)
-                d_slack.append(-np.real(np.conj(lam[i]) * derivative(i)) / modulus[i])
-        self._key = key
-        self._value = (np.array(ratio), np.array(slack), np.array(d_ratio), np.array(d_slack))
-        return self._value
+        modulus = np.abs(lam)
+        margin, excluded = PROBE_MARGIN, set()
+        if targeted:  # the targeted modes: constrained by their ζ, not by the margin
+            margin = self.margin
+            upper = lam.imag >= -1e-12 * np.maximum(1.0, modulus)
+            cost = np.abs(np.where(upper, lam, np.inf)[None, :] - loop.open_poles[:, None])
+            picked = assign_modes((cost / loop.scale[:, None])[None])[0]
+            for mode in range(self.targets.size):
+                i = int(picked[mode])
+                excluded |= {i, int(np.argmin(np.abs(lam - np.conj(lam[i]))))}
+                s = np.log(lam[i]) / period
+                ds = derivative(i) / (lam[i] * period)
+                size = abs(s)
+                # ζ = −σ/|s|: dζ = −dσ/|s| + σ(σ dσ + ω dω)/|s|³
+                dz = -ds.real / size + s.real * (s.real * ds.real + s.imag * ds.imag) / size**3
+                ratio.append(-s.real / size / self.targets[mode])
+                d_ratio.append(dz / self.targets[mode])
+        rest = [i for i in np.argsort(-modulus) if i not in excluded][:CONSTRAINED_MODULI]
+        for i in rest:
+            slack.append(1.0 - modulus[i] - margin)
+            d_slack.append(-np.real(np.conj(lam[i]) * derivative(i)) / modulus[i])
 
 
 def _feasible(problem: _Problem, x: np.ndarray) -> float:
@@ -317,7 +349,8 @@ def epigraph_search(
     fixed
         The fixed discrete part in series (the sensor filter as the loop runs it), or ``None``.
     probes
-        Gain factors (> 1) at which the nominal loop must be stable too (the margin).
+        Gain factors (> 1) at which every member must be stable too, above its own gain
+        factor (the margin, :class:`_Problem`).
     maxiter, restarts, tol
         SLSQP iterations per run, most runs, least gain of a run to go on.
     patience, jitter, seed

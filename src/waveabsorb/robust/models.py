@@ -7,26 +7,46 @@ of the uncertain parameters' supports (``--vary`` specs, :mod:`~waveabsorb.robus
 The default set is the one of issue 15's acceptance: Young's modulus × [0.85, 1.05] (which
 covers the lab beam's 0.95 Hz) × the tip mass × [0.9, 1.1]: four corners and the nominal.
 
+Beside the beam, a set may vary the implementation (:mod:`~waveabsorb.robust.members`):
+the computation delay ``delay_s``, the clock ``ts_s`` (the plant sampled at T′, the
+controller's coefficients those of T) and the loop gain ``loop_gain_db``. A member is then a
+sampled plant, a gain factor and its own T′ (its ζ from s = ln λ / T′). Each distinct beam
+gets one modal analysis, whatever the loop dimensions ask of it.
+
 A controller is the continuous C(s) (N·m/rad, filter included), realized by matched
-pole–zero at T as every law of the experiment; each beam's loop is closed by the batched
+pole–zero at T as every law of the experiment; each member's loop is closed by the batched
 analysis of :mod:`waveabsorb.loop.sweep` (the same poles as :func:`~waveabsorb.loop.poles.analyse`).
+
+The loops keep every mode the finite-element model has (:data:`~waveabsorb.experiment.rig.
+MAX_RIG_MODES` is above the hub beam's degrees of freedom): no mode is truncated, so no
+residual term is needed (:attr:`ModelSet.modes_retained`, :attr:`ModelSet.fe_dof`).
 """
 
 from __future__ import annotations
 
 import itertools
-import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from waveabsorb.controllers.zpk import Zpk
+from waveabsorb.robust.members import (
+    check_dimensions,
+    parse_dimension,
+    sampled,
+    split_row,
+)
+from waveabsorb.robust.set_evaluation import (  # noqa: F401  (re-exported)
+    COARSE_MARGIN_GAINS,
+    MARGIN_SEARCH_TOP,
+    SetEvaluation,
+    discrete_controller,
+    evaluate_on_set,
+)
 from waveabsorb.robust.uncertainty import Uncertain, parse_uncertain
 
-MAX_SET_PARAMETERS = 6
-"""At most 2⁶ = 64 corners (each one modal analysis and one closed loop per evaluation)."""
-MARGIN_SEARCH_TOP = 1000.0
-"""Gain margins are searched up to a factor 1000 (60 dB)."""
+MAX_SET_PARAMETERS = 7
+"""At most 2⁷ = 128 corners (one closed loop each per evaluation): the beam's E and tip mass
+with the three implementation dimensions and two more."""
 MAX_GRID_MODELS = 4096
 """Largest check grid (loops)."""
 GAIN_MARGIN_PROBE = 2.0
@@ -56,9 +76,14 @@ class ModelSet:
     plants
         The sampled hub loops, one per row.
     dt
-        Sampling period T (s).
+        The controller's sampling period T (s); a member sampled at another T′ has it as
+        its plant's ``dt``.
     elastic_frequencies_hz
         Nominal elastic natural frequencies (Hz).
+    gains
+        ``(n_models,)`` loop-gain factors (linear; ``None``: all 1).
+    fe_dof
+        Degrees of freedom of the nominal beam's finite-element model (0: not recorded).
     """
 
     names: tuple[str, ...]
@@ -66,10 +91,38 @@ class ModelSet:
     plants: tuple
     dt: float
     elastic_frequencies_hz: np.ndarray
+    gains: np.ndarray | None = None
+    fe_dof: int = 0
 
     @property
     def n_models(self) -> int:
         return len(self.plants)
+
+    @property
+    def loop_gains(self) -> np.ndarray:
+        """``(n_models,)`` loop-gain factors."""
+        return np.ones(self.n_models) if self.gains is None else np.asarray(self.gains)
+
+    @property
+    def periods(self) -> np.ndarray:
+        """``(n_models,)`` each member's sampling period T′ (s)."""
+        return np.array([float(p.dt) for p in self.plants])
+
+    @property
+    def delays(self) -> np.ndarray:
+        """``(n_models,)`` each member's computation delay (s)."""
+        return np.array([float(p.delay_s) for p in self.plants])
+
+    @property
+    def modes_retained(self) -> int:
+        """Modes of the nominal loop (rigid rotation included)."""
+        return int(self.plants[0].n_modes)
+
+    def subset(self, indices) -> ModelSet:
+        """The members ``indices``."""
+        idx = [int(i) for i in np.atleast_1d(indices)]
+        return replace(self, values=self.values[idx], plants=tuple(self.plants[i] for i in idx),
+                       gains=self.loop_gains[idx])  # fmt: skip
 
 
 def _beam_with(beam, names, values):
@@ -90,20 +143,29 @@ def _beam_with(beam, names, values):
     return Beam.model_validate(data)
 
 
-def _loop_settings(dt: float) -> dict[str, float]:
-    """The loop settings ``--vary`` specs are read against (the set varies only the beam)."""
-    return {"gain": 1.0, "cutoff_rad_s": 30.0, "ts_s": dt, "delay_s": 0.0}
+def _loop_settings(dt: float, delay_s: float = 0.0) -> dict[str, float]:
+    """The loop settings ``--vary`` specs are read against (nominal T and delay)."""
+    return {"gain": 1.0, "cutoff_rad_s": 30.0, "ts_s": dt, "delay_s": delay_s}
 
 
-def _uncertain(beam, vary: tuple[str, ...] | None, dt: float) -> list[Uncertain]:
+def _uncertain(
+    beam, vary: tuple[str, ...] | None, dt: float, implementation: bool = False,
+    delay_s: float = 0.0,
+) -> list[Uncertain]:  # fmt: skip
+    """The set's parameters; ``implementation``: the loop dimensions of
+    :mod:`~waveabsorb.robust.members` are allowed too (else only the beam varies)."""
     specs = default_vary(beam) if vary is None else tuple(vary)
-    loop = _loop_settings(dt)
-    uncertain: list[Uncertain] = [parse_uncertain(text, beam, loop) for text in specs]
+    loop = _loop_settings(dt, delay_s)
+    read = parse_dimension if implementation else parse_uncertain
+    uncertain: list[Uncertain] = [read(text, beam, loop) for text in specs]
     names = tuple(u.name for u in uncertain)
     if len(set(names)) != len(names):
         raise ValueError(f"vary names a parameter twice ({', '.join(names)})")
     if len(names) > MAX_SET_PARAMETERS:
         raise ValueError(f"vary: at most {MAX_SET_PARAMETERS} parameters (got {len(names)})")
+    if implementation:
+        check_dimensions(uncertain, dt)
+        return uncertain
     for u in uncertain:
         if u.name in loop:
             raise ValueError(
@@ -120,24 +182,36 @@ def _settings(dt: float, experiment):
     return settings.model_copy(update={"hardware": hardware})
 
 
-def set_of(beam, names: tuple[str, ...], rows, dt: float, experiment=None) -> ModelSet:
+def set_of(
+    beam, names: tuple[str, ...], rows, dt: float, experiment=None, delay_s: float = 0.0
+) -> ModelSet:
     """The hub loops of ``beam`` with the parameters ``names`` set to each row of ``rows``
-    (``(n_models, n_parameters)``; row 0 is taken as the nominal for the margin)."""
+    (``(n_models, n_parameters)``; row 0 is taken as the nominal). ``names`` may hold the
+    loop dimensions (:mod:`~waveabsorb.robust.members`); ``delay_s`` is the delay of the
+    rows that do not vary it."""
     from waveabsorb.experiment.rig import build_rig
 
     settings = _settings(dt, experiment)
     rows = np.asarray(rows, dtype=float).reshape(-1, len(names))
-    plants = []
-    frequencies = None
+    plants, gains, rigs = [], [], {}
+    frequencies, dof = None, 0
     for row in rows:
-        rig = build_rig(_beam_with(beam, names, row), settings, sweep=False)
-        plants.append(rig.analysis_plant())
+        beam_names, beam_values, period, delay, gain = split_row(names, row, dt, delay_s)
+        rig = rigs.get(beam_values)
+        if rig is None:  # one modal analysis per distinct beam
+            rig = build_rig(_beam_with(beam, beam_names, beam_values), settings, sweep=False)
+            rigs[beam_values] = rig
+        plants.append(sampled(rig, period, delay))
+        gains.append(gain)
         if frequencies is None:
-            frequencies = rig.elastic_frequencies_hz
-    return ModelSet(tuple(names), rows, tuple(plants), float(dt), np.asarray(frequencies))
+            frequencies, dof = rig.elastic_frequencies_hz, int(rig.modal.fe.n_dof)
+    return ModelSet(tuple(names), rows, tuple(plants), float(dt), np.asarray(frequencies),
+                    np.array(gains), dof)  # fmt: skip
 
 
-def model_set(beam, vary: tuple[str, ...] | None, dt: float, experiment=None) -> ModelSet:
+def model_set(
+    beam, vary: tuple[str, ...] | None, dt: float, experiment=None, delay_s: float = 0.0
+) -> ModelSet:
     """Build the design set (module docstring).
 
     Parameters
@@ -145,20 +219,26 @@ def model_set(beam, vary: tuple[str, ...] | None, dt: float, experiment=None) ->
     beam
         The configured beam (clamped or hub root, with a patch).
     vary
-        ``NAME=SPEC`` texts (``None``: :func:`default_vary`); loop settings cannot vary here.
+        ``NAME=SPEC`` texts (``None``: :func:`default_vary`): beam parameters and the
+        loop dimensions ``delay_s``, ``ts_s``, ``loop_gain_db``
+        (:mod:`~waveabsorb.robust.members`).
     dt
-        Sampling period T (s) of the loop.
+        Sampling period T (s) of the loop (the controller's).
     experiment
         :class:`~waveabsorb.experiment.hardware.ExperimentSettings` (default: the thesis').
+    delay_s
+        The nominal computation delay (s).
     """
+    from waveabsorb.robust.members import nominal_row
     from waveabsorb.robust.uncertainty import nominal_value
 
-    uncertain = _uncertain(beam, vary, dt)
+    uncertain = _uncertain(beam, vary, dt, implementation=True, delay_s=delay_s)
     names = tuple(u.name for u in uncertain)
-    nominal = [nominal_value(beam, n, _loop_settings(dt)) for n in names]
+    loop = _loop_settings(dt, delay_s)
+    nominal = nominal_row(names, lambda n: nominal_value(beam, n, loop), dt, delay_s)
     corners = list(itertools.product(*(u.support() for u in uncertain)))
     rows = np.array([nominal, *corners], dtype=float).reshape(-1, len(names))
-    return set_of(beam, names, rows, dt, experiment)
+    return set_of(beam, names, rows, dt, experiment, delay_s)
 
 
 @dataclass(frozen=True)
@@ -180,16 +260,19 @@ class BoxCheck:
     upper: np.ndarray
     beam: object
     experiment: object = None
+    delay_s: float = 0.0
 
     def at(self, rows) -> ModelSet:
         """The loops at ``rows`` (``(k, n_parameters)``, clipped to the box)."""
         rows = np.clip(np.atleast_2d(np.asarray(rows, dtype=float)), self.lower, self.upper)
-        return set_of(self.beam, self.grid.names, rows, self.grid.dt, self.experiment)
+        return set_of(self.beam, self.grid.names, rows, self.grid.dt, self.experiment,
+                      self.delay_s)  # fmt: skip
 
 
 def grid_set(
-    beam, vary: tuple[str, ...] | None, dt: float, points: int, experiment=None
-) -> ModelSet:
+    beam, vary: tuple[str, ...] | None, dt: float, points: int, experiment=None,
+    delay_s: float = 0.0,
+) -> ModelSet:  # fmt: skip
     """The tensor grid of the set's box: ``points`` evenly spaced values across each
     parameter's support (``points ** n_parameters`` loops, at most :data:`MAX_GRID_MODELS`).
 
@@ -198,15 +281,18 @@ def grid_set(
     over E × [0.85, 1.05], folds onto 13–37 Hz), so a loop stable at every corner can have an
     aliased mode unstable inside.
     """
-    return box_check(beam, vary, dt, points, experiment).grid
+    return box_check(beam, vary, dt, points, experiment, delay_s).grid
 
 
-def box_check(beam, vary: tuple[str, ...] | None, dt: float, points: int, experiment=None):
+def box_check(
+    beam, vary: tuple[str, ...] | None, dt: float, points: int, experiment=None,
+    delay_s: float = 0.0,
+) -> BoxCheck:  # fmt: skip
     """:class:`BoxCheck` of the set's box with a ``points``-per-parameter grid."""
     from waveabsorb._checks import check_count
 
     check_count(points, "check_points", 2)
-    uncertain = _uncertain(beam, vary, dt)
+    uncertain = _uncertain(beam, vary, dt, implementation=True, delay_s=delay_s)
     if points ** len(uncertain) > MAX_GRID_MODELS:
         raise ValueError(
             f"check_points = {points} gives {points ** len(uncertain)} loops over "
@@ -215,8 +301,8 @@ def box_check(beam, vary: tuple[str, ...] | None, dt: float, points: int, experi
     supports = np.array([u.support() for u in uncertain], dtype=float).reshape(-1, 2)
     axes = [np.linspace(lo, hi, points) for lo, hi in supports]
     rows = np.array(list(itertools.product(*axes)), dtype=float)
-    grid = set_of(beam, tuple(u.name for u in uncertain), rows, dt, experiment)
-    return BoxCheck(grid, supports[:, 0], supports[:, 1], beam, experiment)
+    grid = set_of(beam, tuple(u.name for u in uncertain), rows, dt, experiment, delay_s)
+    return BoxCheck(grid, supports[:, 0], supports[:, 1], beam, experiment, delay_s)
 
 
 def extended(models: ModelSet, more: ModelSet, indices) -> ModelSet:
@@ -224,90 +310,9 @@ def extended(models: ModelSet, more: ModelSet, indices) -> ModelSet:
     if more.names != models.names or more.dt != models.dt:
         raise ValueError("the sets must vary the same parameters at the same T")
     idx = [int(i) for i in np.atleast_1d(indices)]
-    return ModelSet(
-        models.names,
-        np.vstack([models.values, more.values[idx]]),
-        (*models.plants, *(more.plants[i] for i in idx)),
-        models.dt,
-        models.elastic_frequencies_hz,
+    return replace(
+        models,
+        values=np.vstack([models.values, more.values[idx]]),
+        plants=(*models.plants, *(more.plants[i] for i in idx)),
+        gains=np.concatenate([models.loop_gains, more.loop_gains[idx]]),
     )
-
-
-@dataclass(frozen=True)
-class SetEvaluation:
-    """A controller on every loop of the set.
-
-    Attributes
-    ----------
-    damping_ratios
-        ``(n_models, k)``: elastic modes 1..k (NaN where not computable).
-    stable
-        ``(n_models,)``: every pole of the loop inside the unit circle.
-    spectral_radius
-        ``(n_models,)``.
-    gain_margin_db
-        Nominal loop's gain margin (dB): ``20 log10`` of the largest factor up to which the
-        loop stays stable (:func:`~waveabsorb.loop.sweep.gain_sweep` from 1 to
-        :data:`MARGIN_SEARCH_TOP`, refined by bisection; ``inf`` if stable beyond it, NaN
-        if not computed or unstable at 1). Counted on the poles, not on a Bode crossing: a
-        designed controller's loop may cross −180° where the loop gain is far above one.
-    """
-
-    damping_ratios: np.ndarray
-    stable: np.ndarray
-    spectral_radius: np.ndarray
-    gain_margin_db: float
-
-    @property
-    def all_stable(self) -> bool:
-        return bool(np.all(self.stable))
-
-    @property
-    def worst(self) -> np.ndarray:
-        """Per mode, the least damping over the set, ``(k,)``."""
-        return np.min(self.damping_ratios, axis=0)
-
-
-def discrete_controller(controller: Zpk, dt: float) -> Zpk:
-    """``controller`` (continuous) by matched pole–zero at ``dt``, as the experiment's laws."""
-    from waveabsorb.controllers.discretize import matched
-
-    return matched(controller, dt)
-
-
-def evaluate_on_set(
-    models: ModelSet,
-    controller: Zpk,
-    modes: int = 3,
-    *,
-    gains: np.ndarray | None = None,
-    margins: bool = True,
-) -> SetEvaluation | list[SetEvaluation]:
-    """Close each loop of the set with ``g·controller``.
-
-    ``gains`` (``None``: just g = 1) returns one :class:`SetEvaluation` per gain (the gain
-    margin is then not computed); with one gain the nominal margin is computed unless
-    ``margins`` is false.
-    """
-    from waveabsorb.loop.sweep import batched_analysis
-
-    zd = discrete_controller(controller, models.dt)
-    factors = np.array([1.0]) if gains is None else np.asarray(gains, dtype=float)
-    damping = np.full((factors.size, models.n_models, modes), np.nan)
-    stable = np.zeros((factors.size, models.n_models), dtype=bool)
-    radius = np.full((factors.size, models.n_models), np.nan)
-    for j, plant in enumerate(models.plants):
-        batch = batched_analysis(plant, zd, factors)
-        first = batch.first_elastic_mode - 1
-        k = min(modes, batch.damping_ratios.shape[1] - first)
-        damping[:, j, :k] = batch.damping_ratios[:, first : first + k]
-        stable[:, j] = batch.stable
-        radius[:, j] = batch.spectral_radius
-    margin = np.nan
-    if gains is None and margins and stable[0, 0]:
-        from waveabsorb.loop.sweep import gain_sweep
-
-        sweep = gain_sweep(models.plants[0], zd, np.geomspace(1.0, MARGIN_SEARCH_TOP, 121))
-        margin = math.inf if sweep.all_stable else 20.0 * math.log10(sweep.max_stable_gain)
-    out = [SetEvaluation(damping[i], stable[i], radius[i], margin) for i in range(factors.size)]
-    return out[0] if gains is None else out

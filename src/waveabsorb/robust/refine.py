@@ -49,25 +49,31 @@ def _other_radius(batch, modes: int) -> float:
     return float(np.abs(poles[keep]).max(initial=0.0))
 
 
-def other_radius(plant, controller: Zpk, modes: int) -> float:
+def other_radius(plant, controller: Zpk, modes: int, gain: float = 1.0) -> float:
     """The largest modulus of the loop's poles other than those of elastic modes 1..k (and
     their conjugates): what the margin δ of :mod:`~waveabsorb.robust.epigraph` bounds.
-    ``controller`` is discrete, at the plant's T."""
+    ``controller`` is discrete (its coefficients run at the plant's T), at ``gain``."""
     from waveabsorb.loop.sweep import batched_analysis
+    from waveabsorb.robust.members import member_controller
 
-    return _other_radius(batched_analysis(plant, controller, np.array([1.0])), modes)
+    batch = batched_analysis(plant, member_controller(controller, plant), np.array([gain]))
+    return _other_radius(batch, modes)
 
 
-def _measures(plant, controller: Zpk, targets: np.ndarray) -> tuple[float, float]:
-    """One loop's worst ζ_i/target_i (−∞ if unstable or a mode is missing) and its other
-    radius, from one closed loop."""
+def _measures(
+    plant, controller: Zpk, targets: np.ndarray, gain: float = 1.0, probes=()
+) -> tuple[float, float]:
+    """One member's worst ζ_i/target_i (−∞ if unstable, a mode is missing or it is unstable
+    at a margin probe ``gain·p``) and its other radius, from its closed loops."""
     from waveabsorb.loop.sweep import batched_analysis
+    from waveabsorb.robust.members import member_controller
 
-    batch = batched_analysis(plant, controller, np.array([1.0]))
+    factors = gain * np.concatenate([[1.0], np.asarray(probes, dtype=float).reshape(-1)])
+    batch = batched_analysis(plant, member_controller(controller, plant), factors)
     first = batch.first_elastic_mode - 1
     zeta = batch.damping_ratios[0, first : first + targets.size]
     ratio = float(np.min(zeta / targets)) if zeta.size == targets.size else math.nan
-    if not batch.stable[0] or not math.isfinite(ratio):
+    if not batch.stable.all() or not math.isfinite(ratio):
         ratio = -math.inf
     return ratio, _other_radius(batch, targets.size)
 
@@ -101,7 +107,7 @@ class BoxWorst:
     loops: int
 
 
-def worst_in_box(box, controller: Zpk, targets, margin: float | None = None) -> BoxWorst:
+def worst_in_box(box, controller: Zpk, targets, margin: float | None = None, probes=()) -> BoxWorst:
     """Search the box for the loop that most breaks the design's requirements.
 
     The grid first; then, from its worst few loops (by the other radius, and by the worst
@@ -109,7 +115,8 @@ def worst_in_box(box, controller: Zpk, targets, margin: float | None = None) -> 
     narrow band the grid steps over: an aliased mode whose folded frequency passes a sharp
     feature of the controller goes unstable over a range of E narrower than a 21-point
     grid's step (seen: E × 1.025 on the FSS, between 1.02 and 1.03). A loop breaking the
-    margin δ is the worst (ratio −∞); otherwise the lowest ratio found."""
+    margin δ, or unstable at a gain-margin probe ``g_k·p`` (``probes``), is the worst
+    (ratio −∞); otherwise the lowest ratio found."""
     from scipy.optimize import minimize
 
     from waveabsorb.robust.epigraph import STABILITY_MARGIN
@@ -120,7 +127,8 @@ def worst_in_box(box, controller: Zpk, targets, margin: float | None = None) -> 
     targets = np.asarray(targets, dtype=float)
     grid = box.grid
     rows = [grid.values[i] for i in range(grid.n_models)]
-    measured = [_measures(p, zd, targets) for p in grid.plants]
+    gains = grid.loop_gains
+    measured = [_measures(p, zd, targets, gains[i], probes) for i, p in enumerate(grid.plants)]
     ratios, radii = [m[0] for m in measured], [m[1] for m in measured]
     ratio, radius = np.array(ratios), np.array(radii)
     span = np.where(box.upper > box.lower, box.upper - box.lower, 1.0)
@@ -129,7 +137,8 @@ def worst_in_box(box, controller: Zpk, targets, margin: float | None = None) -> 
 
             def f(u, which=which):
                 row = box.lower + np.clip(u, 0.0, 1.0) * span
-                r, rad = _measures(box.at(row).plants[0], zd, targets)
+                member = box.at(row)
+                r, rad = _measures(member.plants[0], zd, targets, member.loop_gains[0], probes)
                 rows.append(row)
                 ratios.append(r)
                 radii.append(rad)
@@ -205,7 +214,7 @@ def refine_designed_part(
         total = image(result.parameters)
         if filter_cutoff_rad_s is not None:
             total = total * low_pass(filter_cutoff_rad_s)
-        worst = worst_in_box(box, total, targets, delta)
+        worst = worst_in_box(box, total, targets, delta, probes)
         if worst.ratio >= result.value - tol or done >= rounds:
             break
         done += 1

@@ -11,26 +11,28 @@
    stable and minimum phase by construction, :func:`~waveabsorb.controllers.fit.sections_zpk`):
 
    * ``max-damping``: maximize the worst, over the model set (:mod:`~waveabsorb.robust.models`)
-     and over modes 1..k, of ζ_i / target_i, subject to every loop of the set stable and the
-     nominal loop stable at every factor up to twice the gain (a 6 dB gain margin; other
-     margins up to 10^(g/20)). SciPy's ``differential_evolution`` with a fixed seed, the fit in the
-     initial population: the objective is a minimum over modes and models, so it is not
-     differentiable where the worst mode changes and is flat where a mode cannot be moved;
-     a population search needs neither a gradient nor a smooth surrogate and is reproducible
-     with its seed. A tenth of the mean ratio (each capped at 1) is added so the search has a
-     slope where the worst mode does not move. Its best is then refined
-     (``refine_runs``, :mod:`~waveabsorb.robust.epigraph`): the same problem as a smooth
-     program, the epigraph of the worst ratio, solved by SLSQP with exact eigenvalue
-     derivatives over a digital designed part in z-sections (non-minimum-phase zeros
-     allowed), kept when it raises the worst ratio. The population search finds the basin;
-     the gradient program climbs it (on the FSS set the worst target ratio goes 0.62 → 1.26
-     where the population search alone stalls).
+     and over modes 1..k, of ζ_i / target_i, subject to every loop of the set stable and every
+     loop stable at every factor up to twice its own gain factor (a 6 dB gain margin over the
+     whole set; other margins up to 10^(g/20)). The set may vary the implementation (computation
+     delay, clock, loop gain: :mod:`~waveabsorb.robust.members`). SciPy's
+     ``differential_evolution`` with a fixed seed, the fit in the initial population: the
+     objective is a minimum over modes and models, so it is not differentiable where the worst
+     mode changes and is flat where a mode cannot be moved; a population search needs neither a
+     gradient nor a smooth surrogate and is reproducible with its seed. A tenth of the mean ratio
+     (each capped at 1) is added so the search has a slope where the worst mode does not move. Its
+     best is then refined (``refine_runs``, :mod:`~waveabsorb.robust.epigraph`): the same problem
+     as a smooth program, the epigraph of the worst ratio, solved by SLSQP with exact eigenvalue
+     derivatives over a digital designed part in z-sections (non-minimum-phase zeros allowed),
+     kept when it raises the worst ratio. The population search finds the basin; the gradient
+     program climbs it (on the FSS set the worst target ratio goes 0.62 → 1.26 where the
+     population search alone stalls).
    * ``absorbed-power``: minimize the mean shortfall, over the band, of the absorbed fraction
      of incident wave power from the per-frequency optimum's, on the semi-infinite junction
      with the fixed part; Nelder–Mead from the fit (deterministic; the shortfall's ``max(0,
      ·)`` has no gradient at zero).
 
-Then the controller is evaluated on the set: poles of every loop, the nominal gain margin.
+Then the controller is evaluated on the set: poles of every loop, every loop's gain margin
+(the nominal's and the least), and on the check grid over the box likewise.
 """
 
 from __future__ import annotations
@@ -92,7 +94,7 @@ class ControllerDesign:
     models
         The model set (with the loops a ``max-damping`` refinement added from the grid).
     evaluation
-        ``controller`` on the set (modes 1..k, stability, nominal gain margin).
+        ``controller`` on the set (modes 1..k, stability, every member's gain margin).
     check, check_evaluation
         The check grid over the set's box (:func:`~waveabsorb.robust.models.grid_set`) and
         ``controller`` on it, or ``None`` (``check_points = 0``).
@@ -135,12 +137,10 @@ def _total(designed: Zpk, cutoff_rad_s: float | None) -> Zpk:
     return designed if f is None else designed * f
 
 
-def damping_score(
-    evaluation: SetEvaluation, targets: tuple[float, ...], nominal_margin_ok: bool
-) -> float:
+def damping_score(evaluation: SetEvaluation, targets: tuple[float, ...], margin_ok: bool) -> float:
     """The ``max-damping`` value to minimize: ``−(worst ratio + 0.1·mean capped ratio)`` for
     a feasible loop, ``1 + excess spectral radius`` (> 0) for an infeasible one."""
-    if not (evaluation.all_stable and nominal_margin_ok):
+    if not (evaluation.all_stable and margin_ok):
         return 1.0 + float(np.nanmax(np.abs(evaluation.spectral_radius) - 1.0).clip(0.0))
     ratio = evaluation.damping_ratios / np.asarray(targets)[None, :]
     if not np.all(np.isfinite(ratio)):
@@ -157,20 +157,22 @@ def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=Non
     # Stable at every factor from 1 to the probe, not just at its ends: a conditionally
     # stable loop can be stable at 1 and at 2 and unstable between (a 0.04 dB margin found
     # so by a direct search); the reported margin is the true one (``margins``).
+    # Every member at its own gain factor times each probe: the margin holds on the whole
+    # set (a clock, delay or gain corner may have the least margin), not the nominal alone.
     probes = np.geomspace(1.0, probe, MARGIN_PROBES)[1:]
     count = [0]
-    nominal = ModelSet(models.names, models.values[:1], models.plants[:1], models.dt,
-                       models.elastic_frequencies_hz)  # fmt: skip
 
     def score(designed: Zpk, on: ModelSet = models) -> float:
         count[0] += 1
         try:
             c = _total(designed, spec.filter_cutoff_rad_s)
             at_one = evaluate_on_set(on, c, spec.modes, margins=False)
-            probed = evaluate_on_set(nominal, c, spec.modes, gains=probes)
+            if not at_one.all_stable:  # infeasible already: no probe needed
+                return damping_score(at_one, spec.targets, False)
+            probed = evaluate_on_set(on, c, spec.modes, gains=probes)
         except ValueError:
             return 10.0
-        return damping_score(at_one, spec.targets, all(bool(e.stable[0]) for e in probed))
+        return damping_score(at_one, spec.targets, all(e.all_stable for e in probed))
 
     def objective(x: np.ndarray) -> float:
         return score(sections_zpk(x, spec.order, fit.sign))
@@ -196,8 +198,9 @@ def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=Non
     if best >= 0.0:
         raise ValueError(
             "objective max-damping is infeasible: no controller of order "
-            f"{spec.order} found stable on every model of the set with a nominal gain margin "
-            f"of {spec.gain_margin_db:g} dB (try a larger --fit-order, a smaller set or margin)"
+            f"{spec.order} found stable on every model of the set with a gain margin of "
+            f"{spec.gain_margin_db:g} dB on each (try a larger --fit-order, a smaller set or "
+            "margin)"
         )
     designed, optimizer, refinement = sections_zpk(best_x, spec.order, fit.sign), _DE, None
     if spec.refine_runs:  # the population's best, refined by the smooth epigraph program
@@ -301,7 +304,7 @@ def design_controller(
     fit = fit_rational(wave.omega_rad_s, wave.designed[:, 0, 0], spec.order,
                        root_band_rad_s=spec.root_band_rad_s, dt=spec.ts_s)  # fmt: skip
     achieved = weighted_sigma(wave, _sampled(fit.zpk, spec.ts_s, wave.omega_rad_s) * wave.fixed)
-    models = model_set(beam, spec.vary, spec.ts_s, experiment)
+    models = model_set(beam, spec.vary, spec.ts_s, experiment, spec.delay_s)
     if spec.modes > models.elastic_frequencies_hz.size:
         raise ValueError(
             f"modes = {spec.modes}, but the loop has {models.elastic_frequencies_hz.size} "
@@ -310,7 +313,7 @@ def design_controller(
     box = None
     if spec.check_points != 0:
         box = box_check(beam, spec.vary, spec.ts_s, spec.grid_points(models.values.shape[1]),
-                        experiment)  # fmt: skip
+                        experiment, spec.delay_s)  # fmt: skip
     check = None if box is None else box.grid
     designed, search = fit.zpk, None
     if spec.objective == "max-damping":
@@ -321,7 +324,7 @@ def design_controller(
     evaluation = evaluate_on_set(models, controller, spec.modes)
     on_grid = None
     if check is not None:
-        on_grid = evaluate_on_set(check, controller, spec.modes, margins=False)
+        on_grid = evaluate_on_set(check, controller, spec.modes, margins="coarse")
     return ControllerDesign(
         spec, wave, fit, float(np.max(achieved)), designed, controller, search, models,
         evaluation, check, on_grid,
