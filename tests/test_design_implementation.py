@@ -167,3 +167,11 @@ def test_a_small_design_over_delay_and_gain_is_stable_on_its_set_and_its_card(ru
     delay, gain = card.limit("delay_periods"), card.limit("loop_gain_db")
     assert delay.high >= 0.002 / DT
     assert gain.low <= -1.0 and gain.high >= 1.0 + 6.0 - 0.01
+    # design --json and controller.json carry the card (set: the nominal beam here, as the
+    # design set varies only delay and gain), the same as a card of the file's controller
+    assert payload["card"] == document["card"]
+    limits = {a["name"]: a for a in payload["card"]["limits"]}
+    assert set(limits) == {"youngs_modulus_factor", "tip_mass_factor", "sample_period_factor",
+                           "loop_gain_db", "delay_periods"}  # fmt: skip
+    assert limits["delay_periods"]["high"] == pytest.approx(delay.high, rel=1e-12)
+    assert limits["loop_gain_db"]["high"] == pytest.approx(gain.high, rel=1e-12)

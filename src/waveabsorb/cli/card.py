@@ -116,3 +116,11 @@ def _end(value: float, bounded: bool) -> str:
 def _loops(card) -> str:
     count = 1 if card.set_values is None else len(card.set_values)
     return f"{count} loop" + ("s" if count != 1 else "")
+
+
+def card_rows(card) -> list[tuple[str, str]]:
+    """A card's axes as (label, "low … high") rows for a table, ``[]`` without a card."""
+    if card is None:
+        return []
+    return [(f"card: {a.name} stable", f"{_end(a.low, a.bounded_low)} … "
+             f"{_end(a.high, a.bounded_high)}") for a in card.limits]  # fmt: skip

@@ -322,6 +322,7 @@ def design(config, fmin_hz, fmax_hz, points, method, as_json, force, **options) 
 
 
 def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) -> None:
+    from waveabsorb.cli.card import card_rows
     from waveabsorb.config import parse_study, read_config
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.serialize import dumps
@@ -362,12 +363,17 @@ def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) 
     text, source, origin = read_config(config)  # the file records this text as its plant
     study = parse_study(text, source)
     result = design_controller(study.beam, spec, study.experiment)
+    card = None
+    if spec.objective == "max-damping":  # a design over a set: how far beyond it holds
+        from waveabsorb.robust.card import design_card
+
+        card = design_card(study.beam, result, study.experiment)
     files = []
     if out_dir is not None:
         plant = design_plant(result, text, origin, study.beam.name)
-        written = {"controller.json": dumps(controller_document(result, plant))}
+        written = {"controller.json": dumps(controller_document(result, plant, card))}
         files = write_outputs(out_dir, written, force)
-    document = design_controller_document(result, files) | {"beam": study.beam.name}
+    document = design_controller_document(result, files, card) | {"beam": study.beam.name}
     if as_json:
         print_json(document)
         return
@@ -393,6 +399,7 @@ def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) 
          f"{'—' if document['grid'] is None else document['grid']['min_gain_margin_db']}"),
         ("modes retained (FE model's)", f"{document['set']['modes']['retained']} "
          f"({document['set']['modes']['fe_degrees_of_freedom']})"),
+        *card_rows(card),
         ("files", ", ".join(files) or "—"),
     ]  # fmt: skip
     print_table(

@@ -174,9 +174,27 @@ def design_plant(design, config_toml: str, source: str, name: str) -> DesignPlan
     )  # fmt: skip
 
 
-def controller_document(design, plant: DesignPlant | None = None) -> Document:
-    """The file ``controller.json``: the implemented controller, its design record and (if
-    given) the plant it was designed for."""
+def card_document(card) -> Document | None:
+    """The robustness card (:mod:`waveabsorb.robust.card`): per axis the stable interval
+    around nominal over the set's loops; ``None`` without one."""
+    if card is None:
+        return None
+    return {
+        "set_parameters": list(card.set_names),
+        "set_loops": int(1 if card.set_values is None else len(card.set_values)),
+        "dt_s": card.dt,
+        "limits": [
+            {"name": a.name, "nominal": a.nominal, "low": a.low, "high": a.high,
+             "searched": list(a.searched), "bounded_low": a.bounded_low,
+             "bounded_high": a.bounded_high}
+            for a in card.limits
+        ],
+    }  # fmt: skip
+
+
+def controller_document(design, plant: DesignPlant | None = None, card=None) -> Document:
+    """The file ``controller.json``: the implemented controller, its design record, (if
+    given) the plant it was designed for, and its robustness card."""
     spec = design.spec
     a, b, c, d = design.controller.state_space()
     record = {
@@ -205,6 +223,8 @@ def controller_document(design, plant: DesignPlant | None = None) -> Document:
         "grid": grid_document(design),
         "predicted": predicted_document(design),
     }
+    if card is not None:
+        record["card"] = card_document(card)
     if plant is not None:
         record["plant"] = plant.document(PLANT_DESCRIPTION)
     return record
@@ -272,8 +292,9 @@ def _refinement(refinement) -> dict | None:
     }
 
 
-def design_controller_document(design, files: list[str]) -> Document:
-    """``waveabsorb design`` with its design options: the record, the set, the predictions."""
+def design_controller_document(design, files: list[str], card=None) -> Document:
+    """``waveabsorb design`` with its design options: the record, the set, the predictions,
+    the robustness card (``null`` without a search)."""
     return {
         "beam": None,
         **design_record(design),
@@ -281,5 +302,6 @@ def design_controller_document(design, files: list[str]) -> Document:
         "set": set_document(design),
         "grid": grid_document(design),
         "predicted": predicted_document(design),
+        "card": card_document(card),
         "files": files,
     }

@@ -264,3 +264,27 @@ def _delayed(beam, names, row, dt: float, delay_s: float, experiment):
         p.modal_output[:1], p.modal_output_rate[:1], ("actuator",), ("sensor",),
     )  # fmt: skip
     return discretize_plant(siso, dt, delay_s=delay_s)
+
+
+def design_card(beam, design, experiment=None) -> RobustnessCard:
+    """The card of a ``design --objective max-damping`` result: its controller as it runs
+    (matched pole–zero at the design's T) over its set's beam parameters; the loop
+    dimensions of the set (delay, clock, gain) are the card's own axes.
+
+    Parameters
+    ----------
+    beam
+        The configured beam.
+    design
+        A :class:`~waveabsorb.robust.synthesis.ControllerDesign`.
+    experiment
+        The experiment's settings the design set was built with.
+    """
+    from waveabsorb.robust.members import LOOP_DIMENSIONS
+    from waveabsorb.robust.models import discrete_controller
+
+    vary = design.spec.vary
+    if vary is not None:
+        vary = tuple(text for text in vary if text.split("=", 1)[0].strip() not in LOOP_DIMENSIONS)
+    controller = discrete_controller(design.controller, design.spec.ts_s)
+    return robustness_card(beam, controller, experiment, vary=vary)
