@@ -170,7 +170,7 @@ def design_plant(design, config_toml: str, source: str, name: str) -> DesignPlan
         name=name, mount="hub", source=source, config_toml=config_toml,
         sha256=text_sha256(config_toml), ts_s=float(design.models.dt),
         modes=int(design.models.plants[0].n_modes),
-        delay_s=0.0,  # the set's loops have none (robust.models: the delay is the wave design's)
+        delay_s=float(design.models.delays[0]),  # the nominal member's computation delay
     )  # fmt: skip
 
 
