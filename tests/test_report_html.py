@@ -7,6 +7,7 @@ import json
 import re
 
 import numpy as np
+import pytest
 
 from tests.browser import chromium_page
 from waveabsorb.report import figures
@@ -71,7 +72,14 @@ def test_report_command_and_an_unstable_design(run_cli, tmp_path):
     assert not URL.search(html)
     assert "closed, sqrt-filter gain 12 — UNSTABLE (mode 2)" in html  # Bode, forced labels
     assert "unstable: no steady state" in html
-    assert html.count("<svg") == 12  # a loop of its own: its three figures are drawn
+    assert html.count("<svg") == 13  # a loop of its own: its three figures; and the card
+    # Section 9: the rig's robustness card of sqrt+filter at its 6-dB gain (issue 27).
+    assert "9. Robustness card (emulated rig)" in html
+    cards = json.loads((tmp_path / "report.json").read_text(encoding="utf-8"))["cards"]
+    (label,) = cards
+    limits = {a["name"]: a for a in cards[label]["limits"]}
+    assert label.startswith("sqrt-filter (gain 5.43")
+    assert limits["loop_gain_db"]["high"] == pytest.approx(2.29, abs=0.01)
     # The thesis' tables beside the emulated ones (built-in beam).
     for table in ("Table 3", "Table 4", "Table 5", "Fig. 4", "Fig. 9", "Fig. 10"):
         assert table in html

@@ -55,6 +55,9 @@ class Report:
     loop_is_job_law: str | None = None
     """The main job's law that the user's loop is (same settings, same poles), whose Bode,
     forced response and trade-off the report shows once, or ``None``."""
+    cards: dict | None = None
+    """Label → :class:`~waveabsorb.robust.card.RobustnessCard` of √s + filter and the designed
+    controller on the emulated rig (with the experiment), else ``None``."""
 
 
 def build_report(
@@ -120,13 +123,18 @@ def build_report(
     # this process goes on.
     with Workers(2 if job is None else 0, initializer=figures.load_matplotlib) as workers:
         exact_modes = workers.submit(partial(truncation_report, beam, count)) if exact else None
+        builtin = beam == default_beam()
+        cards = None
+        if experiment and builtin and job is None:  # the rig's card, in a worker meanwhile
+            from waveabsorb.robust.card import experiment_cards
+
+            cards = workers.submit(partial(experiment_cards, beam, designed))
         if job is None:
             job = main_job(beam, settings.dt, settings.cutoff_rad_s, progress=progress,
                            designed=designed)  # fmt: skip
         step("your loop")
         update = explore_update(beam, settings, disturbance_hz=disturbance_hz, modal=modal)
         study = loop_study(beam, settings, modal=modal)
-        builtin = beam == default_beam()
         approximations, emulated, rest = _rest(beam, settings, job, experiment and builtin,
                                                step)  # fmt: skip
         step("report figures")
@@ -137,6 +145,12 @@ def build_report(
         truncation = None if exact_modes is None else exact_modes.result()
         first = {} if truncation is None else render_all(
             {"fe_exact": partial(report_figures.fe_against_exact, truncation)})  # fmt: skip
+        if cards is not None:
+            from waveabsorb.report.card_figure import card_figure
+
+            step("robustness card")
+            cards = cards.result()
+            first = {**first, **render_all({"card": partial(card_figure, cards)})}
     return Report(
         beam_name=beam.name,
         builtin=builtin,
@@ -151,6 +165,7 @@ def build_report(
         experiment=emulated,
         figures={**first, **drawn},  # all drawn: the workers' block has closed
         loop_is_job_law=shared,
+        cards=cards,
     )
 
 

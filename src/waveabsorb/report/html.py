@@ -289,6 +289,28 @@ def _thesis(report: Report) -> str:
     )  # fmt: skip
 
 
+def _cards(report: Report) -> str:
+    """Section 9: the robustness cards on the emulated rig (with the experiment only)."""
+    if report.cards is None:
+        return ""
+
+    def end(value: float, bounded: bool) -> str:
+        return _g(value, 4) if bounded else f"{_g(value, 4)} (search edge)"
+
+    rows = [[escape(label), escape(a.name), end(a.low, a.bounded_low), end(a.high, a.bounded_high)]
+            for label, card in report.cards.items() for a in card.limits]  # fmt: skip
+    return (
+        "<h2>9. Robustness card (emulated rig)</h2>\n<p>Along each axis, the interval around "
+        "nominal on which every loop of the design set (E × [0.85, 1.05] × tip mass × "
+        "[0.9, 1.1], its corners and the nominal) stays stable: the sampling clock keeps the "
+        "controller's coefficients and samples the plant at T′; the computation delay is "
+        "exact at any fraction of a period (waveabsorb card; docs/design.md).</p>\n"
+        + _table(["controller", "axis", "stable from", "stable to"], rows, text_columns=2)
+        + _figure(report.figures["card"], "Stable intervals of each controller along each "
+                  "axis, side by side (an arrow: stable to the search edge).")
+    )  # fmt: skip
+
+
 def report_html(report: Report) -> str:
     """The report as HTML text (UTF-8, self-contained)."""
     document = report_document(report)
@@ -301,7 +323,7 @@ def report_html(report: Report) -> str:
         "<p>Wave-absorbing control after Strong (1994). Every figure carries its units; the "
         "tables are rounded, the appendix holds every number in full precision.</p>\n"
         + _beam(report) + _design(report) + _approximation(report) + _loop(report)
-        + _laws(report) + _thesis(report)
+        + _laws(report) + _thesis(report) + _cards(report)
         + "<h2>Appendix: every number (report.json)</h2>\n"
         f"<details><summary>JSON, {len(text.encode()) // 1024} kB: open to read</summary>"
         f"<pre>{escape(text, quote=False)}</pre></details>\n</body></html>\n"

@@ -46,4 +46,8 @@ def report_document(report: Report) -> Document:
     }
     if report.experiment is not None:
         document["experiment"] = experiment_document(report.experiment)
+    if report.cards is not None:
+        from waveabsorb.report.serialize_design import card_document
+
+        document["cards"] = {label: card_document(c) for label, c in report.cards.items()}
     return jsonable(document)

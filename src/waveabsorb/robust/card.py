@@ -24,10 +24,10 @@ import numpy as np
 
 from waveabsorb.controllers.zpk import Zpk
 
-AXIS_POINTS = 24
+AXIS_POINTS = 16
 """Points from nominal to each edge of the search range before the bisection."""
-BISECTIONS = 12
-"""Bisection steps at the first unstable point: the limit to 2⁻¹² of the point spacing."""
+BISECTIONS = 10
+"""Bisection steps at the first unstable point: the limit to 2⁻¹⁰ of the point spacing."""
 SEARCH = {
     "youngs_modulus_factor": (0.5, 1.5),
     "tip_mass_factor": (0.5, 1.5),
@@ -288,3 +288,20 @@ def design_card(beam, design, experiment=None) -> RobustnessCard:
         vary = tuple(text for text in vary if text.split("=", 1)[0].strip() not in LOOP_DIMENSIONS)
     controller = discrete_controller(design.controller, design.spec.ts_s)
     return robustness_card(beam, controller, experiment, vary=vary)
+
+
+def experiment_cards(beam, designed=None, experiment=None) -> dict[str, RobustnessCard]:
+    """The cards of the experiment's √s + filter at its 6-dB gain and, when given, of a
+    designed controller (a :class:`~waveabsorb.controllers.designed.DesignedController`,
+    matched at the rig's T), over the design set: label → card (the report's section)."""
+    from waveabsorb.experiment.rig import _controller_zpk, build_rig
+    from waveabsorb.robust.models import discrete_controller
+
+    rig = build_rig(beam, experiment)
+    gain = rig.gains["sqrt-filter"]
+    controllers = {f"sqrt-filter (gain {gain:.3g})": _controller_zpk(rig, "sqrt-filter") * gain}
+    if designed is not None:
+        label = designed.source or "designed"
+        controllers[label] = discrete_controller(designed.zpk, rig.hardware.dt)
+    return {label: robustness_card(beam, zpk, experiment, vary=None)
+            for label, zpk in controllers.items()}  # fmt: skip
