@@ -52,3 +52,19 @@ def test_a_bad_computation_delay_is_refused_naming_the_key(run_cli, tmp_path, va
     )
     status, out, err = run_cli("experiment", str(config), "--json")
     assert status == 2 and out == "" and err.count("\n") == 1 and "computation_delay_s" in err, err
+
+
+def test_the_design_set_and_the_card_take_the_rigs_own_delay():
+    from waveabsorb.controllers.designed import load_controller
+    from waveabsorb.robust.card import robustness_card
+    from waveabsorb.robust.models import discrete_controller, set_of
+
+    settings = ExperimentSettings(hardware=Hardware(computation_delay_s=0.002))
+    beam = wa.fss()
+    names, rows = ("youngs_modulus_pa",), [[beam.youngs_modulus_pa]]
+    assert set_of(beam, names, rows, 0.01, settings).plants[0].delay_s == 0.002
+    assert set_of(beam, names, rows, 0.01).plants[0].delay_s == 0.0
+    shipped = discrete_controller(load_controller(SHIPPED).zpk, 0.01)
+    # Its delay limit is 0.057 T: at 0.2 T on the rig the card has no stable nominal.
+    with pytest.raises(ValueError, match="unstable at nominal"):
+        robustness_card(beam, shipped, settings, axes=("loop_gain_db",), vary=None)

@@ -188,10 +188,12 @@ def set_of(
     """The hub loops of ``beam`` with the parameters ``names`` set to each row of ``rows``
     (``(n_models, n_parameters)``; row 0 is taken as the nominal). ``names`` may hold the
     loop dimensions (:mod:`~waveabsorb.robust.members`); ``delay_s`` is the delay of the
-    rows that do not vary it."""
+    rows that do not vary it (0: the rig's own, ``[experiment.hardware]
+    computation_delay_s``)."""
     from waveabsorb.experiment.rig import build_rig
 
     settings = _settings(dt, experiment)
+    delay_s = delay_s or float(settings.hardware.computation_delay_s)
     rows = np.asarray(rows, dtype=float).reshape(-1, len(names))
     plants, gains, rigs = [], [], {}
     frequencies, dof = None, 0
