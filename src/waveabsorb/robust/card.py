@@ -251,20 +251,13 @@ def _hardware_delay(experiment) -> float:
 
 
 def _delayed(beam, names, row, dt: float, delay_s: float, experiment):
-    """The hub loop's plant at T with a computation delay (the exact delayed ZOH)."""
+    """The hub loop's plant at T with exactly the computation delay ``delay_s``."""
     from waveabsorb.experiment.rig import build_rig
-    from waveabsorb.plant.modal import ModalPlant
-    from waveabsorb.plant.sampled import discretize_plant
+    from waveabsorb.robust.members import sampled
     from waveabsorb.robust.models import _beam_with, _settings
 
     rig = build_rig(_beam_with(beam, names, row), _settings(dt, experiment), sweep=False)
-    p = rig.plant
-    siso = ModalPlant(
-        p.natural_frequencies_rad_s, p.damping_ratios, p.modal_input[:, :1],
-        p.modal_output[:1], p.modal_output_rate[:1], ("actuator",), ("sensor",),
-    )  # fmt: skip
-    return discretize_plant(siso, dt, delay_s=delay_s)
-
+    return sampled(rig, dt, delay_s)
 
 def design_card(beam, design, experiment=None) -> RobustnessCard:
     """The card of a ``design --objective max-damping`` result: its controller as it runs
