@@ -82,7 +82,7 @@ def _design(campaign: Campaign, values: np.ndarray):
         data["patch"] = dict(data["patch"])
     loop = {}
     for name, value in zip(campaign.names, values, strict=True):
-        if name in ("gain", "cutoff_rad_s", "ts_s", "delay_s"):
+        if name in ("gain", "cutoff_rad_s", "ts_s", "delay_s", "clock_factor"):
             loop[name] = float(value)
         elif (match := _PATH.match(name)) is not None:
             data["lumped_masses"][int(match.group(2))][match.group(3)] = float(value)
@@ -96,7 +96,7 @@ def _design(campaign: Campaign, values: np.ndarray):
     if "delay_s" in loop:
         changes["delay_s"] = loop["delay_s"]
     settings = campaign.settings.with_(**changes, modes=None)
-    return beam, settings
+    return beam, settings, loop.get("clock_factor", 1.0)
 
 
 def evaluate_chunk(campaign: Campaign, first: int, values: np.ndarray) -> dict[str, np.ndarray]:
@@ -121,6 +121,7 @@ def evaluate_chunk(campaign: Campaign, first: int, values: np.ndarray) -> dict[s
     """
     from waveabsorb.beam.fe import assemble
     from waveabsorb.beam.modal import modal_analysis
+    from waveabsorb.controllers.zpk import Zpk
     from waveabsorb.loop.frequency import margins_of, search_grid
     from waveabsorb.loop.poles import analyse
     from waveabsorb.loop.setup import build_loop
@@ -141,14 +142,18 @@ def evaluate_chunk(campaign: Campaign, first: int, values: np.ndarray) -> dict[s
     frequency = np.full((n, modes), np.nan)
     for i in range(n):
         try:
-            beam, settings = _design(campaign, values[i])
+            beam, settings, clock = _design(campaign, values[i])
             delays[i] = settings.delay_s
             modal = modal_analysis(assemble(beam))
-            setup = build_loop(beam, settings.with_(modes=min(modes, modal.n_modes)), modal)
-            controller = setup.controller
-            analysis = analyse(setup.plant, controller)
-            gain = loop_gain_function(setup.plant, controller)
-            margin = margins_of(gain, search_grid(setup.plant))
+            settings = settings.with_(modes=min(modes, modal.n_modes))
+            setup = build_loop(beam, settings, modal)
+            plant, controller = setup.plant, setup.controller
+            if clock != 1.0:  # the plant on the rig's clock, the controller's own coefficients
+                plant = build_loop(beam, settings.with_(dt=settings.dt * clock), modal).plant
+                controller = Zpk(controller.zeros, controller.poles, controller.gain, plant.dt)
+            analysis = analyse(plant, controller)
+            gain = loop_gain_function(plant, controller)
+            margin = margins_of(gain, search_grid(plant))
         except ValueError as exc:
             reason[i] = _reason(exc)
             continue
@@ -156,9 +161,11 @@ def evaluate_chunk(campaign: Campaign, first: int, values: np.ndarray) -> dict[s
         stable[i] = analysis.stable
         radius[i] = analysis.spectral_radius
         margin_db[i] = margin.gain_margin_db
-        k = min(modes, len(analysis.modes))
-        damping[i, :k] = [m.damping_ratio for m in analysis.modes[:k]]
-        frequency[i, :k] = [m.frequency_hz for m in analysis.modes[:k]]
+        # Mode k is the k-th elastic mode: a hub's rigid rotation (ζ 0, f 0) is no mode to damp.
+        elastic = analysis.modes[analysis.first_elastic_mode - 1 :]
+        k = min(modes, len(elastic))
+        damping[i, :k] = [m.damping_ratio for m in elastic[:k]]
+        frequency[i, :k] = [m.frequency_hz for m in elastic[:k]]
     out |= {
         "valid": valid,
         "reason": reason.astype(str),

@@ -87,7 +87,8 @@ def check_dimensions(uncertain: list[Uncertain], dt: float, option: str = "vary"
     ranges = {u.name: u.support() for u in uncertain}
     for name in ranges:
         if name in LOOP_PARAMETERS and name not in LOOP_DIMENSIONS:
-            hint = " (a gain error is loop_gain_db)" if name == "gain" else ""
+            hint = {"gain": " (a gain error is loop_gain_db)",
+                    "clock_factor": " (the set's clock error is ts_s)"}.get(name, "")  # fmt: skip
             raise ValueError(
                 f"{option} {name}: the design set varies the beam, delay_s, ts_s and "
                 f"loop_gain_db; the controller's {name} is what is designed{hint}"

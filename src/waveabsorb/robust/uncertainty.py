@@ -51,10 +51,14 @@ LOOP_PARAMETERS = {
     "cutoff_rad_s": CUTOFF_LIMITS_RAD_S,
     "ts_s": (1e-9, MAX_TS_S),
     "delay_s": (0.0, MAX_DELAY_SAMPLES * MAX_TS_S),
+    "clock_factor": (0.5, 2.0),
 }
 """Loop settings that may vary, with their valid ranges (the loop's own limits: the gain's,
 the filter cutoff's, and :data:`MAX_TS_S`; a delay is bounded in sampling periods by
-:func:`check_delay`)."""
+:func:`check_delay`). ``ts_s`` designs the loop at another period (the controller
+discretized there); ``clock_factor`` is a clock error: the plant sampled at T × factor
+while the controller keeps the coefficients computed for T (within a factor of 2: a rig's
+clock is off by percent, not by octaves)."""
 MAX_SPEC_CHARS = 200
 """The longest ``NAME=SPEC`` text: a spec is a few numbers; a longer one is a mistake (and
 would make the number patterns' matching needlessly slow)."""
@@ -160,6 +164,8 @@ def parameter_names(beam: Beam) -> list[str]:
 
 def nominal_value(beam: Beam, name: str, loop: dict[str, float]) -> float:
     """The configured value of a parameter (``loop`` holds the loop settings')."""
+    if name == "clock_factor":  # a clock error: none configured
+        return float(loop.get(name, 1.0))
     if name in LOOP_PARAMETERS:
         return float(loop[name])
     match = _PATH.match(name)
