@@ -259,6 +259,7 @@ def _delayed(beam, names, row, dt: float, delay_s: float, experiment):
     rig = build_rig(_beam_with(beam, names, row), _settings(dt, experiment), sweep=False)
     return sampled(rig, dt, delay_s)
 
+
 def design_card(beam, design, experiment=None) -> RobustnessCard:
     """The card of a ``design --objective max-damping`` result: its controller as it runs
     (matched pole–zero at the design's T) over its set's beam parameters; the loop
