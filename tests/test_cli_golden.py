@@ -26,7 +26,14 @@ ADDED = {
     "run.derivative-filter": {"all_sweep_gains_stable"},
     # run writes the HTML report too (issue 13): its two files.
     "run": {"report"},
-}
+    # The loop's computation delay (issue 27), 0 s in every recorded command.
+    **{name: {"delay_s"} for name in (
+        "loop", "loop_sweep", "loop_sqrt_refined", "loop_tustin", "loop_integral",
+        "loop_rational", "loop_thesis", "loop_thesis_derivative", "loop_continuous",
+        "simulate", "simulate_derivative")},
+    # The rig's computation delay (issue 27), 0 s as the thesis' rig.
+    "preset.experiment.hardware": {"computation_delay_s"},
+}  # fmt: skip
 #: Files renamed since the recording (by document path): recorded name → name now, with why.
 RENAMED = {
     # run writes its figures as the report's SVG, rendered once for both (issue 25).
