@@ -464,3 +464,11 @@ def test_the_ctypes_state_is_the_whole_c_struct(precision):
         assert counts == controller.faults and min(counts) > 0
     finally:
         compiled.close()
+
+
+def test_the_header_names_the_delay_the_loop_verdict_assumed(run_cli, tmp_path):
+    status, _, err = run_cli("export", "--delay-s", "0.002", "--out", str(tmp_path))
+    assert status == 0, err
+    assert "computation delay of 0.002 s" in (tmp_path / "fss.h").read_text()
+    status, _, err = run_cli("export", "--out", str(tmp_path / "none"))
+    assert status == 0 and "computation delay" not in (tmp_path / "none" / "fss.h").read_text()

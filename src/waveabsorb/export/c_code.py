@@ -129,6 +129,9 @@ def _provenance(stored: StoredController, vector: list[tuple[float, float]]) -> 
     ]
     if p.design_file:
         lines.append(f"Designed controller file: {p.design_file} (sha256 {p.design_sha256}).")
+    if p.delay_s:
+        lines.append(f"The loop's verdict assumed a computation delay of {p.delay_s:g} s "
+                     "(sample to D/A).")  # fmt: skip
     lines += [
         f"Input: {p.input_unit}; output: {units}, the actuator command with the loop's",
         "negative sign included (output = -C(z) * input): write it to the D/A as it is.",

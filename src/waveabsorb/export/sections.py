@@ -64,6 +64,8 @@ class Provenance:
     output_unit: str
     design_file: str = ""
     design_sha256: str = ""
+    delay_s: float = 0.0
+    """The computation delay the loop verdict assumed (s): the code itself has none."""
 
 
 @dataclass(frozen=True)
@@ -225,6 +227,7 @@ def export_sections(
         output_unit=units[1],
         design_file=settings.controller_source,
         design_sha256=settings.controller_sha256,
+        delay_s=settings.delay_s,
     )
     sos = to_sections(setup.controller, scale)
     return ControllerSections(sos, settings.dt, saturation, provenance, scale)
