@@ -44,6 +44,7 @@ nav:
       - Weighted design, noncollocated sensor: design.md
       - The exact beam: exact.md
       - The experiment, emulated: experiment.md
+      - A design for the lab set: lab_design.md
       - Frames and trusses: structures.md
       - Calibration: calibration.md
       - Deploying the controller: deploy.md
