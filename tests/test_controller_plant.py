@@ -90,7 +90,8 @@ def test_the_shipped_files_blocks_are_the_preset_they_were_designed_on():
         assert plant.config_toml == preset_text("fss") and plant.source == "preset:fss"
         assert plant.sha256 == hashlib.sha256(plant.config_toml.encode()).hexdigest()
         assert (plant.mount, plant.ts_s, plant.modes, plant.delay_s) == ("hub", 0.01, 17, 0.0)
-        assert "afterwards" in plant.added  # the block says how it was made
+        # A block added to an older file says how; a design's own block has no such note.
+        assert not plant.added or "afterwards" in plant.added, path
 
 
 def test_a_design_writes_its_plant(designed_file):
