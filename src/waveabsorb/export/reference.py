@@ -68,6 +68,13 @@ def _count(faults, index):
         faults[index] += 1
 
 
+def _store(states, new):
+    """The sections' new states, in place."""
+    for state, (n0, n1) in zip(states, new, strict=True):
+        state[0] = n0
+        state[1] = n1
+
+
 def step_float(coefficients, tracking, states, x, limit, input_range, single, faults):
     """One sample through the cascade in float64 (``single`` false) or float32.
 
@@ -100,9 +107,7 @@ def step_float(coefficients, tracking, states, x, limit, input_range, single, fa
         ]
         x = clipped
         _count(faults, 2)
-    for state, (n0, n1) in zip(states, new, strict=True):
-        state[0] = n0
-        state[1] = n1
+    _store(states, new)
     return x
 
 
@@ -147,9 +152,7 @@ def step_q31(coefficients, fracs, tracking, states, remainders, x, limit, faults
         ]
         x = clipped
         _count(faults, 2)
-    for state, (n0, n1) in zip(states, new, strict=True):
-        state[0] = n0
-        state[1] = n1
+    _store(states, new)
     return x
 
 
