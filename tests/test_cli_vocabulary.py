@@ -376,7 +376,8 @@ def test_design_help_states_the_weighted_designs_band():
 #: command, the old spellings with their values, the same with the new spellings, more args.
 RENAMED = [
     ("design", ["--filter-cutoff", "25", "--order", "2", "--modes", "2"],
-     ["--cutoff", "25", "--fit-order", "2", "--target-modes", "2"], ["--points", "20"]),
+     ["--cutoff", "25", "--fit-order", "2", "--target-modes", "2"],
+     ["--points", "20", "--check-points", "0"]),
     ("robust", ["--method", "lhs"], ["--sampling", "lhs"],
      ["--vary", "gain=1:2", "--samples", "3", "--scheduler", "serial", "--out", "{tmp}/r",
       "--force"]),

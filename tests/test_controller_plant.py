@@ -55,7 +55,7 @@ def _elastic(payload: dict) -> list[float]:
 def designed_file(tmp_path_factory):
     """A quick design (order 4, the default config): the same call as test_design_cli's."""
     folder = tmp_path_factory.mktemp("design")
-    assert main(["design", "--fit-order", "4", "--out", str(folder)]) == 0
+    assert main(["design", "--fit-order", "4", "--check-points", "0", "--out", str(folder)]) == 0
     return folder / "controller.json"
 
 

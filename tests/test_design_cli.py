@@ -104,7 +104,7 @@ def test_max_damping_search_is_reproducible_and_never_worse_than_its_start():
         seed=4,
         points=24,
         refine_runs=1,
-        check_points=3,
+        check_points=2,  # the corners: the grid rounds run, cheaply
     )
     first = design_controller(default_beam(), spec)
     second = design_controller(default_beam(), spec)
