@@ -54,40 +54,30 @@ def card(config, controller_file, laws, vary, points, axes, out_dir, force, as_j
     and a computation delay, each over every loop of the design set, for each design."""
     from waveabsorb.cli.controller_plant import experiment_study
     from waveabsorb.controllers.designed import load_controller
-    from waveabsorb.experiment.rig import _controller_zpk, build_rig
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.serialize import dumps, jsonable
-    from waveabsorb.robust.card import robustness_card
-    from waveabsorb.robust.models import discrete_controller
+    from waveabsorb.report.serialize_design import card_document
+    from waveabsorb.robust.card import experiment_cards
 
     if out_dir is not None:
         check_outputs(out_dir, (CARD_JSON, CARD_SVG), force)
     designed = None if controller_file is None else load_controller(controller_file)
     study = experiment_study(config, designed)  # a controller file's plant (its rig)
     dt = study.experiment.hardware.dt
-    designs = {}
     if designed is not None:
         designed.check_ts(dt, what=f"the rig's sampling period {dt!r} s", remedy="another rig")
-        designs[controller_file] = discrete_controller(designed.zpk, dt)
-    rig = build_rig(study.beam, study.experiment)
-    for law in laws or ("sqrt-filter",):
-        gain = rig.gains[law]
-        designs[f"{law} (gain {gain:.3g})"] = _controller_zpk(rig, law) * gain
-    cards = {
-        label: robustness_card(study.beam, zpk, study.experiment, axes=tuple(axes) or None,
-                               vary=tuple(vary) or None, points=points)
-        for label, zpk in designs.items()
-    }  # fmt: skip
+    cards = experiment_cards(
+        study.beam, designed, study.experiment, tuple(laws) or ("sqrt-filter",),
+        axes=tuple(axes) or None, vary=tuple(vary) or None, points=points,
+    )  # fmt: skip
+    if designed is not None:  # the controller first, the laws it is compared with after
+        cards = {designed.source: cards.pop(designed.source), **cards}
     first = next(iter(cards.values()))
     document = {
         "dt_s": dt,
         "set": {"parameters": list(first.set_names), "loops": jsonable(first.set_values)},
-        "designs": [
-            {"label": label, "limits": [jsonable(a) | {"bounded_low": a.bounded_low,
-                                                       "bounded_high": a.bounded_high}
-                                        for a in c.limits]}
-            for label, c in cards.items()
-        ],
+        "designs": [{"label": label, "limits": card_document(c)["limits"]}
+                    for label, c in cards.items()],
     }  # fmt: skip
     if out_dir is not None:
         from waveabsorb.report.card_figure import card_figure
@@ -110,7 +100,9 @@ def card(config, controller_file, laws, vary, points, axes, out_dir, force, as_j
 
 
 def _end(value: float, bounded: bool) -> str:
-    return f"{value:.4g}" if bounded else f"{value:.4g} (search edge)"
+    from waveabsorb.robust.card import end_text
+
+    return end_text(value, bounded, f"{value:.4g}")
 
 
 def _loops(card) -> str:

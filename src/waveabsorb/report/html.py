@@ -294,8 +294,10 @@ def _cards(report: Report) -> str:
     if report.cards is None:
         return ""
 
+    from waveabsorb.robust.card import end_text
+
     def end(value: float, bounded: bool) -> str:
-        return _g(value, 4) if bounded else f"{_g(value, 4)} (search edge)"
+        return end_text(value, bounded, _g(value, 4))
 
     rows = [[escape(label), escape(a.name), end(a.low, a.bounded_low), end(a.high, a.bounded_high)]
             for label, card in report.cards.items() for a in card.limits]  # fmt: skip

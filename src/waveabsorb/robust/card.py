@@ -284,18 +284,30 @@ def design_card(beam, design, experiment=None) -> RobustnessCard:
     return robustness_card(beam, controller, experiment, vary=vary)
 
 
-def experiment_cards(beam, designed=None, experiment=None) -> dict[str, RobustnessCard]:
-    """The cards of the experiment's √s + filter at its 6-dB gain and, when given, of a
+def experiment_cards(
+    beam, designed=None, experiment=None, laws: tuple[str, ...] = ("sqrt-filter",), **options
+) -> dict[str, RobustnessCard]:
+    """The cards of the experiment's ``laws`` at their 6-dB gains and, when given, of a
     designed controller (a :class:`~waveabsorb.controllers.designed.DesignedController`,
-    matched at the rig's T), over the design set: label → card (the report's section)."""
+    matched at the rig's T, labelled by its file), over the design set: label → card.
+    ``options`` are :func:`robustness_card`'s (``axes``, ``vary``, ``points``)."""
     from waveabsorb.experiment.rig import _controller_zpk, build_rig
     from waveabsorb.robust.models import discrete_controller
 
     rig = build_rig(beam, experiment)
-    gain = rig.gains["sqrt-filter"]
-    controllers = {f"sqrt-filter (gain {gain:.3g})": _controller_zpk(rig, "sqrt-filter") * gain}
+    controllers = {}
+    for law in laws:
+        gain = rig.gains[law]
+        controllers[f"{law} (gain {gain:.3g})"] = _controller_zpk(rig, law) * gain
     if designed is not None:
         label = designed.source or "designed"
         controllers[label] = discrete_controller(designed.zpk, rig.hardware.dt)
-    return {label: robustness_card(beam, zpk, experiment, vary=None)
+    options.setdefault("vary", None)
+    return {label: robustness_card(beam, zpk, experiment, **options)
             for label, zpk in controllers.items()}  # fmt: skip
+
+
+def end_text(value: float, bounded: bool, number: str) -> str:
+    """An interval's end as text (``number`` its formatted value): marked where the search
+    range ended with every loop still stable."""
+    return number if bounded else f"{number} (search edge)"
