@@ -8,7 +8,7 @@ import math
 MAX_ELEMENTS_PER_MEMBER = 2000
 MAX_MEMBERS = 5000
 MAX_COORDINATE_M = 1e6
-"""|x_m|, |y_m| at most (m): a member's length keeps ≥ 10 digits of its 1e-6-m minimum."""
+"""|x_m|, |y_m|, |z_m| at most (m): a member's length keeps ≥ 10 digits of its 1e-6-m minimum."""
 LENGTH_RANGE_M = (1e-6, 1e4)
 """A member's length and its finite elements' (m): the beam's element range."""
 MAX_ELEMENT_RATIO = 1000.0

@@ -1,11 +1,20 @@
-"""A planar structure: nodes, members (beams carrying bending and axial waves), supports,
-joints, lumped masses and controlled joints.
+"""A structure: nodes, members (beams carrying bending, axial and, in 3-D, torsional
+waves), supports, joints, lumped masses and controlled joints.
 
 Plain frozen dataclasses, validated once on construction; every error is a ``ValueError``
 naming the node or member. SI units, the unit in every field name. A member's local x
-axis runs from its ``start`` node to its ``end`` node; its DOFs at each end are the axial
-displacement u, the transverse displacement w (local y) and the rotation θ (counter-
-clockwise, the same in local and global axes).
+axis runs from its ``start`` node to its ``end`` node.
+
+*Planar* (every node at z = 0, no member with the 3-D keys): the DOFs at each member end are
+the axial displacement u, the transverse displacement w (local y) and the rotation θ
+(counter-clockwise, the same in local and global axes).
+
+*3-D* (a node off z = 0 or a member with the 3-D keys; then every member needs them): the
+NASTRAN CBAR convention. A member's ``orientation`` v lies in its local x–y plane: local
+z = unit(x × v), y = z × x. ``second_moment_z_m4`` is bending in the local x–y plane (about
+local z), ``second_moment_y_m4`` in the local x–z plane (about local y); St-Venant torsion
+G·J with torsional inertia ρ(I_y + I_z) per length. Each node has the translations and
+rotations about global x, y, z (:mod:`waveabsorb.structure.space`).
 """
 
 from __future__ import annotations
@@ -14,179 +23,27 @@ import math
 from dataclasses import dataclass, field
 
 from waveabsorb.structure.bounds import (
-    AXIAL_RIGIDITY_RANGE_N,
-    FLEXURAL_RIGIDITY_RANGE_N_M2,
     LENGTH_RANGE_M,
-    LINEAR_DENSITY_RANGE_KG_M,
-    MAX_COORDINATE_M,
     MAX_ELEMENT_RATIO,
-    MAX_ELEMENTS_PER_MEMBER,
-    MAX_LUMPED,
     MAX_MEMBERS,
-    _finite,
-    _identifier,
-    _in_range,
-    _positive,
     split_elements,
 )
-
-SUPPORTS = ("clamped", "pinned", "free")
-"""``clamped``: u = v = θ = 0; ``pinned``: u = v = 0; ``free``: no constraint."""
-JOINTS = ("rigid", "pinned")
-"""``rigid``: the members at the node share one rotation; ``pinned``: each member end turns
-on its own (a hinge); translations are shared either way."""
-ACTUATOR_KINDS = ("moment", "force")
-"""``moment``: a moment on the member end's rotation, sensing the rotation at the sensor
-point; ``force``: a force along the member axis at its end, sensing the axial displacement
-there (an active strut end)."""
-
-
-@dataclass(frozen=True)
-class Node:
-    """A point of the structure at (x_m, y_m) (m) with its support and joint kind."""
-
-    id: str
-    x_m: float
-    y_m: float
-    support: str = "free"
-    joint: str = "rigid"
-
-    def __post_init__(self) -> None:
-        _identifier(self.id, "node id")
-        for name in ("x_m", "y_m"):
-            value = _finite(getattr(self, name), f"node {self.id!r} {name}")
-            if abs(value) > MAX_COORDINATE_M:
-                raise ValueError(
-                    f"node {self.id!r} {name} = {value:g} m must be within ±{MAX_COORDINATE_M:g} m"
-                )
-            object.__setattr__(self, name, value)
-        if self.support not in SUPPORTS:
-            raise ValueError(f"node {self.id!r}: support must be one of {SUPPORTS}")
-        if self.joint not in JOINTS:
-            raise ValueError(f"node {self.id!r}: joint must be one of {JOINTS}")
-
-
-@dataclass(frozen=True)
-class Member:
-    """A uniform Euler–Bernoulli beam with axial rigidity between two nodes.
-
-    Attributes
-    ----------
-    youngs_modulus_pa, second_moment_m4, area_m2, density_kg_m3
-        E (Pa), I (m⁴), A (m²), ρ (kg/m³): EI (N·m²), EA (N), ρA (kg/m).
-    elements
-        Finite elements of this member in the FE model (the exact model needs none).
-    id
-        A name; ``"START-END"`` by default.
-    """
-
-    start: str
-    end: str
-    youngs_modulus_pa: float
-    second_moment_m4: float
-    area_m2: float
-    density_kg_m3: float
-    elements: int = 8
-    id: str = ""
-
-    def __post_init__(self) -> None:
-        for name in ("start", "end"):
-            _identifier(getattr(self, name), f"member {name}")
-        if not self.id:
-            object.__setattr__(self, "id", f"{self.start}-{self.end}")
-        _identifier(self.id, "member id", 201)
-        for name in ("youngs_modulus_pa", "second_moment_m4", "area_m2", "density_kg_m3"):
-            object.__setattr__(
-                self, name, _positive(getattr(self, name), f"member {self.id!r} {name}")
-            )
-        what = f"member {self.id!r}:"
-        _in_range(self.flexural_rigidity_n_m2, FLEXURAL_RIGIDITY_RANGE_N_M2,
-                  f"{what} EI = youngs_modulus_pa × second_moment_m4", "N·m²")  # fmt: skip
-        _in_range(self.axial_rigidity_n, AXIAL_RIGIDITY_RANGE_N,
-                  f"{what} EA = youngs_modulus_pa × area_m2", "N")  # fmt: skip
-        _in_range(self.linear_density_kg_m, LINEAR_DENSITY_RANGE_KG_M,
-                  f"{what} ρA = density_kg_m3 × area_m2", "kg/m")  # fmt: skip
-        if isinstance(self.elements, bool) or not isinstance(self.elements, int):
-            raise ValueError(f"member {self.id!r} elements must be an integer")
-        if not 1 <= self.elements <= MAX_ELEMENTS_PER_MEMBER:
-            raise ValueError(
-                f"member {self.id!r} elements must be in 1..{MAX_ELEMENTS_PER_MEMBER} "
-                f"(got {self.elements})"
-            )
-
-    @property
-    def flexural_rigidity_n_m2(self) -> float:
-        return self.youngs_modulus_pa * self.second_moment_m4
-
-    @property
-    def axial_rigidity_n(self) -> float:
-        return self.youngs_modulus_pa * self.area_m2
-
-    @property
-    def linear_density_kg_m(self) -> float:
-        return self.density_kg_m3 * self.area_m2
-
-
-@dataclass(frozen=True)
-class NodeMass:
-    """A rigid lumped mass (kg) with rotary inertia (kg·m²) at a node."""
-
-    node: str
-    mass_kg: float
-    rotary_inertia_kg_m2: float = 0.0
-
-    def __post_init__(self) -> None:
-        _identifier(self.node, "lumped mass node")
-        for name in ("mass_kg", "rotary_inertia_kg_m2"):
-            value = _finite(getattr(self, name), f"lumped mass at {self.node!r} {name}")
-            if not 0.0 <= value <= MAX_LUMPED:
-                raise ValueError(
-                    f"lumped mass at {self.node!r} {name} must be in 0 … {MAX_LUMPED:g} "
-                    f"(got {value:g})"
-                )
-            object.__setattr__(self, name, value)
-
-
-@dataclass(frozen=True)
-class Actuator:
-    """A controlled joint: an actuator on ``member``'s end at ``node``.
-
-    ``sensor_offset_m`` = 0 is a collocated sensor; > 0 puts it on the member that far from
-    the node (a noncollocated sensor). ``gain`` is the controller gain κ (N·m·s^½/rad for a
-    moment, N·s/m for a force); ``None``: designed from the joint's scattering problem.
-    """
-
-    node: str
-    member: str
-    kind: str = "moment"
-    sensor_offset_m: float = 0.0
-    gain: float | None = None
-
-    def __post_init__(self) -> None:
-        _identifier(self.node, "actuator node")
-        _identifier(self.member, f"actuator at node {self.node!r}: member")
-        if self.kind not in ACTUATOR_KINDS:
-            raise ValueError(
-                f"actuator at node {self.node!r}: kind must be one of {ACTUATOR_KINDS}"
-            )
-        offset = _finite(self.sensor_offset_m, f"actuator at node {self.node!r} sensor_offset_m")
-        if offset < 0.0:
-            raise ValueError(f"actuator at node {self.node!r}: sensor_offset_m must be ≥ 0")
-        if offset > 0.0 and self.kind == "force":
-            raise ValueError(
-                f"actuator at node {self.node!r}: sensor_offset_m applies to a moment "
-                "actuator (a force actuator senses the axial displacement at its joint)"
-            )
-        object.__setattr__(self, "sensor_offset_m", offset)
-        if self.gain is not None:
-            object.__setattr__(
-                self, "gain", _positive(self.gain, f"actuator at {self.node!r} gain")
-            )
+from waveabsorb.structure.parts import (  # noqa: F401  (re-exported)
+    ACTUATOR_KINDS,
+    JOINTS,
+    SPATIAL_KEYS,
+    STEEP,
+    SUPPORTS,
+    Actuator,
+    Member,
+    Node,
+    NodeMass,
+)
 
 
 @dataclass(frozen=True)
 class Structure:
-    """A validated planar frame or truss (see the module docstring).
+    """A validated planar or 3-D frame or truss (see the module docstring).
 
     Raises
     ------
@@ -237,6 +94,7 @@ class Structure:
             if member.start == member.end or self.member_length_m(member) == 0.0:
                 raise ValueError(f"member {member.id!r} has zero length")
         object.__setattr__(self, "_members", members)
+        self._check_spatial()
         self._check_lengths()
         used = {n for m in self.members for n in (m.start, m.end)}
         for node in self.nodes:
@@ -263,6 +121,16 @@ class Structure:
                     f"{member.id!r} is given twice (two controllers on one DOF)"
                 )
             placed.add(where)
+            if self.is_spatial and actuator.kind == "moment" and actuator.axis is None:
+                raise ValueError(
+                    f"actuator at node {actuator.node!r}: a moment actuator of a 3-D "
+                    "structure needs its axis = [ax, ay, az]"
+                )
+            if not self.is_spatial and actuator.axis is not None:
+                raise ValueError(
+                    f"actuator at node {actuator.node!r}: axis applies to a 3-D structure "
+                    "(a planar one's moments are about z)"
+                )
             length = self.member_length_m(member)
             if actuator.sensor_offset_m >= length:
                 raise ValueError(
@@ -271,6 +139,26 @@ class Structure:
                 )
             if actuator.sensor_offset_m > 0.0:
                 self._check_sensor_split(actuator, member, length)
+
+    @property
+    def is_spatial(self) -> bool:
+        """A 3-D structure: a node off z = 0 or a member with the 3-D keys."""
+        return any(m.is_spatial for m in self.members) or any(n.z_m != 0.0 for n in self.nodes)
+
+    def _check_spatial(self) -> None:
+        if not self.is_spatial:
+            return
+        reason = next(
+            (f"member {m.id!r} has them" for m in self.members if m.is_spatial),
+            next((f"node {n.id!r} has z_m = {n.z_m:g} m" for n in self.nodes if n.z_m), ""),
+        )
+        for member in self.members:
+            if not member.is_spatial:
+                raise ValueError(
+                    f"member {member.id!r} lacks the 3-D keys {', '.join(SPATIAL_KEYS)}: the "
+                    f"structure is 3-D ({reason}), so every member needs them"
+                )
+            self.local_axes(member)  # refuses a member along its orientation vector
 
     def _element_lengths(self) -> tuple[float, float]:
         lengths = [self.member_length_m(m) / m.elements for m in self.members]
@@ -354,7 +242,30 @@ class Structure:
 
     def member_length_m(self, member: Member) -> float:
         a, b = self.node(member.start), self.node(member.end)
-        return math.hypot(b.x_m - a.x_m, b.y_m - a.y_m)
+        return math.hypot(b.x_m - a.x_m, b.y_m - a.y_m, b.z_m - a.z_m)
+
+    def local_axes(self, member: Member):
+        """A 3-D member's local axes ``(3, 3)``: rows x, y, z in global components
+        (module docstring; the default orientation is :data:`STEEP`'s)."""
+        import numpy as np
+
+        a, b = self.node(member.start), self.node(member.end)
+        x = np.array([b.x_m - a.x_m, b.y_m - a.y_m, b.z_m - a.z_m])
+        x /= np.linalg.norm(x)
+        if member.orientation is None:
+            v = np.array([1.0, 0.0, 0.0] if abs(x[2]) > STEEP else [0.0, 0.0, 1.0])
+        else:
+            v = np.asarray(member.orientation, dtype=float)
+        z = np.cross(x, v)
+        norm = np.linalg.norm(z)
+        # 1e-6 of |v|: within 0.06° of the axis the local y, z axes are set by rounding
+        if norm <= 1e-6 * np.linalg.norm(v):
+            raise ValueError(
+                f"member {member.id!r} is parallel to its orientation vector "
+                f"{list(map(float, v))} (it must lie off the member's axis)"
+            )
+        z /= norm
+        return np.array([x, np.cross(z, x), z])
 
     def direction(self, member: Member) -> tuple[float, float]:
         """cos and sin of the angle of the member's local x axis."""
@@ -364,11 +275,27 @@ class Structure:
 
     @property
     def rigid_body_modes(self) -> int:
-        """Rigid-body motions the supports leave free (0, 1, 2 or 3); mechanisms of pinned
-        joints are not counted here (the FE stiffness shows them)."""
+        """Rigid-body motions the supports leave free (0 … 3 planar, 0 … 6 in 3-D);
+        mechanisms of pinned joints are not counted here (the FE stiffness shows them)."""
         import numpy as np
 
         rows = []
+        if self.is_spatial:
+            for node in self.nodes:
+                # 3-D rigid motion: u = a + c × r, rotation c
+                r = (node.x_m, node.y_m, node.z_m)
+                if node.support in ("clamped", "pinned"):
+                    for axis in range(3):
+                        row = [0.0] * 6
+                        row[axis] = 1.0
+                        e = np.zeros(3)
+                        e[axis] = 1.0
+                        row[3:] = np.cross(r, e)  # (c × r)·e = c·(r × e)
+                        rows.append(row)
+                if node.support == "clamped" and node.joint == "rigid":
+                    rows += [[0.0] * 3 + [1.0 if i == k else 0.0 for i in range(3)]
+                             for k in range(3)]  # fmt: skip
+            return 6 - (int(np.linalg.matrix_rank(np.array(rows))) if rows else 0)
         for node in self.nodes:
             # planar rigid motion: u = a − c·y, v = b + c·x, θ = c
             if node.support in ("clamped", "pinned"):

@@ -26,6 +26,8 @@ import numpy as np
 from waveabsorb.beam.exact_segment import unit_segment_stiffness
 from waveabsorb.structure.description import Structure
 from waveabsorb.structure.dofs import JointDofs, joint_dofs
+from waveabsorb.structure.space_exact import KEYS as SPACE_KEYS
+from waveabsorb.structure.space_exact import space_member_stiffness, space_properties
 
 CHUNK = 128
 """Frequencies per batch of dense global matrices: small enough that a batch stays in cache
@@ -63,9 +65,17 @@ class ExactFrame:
     structure: Structure
     joints: JointDofs
 
+    @property
+    def spatial(self) -> bool:
+        """A 3-D structure (12×12 members, :mod:`waveabsorb.structure.space_exact`)."""
+        return self.structure.is_spatial
+
     @cached_property
     def _properties(self) -> dict[str, np.ndarray]:
         members = self.structure.members
+        if self.spatial:
+            p = space_properties(members, self.joints.lengths_m)
+            return {**p, "ei": np.minimum(p["ei_y"], p["ei_z"])}
         return {
             "ei": np.array([m.flexural_rigidity_n_m2 for m in members]),
             "ea": np.array([m.axial_rigidity_n for m in members]),
@@ -77,6 +87,12 @@ class ExactFrame:
     def _lumped(self) -> np.ndarray:
         """Diagonal lumped mass/inertia over the joint DOFs, ``(n_dof,)``."""
         out = np.zeros(self.joints.n_dof)
+        if self.spatial:
+            for lumped in self.structure.lumped_masses:
+                k = self.structure.node_number(lumped.node)
+                out[self.joints.node_dofs[k][self.joints.node_dofs[k] >= 0]] += lumped.mass_kg
+                out[self.joints.node_rotations[k][0]] += lumped.rotary_inertia_kg_m2
+            return out
         for lumped in self.structure.lumped_masses:
             dof = self.joints.node_dofs[self.structure.node_number(lumped.node)]
             for d, value in zip(
@@ -97,13 +113,14 @@ class ExactFrame:
         n = self.joints.n_dof
         dofs = self.joints.member_dofs
         t = self.joints.transformation()
+        size = t.shape[1]  # local DOFs per member: 6 planar, 12 in 3-D
         weight = t[:, :, None, :, None] * t[:, None, :, None, :]  # [m, a, b, i, j]
         m, a, b, i, j = np.nonzero(weight)
         rows, cols = dofs[m, i], dofs[m, j]
         keep = (rows >= 0) & (cols >= 0)
         target = (rows * n + cols)[keep]
         order = np.argsort(target, kind="stable")
-        source = ((m * 6 + a) * 6 + b)[keep][order]
+        source = ((m * size + a) * size + b)[keep][order]
         values = weight[m, a, b, i, j][keep][order]
         target = target[order]
         starts = np.flatnonzero(np.r_[True, target[1:] != target[:-1]])
@@ -117,14 +134,17 @@ class ExactFrame:
     def _distinct(self) -> tuple[dict[str, np.ndarray], np.ndarray]:
         """Properties of the distinct members (a truss repeats a few), and each member's one."""
         p = self._properties
-        table = np.column_stack([p["ei"], p["ea"], p["rho_a"], p["length"]])
+        keys = SPACE_KEYS if self.spatial else ("ei", "ea", "rho_a", "length")
+        table = np.column_stack([p[k] for k in keys])
         unique, inverse = np.unique(table, axis=0, return_inverse=True)
-        keys = ("ei", "ea", "rho_a", "length")
         return {k: unique[:, i] for i, k in enumerate(keys)}, inverse.ravel()
 
     def member_stiffness(self, s: np.ndarray) -> np.ndarray:
-        """Local member dynamic stiffness ``(nfreq, n_members, 6, 6)`` at complex s (rad/s)."""
+        """Local member dynamic stiffness ``(nfreq, n_members, 6, 6)`` (3-D: 12×12) at
+        complex s (rad/s)."""
         distinct, inverse = self._distinct
+        if self.spatial:
+            return space_member_stiffness(distinct, s)[:, inverse]
         return self._stiffness(distinct, s)[:, inverse]
 
     @staticmethod
@@ -221,7 +241,12 @@ def exact_frame(structure: Structure) -> ExactFrame:
     ValueError
         No free joint DOF, or more than :data:`MAX_DOFS`.
     """
-    joints = joint_dofs(structure)
+    if structure.is_spatial:
+        from waveabsorb.structure.space import space_dofs
+
+        joints = space_dofs(structure)
+    else:
+        joints = joint_dofs(structure)
     if joints.n_dof == 0:
         raise ValueError(
             f"structure {structure.name!r} has no free joint DOFs (its supports fix every "

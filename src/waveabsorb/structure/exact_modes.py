@@ -22,6 +22,7 @@ import numpy as np
 from waveabsorb.beam.exact_modes import isolate_modes
 from waveabsorb.beam.exact_segment import clamped_count
 from waveabsorb.structure.exact import ExactFrame
+from waveabsorb.structure.space_exact import space_clamped_count
 
 MAX_MODES = 500
 _RELATIVE_TOLERANCE = 1e-13
@@ -79,8 +80,11 @@ def _reach_m(structure, lengths: np.ndarray) -> float:
 
 
 def member_clamped_count(frame: ExactFrame, omega: np.ndarray) -> np.ndarray:
-    """Σ over members of J₀(ω) (bending + axial clamped–clamped frequencies below each ω)."""
+    """Σ over members of J₀(ω) (bending + axial clamped–clamped frequencies below each ω;
+    in 3-D both bending planes, axial and torsion)."""
     p = frame._properties
+    if frame.spatial:
+        return space_clamped_count(p, omega)
     omega = np.asarray(omega, dtype=float)[:, None]
     beta_l = (omega**2 * p["rho_a"] / p["ei"]) ** 0.25 * p["length"]
     axial = omega * p["length"] * np.sqrt(p["rho_a"] / p["ea"]) / np.pi

@@ -17,10 +17,10 @@ import numpy as np
 
 from waveabsorb.beam.fe import element_mass, element_stiffness
 from waveabsorb.structure.description import Structure
-from waveabsorb.structure.dofs import JointDofs, joint_dofs
+from waveabsorb.structure.dofs import joint_dofs
+from waveabsorb.structure.fe_model import MAX_FE_ELEMENTS, FrameFE
+from waveabsorb.structure.space_fe import assemble_space_frame
 
-MAX_FE_ELEMENTS = 200_000
-"""Finite elements of a structure at most (600,000 DOFs; assembly and ARPACK in seconds)."""
 _AXIAL = (0, 3)
 _BENDING = (1, 2, 4, 5)
 
@@ -45,49 +45,17 @@ def frame_element_matrices(member, lengths_m: np.ndarray) -> tuple[np.ndarray, n
     return k, m
 
 
-@dataclass(frozen=True)
-class FrameFE:
-    """Assembled FE model of a structure.
-
-    Attributes
-    ----------
-    structure
-        The description it was built from.
-    stiffness, mass
-        K and M of the free DOFs, SciPy CSC sparse arrays ``(n_dof, n_dof)``.
-    joints
-        The joint DOF numbering (the first ``joints.n_dof`` FE DOFs).
-    member_nodes
-        For each member, ``(elements + 1, 3)`` FE DOF numbers of its nodes from start to
-        end in global ``[U, V, Θ]`` (−1: fixed).
-    """
-
-    structure: Structure
-    stiffness: object
-    mass: object
-    joints: JointDofs
-    member_nodes: tuple[np.ndarray, ...]
-
-    @property
-    def n_dof(self) -> int:
-        return int(self.stiffness.shape[0])
-
-    def joint_vector(self, joint_vector: np.ndarray) -> np.ndarray:
-        """A load/selection vector over the joint DOFs, padded to all FE DOFs."""
-        joint_vector = np.asarray(joint_vector, dtype=float)
-        out = np.zeros((self.n_dof, *joint_vector.shape[1:]))
-        out[: self.joints.n_dof] = joint_vector
-        return out
-
-
 def assemble_frame(structure: Structure) -> FrameFE:
     """Sparse K and M of ``structure`` (see the module docstring).
 
     Lumped masses add m to U and V and the rotary inertia to Θ of their node (at a pinned
-    joint: to the first member end's rotation).
+    joint: to the first member end's rotation). A 3-D structure is assembled by
+    :func:`~waveabsorb.structure.space_fe.assemble_space_frame`.
     """
     from scipy.sparse import coo_array
 
+    if structure.is_spatial:
+        return assemble_space_frame(structure)
     total = sum(m.elements for m in structure.members)
     if total > MAX_FE_ELEMENTS:
         raise ValueError(
@@ -187,6 +155,10 @@ that size. Measured (one core): eigh at 1,500 DOFs 1.0 processor s, the eigenval
 def fe_dof_count(structure: Structure) -> int:
     """The FE model's DOFs, without assembling it."""
     interior = sum(m.elements - 1 for m in structure.members)
+    if structure.is_spatial:
+        from waveabsorb.structure.space import space_dofs
+
+        return space_dofs(structure).n_dof + 6 * interior
     return joint_dofs(structure).n_dof + 3 * interior
 
 

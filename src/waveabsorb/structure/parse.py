@@ -10,6 +10,7 @@ from dataclasses import MISSING, fields
 
 from waveabsorb.structure.description import (
     MAX_MEMBERS,
+    SPATIAL_KEYS,
     Actuator,
     Member,
     Node,
@@ -33,6 +34,8 @@ def _entry(kind, data: object, where: str):
     for key in data:
         if key not in known:
             raise ValueError(f"{where}: unknown key {key!r} (known: {', '.join(sorted(known))})")
+    if kind is Member and "second_moment_m4" not in data and any(k in data for k in SPATIAL_KEYS):
+        data = {**data, "second_moment_m4": None}  # a 3-D member gives I_y and I_z
     for f in fields(kind):
         if f.name.startswith("_") or f.name in data:
             continue
