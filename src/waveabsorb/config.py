@@ -208,7 +208,7 @@ def default_beam() -> Beam:
     return load_study().beam
 
 
-STRUCTURE_PRESETS = ("fss-members", "lframe", "truss10")
+STRUCTURE_PRESETS = ("fss-members", "lframe", "truss10", "minimast", "truss3d-100")
 """Built-in structures (``preset:lframe``, ``preset:truss10``; see
 :mod:`waveabsorb.structure.presets`; ``preset:fss-members``: the FSS beam as a chain of
 one-element members). The beam presets stay beams."""

@@ -242,9 +242,13 @@ JSON keys: modes, placements (nodes, min_damping, damping per mode), best first.
     "--kind", type=click.Choice(["moment", "force"]), default="moment", show_default=True,
     help="Actuator at each joint.",
 )  # fmt: skip
+@click.option(
+    "--axis", metavar="AX,AY,AZ", default=None,
+    help="A 3-D structure's moment direction (global), for every candidate.",
+)  # fmt: skip
 @scheduler_option("serial")
 @json_option
-def placement(config, candidates, actuators, count, kind, scheduler, as_json) -> None:
+def placement(config, candidates, actuators, count, kind, axis, scheduler, as_json) -> None:
     """Which joints of the structure in CONFIG to control: every set of --actuators joints
     among --candidates, each designed joint by joint, ranked by the smallest closed-loop
     damping of the first --count modes (exact model).
@@ -264,10 +268,12 @@ def placement(config, candidates, actuators, count, kind, scheduler, as_json) ->
             param_hint="--candidates",
         )
     nodes = [n for n in nodes if n]
+    direction = None if axis is None else _axis_option(axis)
     with _placement_progress(as_json) as progress:
         results = placement_study(
-            structure, nodes, actuators, count, kind=kind, scheduler=scheduler, progress=progress
-        )
+            structure, nodes, actuators, count, kind=kind, scheduler=scheduler, progress=progress,
+            axis=direction,
+        )  # fmt: skip
     document = placement_document(results, count)
     if as_json:
         print_json(document)
@@ -275,6 +281,22 @@ def placement(config, candidates, actuators, count, kind, scheduler, as_json) ->
     rows = [(", ".join(p.nodes), p.score, *p.damping) for p in results]
     columns = ["joints", "min_damping"] + [f"mode {k + 1}" for k in range(count)]
     print_table(f"{structure.name}: placements, best first", columns, rows)
+
+
+def _axis_option(text: str) -> tuple[float, float, float]:
+    """``--axis AX,AY,AZ`` as three finite numbers, not all zero."""
+    import math
+
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(map(math.isfinite, values)) or not any(values):
+        raise click.BadParameter(
+            f"{text!r} is not three finite numbers, not all zero (e.g. 0,1,0)",
+            param_hint="--axis",
+        )
+    return values
 
 
 def duration_text(seconds: float) -> str:

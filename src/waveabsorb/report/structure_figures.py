@@ -28,6 +28,8 @@ def mode_shapes_png(modes: StructureModes) -> bytes:
     controlled joints (red squares)."""
     structure = modes.structure
     fe = assemble_frame(structure)
+    if structure.is_spatial:
+        return _space_mode_shapes_png(modes, fe)
     xy = _node_xy(structure)
     width = np.ptp([p[0] for p in xy.values()])
     height = np.ptp([p[1] for p in xy.values()])
@@ -60,6 +62,61 @@ def mode_shapes_png(modes: StructureModes) -> bytes:
         axis.set_title(f"mode {k + 1}: {modes.fe_rad_s[k] / (2 * np.pi):.4g} Hz", fontsize="small")
         axis.set_xticks([])
         axis.set_yticks([])
+    fig.suptitle(f"{_literal(structure.name)}: FE mode shapes (□ controlled joints, ▲ supports)")
+    return _png(fig)
+
+
+def _space_translations(structure, fe, shape: np.ndarray) -> list[np.ndarray]:
+    """Per member, the global translations ``(elements + 1, 3)`` of its FE nodes in one
+    mode: the joints' from their global DOFs, the interior nodes' turned from local axes."""
+    joints = fe.joints
+
+    def joint(node_id: str) -> np.ndarray:
+        dofs = joints.node_dofs[structure.node_number(node_id)]
+        return np.where(dofs >= 0, shape[dofs], 0.0)
+
+    out = []
+    for m, (member, nodes) in enumerate(zip(structure.members, fe.member_nodes, strict=True)):
+        local = np.where(nodes[:, :3] >= 0, shape[nodes[:, :3]], 0.0)
+        moved = local @ joints.axes[m]  # rows: local → global
+        moved[0], moved[-1] = joint(member.start), joint(member.end)
+        out.append(moved)
+    return out
+
+
+def _space_mode_shapes_png(modes: StructureModes, fe) -> bytes:
+    """3-D mode shapes: the undeformed frame (grey), each mode's deformed FE shape
+    (straight between FE nodes), supports (▲) and controlled joints (red squares)."""
+    structure = modes.structure
+    where = {n.id: np.array([n.x_m, n.y_m, n.z_m]) for n in structure.nodes}
+    points = np.array(list(where.values()))
+    span = max(float(np.ptp(points, axis=0).max()), 1e-9)
+    shown = min(MODES_SHOWN, modes.fe_shapes.shape[1])
+    fig, axes = _figure(1, figsize=(3.4 * shown, 3.8))
+    fig.delaxes(axes)
+    for k in range(shown):
+        axis = fig.add_subplot(1, shown, k + 1, projection="3d")
+        shape = modes.fe_shapes[:, k]
+        moved = _space_translations(structure, fe, shape)
+        largest = max(float(np.abs(d).max()) for d in moved)
+        scale = 0.1 * span / max(largest, 1e-300)
+        for member, d in zip(structure.members, moved, strict=True):
+            a, b = where[member.start], where[member.end]
+            t = np.linspace(0.0, 1.0, d.shape[0])[:, None]
+            line = a + t * (b - a)
+            axis.plot(*line.T, color="0.75", lw=0.8)
+            axis.plot(*(line + scale * d).T, color="tab:blue", lw=1.2)
+        fixed = np.array([where[n.id] for n in structure.nodes if n.support != "free"])
+        if fixed.size:
+            axis.scatter(*fixed.T, marker="^", color="k", s=20)
+        for actuator in structure.actuators:
+            axis.scatter(*where[actuator.node], marker="s", s=50, facecolors="none",
+                         edgecolors="tab:red", linewidths=2)  # fmt: skip
+        axis.set_box_aspect(np.maximum(np.ptp(points, axis=0), 0.05 * span))
+        axis.set_title(f"mode {k + 1}: {modes.fe_rad_s[k] / (2 * np.pi):.4g} Hz", fontsize="small")
+        axis.set_xticks([])
+        axis.set_yticks([])
+        axis.set_zticks([])
     fig.suptitle(f"{_literal(structure.name)}: FE mode shapes (□ controlled joints, ▲ supports)")
     return _png(fig)
 

@@ -74,9 +74,13 @@ def reference_gain(structure: Structure, node_id: str, kind: str) -> float:
 
 def _local_fraction(structure, actuator, omega, gain) -> float:
     if actuator.kind == "moment":
-        impedance = moment_impedance(lambda s: gain * np.sqrt(s))
+        impedance = moment_impedance(lambda s: gain * np.sqrt(s), actuator.axis)
     else:
-        axis = structure.direction(structure.member(actuator.member))
+        member = structure.member(actuator.member)
+        if structure.is_spatial:
+            axis = tuple(structure.local_axes(member)[0])
+        else:
+            axis = structure.direction(member)
         impedance = force_impedance(lambda s: gain * s, axis)
     scattering = joint_scattering(structure, actuator.node, omega, impedance)
     return float(np.mean(scattering.absorbed_fraction()))

@@ -41,6 +41,17 @@ from waveabsorb.structure.parts import (  # noqa: F401  (re-exported)
 )
 
 
+def _direction(axis) -> tuple[float, ...] | None:
+    """A 3-D moment axis as a unit vector of positive leading sign, to 9 digits: two
+    actuators about one axis on one member end are one DOF; about two axes, two."""
+    if axis is None:
+        return None
+    a = [float(c) for c in axis]
+    norm = math.sqrt(sum(c * c for c in a))
+    lead = next(c for c in a if abs(c) > 1e-12 * norm)
+    return tuple(round(c / norm * math.copysign(1.0, lead), 9) for c in a)
+
+
 @dataclass(frozen=True)
 class Structure:
     """A validated planar or 3-D frame or truss (see the module docstring).
@@ -63,6 +74,7 @@ class Structure:
     actuators: tuple[Actuator, ...] = ()
     _index: dict = field(init=False, compare=False, repr=False, hash=False)
     _members: dict = field(init=False, compare=False, repr=False, hash=False)
+    _spatial: bool = field(init=False, compare=False, repr=False, hash=False, default=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not 1 <= len(self.name) <= 200:
@@ -114,7 +126,7 @@ class Structure:
                     f"actuator at node {actuator.node!r}: member {member.id!r} does not end "
                     f"there (it joins {member.start!r} and {member.end!r})"
                 )
-            where = (actuator.node, actuator.member, actuator.kind)
+            where = (actuator.node, actuator.member, actuator.kind, _direction(actuator.axis))
             if where in placed:
                 raise ValueError(
                     f"actuator at node {actuator.node!r}: a {actuator.kind} actuator on member "
@@ -143,10 +155,12 @@ class Structure:
     @property
     def is_spatial(self) -> bool:
         """A 3-D structure: a node off z = 0 or a member with the 3-D keys."""
-        return any(m.is_spatial for m in self.members) or any(n.z_m != 0.0 for n in self.nodes)
+        return self._spatial
 
     def _check_spatial(self) -> None:
-        if not self.is_spatial:
+        spatial = any(m.is_spatial for m in self.members) or any(n.z_m for n in self.nodes)
+        object.__setattr__(self, "_spatial", spatial)
+        if not spatial:
             return
         reason = next(
             (f"member {m.id!r} has them" for m in self.members if m.is_spatial),

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from waveabsorb.structure.description import Structure
+from waveabsorb.structure.space import SpaceDofs, space_actuator_vectors, space_dofs
 
 
 @dataclass(frozen=True)
@@ -51,8 +52,11 @@ class JointDofs:
         return t
 
 
-def joint_dofs(structure: Structure) -> JointDofs:
-    """Number the joint DOFs of ``structure`` (see the module docstring)."""
+def joint_dofs(structure: Structure) -> JointDofs | SpaceDofs:
+    """Number the joint DOFs of ``structure`` (see the module docstring; a 3-D structure's
+    are :func:`~waveabsorb.structure.space.space_dofs`)."""
+    if structure.is_spatial:
+        return space_dofs(structure)
     counter = 0
     node_dofs = np.full((len(structure.nodes), 3), -1, dtype=np.intp)
     member_dofs = np.full((len(structure.members), 6), -1, dtype=np.intp)
@@ -109,6 +113,8 @@ def actuator_vectors(
     node (a rigid joint's or the sensor's own node). Force: a unit force along the member
     axis (local +x) at its end; output the axial displacement there.
     """
+    if structure.is_spatial:
+        return space_actuator_vectors(structure, dofs, sensor_nodes)
     b = np.zeros((dofs.n_dof, len(structure.actuators)))
     c = np.zeros_like(b)
     for k, actuator in enumerate(structure.actuators):

@@ -50,6 +50,19 @@ def axial_entries(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.where(small, 1.0 + z2 / 3.0, coth), np.where(small, 1.0 - z2 / 6.0, csch)
 
 
+def _bending_denominator(p, ei: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """2e^(−z)(1 − cos z cosh z), z = (−s²ρAL⁴/EI)^¼ (bounded form)."""
+    z = np.sqrt(np.sqrt(-(s * s) * (p["rho_a"] * p["length"] ** 4 / ei)))
+    return 2.0 * np.exp(-z) - np.cos(z) * (1.0 + np.exp(-2.0 * z))
+
+
+def _rod_denominator(z: np.ndarray) -> np.ndarray:
+    """sinh(z)/z (its series where |z| is tiny)."""
+    small = np.abs(z) < _AXIAL_SERIES
+    safe = np.where(small, 1.0, z)
+    return np.where(small, 1.0 + z * z / 6.0, np.sinh(safe) / safe)
+
+
 @dataclass(frozen=True)
 class ExactFrame:
     """The exact model of a structure (see the module docstring).
@@ -170,19 +183,20 @@ class ExactFrame:
     def member_denominators(self, s: np.ndarray) -> np.ndarray:
         """Entire functions whose zeros are the members' clamped–clamped poles of D(s),
         ``(nfreq, n_members, 2)``: bending 2e^(−z)(1 − cos z cosh z) (z = (−s²ρAL⁴/EI)^¼,
-        bounded form) and axial sinh(z)/z (z = sL/c). det D(s) times their product is
+        bounded form) and axial sinh(z)/z (z = sL/c); in 3-D ``(…, 4)``: both bending
+        planes, axial and torsion. det D(s) times their product is
         free of poles, so Newton's method on it is not repelled by a member pole next to
         a root (:mod:`waveabsorb.structure.closed_loop`)."""
         p = self._properties
         s = np.asarray(s, dtype=complex)[:, None]
-        q = -(s * s) * (p["rho_a"] * p["length"] ** 4 / p["ei"])
-        z = np.sqrt(np.sqrt(q))
-        bending = 2.0 * np.exp(-z) - np.cos(z) * (1.0 + np.exp(-2.0 * z))
+        if self.spatial:  # both bending planes, axial and torsion
+            return np.stack([_bending_denominator(p, p["ei_y"], s),
+                             _bending_denominator(p, p["ei_z"], s),
+                             _rod_denominator(s * p["length"] * np.sqrt(p["rho_a"] / p["ea"])),
+                             _rod_denominator(s * p["length"] * np.sqrt(p["rho_ip"] / p["gj"]))],
+                            axis=-1)  # fmt: skip
         za = s * p["length"] * np.sqrt(p["rho_a"] / p["ea"])
-        small = np.abs(za) < _AXIAL_SERIES
-        safe = np.where(small, 1.0, za)
-        axial = np.where(small, 1.0 + za * za / 6.0, np.sinh(safe) / safe)
-        return np.stack([bending, axial], axis=-1)
+        return np.stack([_bending_denominator(p, p["ei"], s), _rod_denominator(za)], axis=-1)
 
     def dynamic_stiffness(self, s: np.ndarray) -> np.ndarray:
         """Global dynamic stiffness D(s) over the free joint DOFs, ``(nfreq, n, n)``."""
@@ -241,12 +255,7 @@ def exact_frame(structure: Structure) -> ExactFrame:
     ValueError
         No free joint DOF, or more than :data:`MAX_DOFS`.
     """
-    if structure.is_spatial:
-        from waveabsorb.structure.space import space_dofs
-
-        joints = space_dofs(structure)
-    else:
-        joints = joint_dofs(structure)
+    joints = joint_dofs(structure)
     if joints.n_dof == 0:
         raise ValueError(
             f"structure {structure.name!r} has no free joint DOFs (its supports fix every "

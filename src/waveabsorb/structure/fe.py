@@ -155,11 +155,8 @@ that size. Measured (one core): eigh at 1,500 DOFs 1.0 processor s, the eigenval
 def fe_dof_count(structure: Structure) -> int:
     """The FE model's DOFs, without assembling it."""
     interior = sum(m.elements - 1 for m in structure.members)
-    if structure.is_spatial:
-        from waveabsorb.structure.space import space_dofs
-
-        return space_dofs(structure).n_dof + 6 * interior
-    return joint_dofs(structure).n_dof + 3 * interior
+    per_node = 6 if structure.is_spatial else 3
+    return joint_dofs(structure).n_dof + per_node * interior
 
 
 def check_all_modes(structure: Structure) -> None:

@@ -102,19 +102,67 @@ def truss10(elements: int = 4, bays: int = 10) -> Structure:
     return Structure(f"truss{bays}", tuple(nodes), tuple(members), tip, actuators)
 
 
+def _tube(outer_m: float, wall_m: float) -> dict[str, float]:
+    """An aluminium circular tube (E 70 GPa, G 26.3 GPa: ν = 0.33; ρ 2700 kg/m³): A, I, J = 2I."""
+    r, q = outer_m / 2.0, outer_m / 2.0 - wall_m
+    second = np.pi / 4.0 * (r**4 - q**4)
+    area = float(np.pi * (r * r - q * q))
+    second = float(second)
+    return dict(youngs_modulus_pa=70e9, second_moment_m4=None, area_m2=area,
+                density_kg_m3=2700.0, shear_modulus_pa=26.3e9, second_moment_y_m4=second,
+                second_moment_z_m4=second, torsion_constant_m4=2 * second)  # fmt: skip
+
+
+def truss3d(bays: int = 22, elements: int = 1, name: str | None = None) -> Structure:
+    """A 3-longeron space truss after NASA's Mini-MAST: ``bays`` bays of 1 m along z, an
+    equilateral cross-section of 1.4 m sides, rigid joints, clamped at its three base
+    nodes, 5 kg at each tip node. Per bay: three longerons (25 × 1.5 mm aluminium tubes),
+    three battens closing the bay's top triangle and one diagonal per face (20 × 1 mm):
+    9 members a bay. Controlled joints: one moment actuator at a tip node about the
+    truss's x axis, on its longeron, and an active strut (force) on the first diagonal."""
+    radius = 1.4 / np.sqrt(3.0)
+    angles = np.pi / 2.0 + 2.0 * np.pi * np.arange(3) / 3.0
+    corner = radius * np.column_stack([np.cos(angles), np.sin(angles)])
+    longeron, light = _tube(0.025, 0.0015), _tube(0.020, 0.001)
+    nodes = [Node(f"N{k}_{c}", float(corner[c, 0]), float(corner[c, 1]),
+                  "clamped" if k == 0 else "free", z_m=float(k))
+             for k in range(bays + 1) for c in range(3)]  # fmt: skip
+    members = []
+    for k in range(bays):
+        for c in range(3):
+            below, above, beside = f"N{k}_{c}", f"N{k + 1}_{c}", f"N{k + 1}_{(c + 1) % 3}"
+            members.append(Member(below, above, elements=elements, **longeron))
+            members.append(Member(above, beside, elements=elements, **light))
+            members.append(Member(below, beside, elements=elements, **light))
+    tip = tuple(NodeMass(f"N{bays}_{c}", 5.0, 0.0) for c in range(3))
+    actuators = (
+        Actuator(f"N{bays}_0", f"N{bays - 1}_0-N{bays}_0", "moment", axis=(1.0, 0.0, 0.0)),
+        Actuator("N1_1", "N0_0-N1_1", "force"),
+    )
+    label = name or f"truss3d-{bays}"
+    return Structure(label, tuple(nodes), tuple(members), tip, actuators)
+
+
 def structure_preset(name: str) -> Structure:
-    """A built-in structure by name: ``lframe`` or ``truss10`` (``fss`` is the beam preset
-    made a structure by the config layer, :func:`waveabsorb.config.load_structure`)."""
+    """A built-in structure by name: ``lframe``, ``truss10``, ``minimast`` (a 22-bay space
+    truss, 198 members) or ``truss3d-100`` (the same, 100 bays); ``fss`` is the beam preset
+    made a structure by the config layer, :func:`waveabsorb.config.load_structure`."""
     if name == "lframe":
         return lframe()
     if name == "truss10":
         return truss10()
+    if name == "minimast":
+        return truss3d(22, name="minimast")
+    if name == "truss3d-100":
+        return truss3d(100)
     raise ValueError(f"unknown structure preset {name!r} (available: {', '.join(PRESETS)})")
 
 
-PRESETS = ("lframe", "truss10")
+PRESETS = ("lframe", "truss10", "minimast", "truss3d-100")
 
 
 def node_positions(structure: Structure) -> np.ndarray:
-    """(n_nodes, 2) coordinates (m)."""
+    """(n_nodes, 2) coordinates (m); a 3-D structure's ``(n_nodes, 3)``."""
+    if structure.is_spatial:
+        return np.array([[n.x_m, n.y_m, n.z_m] for n in structure.nodes])
     return np.array([[n.x_m, n.y_m] for n in structure.nodes])

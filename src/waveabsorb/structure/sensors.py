@@ -34,6 +34,7 @@ def with_sensor_nodes(structure: Structure) -> tuple[Structure, tuple[str, ...]]
             _unused(f"{actuator.node}~s{k}", taken),
             a.x_m + t * (b.x_m - a.x_m),
             a.y_m + t * (b.y_m - a.y_m),
+            z_m=a.z_m + t * (b.z_m - a.z_m),
         )
         nodes.append(sensor)
         near_elements, far_elements = split_elements(member.elements, t)

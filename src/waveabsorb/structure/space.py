@@ -122,3 +122,45 @@ def space_dofs(structure: Structure) -> SpaceDofs:
                     transforms[m, local + 4, g + 6] = transforms[m, local + 5, g + 7] = 1.0
     return SpaceDofs(member_dofs, transforms, node_dofs, tuple(rotations), counter, axes,
                      lengths)  # fmt: skip
+
+
+def space_actuator_vectors(
+    structure: Structure, dofs: SpaceDofs, sensor_nodes
+) -> tuple[np.ndarray, np.ndarray]:
+    """Input and output vectors of a 3-D structure's actuators, ``(n_dof, n_act)`` each.
+
+    Moment: a unit moment about the actuator's ``axis`` a on its member's end, the work
+    conjugate of that end's rotation about a (Tᵀ·R a over the end's global entries: at a
+    rigid joint the joint's Θ, at a ball joint the member end's own rotation); output the
+    rotation about a at the sensor node (the same end when collocated, the sensor node's Θ
+    otherwise). Force: a unit force along the member's local +x at its end; output the
+    displacement along it.
+    """
+    b = np.zeros((dofs.n_dof, len(structure.actuators)))
+    c = np.zeros_like(b)
+    for k, actuator in enumerate(structure.actuators):
+        m = structure.member_number(actuator.member)
+        member = structure.members[m]
+        end = 0 if member.start == actuator.node else 1
+        entries = dofs.member_dofs[m, END_GLOBAL * end : END_GLOBAL * (end + 1)]
+        rows = dofs.transforms[m, 6 * end : 6 * end + 6, END_GLOBAL * end : END_GLOBAL * (end + 1)]
+        if actuator.kind == "moment":
+            axis = np.asarray(actuator.axis, dtype=float)
+            axis /= np.linalg.norm(axis)
+            vector = rows[3:].T @ (dofs.axes[m] @ axis)  # over the end's 8 entries
+        else:
+            vector = rows[:3].T @ np.array([1.0, 0.0, 0.0])
+        keep = entries >= 0
+        np.add.at(b[:, k], entries[keep], vector[keep])
+        sensor = sensor_nodes[k]
+        if actuator.kind == "force" or sensor == actuator.node:
+            c[:, k] = b[:, k]
+        else:
+            rotation, basis = dofs.node_rotations[structure.node_number(sensor)]
+            c[rotation, k] = basis.T @ axis
+    if np.any(~b.any(axis=0)):
+        k = int(np.flatnonzero(~b.any(axis=0))[0])
+        raise ValueError(
+            f"actuator at node {structure.actuators[k].node!r} acts on a DOF its support removes"
+        )
+    return b, c

@@ -151,21 +151,26 @@ class Placement:
         return float(self.damping.min())
 
 
-def _actuator_at(structure: Structure, node: str, kind: str) -> Actuator:
+def _actuator_at(structure: Structure, node: str, kind: str, axis=None) -> Actuator:
     member = next(m for m in structure.members if node in (m.start, m.end))
-    return Actuator(node, member.id, kind)
+    return Actuator(node, member.id, kind, axis=axis if kind == "moment" else None)
 
 
-def _evaluate(structure: Structure, nodes, kind, count, band) -> Placement:
-    trial = replace(structure, actuators=tuple(_actuator_at(structure, n, kind) for n in nodes))
+def _evaluate(structure: Structure, nodes, kind, count, band, axis=None) -> Placement:
+    actuators = tuple(_actuator_at(structure, n, kind, axis) for n in nodes)
+    trial = replace(structure, actuators=actuators)
     controllers = design_controllers(trial, band)
     loop = closed_loop(trial, controllers, count, fe=False)
     return Placement(tuple(nodes), loop.exact_damping)
 
 
-def placement_sets(structure: Structure, candidates, actuators: int, kind: str = "moment") -> int:
+def placement_sets(
+    structure: Structure, candidates, actuators: int, kind: str = "moment", axis=None
+) -> int:
     """Check a placement study's candidates and actuator count before any work; returns the
-    number of placements, C(len(candidates), actuators), without listing them.
+    number of placements, C(len(candidates), actuators), without listing them. ``axis``: the
+    global direction of a 3-D structure's moment actuators (required there, refused on a
+    planar structure or with force actuators).
 
     Raises
     ------
@@ -196,13 +201,19 @@ def placement_sets(structure: Structure, candidates, actuators: int, kind: str =
             ) from None
     if kind not in ("moment", "force"):
         raise ValueError(f"kind must be 'moment' or 'force' (got {kind!r})")
+    if axis is not None and (kind != "moment" or not structure.is_spatial):
+        raise ValueError("axis applies to the moment actuators of a 3-D structure")
+    if axis is None and kind == "moment" and structure.is_spatial:
+        raise ValueError(
+            f"axis: {structure.name!r} is 3-D; its moment actuators need an axis [ax, ay, az]"
+        )
     for node in candidates:  # an actuator there must act on a DOF the supports leave free
         if structure.node(node).joint != "rigid":
             raise ValueError(
                 f"candidates: {node!r} is a pinned joint; the local design (joint scattering) "
                 "is built for rigid joints"
             )
-        trial = replace(structure, actuators=(_actuator_at(structure, node, kind),))
+        trial = replace(structure, actuators=(_actuator_at(structure, node, kind, axis),))
         try:
             _signals(trial, joint_dofs(trial))
         except ValueError:
@@ -241,6 +252,7 @@ def placement_study(
     kind: str = "moment",
     scheduler: str = "serial",
     progress: Progress | None = None,
+    axis=None,
 ) -> tuple[Placement, ...]:
     """Enumerate every set of ``actuators`` joints among ``candidates``; each set gets its
     local designs (ideal √s) and its exact closed loop; best first by the smallest damping
@@ -252,7 +264,8 @@ def placement_study(
     is always evaluated here (its time is what an estimate of the whole study can use), the
     others where the scheduler says.
 
-    ``progress`` (see :data:`Progress`) is told how far the study is.
+    ``progress`` (see :data:`Progress`) is told how far the study is. ``axis``: a 3-D
+    structure's moment direction (:func:`placement_sets`).
 
     Raises
     ------
@@ -266,7 +279,7 @@ def placement_study(
 
     check_scheduler(scheduler)  # a malformed address, even where one placement runs here
     candidates = tuple(candidates)
-    total = placement_sets(structure, candidates, actuators, kind)
+    total = placement_sets(structure, candidates, actuators, kind, axis)
     check_loop_size(structure)
     omega = natural_frequencies(exact_frame(structure), count)
     band = (float(omega[0] / BAND_MARGIN), float(omega[-1] * BAND_MARGIN))
@@ -275,17 +288,17 @@ def placement_study(
 
     def first(workers: int) -> list[Placement]:  # timed by ``progress``, here in any case
         report(0, total, workers)
-        result = [_evaluate(structure, next(sets), kind, count, band)]
+        result = [_evaluate(structure, next(sets), kind, count, band, axis)]
         report(1, total, workers)
         return result
 
     if scheduler == "serial" or total == 1:
         results = first(1)
         for nodes in sets:
-            results.append(_evaluate(structure, nodes, kind, count, band))
+            results.append(_evaluate(structure, nodes, kind, count, band, axis))
             report(len(results), total, 1)
     else:
-        job = (kind, count, band)
+        job = (kind, count, band, axis)
         results = _distributed(scheduler, structure, sets, total, job, first, report)
     return tuple(sorted(results, key=lambda p: -p.score))
 
@@ -296,14 +309,21 @@ def _distributed(scheduler: str, structure, sets, total, job, first, report) -> 
 
     from waveabsorb.robust.execute import dask_client
 
-    kind, count, band = job
+    kind, count, band, axis = job
     with dask_client(scheduler, total - 1) as client:
         workers = max(1, sum(client.nthreads().values()))
         results = first(workers)
         rest = list(sets)
         n = len(rest)
         futures = client.map(
-            _evaluate, [structure] * n, rest, [kind] * n, [count] * n, [band] * n, pure=False
+            _evaluate,
+            [structure] * n,
+            rest,
+            [kind] * n,
+            [count] * n,
+            [band] * n,
+            [axis] * n,
+            pure=False,
         )
         for done, _ in enumerate(as_completed(futures), start=2):
             report(done, total, workers)

@@ -22,50 +22,14 @@ absorbs from incoming propagating waves a is ‖a‖² − ‖S_pp a‖².
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from waveabsorb.structure.description import Structure
+from waveabsorb.structure.scattering import JointScattering, scatter
+from waveabsorb.structure.space_waves import space_joint_scattering
 
 WAVES = ("axial", "bending", "evanescent")
 """Wave order per member in S (rows: outgoing, columns: incoming)."""
-
-
-@dataclass(frozen=True)
-class JointScattering:
-    """Scattering at one joint, ``matrix`` ``(nfreq, 3N, 3N)`` in member order (``members``),
-    three waves each (:data:`WAVES`); ``propagating`` indexes the power-carrying waves."""
-
-    node: str
-    members: tuple[str, ...]
-    omega_rad_s: np.ndarray
-    matrix: np.ndarray
-    load_matrix: np.ndarray | None = None
-    """Outgoing waves per unit load on the joint's free DOFs, ``(nfreq, 3N, n_free)``."""
-    displacement_waves: np.ndarray | None = None
-    """Joint displacement per unit incoming wave, ``(nfreq, n_free, 3N)``."""
-    displacement_load: np.ndarray | None = None
-    """Joint displacement per unit load, ``(nfreq, n_free, n_free)``."""
-    free: tuple[int, ...] = ()
-    """Which of [U, V, Θ] the joint's support leaves free."""
-
-    @property
-    def propagating(self) -> np.ndarray:
-        n = len(self.members)
-        return np.array([3 * m + w for m in range(n) for w in (0, 1)])
-
-    @property
-    def power_matrix(self) -> np.ndarray:
-        """S restricted to propagating waves, ``(nfreq, 2N, 2N)``."""
-        p = self.propagating
-        return self.matrix[:, p[:, None], p[None, :]]
-
-    def absorbed_fraction(self) -> np.ndarray:
-        """Fraction of incident power absorbed for equal power in every propagating incident
-        wave, ``(nfreq,)``: 1 − ‖S_pp‖²_F / 2N."""
-        s = self.power_matrix
-        return 1.0 - (np.abs(s) ** 2).sum(axis=(1, 2)) / s.shape[-1]
 
 
 def _member_waves(member, omega: np.ndarray, sign: float):
@@ -112,7 +76,8 @@ def joint_scattering(
         Positive angular frequencies (rad/s), ``(nfreq,)``.
     impedance
         Optional callable ``omega → (nfreq, 3, 3)`` added joint impedance on [U, V, Θ]
-        (controllers), or ``None`` for a passive joint.
+        (controllers; 3-D: ``(nfreq, 6, 6)`` on [U, Θ]), or ``None`` for a passive joint.
+        A 3-D structure's joint: :func:`~waveabsorb.structure.space_waves.space_joint_scattering`.
 
     Raises
     ------
@@ -125,6 +90,8 @@ def joint_scattering(
     node = structure.node(node_id)
     if node.joint != "rigid":
         raise ValueError(f"node {node_id!r}: joint scattering is built for rigid joints")
+    if structure.is_spatial:
+        return space_joint_scattering(structure, node, omega, impedance)
     ends = [m for m in structure.members if node_id in (m.start, m.end)]
     nf = omega.size
     s = 1j * omega
@@ -137,38 +104,26 @@ def joint_scattering(
     if impedance is not None:
         z_joint = z_joint + impedance(omega)
     free = {"clamped": [], "pinned": [2], "free": [0, 1, 2]}[node.support]
-    n = len(ends)
-    total = z_joint[:, free][:, :, free]
-    rhs = np.zeros((nf, len(free), 3 * n), dtype=complex)
     parts = []
-    for m, member in enumerate(ends):
+    for member in ends:
         c, sn = structure.direction(member)
         if member.end == node_id:
             c, sn = -c, -sn
         rotation = np.array([[c, sn, 0.0], [-sn, c, 0.0], [0.0, 0.0, 1.0]])[:, free]
-        phi_out, psi_out = _member_waves(member, omega, -1.0)
-        phi_in, psi_in = _member_waves(member, omega, +1.0)
-        phi_out_inv = np.linalg.inv(phi_out)
-        z_member = psi_out @ phi_out_inv  # end force of outgoing waves per end displacement
-        total = total + rotation.T @ z_member @ rotation
-        rhs[:, :, 3 * m : 3 * m + 3] = -rotation.T @ (psi_in - z_member @ phi_in)
-        parts.append((rotation, phi_out_inv, phi_in))
-    compliance = np.linalg.inv(total) if free else np.zeros((nf, 0, 0), dtype=complex)
-    q = compliance @ rhs  # (nf, n_free, 3N): joint displacement per unit incoming wave
-    matrix = np.zeros((nf, 3 * n, 3 * n), dtype=complex)
-    load = np.zeros((nf, 3 * n, len(free)), dtype=complex)
-    for m, (rotation, phi_out_inv, phi_in) in enumerate(parts):
-        block = rotation @ q  # member end displacement per incoming wave
-        block[:, :, 3 * m : 3 * m + 3] -= phi_in
-        matrix[:, 3 * m : 3 * m + 3] = phi_out_inv @ block
-        load[:, 3 * m : 3 * m + 3] = phi_out_inv @ (rotation @ compliance)
-    return JointScattering(
-        node_id, tuple(m.id for m in ends), omega, matrix, load, q, compliance, tuple(free)
-    )
+        waves = (_member_waves(member, omega, -1.0), _member_waves(member, omega, +1.0))
+        parts.append((rotation, *waves))
+    return scatter(node_id, tuple(m.id for m in ends), omega, z_joint[:, free][:, :, free],
+                   parts, tuple(free))  # fmt: skip
 
 
-def moment_impedance(law) -> object:
-    """Joint impedance of a moment actuator M = −C(s)Θ, for :func:`joint_scattering`."""
+def moment_impedance(law, axis=None) -> object:
+    """Joint impedance of a moment actuator M = −C(s)Θ, for :func:`joint_scattering`; in
+    3-D (``axis`` a = (ax, ay, az) given), M = −C(s)(a·Θ)a on the joint's [U, Θ]."""
+    if axis is not None:
+        a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+        block = np.zeros((6, 6))
+        block[3:, 3:] = np.outer(a, a)
+        return lambda omega: law(1j * omega)[:, None, None] * block[None]
 
     def impedance(omega: np.ndarray) -> np.ndarray:
         out = np.zeros((omega.size, 3, 3), dtype=complex)
@@ -178,9 +133,14 @@ def moment_impedance(law) -> object:
     return impedance
 
 
-def force_impedance(law, axis: tuple[float, float]) -> object:
-    """Joint impedance of a force actuator F = −C(s)(e·q)e along a member axis e."""
-    e = np.array([axis[0], axis[1], 0.0])
+def force_impedance(law, axis) -> object:
+    """Joint impedance of a force actuator F = −C(s)(e·q)e along a member axis e
+    (``(ex, ey)`` planar on [U, V, Θ]; ``(ex, ey, ez)`` in 3-D on [U, Θ])."""
+    if len(axis) == 3:
+        e = np.zeros(6)
+        e[:3] = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    else:
+        e = np.array([axis[0], axis[1], 0.0])
 
     def impedance(omega: np.ndarray) -> np.ndarray:
         return law(1j * omega)[:, None, None] * np.outer(e, e)[None]
