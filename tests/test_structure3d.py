@@ -240,3 +240,26 @@ def test_fe_axial_and_torsional_error_falls_as_h_squared():
     e_coarse, e_fine = (coarse - exact) / exact, (fine - exact) / exact
     assert e_coarse.max() < 2e-3
     assert np.all(e_fine > 0) and np.all(e_coarse / e_fine > 3.5)
+
+
+def test_the_band_count_equals_the_dense_eigenvalue_count(monkeypatch):
+    """Above BANDED_FROM joint DOFs the count comes from LDLᵀ pivots on the band (Sylvester's
+    inertia); it must equal the dense eigenvalues' count, and the frequencies the dense
+    path's, on a 25-bay space truss (450 DOFs)."""
+    import waveabsorb.structure.exact_modes as exact_modes
+    from waveabsorb.structure.banded import BANDED_FROM, ldl_pivots
+    from waveabsorb.structure.presets import truss3d
+
+    frame = exact_frame(truss3d(25))
+    assert frame.n_dof >= BANDED_FROM and frame.band.bandwidth < 40
+    omega = np.geomspace(0.5, 800.0, 60)
+    dense = (np.linalg.eigvalsh(frame.dynamic_stiffness(1j * omega).real) < 0).sum(axis=1)
+    pivots = ldl_pivots(frame.band_stiffness(omega))
+    np.testing.assert_array_equal((pivots < 0).sum(axis=1), dense)
+    sign, log = np.linalg.slogdet(frame.dynamic_stiffness(1j * omega).real)
+    np.testing.assert_array_equal(np.prod(np.sign(pivots), axis=1), sign)
+    np.testing.assert_allclose(np.log(np.abs(pivots)).sum(axis=1), log, rtol=1e-10)
+    banded = natural_frequencies(frame, 6)
+    monkeypatch.setattr(exact_modes, "BANDED_FROM", 10**9)
+    np.testing.assert_allclose(banded, natural_frequencies(exact_frame(truss3d(25)), 6), rtol=1e-11)
+    assert banded[0] == pytest.approx(banded[1], rel=1e-10)  # the section's symmetry: a pair

@@ -24,6 +24,7 @@ from functools import cached_property
 import numpy as np
 
 from waveabsorb.beam.exact_segment import unit_segment_stiffness
+from waveabsorb.structure.banded import BandLayout, band_layout
 from waveabsorb.structure.description import Structure
 from waveabsorb.structure.dofs import JointDofs, joint_dofs
 from waveabsorb.structure.space_exact import KEYS as SPACE_KEYS
@@ -198,10 +199,44 @@ class ExactFrame:
         za = s * p["length"] * np.sqrt(p["rho_a"] / p["ea"])
         return np.stack([_bending_denominator(p, p["ei"], s), _rod_denominator(za)], axis=-1)
 
+    @cached_property
+    def band(self) -> BandLayout:
+        """Where the global matrix's entries go in band storage
+        (:mod:`~waveabsorb.structure.banded`)."""
+        return band_layout(self.n_dof, self._assembly[3])
+
+    def band_stiffness(self, omega_rad_s: np.ndarray) -> np.ndarray:
+        """The real D(ω) in lower band storage in the band's DOF order,
+        ``(nfreq, n, b + 1)`` (``[f, j, d]`` = D[j + d, j])."""
+        omega = np.atleast_1d(np.asarray(omega_rad_s, dtype=float))
+        layout = self.band
+        n, width = self.n_dof, layout.bandwidth + 1
+        local = self.member_stiffness(1j * omega).real.reshape(omega.size, -1)
+        source, values, starts, _ = self._assembly
+        sums = np.add.reduceat(local[:, source] * values, starts, axis=1)
+        keep = layout.targets >= 0
+        out = np.zeros((omega.size, n * width))
+        out[:, layout.targets[keep]] = sums[:, keep]
+        out[:, layout.diagonal] -= (omega * omega)[:, None] * self._lumped
+        return out.reshape(omega.size, n, width)
+
     def dynamic_stiffness(self, s: np.ndarray) -> np.ndarray:
-        """Global dynamic stiffness D(s) over the free joint DOFs, ``(nfreq, n, n)``."""
+        """Global dynamic stiffness D(s) over the free joint DOFs, ``(nfreq, n, n)``.
+
+        Raises
+        ------
+        ValueError
+            More than :data:`MAX_DOFS` joint DOFs (dense; the natural frequencies of a
+            larger model use :meth:`band_stiffness`).
+        """
         s = np.atleast_1d(np.asarray(s, dtype=complex))
         n = self.n_dof
+        if n > MAX_DOFS:
+            raise ValueError(
+                f"structure {self.structure.name!r} has {n:,} joint DOFs; the exact response "
+                f"and closed loop take at most {MAX_DOFS:,} (dense matrices; its natural "
+                "frequencies are counted on the band)"
+            )
         local = self.member_stiffness(s).reshape(s.size, -1)
         source, values, starts, targets = self._assembly
         sums = np.add.reduceat(local[:, source] * values, starts, axis=1)
@@ -243,8 +278,12 @@ class ExactFrame:
 
 
 MAX_DOFS = 1500
-"""Joint DOFs of the exact model at most: its global matrices are dense, n² per frequency
-(1500 DOFs: 36 MB per frequency, 0.5 s per eigenvalue count)."""
+"""Joint DOFs of the exact response and closed loop at most: their global matrices are
+dense, n² per frequency (1500 DOFs: 36 MB per frequency, 0.5 s per eigenvalue count)."""
+MAX_BANDED_DOFS = 20_000
+"""Joint DOFs of the exact model at most: its natural frequencies are counted on the band
+(:mod:`waveabsorb.structure.banded`; a 20,000-DOF truss of bandwidth 35 holds 6 MB per
+frequency)."""
 
 
 def exact_frame(structure: Structure) -> ExactFrame:
@@ -262,9 +301,9 @@ def exact_frame(structure: Structure) -> ExactFrame:
             "joint): the exact model follows the joints; free one, or split a member at a "
             "free node"
         )
-    if joints.n_dof > MAX_DOFS:
+    if joints.n_dof > MAX_BANDED_DOFS:
         raise ValueError(
-            f"structure {structure.name!r} has {joints.n_dof} joint DOFs; the exact model "
-            f"takes at most {MAX_DOFS} (its matrices are dense)"
+            f"structure {structure.name!r} has {joints.n_dof:,} joint DOFs; the exact model "
+            f"takes at most {MAX_BANDED_DOFS:,}"
         )
     return ExactFrame(structure, joints)

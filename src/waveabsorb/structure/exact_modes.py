@@ -21,6 +21,7 @@ import numpy as np
 
 from waveabsorb.beam.exact_modes import isolate_modes
 from waveabsorb.beam.exact_segment import clamped_count
+from waveabsorb.structure.banded import BANDED_FROM, ldl_pivots
 from waveabsorb.structure.exact import ExactFrame
 from waveabsorb.structure.space_exact import space_clamped_count
 
@@ -97,8 +98,14 @@ def mode_count(frame: ExactFrame, omega_rad_s: np.ndarray) -> np.ndarray:
     omega = np.atleast_1d(np.asarray(omega_rad_s, dtype=float))
     if omega.ndim != 1 or not np.all(np.isfinite(omega)) or np.any(omega <= 0.0):
         raise ValueError(f"omega_rad_s must be positive and finite (got {omega_rad_s!r})")
-    matrix = frame.dynamic_stiffness(1j * omega).real
-    negative = (np.linalg.eigvalsh(matrix) < 0.0).sum(axis=1)
+    if frame.n_dof >= BANDED_FROM:  # Sylvester's inertia from the band's LDLᵀ pivots
+        parts = np.array_split(omega, -(-omega.size // 64))
+        negative = np.concatenate(
+            [(ldl_pivots(frame.band_stiffness(part)) < 0.0).sum(axis=1) for part in parts]
+        )
+    else:
+        matrix = frame.dynamic_stiffness(1j * omega).real
+        negative = (np.linalg.eigvalsh(matrix) < 0.0).sum(axis=1)
     return member_clamped_count(frame, omega) + negative
 
 
@@ -128,7 +135,10 @@ def natural_frequencies(frame: ExactFrame, count: int) -> np.ndarray:
                 f"{min(low, lower):.3g} rad/s (a rigid-body motion or a mechanism)"
             )
         low = lower
-    static = np.abs(np.linalg.eigvalsh(frame.dynamic_stiffness(np.array([1j * low])).real[0]))
+    if frame.n_dof >= BANDED_FROM:  # the pivots' spread stands for the eigenvalues'
+        static = np.abs(ldl_pivots(frame.band_stiffness(np.array([low])))[0])
+    else:
+        static = np.abs(np.linalg.eigvalsh(frame.dynamic_stiffness(np.array([1j * low])).real[0]))
     if static.min() < _SINGULAR * static.max():
         raise ValueError(
             f"structure {frame.structure.name!r} is not supported: its stiffness is singular "
@@ -159,6 +169,9 @@ def natural_frequencies(frame: ExactFrame, count: int) -> np.ndarray:
 
 def _determinant(frame: ExactFrame, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Sign and log|det D(ω)| of the real global matrix (no overflow)."""
+    if frame.n_dof >= BANDED_FROM:
+        pivots = ldl_pivots(frame.band_stiffness(omega))
+        return np.prod(np.sign(pivots), axis=1), np.log(np.abs(pivots)).sum(axis=1)
     return np.linalg.slogdet(frame.dynamic_stiffness(1j * omega).real)
 
 
