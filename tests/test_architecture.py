@@ -26,6 +26,7 @@ LAYERS = (
     "experiment",
     "robust",
     "structure",  # frames and trusses: FE, exact (W–W), joint waves, decentralized control
+    "io",  # readers of external formats (NASTRAN decks) → the structure layer's description
     "calibrate",  # model updating to measured modes (beam, experiment, robust's names)
     "config",  # TOML → Beam and the experiment's settings (pydantic data)
     "report",

@@ -142,6 +142,13 @@ def read_config(path: str | Path | None = None) -> tuple[str, str, str]:
     if path_text.startswith("preset:"):
         name = path_text.removeprefix("preset:")
         return preset_text(name), f"preset {name}", path_text
+    from waveabsorb.io import is_deck
+
+    if is_deck(path_text):
+        raise ConfigError(
+            f"{path_text}: a NASTRAN deck describes a structure: modes, exact, design, loop, "
+            "run and placement take it; this command needs a [beam] config"
+        )
     text, source = _config_text(path)
     return text, source, "standard input" if path_text == "-" else path_text
 
@@ -214,14 +221,26 @@ STRUCTURE_PRESETS = ("fss-members", "lframe", "truss10")
 one-element members). The beam presets stay beams."""
 
 
-def load_structure(path: str | Path | None):
-    """The structure of a config with a ``[structure]`` table, or ``None`` for a beam config.
+def load_structure(
+    path: str | Path | None,
+    *,
+    actuators: str | Path | None = None,
+    ignore_unsupported: bool = False,
+):
+    """The structure of a config with a ``[structure]`` table or of a NASTRAN deck, or
+    ``None`` for a beam config.
 
     Parameters
     ----------
     path
-        A TOML file, ``preset:lframe`` / ``preset:truss10``, ``-`` or a pipe (read once: the
-        beam loader gets the same text), or ``None`` / a beam preset (taken as beams).
+        A TOML file, a NASTRAN bulk data deck (``.bdf``, ``.dat``, ``.nas``; read by
+        :func:`waveabsorb.io.nastran.read_nastran`), ``preset:lframe`` / ``preset:truss10``,
+        ``-`` or a pipe (read once: the beam loader gets the same text), or ``None`` / a
+        beam preset (taken as beams).
+    actuators
+        A deck only: a TOML file of ``[[structure.actuators]]`` layered on it.
+    ignore_unsupported
+        A deck only: skip the cards waveabsorb does not read (see :func:`load_deck`).
 
     Returns
     -------
@@ -230,8 +249,8 @@ def load_structure(path: str | Path | None):
     Raises
     ------
     ConfigError
-        An unreadable file or a bad ``[structure]`` table (one line naming the key, member
-        or node).
+        An unreadable file, a bad ``[structure]`` table or deck (one line naming the key,
+        card, member or node).
 
     Examples
     --------
@@ -239,6 +258,78 @@ def load_structure(path: str | Path | None):
     >>> len(load_structure("preset:truss10").members)
     40
     """
+    from waveabsorb.io import is_deck
+
+    if path is not None and is_deck(path):
+        return load_deck(path, actuators=actuators, ignore_unsupported=ignore_unsupported).structure
+    if actuators is not None or ignore_unsupported:
+        raise ConfigError(
+            f"{path}: actuators and ignore_unsupported apply to a NASTRAN deck (.bdf, .dat, "
+            ".nas); a TOML structure lists its own [[structure.actuators]]"
+        )
+    return _toml_structure(path)
+
+
+def load_deck(
+    path: str | Path, *, actuators: str | Path | None = None, ignore_unsupported: bool = False
+):
+    """A NASTRAN deck as the structure it describes, with the cards it ignored.
+
+    Parameters
+    ----------
+    path
+        The deck (small, large or free field; see ``docs/structures.md``, "NASTRAN import").
+    actuators
+        A TOML file holding only ``[[structure.actuators]]`` entries (the keys of a
+        structure config), layered on the deck: their nodes are grid ids, their members
+        the ids the import gives (``waveabsorb import`` shows them).
+    ignore_unsupported
+        Skip, and list, the cards waveabsorb does not read instead of refusing the deck.
+
+    Returns
+    -------
+    waveabsorb.io.nastran.NastranImport
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file, the line, the card and the field.
+    """
+    from waveabsorb.io.nastran import load_nastran
+
+    layer = () if actuators is None else _actuator_layer(actuators)
+    try:
+        return load_nastran(path, ignore_unsupported=ignore_unsupported, actuators=layer)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def _actuator_layer(path: str | Path) -> tuple:
+    """The actuators of a TOML file that holds nothing else."""
+    from waveabsorb.structure.parse import parse_actuators
+
+    text, source = _config_text(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: malformed TOML: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"{source}: arrays or tables nested too deeply") from None
+    table = data.get("structure")
+    extra = sorted(set(data) - {"structure"}) + sorted(
+        set(table) - {"actuators"} if isinstance(table, dict) else ()
+    )
+    if not isinstance(table, dict) or extra or "actuators" not in table:
+        found = f" (found {extra[0]!r})" if extra else ""
+        raise ConfigError(f"{source}: an actuator layer holds only [[structure.actuators]] "
+                          f"entries{found}")  # fmt: skip
+    try:
+        return parse_actuators(table["actuators"])
+    except ValueError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+
+
+def _toml_structure(path: str | Path | None):
     from waveabsorb.structure.parse import parse_structure
     from waveabsorb.structure.presets import structure_preset
 

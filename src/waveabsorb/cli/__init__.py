@@ -23,6 +23,7 @@ from waveabsorb.cli.explore import explore
 from waveabsorb.cli.export import export
 from waveabsorb.cli.frf import frf
 from waveabsorb.cli.identify import identify
+from waveabsorb.cli.import_deck import import_deck
 from waveabsorb.cli.loop import loop
 from waveabsorb.cli.modes import modes
 from waveabsorb.cli.preset import preset
@@ -56,6 +57,7 @@ cli.add_command(export)
 cli.add_command(robust)
 cli.add_command(card)
 cli.add_command(placement)
+cli.add_command(import_deck)
 cli.add_command(frf)
 cli.add_command(calibrate)
 cli.add_command(report)

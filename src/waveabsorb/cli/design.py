@@ -17,6 +17,7 @@ from waveabsorb.cli.common import (
     seed_option,
 )
 from waveabsorb.cli.loop_options import CUTOFF_HELP, cutoff_option, ts_option
+from waveabsorb.cli.structure import deck_options
 from waveabsorb.waves.summary import (
     DEFAULT_FMAX_HZ,
     DEFAULT_FMIN_HZ,
@@ -265,6 +266,7 @@ def parse_weight(text: str):
 )
 @out_option("controller.json")
 @force_option("a controller.json already in --out")
+@deck_options()
 @json_option  # fmt: skip
 def design(config, fmin_hz, fmax_hz, points, method, as_json, force, **options) -> None:
     """H∞ wave-absorbing design at the root of the beam in CONFIG (default: the FSS beam).

@@ -21,6 +21,7 @@ from waveabsorb.cli.loop_options import (
     law_option,
     order_option,
 )
+from waveabsorb.cli.structure import deck_options
 from waveabsorb.controllers.laws import SQRT_LAWS
 
 _KEYS_HELP = """\b
@@ -50,6 +51,7 @@ fe_mode, residual_exact, residual_rational); with --out also figures.
 @band_option()
 @out_option("exact_bode.png (exact vs truncated Bode)")
 @force_option("an existing figure")
+@deck_options()
 @json_option
 def exact(config, count, gain, law, cutoff, approximation, order, band, out_dir, force, as_json):
     """Exact natural frequencies of the beam in CONFIG, the error of its FE mesh, and with

@@ -15,6 +15,7 @@ from waveabsorb.cli.common import (
     print_table,
 )
 from waveabsorb.cli.loop_options import law_options
+from waveabsorb.cli.structure import deck_options
 
 _KEYS_HELP = """\b
 JSON keys: law, gain, convention, ts_s, delay_s, plant_discretization, kappa_nm_s05_per_rad,
@@ -39,6 +40,7 @@ config; name, mount, config, sha256 of the plant the file was designed for).
 )
 @out_option("the open/closed-loop Bode plot (bode.png)")
 @force_option("an existing bode.png")
+@deck_options()
 @json_option  # fmt: skip
 def loop(config, settings, gain_sweep, out_dir, force, as_json) -> None:
     """Close M = −C θ around the beam and report poles, damping and margins."""

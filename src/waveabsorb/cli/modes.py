@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from waveabsorb.cli.common import config_argument, json_option, print_json, print_table
+from waveabsorb.cli.structure import deck_options
 
 _KEYS_HELP = """\b
 JSON keys: beam, frequencies_hz; with --shapes also node_positions_m and mode_shapes
@@ -16,6 +17,7 @@ JSON keys: beam, frequencies_hz; with --shapes also node_positions_m and mode_sh
 @config_argument
 @click.option("--count", type=int, default=None, help="Number of modes [default: all, at most 16].")
 @click.option("--shapes", is_flag=True, help="Include mass-normalized mode shapes.")
+@deck_options()
 @json_option
 def modes(config: str | None, count: int | None, shapes: bool, as_json: bool) -> None:
     """Natural frequencies of the beam in CONFIG (default: the built-in FSS beam)."""

@@ -23,6 +23,7 @@ from waveabsorb.cli.loop_options import (
     resample_option,
     ts_option,
 )
+from waveabsorb.cli.structure import deck_options
 
 _KEYS_HELP = """\b
 JSON keys: beam, ts_s, cutoff_rad_s, frequencies_hz, modes_above_nyquist, design (as
@@ -57,6 +58,7 @@ def _steps(as_json: bool):
 @force_option("figures and report files already in --out")
 @controller_file_option
 @resample_option()
+@deck_options()
 @json_option  # fmt: skip
 def run(config, out_dir, ts, cutoff, force, controller_file, resample, as_json) -> None:
     """Modes, wave design, √s+filter and derivative+filter loops, Bode, 1-Hz forced

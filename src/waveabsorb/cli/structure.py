@@ -8,6 +8,7 @@ something for a beam are refused for a structure rather than ignored.
 from __future__ import annotations
 
 import contextlib
+import functools
 
 import click
 
@@ -23,11 +24,63 @@ from waveabsorb.cli.common import (
 _TWO_PI = 6.283185307179586
 
 
-def structure_of(config: str | None):
-    """The structure a config describes, or ``None`` for a beam config."""
-    from waveabsorb.config import load_structure
+_DECK = "waveabsorb.deck"
+"""Where :func:`deck_options` leaves its values in the click context, for :func:`structure_of`."""
+DECK_OPTIONS = ("actuators_file", "ignore_unsupported")
 
-    return load_structure(config)
+
+ignore_unsupported_option = click.option(
+    "--ignore-unsupported", is_flag=True,
+    help="With a NASTRAN deck: skip the cards waveabsorb does not read, naming them on "
+    "stderr, instead of refusing the deck.",
+)  # fmt: skip
+actuators_from_option = click.option(
+    "--actuators-from", "actuators_file", default=None, metavar="FILE.toml",
+    help="With a NASTRAN deck: the [[structure.actuators]] of this TOML file, layered on the "
+    "deck.",
+)  # fmt: skip
+
+
+def deck_options(actuators: bool = True):
+    """``--ignore-unsupported`` and (``actuators``) ``--actuators-from FILE.toml``: how a
+    NASTRAN deck given as CONFIG is read. The command function does not see them;
+    :func:`structure_of` takes them from the context."""
+
+    def decorate(func):
+        @functools.wraps(func)
+        def wrapper(*args, **kwargs):
+            given = {name: kwargs.pop(name, None) for name in DECK_OPTIONS}
+            click.get_current_context().meta[_DECK] = given
+            return func(*args, **kwargs)
+
+        wrapped = ignore_unsupported_option(wrapper)
+        return actuators_from_option(wrapped) if actuators else wrapped
+
+    return decorate
+
+
+def structure_of(config: str | None):
+    """The structure a config (a TOML file, a preset or a NASTRAN deck) describes, or
+    ``None`` for a beam config; a deck's ignored cards are named on stderr."""
+    from waveabsorb.cli.common import warn
+    from waveabsorb.config import load_deck, load_structure
+    from waveabsorb.io import is_deck
+
+    given = click.get_current_context().meta.get(_DECK, {})
+    actuators, ignore = given.get("actuators_file"), bool(given.get("ignore_unsupported"))
+    if config is None or not is_deck(config):
+        for flag, value in (("--actuators-from", actuators), ("--ignore-unsupported", ignore)):
+            if value:
+                raise click.UsageError(
+                    f"{flag} applies to a NASTRAN deck (.bdf, .dat, .nas) as CONFIG; a TOML "
+                    "structure lists its own [[structure.actuators]]"
+                )
+        return load_structure(config)
+    loaded = load_deck(config, actuators=actuators, ignore_unsupported=ignore)
+    if loaded.ignored:
+        warn(f"{config}: ignored unsupported cards: " + ", ".join(
+            f"{name} ({count})" for name, count in loaded.ignored))  # fmt: skip
+    return loaded.structure
 
 
 def refuse_beam_options(allowed: tuple[str, ...]) -> None:
@@ -37,7 +90,7 @@ def refuse_beam_options(allowed: tuple[str, ...]) -> None:
 
     context = click.get_current_context()
     for param in context.command.params:
-        if param.name in allowed or param.name == "config":
+        if param.name in allowed or param.name in ("config", *DECK_OPTIONS):
             continue
         if context.get_parameter_source(param.name) not in (ParameterSource.DEFAULT, None):
             flag = param.opts[-1] if getattr(param, "opts", None) else param.name
@@ -243,6 +296,7 @@ JSON keys: modes, placements (nodes, min_damping, damping per mode), best first.
     help="Actuator at each joint.",
 )  # fmt: skip
 @scheduler_option("serial")
+@deck_options(actuators=False)
 @json_option
 def placement(config, candidates, actuators, count, kind, scheduler, as_json) -> None:
     """Which joints of the structure in CONFIG to control: every set of --actuators joints

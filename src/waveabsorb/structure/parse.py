@@ -83,3 +83,19 @@ def parse_structure(table: object) -> Structure:
         )
     except ValueError as exc:  # names the member or node; the table is the structure's
         raise ValueError(f"structure: {exc}") from None
+
+
+def parse_actuators(entries: object, where: str = "structure.actuators") -> tuple[Actuator, ...]:
+    """Validate an ``[[structure.actuators]]`` array on its own (each entry as in
+    :func:`parse_structure`; whether its node and member exist is the structure's check).
+
+    Raises
+    ------
+    ValueError
+        One line naming the key path (``structure.actuators.0.kind``).
+    """
+    if not isinstance(entries, list):
+        raise ValueError(f"{where} must be an array of tables ([[structure.actuators]])")
+    if len(entries) > MAX_ENTRIES:
+        raise ValueError(f"{where}: {len(entries):,} entries (at most {MAX_ENTRIES:,})")
+    return tuple(_entry(Actuator, data, f"{where}.{k}") for k, data in enumerate(entries))
