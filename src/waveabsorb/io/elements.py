@@ -44,10 +44,10 @@ def bar(card: Card, grids: dict[int, Grid], systems: dict[int, Frame]) -> Bar:
             raise card.fail(index, name, f"grid {gid} is not defined")
     if ga == gb:
         raise card.fail(4, "GB", f"the bar starts and ends at grid {ga}")
-    how = "GGG"
-    if card.name == "CBEAM" and integer_or_real(card, 8, "OFFT/BIT") is not None:
-        if integer_or_real(card, 8, "BIT") != 0.0:
+    if card.name == "CBEAM" and card.raw(8) and not card.raw(8).isalpha():
+        if real(card, 8, "BIT") != 0.0:  # a number in field 9 is BIT, a word OFFT
             raise card.fail(8, "BIT", "a built-in twist is not supported")
+        how = "GGG"
     else:
         how = offt(card, 8)
     first = integer_or_real(card, 5, "X1/G0")
