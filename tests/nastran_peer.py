@@ -70,8 +70,8 @@ def free_field(model: BDF) -> str:
         name, data = fields[0], ["" if v is None else print_field_16(v).strip() for v in fields[1:]]
         rows = [data[i : i + 8] for i in range(0, max(len(data), 1), 8)]
         for r, row in enumerate(rows):
-            first = name if r == 0 else ("+C%d" % k if k % 2 else "")
-            marker = ["+C%d" % k] if k % 2 and r + 1 < len(rows) else []
+            first = name if r == 0 else (f"+C{k}" if k % 2 else "")
+            marker = [f"+C{k}"] if k % 2 and r + 1 < len(rows) else []
             lines.append(",".join([first, *row, *([""] * (8 - len(row)) if marker else []),
                                    *marker]))  # fmt: skip
     return "\n".join([*lines, "ENDDATA", ""])

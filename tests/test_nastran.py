@@ -17,7 +17,6 @@ formula in its expanded form, an approximation of the St-Venant value stated as 
 from __future__ import annotations
 
 import json
-import math
 import os
 import subprocess
 from dataclasses import replace
@@ -173,7 +172,12 @@ def _rectangle_j_series(a, b, terms=200_000):
     """Timoshenko & Goodier's series for a solid a × b rectangle, term by term."""
     a, b = max(a, b), min(a, b)
     n = np.arange(1, 2 * terms, 2, dtype=float)
-    return a * b**3 / 3 * (1 - 192 / np.pi**5 * b / a * np.sum(np.tanh(n * np.pi * a / (2 * b)) / n**5))
+    return (
+        a
+        * b**3
+        / 3
+        * (1 - 192 / np.pi**5 * b / a * np.sum(np.tanh(n * np.pi * a / (2 * b)) / n**5))
+    )
 
 
 def _section(pid) -> tuple[float, float, float, float]:
@@ -186,7 +190,9 @@ def _section(pid) -> tuple[float, float, float, float]:
             if p["type"] == "BOX":  # DIM3: the walls across y, DIM4: across z
                 values = _rectangle(d[0], d[1]) - _rectangle(d[0] - 2 * d[3], d[1] - 2 * d[2])
                 b, h, t1, t2 = d
-                bredt = 2 * t1 * t2 * (b - t2) ** 2 * (h - t1) ** 2 / (b * t2 + h * t1 - t2**2 - t1**2)
+                bredt = (
+                    2 * t1 * t2 * (b - t2) ** 2 * (h - t1) ** 2 / (b * t2 + h * t1 - t2**2 - t1**2)
+                )
                 return (*values, bredt)
             outer, inner = d[0], (d[1] if p["type"] == "TUBE" else 0.0)
             return (*_annulus(outer, inner), np.pi * (outer**4 - inner**4) / 2)
@@ -291,9 +297,10 @@ def test_the_imported_toml_reads_back_to_the_same_structure(decks, run_cli, tmp_
     status, _, err = run_cli("import", str(folder / "small.bdf"), "--toml", str(target))
     assert status == 2 and "pass --force" in err and err.count("\n") == 1
     status, out, _ = run_cli("import", str(folder / "small.bdf"))
-    assert status == 0 and tomllib.loads(out)["structure"] == tomllib.loads(target.read_text())[
-        "structure"
-    ]
+    assert (
+        status == 0
+        and tomllib.loads(out)["structure"] == tomllib.loads(target.read_text())["structure"]
+    )
 
 
 def test_every_structure_command_takes_the_deck(decks, run_json, tmp_path):
@@ -304,5 +311,257 @@ def test_every_structure_command_takes_the_deck(decks, run_json, tmp_path):
     from_toml = run_json("modes", str(toml), "--count", "6")
     assert from_deck["modes"] == from_toml["modes"]
     exact = run_json("exact", str(folder / "free.dat"), "--count", "6")
-    np.testing.assert_allclose([m["frequency_hz"] for m in exact["modes"]],
-                               [m["frequency_hz"] for m in from_toml["modes"]], rtol=1e-12)  # fmt: skip
+    hz = [[m["frequency_hz"] for m in d["modes"]] for d in (exact, from_toml)]
+    np.testing.assert_allclose(*hz, rtol=1e-12)
+
+
+# Sections --------------------------------------------------------------------------------
+@pytest.mark.parametrize("p", PBARLS, ids=[p["type"] for p in PBARLS])
+def test_pbarl_sections_against_quadrature_and_closed_forms(p):
+    area, i1, i2, j = pbarl_section(p["type"], p["dim"])
+    want = _section(p["pid"])
+    np.testing.assert_allclose([area, i1, i2], want[:3], rtol=1e-13)  # quadrature is exact here
+    np.testing.assert_allclose(j, want[3], rtol=1e-12)
+
+
+def test_rectangle_torsion_matches_timoshenko_goodiers_table():
+    """J = k·a·b³ (a ≥ b); k from Timoshenko & Goodier's table for the rectangle (§109),
+    given to three digits; k → 1/3 for a thin strip."""
+    table = {1.0: 0.141, 1.5: 0.196, 2.0: 0.229, 2.5: 0.249, 3.0: 0.263, 4.0: 0.281,
+             5.0: 0.291, 10.0: 0.312}  # fmt: skip
+    for ratio, k in table.items():
+        assert rectangle_torsion(ratio, 1.0) / ratio == pytest.approx(k, abs=6e-4), ratio
+        assert rectangle_torsion(1.0, ratio) == rectangle_torsion(ratio, 1.0)  # either way round
+    assert rectangle_torsion(1000.0, 1.0) / 1000.0 == pytest.approx(1 / 3, rel=1e-3)
+
+
+def test_a_thin_box_is_bredts_tube():
+    """Bredt's J → the closed thin tube's 4A²t/perimeter as the walls thin."""
+    b, h, t = 0.1, 0.06, 1e-5
+    j = pbarl_section("BOX", [b, h, t, t])[3]
+    assert j == pytest.approx(4 * (b * h) ** 2 * t / (2 * (b + h)), rel=1e-3)
+
+
+def test_pbarl_dimensions_are_checked():
+    for kind, dims, word in (("TUBE", [0.01, 0.02], "DIM2"), ("BOX", [0.04, 0.03, 0.02, 0.003],
+                             "walls meet"), ("ROD", [0.0], "DIM1")):  # fmt: skip
+        with pytest.raises(ValueError, match=word):
+            pbarl_section(kind, dims)
+
+
+# Formats ---------------------------------------------------------------------------------
+CANTILEVER = """\
+$ a cantilever of two bars along x, v = z: a chain, one member "7..8"
+GRID,1,,0.,0.,0.
+GRID,2,,1.,0.,0.
+GRID,3,,2.,0.,0.
+CBAR,7,1,1,2,0.,0.,1.
+CBAR,8,1,2,3,0.,0.,1.
+PBAR,1,1,1.-4,1.-8,2.-8,3.-8
+MAT1,1,7.+10,,.33,2700.
+SPC1,1,123456,1
+"""
+
+
+def _deck(text_: str, **options):
+    return read_nastran(text_, "deck.bdf", **options).structure
+
+
+def test_nastran_numbers():
+    for text_, value in (("1.-3", 1e-3), ("7.+10", 7e10), (".5", 0.5), ("1.2D+3", 1200.0),
+                         ("-.5-2", -0.005), ("1.E3", 1000.0), ("1E3", 1000.0), ("+2.", 2.0),
+                         ("12", 12), ("-3", -3)):  # fmt: skip
+        assert _number(text_) == value and type(_number(text_)) is type(value), text_
+    for bad in ("1.2.3", "E3", "1.-", "1..", "ABC", "1.0E+3X", "1. 0"):
+        assert _number(bad) is None, bad
+
+
+def test_the_cantilever_in_every_field_format_is_one_member_with_the_closed_form_stiffness():
+    """Small field with tabs and explicit +markers, large field, free field: one structure.
+    The FE tip flexibility along global z is L³/(3EI1) (plane 1: local y = global z) and
+    along y L³/(3EI2), as CBAR orders them."""
+    small = """\
+BEGIN BULK
+GRID    1               0.      0.      0.
+GRID\t2\t\t1.\t0.\t0.
+GRID    3               2.      0.      0.
+CBAR    7       1       1       2       0.      0.      1.              +B7
++B7     0       0
+CBAR    8       1       2       3       0.      0.      1.
+PBAR    1       1       1.-4    1.-8    2.-8    3.-8                    +P1
++P1
++P1x    0.      0.
+MAT1    1       7.+10           .33     2700.
+SPC1    1       123456  1
+ENDDATA
+GRID    99      ignored after ENDDATA
+"""
+    large = """\
+GRID*                  1                              0.              0.
+*                     0.
+GRID*                  2                              1.              0.
+*                     0.
+GRID*                  3                              2.              0.
+*                     0.
+CBAR*                  7               1               1               2
+*                     0.              0.              1.
+CBAR*                  8               1               2               3
+*                     0.              0.              1.
+PBAR*                  1               1           1.E-4           1.E-8
+*                  2.E-8           3.E-8
+MAT1*                  1          7.E+10                             .33
+*                  2700.
+SPC1           1  123456       1
+"""
+    one = _deck(CANTILEVER)
+    assert [m.id for m in one.members] == ["7..8"] and one.members[0].elements == 2
+    assert _deck(small) == one and _deck(large) == one
+    fe = assemble_frame(one)
+    from scipy.sparse.linalg import spsolve
+
+    tip = fe.joints.node_dofs[1]
+    for axis, second in ((2, 1e-8), (1, 2e-8)):
+        load = np.zeros(fe.n_dof)
+        load[tip[axis]] = 1.0
+        deflection = spsolve(fe.stiffness.tocsc(), load)[tip[axis]]
+        assert deflection == pytest.approx(2.0**3 / (3 * 7e10 * second), rel=1e-10)
+
+
+# Bad input -------------------------------------------------------------------------------
+def _write(tmp_path, text_, name="deck.bdf") -> str:
+    path = tmp_path / name
+    path.write_text(text_)
+    return str(path)
+
+
+def _one_line_error(run_cli, *args) -> str:
+    status, out, err = run_cli(*args)
+    assert status == 2 and out == "" and err.count("\n") == 1, (status, out, err)
+    return err
+
+
+def test_unsupported_cards_are_named_and_refused_or_listed_as_ignored(run_cli, tmp_path):
+    deck = _write(tmp_path, CANTILEVER + "EIGRL,10,,,6\nPARAM,POST,-1\nPARAM,GRDPNT,0\n")
+    err = _one_line_error(run_cli, "modes", deck)
+    assert "unsupported cards: EIGRL (line 10), PARAM (2 cards, first line 11)" in err
+    assert "--ignore-unsupported" in err
+    status, out, err = run_cli("modes", deck, "--ignore-unsupported", "--json", "--count", "2")
+    assert status == 0 and json.loads(out)["modes"], err
+    assert err == f"waveabsorb: warning: {deck}: ignored unsupported cards: EIGRL (1), PARAM (2)\n"
+    status, out, err = run_cli("import", deck, "--ignore-unsupported")
+    assert status == 0 and "# ignored: EIGRL, PARAM" in out and err.count("\n") == 1
+
+
+def test_rods_are_refused_with_the_reason(run_cli, tmp_path):
+    deck = _write(tmp_path, CANTILEVER + "CROD,9,2,1,3\nPROD,2,1,1.-4\n")
+    err = _one_line_error(run_cli, "import", deck)
+    assert "CROD (line 10; not supported yet: waveabsorb members carry bending" in err
+
+
+def test_a_free_free_deck_is_refused_by_the_structure_commands(run_cli, tmp_path):
+    deck = _write(tmp_path, CANTILEVER.replace("SPC1,1,123456,1\n", ""))
+    assert run_cli("import", deck)[0] == 0  # a free-free frame is a frame
+    err = _one_line_error(run_cli, "modes", deck)
+    assert "structure 'deck' is not supported: its supports leave 6 rigid-body motion(s)" in err
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (("CBAR,8,1,2,3,0.,0.,1.", "CBAR,8,1,2,3,1.,0.,0."),
+         "CBAR 8: the orientation vector [1.0, 0.0, 0.0] (basic) is parallel to the bar from "
+         "grid 2 to grid 3"),
+        (("CBAR,8,1,2,3", "CBAR,8,5,2,3"), "CBAR 8 PID (field 3): property 5 is not defined"),
+        (("PBAR,1,1,", "PBAR,1,4,"), "PBAR 1 MID (field 3): material 4 is not defined by a MAT1"),
+        (("CBAR,8,1,2,3", "CBAR,8,1,2,33"), "CBAR 8 GB (field 5): grid 33 is not defined"),
+        (("GRID,2,,1.,", "GRID,2,,1.x,"), "GRID 2 X1 (field 4): '1.X' is not a real number"),
+        (("GRID,2,,1.,", "GRID,2,,1,"), "GRID 2 X1 (field 4): '1' is an integer where a real"),
+        (("SPC1,1,123456,1", "SPC1,1,1236,1"),
+         "grid 1 is constrained in components 1236: waveabsorb supports 123456 (clamped), 123 "
+         "(pinned) or none"),
+        (("CBAR,8,1,2,3,0.,0.,1.", "CBAR,8,1,2,3,0.,0.,1.\n,1"),
+         "CBAR 8 PA (continuation 1 field 2): pin flags"),
+        (("MAT1,1,7.+10,,.33,", "MAT1,1,7.+10,,,"), "MAT1 1 G (field 4): G and NU are both blank"),
+        (("PBAR,1,1,1.-4,1.-8,2.-8,3.-8", "PBAR,1,1,1.-4,1.-8,2.-8,3.-8,.1"),
+         "PBAR 1 NSM (field 8): 0.1: non-structural mass is not supported"),
+        (("PBAR,1,1,1.-4,1.-8,2.-8,3.-8", "PBAR,1,1,1.-4,1.-8,2.-8"),
+         "PBAR 1 J (field 7): blank (0): a 3-D member needs A, I1, I2 and J > 0"),
+        (("SPC1,1,123456,1", "SPC1,1,123456,1\nCONM2,5,3,,1.\n,1.,,1.,,,2."),
+         "CONM2 5 I11 (continuation 1 field 2): I11, I22, I33 = 1, 1, 2"),
+        (("SPC1,1,123456,1", "SPC1,1,123456,1\nCONM2,5,3,,1.,0.1"),
+         "CONM2 5 X1 (field 6): an offset mass centre is not supported"),
+        (("SPC1,1,123456,1", "SPC1,1,123456,1\nPARAM,WTMASS,.00259"),
+         "PARAM WTMASS V1 (field 3): WTMASS must be 1.0"),
+        (("SPC1,1,123456,1", "SPC1,1,123456,1\nINCLUDE 'more.bdf'"), "INCLUDE is not supported"),
+        (("SPC1,1,123456,1", "SPC1,1,123456,1\nSPC1,2,123,3"),
+         "SPC sets [1, 2]: waveabsorb cannot tell which one"),
+        (("CBAR,8,1,2,3,0.,0.,1.", "CBAR,8,1,2,3,0.,0.,1.\n+Q,1"),
+         "a continuation line with no card before it"),
+    ],
+)  # fmt: skip
+def test_a_bad_deck_is_one_line_naming_the_card_and_the_field(run_cli, tmp_path, change, message):
+    old, new = change
+    assert old in CANTILEVER
+    deck = _write(tmp_path, CANTILEVER.replace(old, new, 1))
+    if "+Q" in new:  # an explicit continuation whose marker nothing before it carries
+        deck = _write(tmp_path, "+Q,1\n" + CANTILEVER)
+    err = _one_line_error(run_cli, "import", deck)
+    assert message in err, err
+
+
+def test_pbeam_takes_no_shear_flexibility_and_no_taper():
+    beam = CANTILEVER.replace("CBAR,7,1", "CBEAM,7,1").replace("CBAR,8,1", "CBEAM,8,1")
+    ok = beam.replace("PBAR,1,1,1.-4,1.-8,2.-8,3.-8",
+                      "PBEAM,1,1,1.-4,1.-8,2.-8,,3.-8\n,,,,,,,,\n,0.,0.")  # fmt: skip
+    assert _deck(ok).members == _deck(CANTILEVER).members
+    default_k = ok.replace("\n,0.,0.", "")
+    with pytest.raises(ValueError, match=r"PBEAM 1 K1 .*blank: a finite shear stiffness"):
+        _deck(default_k)
+    tapered = ok.replace("\n,0.,0.", "\n,NO,1.,2.-4\n,0.,0.")
+    with pytest.raises(ValueError, match=r"PBEAM 1 A .*differs from end A's 0.0001: a tapered"):
+        _deck(tapered)
+    same = ok.replace("\n,0.,0.", "\n,YESA,1.\n,0.,0.")
+    assert _deck(same).members == _deck(CANTILEVER).members
+
+
+def test_mat1_takes_e_and_g_as_given_and_derives_the_third():
+    given = _deck(CANTILEVER.replace("MAT1,1,7.+10,,.33,", "MAT1,1,7.+10,2.6+10,,"))
+    assert given.members[0].shear_modulus_pa == 2.6e10
+    derived = _deck(CANTILEVER.replace("MAT1,1,7.+10,,.33,", "MAT1,1,,2.6+10,.33,"))
+    assert derived.members[0].youngs_modulus_pa == pytest.approx(2 * 1.33 * 2.6e10, rel=1e-15)
+
+
+def test_grdset_and_permanent_constraints():
+    deck = "GRDSET,,,,,,,123456\n" + CANTILEVER.replace("SPC1,1,123456,1\n", "").replace(
+        "GRID,2,,1.,0.,0.", "GRID,2,,1.,0.,0.,,0"
+    ).replace("GRID,3,,2.,0.,0.", "GRID,3,,2.,0.,0.,,0")
+    # grid 2 gives its own PS, 0, which is no component list
+    with pytest.raises(ValueError, match=r"GRID 2 PS .*'0' is not a component list"):
+        _deck(deck)
+    deck = "GRDSET,,,,,,,123\n" + CANTILEVER.replace("SPC1,1,123456,1", "SPC1,1,456,1")
+    pinned = _deck(deck)  # GRDSET's PS reaches every grid with a blank PS, SPC1 adds to it
+    assert [n.support for n in pinned.nodes] == ["clamped", "pinned", "pinned"]
+    assert [m.id for m in pinned.members] == ["7", "8"]  # a pinned grid ends a chain
+
+
+# Actuators layered on a deck -------------------------------------------------------------
+def test_actuators_layered_on_a_deck_end_its_chains(run_cli, tmp_path):
+    deck = _write(tmp_path, CANTILEVER)
+    layer = _write(tmp_path, '[[structure.actuators]]\nnode = "2"\nmember = "7"\naxis = [0.0, '
+                   '0.0, 1.0]\n', "actuators.toml")  # fmt: skip
+    status, out, err = run_cli("import", deck, "--actuators-from", layer, "--json")
+    assert status == 0, err
+    document = json.loads(out)
+    assert (document["members"], document["actuators"], document["bars"]) == (2, 1, 2)
+    import tomllib
+
+    table = tomllib.loads(document["toml"])["structure"]
+    assert [m["id"] for m in table["members"]] == ["7", "8"]  # node 2 ends the chain
+    assert table["actuators"] == [{"node": "2", "member": "7", "axis": [0.0, 0.0, 1.0]}]
+    bad = _write(tmp_path, '[structure]\nname = "x"\n', "bad.toml")
+    err = _one_line_error(run_cli, "modes", deck, "--actuators-from", bad)
+    assert "an actuator layer holds only [[structure.actuators]] entries (found 'name')" in err
+    err = _one_line_error(run_cli, "modes", "preset:lframe", "--actuators-from", layer)
+    assert "--actuators-from applies to a NASTRAN deck" in err
+    err = _one_line_error(run_cli, "simulate", deck)
+    assert "a NASTRAN deck describes a structure" in err
