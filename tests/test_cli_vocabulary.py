@@ -48,6 +48,8 @@ MEANINGS = {
     "--ts": "sampling period t (s)",
     "--vary": "an uncertain parameter",
     "--zeros": "zeros (rad/s)",
+    "--ignore-unsupported": "skip the cards waveabsorb does not read",
+    "--actuators-from": "layered on the deck",
 }
 #: Words that name a thing: an option whose help uses them is that thing's option.
 CONCEPTS = {
@@ -80,6 +82,8 @@ DISTINCT = {
     "--input-range": "export's input range (clipped beyond; q31's full scale), not frf's "
     "input column (--input)",
     "--damping-target": "the damping ratios design aims for, not export's --target",
+    "--actuators-from": "a TOML file of actuators layered on a NASTRAN deck, not placement's "
+    "number of joints to control (--actuators)",
 }
 #: Shared options whose default is the command's own, and why.
 OWN_DEFAULT = {

@@ -1,7 +1,8 @@
 """The structure branch of ``modes``, ``exact``, ``loop`` and ``run``, and ``placement``.
 
-A config with a ``[structure]`` table (or ``preset:lframe``, ``preset:truss10``) takes this
-branch; every beam config keeps its own commands unchanged. Options that only mean
+A config with a ``[structure]`` table (or ``preset:lframe``, ``preset:truss10``, or a
+NASTRAN deck: ``.bdf``, ``.dat``, ``.nas``) takes this branch; every beam config keeps its
+own commands unchanged. Options that only mean
 something for a beam are refused for a structure rather than ignored.
 """
 

@@ -140,7 +140,8 @@ def read_nastran(
     _unique([b.card for b in bars] + cards["CONM2"], "element", lambda c: None)
     keys = {b.id: _member_values(b, sections, materials) for b in bars}
     masses = _masses([conm2(c, points, systems) for c in cards["CONM2"]])
-    support = _supports(deck, cards, points)
+    ends = {g for b in bars for g in (b.start, b.end)}
+    support = _supports(deck, cards, points, {g: p for g, p in points.items() if g in ends})
     joints = {int(a.node) for a in actuators if a.node.isdigit()}
     breaks = set(masses) | {g for g, s in support.items() if s != "free"} | joints
     chains = _chains(bars, keys, points, breaks)
@@ -245,8 +246,9 @@ def _masses(found: list[Mass]) -> dict[int, Mass]:
     return total
 
 
-def _supports(deck: Deck, cards: dict[str, list[Card]], points) -> dict[int, str]:
-    """Each grid's support from its PS and the SPC/SPC1 cards of the selected set."""
+def _supports(deck: Deck, cards: dict[str, list[Card]], points, grids_: dict) -> dict[int, str]:
+    """The support of each grid on a bar (``grids_``) from its PS and the SPC/SPC1 cards of
+    the selected set; a constraint on a grid on no bar constrains nothing and is passed by."""
     constraints = [spc1(c, points) for c in cards["SPC1"]] + [spc(c, points) for c in cards["SPC"]]
     sets = sorted({c.sid for c in constraints})
     chosen = sorted(set(deck.case_spc))
@@ -267,12 +269,14 @@ def _supports(deck: Deck, cards: dict[str, list[Card]], points) -> dict[int, str
             "case control selects (keep one, or add SPC = n above BEGIN BULK)"
         )
     sid = chosen[0] if chosen else (sets[0] if sets else None)
-    fixed: dict[int, set[int]] = {g: set(p.ps) for g, p in points.items()}
-    where: dict[int, str] = {g: p.card.where for g, p in points.items() if p.ps}
+    fixed: dict[int, set[int]] = {g: set(p.ps) for g, p in grids_.items()}
+    where: dict[int, str] = {g: p.card.where for g, p in grids_.items() if p.ps}
     for constraint in constraints:
         if constraint.sid != sid:
             continue
         for g, which in constraint.fixed:
+            if g not in fixed:
+                continue
             fixed[g] |= which
             where.setdefault(g, constraint.card.where)
     kinds = {frozenset(): "free", frozenset({1, 2, 3}): "pinned", frozenset(range(1, 7)): "clamped"}
