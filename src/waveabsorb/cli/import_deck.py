@@ -38,7 +38,9 @@ def import_deck(deck, toml_file, actuators_file, ignore_unsupported, force, as_j
     from waveabsorb.structure.write import structure_toml
 
     if not is_deck(deck):
-        raise click.BadParameter(f"{deck!r} is not a .bdf, .dat or .nas file", param_hint="DECK")
+        raise click.BadParameter(
+            f"{deck!r} is not a .bdf, .dat or .nas file", param_hint="FILE.bdf"
+        )
     if toml_file is not None:
         check_file(toml_file, force)
     loaded = load_deck(deck, actuators=actuators_file, ignore_unsupported=ignore_unsupported)
