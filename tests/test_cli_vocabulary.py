@@ -84,6 +84,8 @@ DISTINCT = {
     "--damping-target": "the damping ratios design aims for, not export's --target",
     "--actuators-from": "a TOML file of actuators layered on a NASTRAN deck, not placement's "
     "number of joints to control (--actuators)",
+    "--moment-axis": "placement's direction of a 3-D structure's moment actuators, not the "
+    "card's uncertain parameters (--axis)",
 }
 #: Shared options whose default is the command's own, and why.
 OWN_DEFAULT = {

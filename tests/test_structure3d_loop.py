@@ -139,12 +139,12 @@ def test_loop_and_placement_commands_on_a_3d_structure(tmp_path):
     done = _cli("loop", str(path), "--json")
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["structure"]["name"] == "tripod"
-    done = _cli("placement", str(path), "--candidates", "J,T", "--actuators", "1", "--axis",
+    done = _cli("placement", str(path), "--candidates", "J,T", "--actuators", "1", "--moment-axis",
                 "0,1,0", "--count", "3", "--json")  # fmt: skip
     assert done.returncode == 0, done.stderr
     assert len(json.loads(done.stdout)["placements"]) == 2
     done = _cli("placement", str(path), "--candidates", "J,T", "--actuators", "1")
-    assert done.returncode == 2 and "need an axis" in done.stderr
+    assert done.returncode == 2 and "--moment-axis AX,AY,AZ" in done.stderr
     assert len(done.stderr.strip().splitlines()) == 1
 
 

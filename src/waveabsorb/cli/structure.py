@@ -297,7 +297,7 @@ JSON keys: modes, placements (nodes, min_damping, damping per mode), best first.
     help="Actuator at each joint.",
 )  # fmt: skip
 @click.option(
-    "--axis", metavar="AX,AY,AZ", default=None,
+    "--moment-axis", "axis", metavar="AX,AY,AZ", default=None,
     help="A 3-D structure's moment direction (global), for every candidate.",
 )  # fmt: skip
 @scheduler_option("serial")
@@ -324,6 +324,11 @@ def placement(config, candidates, actuators, count, kind, axis, scheduler, as_js
         )
     nodes = [n for n in nodes if n]
     direction = None if axis is None else _axis_option(axis)
+    if direction is None and kind == "moment" and structure.is_spatial:
+        raise click.UsageError(
+            f"{structure.name!r} is 3-D: give its moment actuators' direction, --moment-axis "
+            "AX,AY,AZ (or --kind force)"
+        )
     with _placement_progress(as_json) as progress:
         results = placement_study(
             structure, nodes, actuators, count, kind=kind, scheduler=scheduler, progress=progress,
@@ -339,7 +344,7 @@ def placement(config, candidates, actuators, count, kind, axis, scheduler, as_js
 
 
 def _axis_option(text: str) -> tuple[float, float, float]:
-    """``--axis AX,AY,AZ`` as three finite numbers, not all zero."""
+    """``--moment-axis AX,AY,AZ`` as three finite numbers, not all zero."""
     import math
 
     try:
@@ -349,7 +354,7 @@ def _axis_option(text: str) -> tuple[float, float, float]:
     if len(values) != 3 or not all(map(math.isfinite, values)) or not any(values):
         raise click.BadParameter(
             f"{text!r} is not three finite numbers, not all zero (e.g. 0,1,0)",
-            param_hint="--axis",
+            param_hint="--moment-axis",
         )
     return values
 
