@@ -389,10 +389,20 @@ def test_oversized_models_are_refused_before_any_work():
     nodes = tuple(Node(f"N{k}", float(k), 0.0, "clamped" if k == 0 else "free") for k in range(602))
     members = tuple(Member(f"N{k}", f"N{k + 1}", elements=400, **SECTION) for k in range(601))
     chain = Structure("long", nodes, members)
-    with pytest.raises(ValueError, match=f"at most {exact_module.MAX_DOFS}"):
-        exact_frame(chain)
+    frame = exact_frame(chain)  # 1,803 joint DOFs: its frequencies are counted on the band,
+    with pytest.raises(ValueError, match=f"at most {exact_module.MAX_DOFS:,}"):
+        frame.dynamic_stiffness(np.array([1j]))  # its dense matrices refused
     with pytest.raises(ValueError, match=f"at most {fe_module.MAX_FE_ELEMENTS}"):
         assemble_frame(chain)
+    section = dict(SECTION, second_moment_m4=None, shear_modulus_pa=26e9, second_moment_y_m4=2e-8,
+                   second_moment_z_m4=2e-8, torsion_constant_m4=4e-8)  # fmt: skip
+    n = exact_module.MAX_BANDED_DOFS // 6 + 1
+    nodes = tuple(Node(f"N{k}", 0.0, 0.0, "clamped" if k == 0 else "free", z_m=float(k))
+                  for k in range(n + 1))  # fmt: skip
+    spatial = Structure("tall", nodes, tuple(Member(f"N{k}", f"N{k + 1}", elements=1, **section)
+                                             for k in range(n)))  # fmt: skip
+    with pytest.raises(ValueError, match=f"at most {exact_module.MAX_BANDED_DOFS:,}"):
+        exact_frame(spatial)
 
 
 def test_a_symmetric_cross_keeps_its_unreachable_twin_modes_and_damps_the_rest():

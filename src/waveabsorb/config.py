@@ -63,12 +63,7 @@ def parse_study(text: str, source: str = "<config>") -> Study:
         Malformed TOML or a field that fails validation; the message names the source
         and the field.
     """
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: malformed TOML: {exc}") from None
-    except RecursionError:  # tomllib recurses once per nesting level
-        raise ConfigError(f"{source}: arrays or tables nested too deeply") from None
+    data = _toml_table(text, source)
     if isinstance(data, dict) and "structure" in data:
         raise ConfigError(
             f"{source}: a [structure] config works with modes, exact, design, loop, run and "
@@ -304,17 +299,22 @@ def load_deck(
         raise ConfigError(str(exc)) from None
 
 
+def _toml_table(text: str, source: str) -> dict:
+    """``text`` read as TOML; a malformed or too deeply nested one is a ConfigError."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: malformed TOML: {exc}") from None
+    except RecursionError:  # tomllib recurses once per nesting level
+        raise ConfigError(f"{source}: arrays or tables nested too deeply") from None
+
+
 def _actuator_layer(path: str | Path) -> tuple:
     """The actuators of a TOML file that holds nothing else."""
     from waveabsorb.structure.parse import parse_actuators
 
     text, source = _config_text(path)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: malformed TOML: {exc}") from None
-    except RecursionError:
-        raise ConfigError(f"{source}: arrays or tables nested too deeply") from None
+    data = _toml_table(text, source)
     table = data.get("structure")
     extra = sorted(set(data) - {"structure"}) + sorted(
         set(table) - {"actuators"} if isinstance(table, dict) else ()
@@ -344,12 +344,7 @@ def _toml_structure(path: str | Path | None):
             return structure_from_beam(default_beam())
         return structure_preset(name) if name in STRUCTURE_PRESETS else None
     text, source = _config_text(path)  # a stream's text is kept for the beam loader
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: malformed TOML: {exc}") from None
-    except RecursionError:
-        raise ConfigError(f"{source}: arrays or tables nested too deeply") from None
+    data = _toml_table(text, source)
     if "structure" not in data:
         return None
     extra = sorted(set(data) - {"structure"})

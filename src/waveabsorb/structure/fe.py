@@ -18,7 +18,7 @@ import numpy as np
 from waveabsorb.beam.fe import element_mass, element_stiffness
 from waveabsorb.structure.description import Structure
 from waveabsorb.structure.dofs import joint_dofs
-from waveabsorb.structure.fe_model import MAX_FE_ELEMENTS, FrameFE
+from waveabsorb.structure.fe_model import MAX_FE_ELEMENTS, FrameFE, check_element_count  # noqa: F401
 from waveabsorb.structure.space_fe import assemble_space_frame
 
 _AXIAL = (0, 3)
@@ -56,12 +56,7 @@ def assemble_frame(structure: Structure) -> FrameFE:
 
     if structure.is_spatial:
         return assemble_space_frame(structure)
-    total = sum(m.elements for m in structure.members)
-    if total > MAX_FE_ELEMENTS:
-        raise ValueError(
-            f"structure {structure.name!r} has {total} finite elements in all "
-            f"(at most {MAX_FE_ELEMENTS})"
-        )
+    check_element_count(structure)
     joints = joint_dofs(structure)
     counter = joints.n_dof
     rows, cols, k_vals, m_vals = [], [], [], []

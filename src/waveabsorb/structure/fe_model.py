@@ -10,6 +10,16 @@ MAX_FE_ELEMENTS = 200_000
 """Finite elements of a structure at most (600,000 DOFs; assembly and ARPACK in seconds)."""
 
 
+def check_element_count(structure) -> None:
+    """Refuse (before any assembly) more than :data:`MAX_FE_ELEMENTS` finite elements."""
+    total = sum(m.elements for m in structure.members)
+    if total > MAX_FE_ELEMENTS:
+        raise ValueError(
+            f"structure {structure.name!r} has {total} finite elements in all "
+            f"(at most {MAX_FE_ELEMENTS})"
+        )
+
+
 @dataclass(frozen=True)
 class FrameFE:
     """Assembled FE model of a structure.

@@ -22,7 +22,7 @@ import numpy as np
 
 from waveabsorb.beam.fe import element_mass, element_stiffness
 from waveabsorb.structure.description import Structure
-from waveabsorb.structure.fe_model import MAX_FE_ELEMENTS, FrameFE
+from waveabsorb.structure.fe_model import FrameFE, check_element_count
 from waveabsorb.structure.space import END_GLOBAL, space_dofs
 
 _AXIAL = (0, 6)
@@ -81,12 +81,7 @@ def assemble_space_frame(structure: Structure, torsional_inertia: bool = True) -
     """
     from scipy.sparse import coo_array
 
-    total = sum(m.elements for m in structure.members)
-    if total > MAX_FE_ELEMENTS:
-        raise ValueError(
-            f"structure {structure.name!r} has {total} finite elements in all "
-            f"(at most {MAX_FE_ELEMENTS})"
-        )
+    check_element_count(structure)
     joints = space_dofs(structure)
     counter = joints.n_dof
     weights, indices, k_local, m_local, member_nodes = [], [], [], [], []
