@@ -169,3 +169,25 @@ def test_3d_mode_shape_figure_turns_interior_nodes_to_global_axes(tmp_path):
     done = _cli("run", str(path), "--out", str(tmp_path / "out"))
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "out" / "structure_modes.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    "old, new, fragment",
+    [
+        ("orientation = [1.0, 0.0, 0.0]", "orientation = [0.4, 0.3, 0.7]", "parallel to its"),
+        ("torsion_constant_m4 = 9e-08\nelements = 8\norientation", "elements = 8\norientation",
+         "missing: torsion_constant_m4"),
+        ("orientation = [1.0, 0.0, 0.0]", 'orientation = "x"', "orientation must be 3 numbers"),
+        ('axis = [0.0, 1.0, 0.0]', "", "needs its axis"),
+    ],
+)  # fmt: skip
+def test_bad_3d_configs_are_one_line_and_exit_2(tmp_path, old, new, fragment):
+    path = tmp_path / "tripod.toml"
+    base = _controlled()
+    _write(path, Structure(base.name, base.nodes, base.members, (), base.actuators[:1]))
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new, 1))
+    done = _cli("modes", str(path))
+    assert done.returncode == 2 and fragment in done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
