@@ -287,3 +287,18 @@ def parse_range(text: str, name: str, parts: int) -> tuple[float, ...]:
             f"{text!r} must have {parts} parts separated by ':'", param_hint=name
         )
     return values
+
+
+def parse_direction(text: str, name: str) -> tuple[float, float, float]:
+    """Parse ``"ax,ay,az"``: three finite numbers, not all zero (a direction)."""
+    import math
+
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(map(math.isfinite, values)) or not any(values):
+        raise click.BadParameter(
+            f"{text!r} is not three finite numbers, not all zero (e.g. 0,1,0)", param_hint=name
+        )
+    return values

@@ -17,6 +17,7 @@ from waveabsorb.cli.common import (
     config_argument,
     echo,
     json_option,
+    parse_direction,
     print_json,
     print_table,
     scheduler_option,
@@ -323,7 +324,7 @@ def placement(config, candidates, actuators, count, kind, axis, scheduler, as_js
             param_hint="--candidates",
         )
     nodes = [n for n in nodes if n]
-    direction = None if axis is None else _axis_option(axis)
+    direction = None if axis is None else parse_direction(axis, "--moment-axis")
     if direction is None and kind == "moment" and structure.is_spatial:
         raise click.UsageError(
             f"{structure.name!r} is 3-D: give its moment actuators' direction, --moment-axis "
@@ -341,22 +342,6 @@ def placement(config, candidates, actuators, count, kind, axis, scheduler, as_js
     rows = [(", ".join(p.nodes), p.score, *p.damping) for p in results]
     columns = ["joints", "min_damping"] + [f"mode {k + 1}" for k in range(count)]
     print_table(f"{structure.name}: placements, best first", columns, rows)
-
-
-def _axis_option(text: str) -> tuple[float, float, float]:
-    """``--moment-axis AX,AY,AZ`` as three finite numbers, not all zero."""
-    import math
-
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        values = ()
-    if len(values) != 3 or not all(map(math.isfinite, values)) or not any(values):
-        raise click.BadParameter(
-            f"{text!r} is not three finite numbers, not all zero (e.g. 0,1,0)",
-            param_hint="--moment-axis",
-        )
-    return values
 
 
 def duration_text(seconds: float) -> str:
