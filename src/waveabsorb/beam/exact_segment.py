@@ -178,9 +178,15 @@ def clamped_count(z: np.ndarray) -> np.ndarray:
     The Wittrick–Williams J₀ term: with i = ⌊z/π⌋ and σ = sign(1 − cos z cosh z),
     J₀ = i − (1 − (−1)ⁱ σ)/2. The sign is taken from the bounded form
     2e^(−z) − cos z (1 + e^(−2z)) = 2e^(−z)(1 − cos z cosh z), which does not overflow.
+
+    Below π (i = 0) J₀ is 0 without the sign: 1 − cos z cosh z = z⁴/6 + … is positive up
+    to the first root 4.730, but the bounded form computes it as a difference of two
+    numbers near 2, and below z ≈ 2e-4 (z⁴/3 under their rounding, 4e-16) its sign is noise:
+    J₀ came out −1 there, and a structure's count at a low frequency went negative.
     """
     z = np.asarray(z, dtype=float)
     i = np.floor(z / np.pi)
     sign = np.sign(2.0 * np.exp(-z) - np.cos(z) * (1.0 + np.exp(-2.0 * z)))
     parity = 1.0 - 2.0 * np.mod(i, 2.0)
-    return (i - (1.0 - parity * sign) / 2.0).astype(np.int64)
+    count = (i - (1.0 - parity * sign) / 2.0).astype(np.int64)
+    return np.where(i == 0.0, 0, count)

@@ -22,6 +22,14 @@ LINEAR_DENSITY_RANGE_KG_M = (1e-15, 1e6)
 """ρA, as for a beam: down to a "massless" member carrying a point mass, up to 1000 t/m."""
 MAX_LUMPED = 1e12
 """A lumped mass (kg) or rotary inertia (kg·m²) at most, as for a beam."""
+MAX_FREE_BODIES = 1500
+"""Parts of a structure free to move against each other at pinned joints (members joined
+by rigid joints are one part; a part held by a clamp or by pinned supports in two places
+is not free) at most, in the check for mechanisms
+(:attr:`~waveabsorb.structure.description.Structure.zero_frequency_modes`): its rank is a
+dense SVD of 3 columns a part. Each free part has a rotation DOF of its own, so a structure
+with more has more joint DOFs than the exact model takes (1,500, ``exact.MAX_DOFS``) and
+every structure command refuses it anyway."""
 
 
 def _positive(value: object, what: str) -> float:

@@ -40,6 +40,20 @@ _NEWTON_TOLERANCE = 1e-9
 step from 1e-6 to below 1e-12 in one iteration for most modes; a low mode of a frame whose
 axial stiffness dwarfs its bending stiffness stalls near 1e-10 (the determinant's own
 rounding), so the bar sits above that."""
+_NEWTON_STALL = 1e-7
+"""|Δs|/|s| under which a Newton iteration that never reaches :data:`_NEWTON_TOLERANCE`
+has still converged, to the rounding of det A, if its last :data:`_STALL_STEPS` steps all
+stay below it: they wander about the root without progress. A joint stiffness spanning
+many orders of magnitude puts the root's own rounding there: an L-frame with a 5-mm stub
+(smallest/largest static eigenvalue 3.2e-10) stalls at 2e-9…2e-8 on its first two modes,
+a cantilever cut into 100 members (300 DOFs, counted member by member) stalls too; both were
+refused ("could not be followed beyond gain fraction …") before. A converging iteration
+does not stall: quadratic convergence takes its step from below 1e-7 to below 1e-9 at once,
+so the loops that converged before take the same steps."""
+_STALL_STEPS = 5
+"""Newton steps in a row below :data:`_NEWTON_STALL` without reaching
+:data:`_NEWTON_TOLERANCE` that make a stall: five steps shrinking by less than 2.5× each
+(1e-7 → 1e-9 needs 100× in all), no convergence but rounding."""
 _DEGENERATE = 1e-8
 """Open-loop modes closer than this (relative) are degenerate twins (a symmetric structure);
 the bisection of the count resolves frequencies to 1e-13."""
@@ -115,15 +129,17 @@ def loop_matrix(frame, controllers, b, c, s: np.ndarray, scale: float = 1.0) -> 
 def _newton(
     frame, controllers, b, c, s: np.ndarray, scale: float, twins: np.ndarray
 ) -> np.ndarray | None:
-    """Newton's method on det A from ``s``; ``None`` if it does not converge, if a pole moves
-    farther than a third of the way to its nearest neighbour (it may have jumped to another
-    root), or if two poles meet.
+    """Newton's method on det A from ``s``; ``None`` if it does not converge (to
+    :data:`_NEWTON_TOLERANCE`, or to the rounding of det A: :data:`_NEWTON_STALL`), if a
+    pole moves farther than a third of the way to its nearest neighbour (it may have jumped
+    to another root), or if two poles meet.
 
     ``twins[k, j]`` marks modes that were degenerate in the open loop (a symmetric
     structure): those are kept apart by the Ehrlich–Aberth correction,
     Δsₖ = −1/(tr(A⁻¹A′) − Σ_twins 1/(sₖ − sⱼ)), and neither limits the other's reach.
     """
     start = s
+    quiet = np.zeros(s.size, dtype=np.int64)  # steps in a row below _NEWTON_STALL
     far = np.where(twins | np.eye(s.size, dtype=bool), np.inf, np.abs(s[:, None] - s[None, :]))
     reach = np.minimum(far.min(axis=1) / 3.0, 0.5 * np.abs(s))
     for _ in range(NEWTON_STEPS):
@@ -152,8 +168,12 @@ def _newton(
         s = s + step
         if np.any(np.abs(s - start) > reach) or not np.all(np.isfinite(s)):
             return None
-        if np.all(np.abs(step) <= _NEWTON_TOLERANCE * np.abs(s)):
+        converged = np.abs(step) <= _NEWTON_TOLERANCE * np.abs(s)
+        if np.all(converged):
             break
+        quiet = np.where(np.abs(step) <= _NEWTON_STALL * np.abs(s), quiet + 1, 0)
+        if np.all(converged | (quiet >= _STALL_STEPS)):
+            break  # converged to rounding: more steps only wander
     else:
         return None
     gaps = np.where(twins | np.eye(s.size, dtype=bool), np.inf, np.abs(s[:, None] - s[None, :]))

@@ -29,6 +29,7 @@ from waveabsorb.structure.bounds import (
     _positive,
     split_elements,
 )
+from waveabsorb.structure.rigidity import rigid_body_modes, zero_frequency_modes
 
 SUPPORTS = ("clamped", "pinned", "free")
 """``clamped``: u = v = θ = 0; ``pinned``: u = v = 0; ``free``: no constraint."""
@@ -364,24 +365,35 @@ class Structure:
 
     @property
     def rigid_body_modes(self) -> int:
-        """Rigid-body motions the supports leave free (0, 1, 2 or 3); mechanisms of pinned
-        joints are not counted here (the FE stiffness shows them)."""
-        import numpy as np
+        """Rigid-body motions the supports leave free (0, 1, 2 or 3); a ``clamped`` support
+        fixes the rotation of every member end at its node, at a pinned joint too
+        (:func:`waveabsorb.structure.rigidity.rigid_body_modes`). Mechanisms of pinned
+        joints are counted by :attr:`zero_frequency_modes`."""
+        return rigid_body_modes(self.nodes)
 
-        rows = []
-        for node in self.nodes:
-            # planar rigid motion: u = a − c·y, v = b + c·x, θ = c
-            if node.support in ("clamped", "pinned"):
-                rows += [[1.0, 0.0, -node.y_m], [0.0, 1.0, node.x_m]]
-            if node.support == "clamped" and node.joint == "rigid":
-                rows.append([0.0, 0.0, 1.0])
-        return 3 - (int(np.linalg.matrix_rank(np.array(rows))) if rows else 0)
+    @property
+    def zero_frequency_modes(self) -> int:
+        """Independent motions that deform no member: the rigid-body motions the supports
+        leave free and the mechanisms (pinned joints free to turn together: a hinged
+        cantilever, a four-bar linkage) — the zero-frequency modes of the FE and the exact
+        model alike, from the topology, geometry and supports alone
+        (:func:`waveabsorb.structure.rigidity.zero_frequency_modes`). 0 when every mode
+        is elastic."""
+        return zero_frequency_modes(self.nodes, self.members, self.name)
 
     def require_supported(self) -> None:
-        """Raise ValueError if the supports leave a rigid-body motion free."""
+        """Raise ValueError if the structure has a zero-frequency mode: a rigid-body motion
+        its supports leave free, or a mechanism (:attr:`zero_frequency_modes`)."""
         free = self.rigid_body_modes
         if free:
             raise ValueError(
                 f"structure {self.name!r} is not supported: its supports leave {free} "
                 "rigid-body motion(s) free; give a node support = 'clamped' or two 'pinned'"
+            )
+        loose = self.zero_frequency_modes
+        if loose:
+            raise ValueError(
+                f"structure {self.name!r} is not supported: it is a mechanism ({loose} "
+                "motion(s) in which no member deforms: pinned joints free to turn "
+                "together); make a joint rigid, or add a member or a support"
             )

@@ -13,15 +13,26 @@ sign there exactly once and a vectorized Illinois (regula falsi) iteration on th
 log of det D finishes it; a bracket that cannot be so isolated (a double root, a root on a
 member's pole: coincident member and structure frequencies, common in a truss of identical
 members) is finished by the bisection on J alone, which does not care.
+
+The brackets start at a frequency where J = 0. A structure with a zero-frequency mode (a
+rigid-body motion, a mechanism) has none — J(ω) ≥ 1 for every ω > 0 — and is refused first,
+from its topology and supports (:mod:`waveabsorb.structure.rigidity`); every other
+structure has a positive first frequency, and halving from a start finds J = 0 below it
+(:data:`MAX_HALVINGS`). No frequency threshold decides what is a mechanism.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 
 from waveabsorb.beam.exact_modes import isolate_modes
 from waveabsorb.beam.exact_segment import clamped_count
-from waveabsorb.structure.exact import ExactFrame
+from waveabsorb.structure.bounds import MAX_ELEMENTS_PER_MEMBER
+from waveabsorb.structure.description import Member, Node, Structure
+from waveabsorb.structure.dofs import joint_dofs
+from waveabsorb.structure.exact import ExactFrame, exact_frame
 
 MAX_MODES = 500
 _RELATIVE_TOLERANCE = 1e-13
@@ -29,53 +40,109 @@ _RELATIVE_TOLERANCE = 1e-13
 own resolution near a crossing, where an eigenvalue of D passes zero linearly)."""
 _ILLINOIS_STEPS = 100
 _LOW_FACTOR = 1e-4
-"""The search starts at this fraction of the stiffest member's √(EI/ρAL⁴), or, where a mode
-lies below that, of the structure's own scale (:func:`lowest_scale_rad_s`); a mode below
-both is a rigid-body motion or a mechanism."""
-
-
+"""Where the search for the lower end of the first bracket starts: this fraction of the
+stiffest member's √(EI/ρAL⁴), below most structures' first mode. A start, not a test:
+the count there decides, and the search halves it until no mode is left below (counted
+member by member, a cantilever cut into 300 members has its first mode at 0.39 of this
+start, an L-frame with a 5-mm stub at 0.35: two halvings each)."""
+MAX_HALVINGS = 200
+"""Halvings of the lower end at most, a factor 2²⁰⁰ ≈ 1.6e60 below the start. A structure
+that passed :attr:`~waveabsorb.structure.description.Structure.zero_frequency_modes` and
+the static check (:data:`_SINGULAR`) has a positive first frequency, and the count is 0
+below it; the bounds of :mod:`waveabsorb.structure.bounds` (EI ≥ 1e-15 N·m², masses ≤ 1e12
+kg, the static stiffness within 1e14 of its largest eigenvalue) put that frequency within
+~1e-22 of the start (ω₁² ≥ λ_min(K)/λ_max(M)), 2⁻⁷³. Each halving is one count (one
+eigenvalue decomposition of the joint matrix), so the bound also bounds the work: a count
+still nonzero after it is a zero-frequency mode to rounding, and the structure is refused."""
 _SINGULAR = 1e-14
-"""Smallest over largest |eigenvalue| of the joint stiffness at the search's start below
-which it is singular to rounding: a mechanism gives 1e-19…4e-16 (a hinged cantilever, an
-L-frame with a hinge, a four-bar), elastic frames ≥ 1.7e-12 (a cantilever cut into 400
-members, 1,200 DOFs; a truss 4.7e-5). A mechanism's mode sits at zero, below any start of
-the count; when ω²m there is below rounding the count cannot see it, this does."""
+"""Smallest over largest eigenvalue of the static joint stiffness (D at ω = 0) below which
+the count cannot resolve the lowest modes: the eigenvalues of D carry an error of ~ε times
+the largest, so the softest mode's ω² is then known to 2 % at best. Not a test for
+mechanisms (:attr:`~waveabsorb.structure.description.Structure.zero_frequency_modes` is,
+from the topology): an elastic frame whose members' stiffnesses span more than 14 orders
+of magnitude (the L-frame preset with a stub standing on its tip C: 3.2e-10 for a 5-mm stub,
+6.6e-12 for 1 mm, 6.6e-15 for 0.1 mm — refused — and 1.7e-17 for 1e-5 m; it goes as the
+stub's length cubed, so 0.12 mm is the shortest computed). Other elastic frames: a
+cantilever cut into 300 members, counted member by member, 4.7e-12; a truss 4.7e-5."""
+_COLLINEAR = 1e-12
+"""|sin| of the angle between two members below which :func:`merged_runs` takes them for
+one straight line. Their direction cosines, from rounded coordinates, differ by up to
+5e-14 on a 1-m chain of 300 members slanted at 30°, 47° or 73° (measured); a kink that
+small changes no frequency: the spectrum is even in a kink's angle (the mirror image has
+the same one), so it moves by the angle squared, 1e-24. The same chain 1 km from the
+origin differs by 5e-11 and is counted member by member (correct, to 1e-6 rather than
+1e-13)."""
 
 
-def lowest_scale_rad_s(frame: ExactFrame) -> float:
-    """A frequency no elastic mode of the structure lies far below: √(EI_min / (m L³)),
-    with L the farthest any node is from a support along the members and m the whole mass
-    (members, lumped masses, rotary inertias as J/L²) — a cantilever that long, of the
-    softest section, all the mass at its tip. Not the stiffest member's √(EI/ρAL⁴): a
-    cantilever cut into 200 members has its first mode at 1/200² of that."""
-    p = frame._properties
-    structure = frame.structure
-    reach = _reach_m(structure, p["length"])
-    mass = float((p["rho_a"] * p["length"]).sum())
-    for lumped in structure.lumped_masses:
-        mass += lumped.mass_kg + lumped.rotary_inertia_kg_m2 / reach**2
-    return float(np.sqrt(p["ei"].min() / (mass * reach**3)))
+def merged_runs(structure: Structure) -> Structure:
+    """``structure`` with each straight run of like members made one member, for its
+    natural frequencies: exact, as for a beam's elements (:func:`waveabsorb.beam.exact.
+    exact_beam` ``merge``), since each member is one uniform beam.
 
+    A node is merged away where exactly two members meet at it end to end, in line
+    (:data:`_COLLINEAR`), with the same EI, EA and ρA, at a rigid joint with no support
+    and no lumped mass. A run's member keeps the first one's id and section and the sum
+    of their elements (at most :data:`~waveabsorb.structure.bounds.MAX_ELEMENTS_PER_MEMBER`).
+    Actuators are dropped (the open-loop frequencies do not depend on them). Where the
+    merged description is outside the bounds (a run longer than 1e4 m), or has no free
+    joint DOF (a run between two clamps), ``structure`` is returned unchanged.
 
-def _reach_m(structure, lengths: np.ndarray) -> float:
-    """The largest distance along the members from a supported node to any node (m)."""
-    import heapq
+    Why: a cantilever cut into 300 members has a joint stiffness whose eigenvalues span
+    ~1e12, and the count near its first mode is noise at 8e-7 relative; as one member it is
+    exact to the count's 1e-13.
+    """
+    ends: dict[str, list[int]] = {n.id: [] for n in structure.nodes}
+    for k, member in enumerate(structure.members):
+        ends[member.start].append(k)
+        ends[member.end].append(k)
+    loaded = {lumped.node for lumped in structure.lumped_masses}
 
-    links: dict[str, list[tuple[str, float]]] = {n.id: [] for n in structure.nodes}
-    for member, length in zip(structure.members, lengths, strict=True):
-        links[member.start].append((member.end, float(length)))
-        links[member.end].append((member.start, float(length)))
-    distance = {n.id: 0.0 for n in structure.nodes if n.support != "free"}
-    queue = [(0.0, node) for node in distance]
-    while queue:
-        here, node = heapq.heappop(queue)
-        if here > distance[node]:
+    def section(member: Member) -> tuple[float, float, float]:
+        return (member.flexural_rigidity_n_m2, member.axial_rigidity_n, member.linear_density_kg_m)
+
+    def far_end(k: int, node: str) -> str:
+        member = structure.members[k]
+        return member.end if member.start == node else member.start
+
+    def through(node: Node) -> bool:
+        here = ends[node.id]
+        if node.support != "free" or node.joint != "rigid" or node.id in loaded or len(here) != 2:
+            return False
+        first, second = (structure.members[k] for k in here)
+        if section(first) != section(second):
+            return False
+        p, q = structure.node(far_end(here[0], node.id)), structure.node(far_end(here[1], node.id))
+        a = np.array([node.x_m - p.x_m, node.y_m - p.y_m])
+        b = np.array([q.x_m - node.x_m, q.y_m - node.y_m])
+        a /= np.hypot(*a)
+        b /= np.hypot(*b)
+        return bool(a @ b > 0.0 and abs(a[0] * b[1] - a[1] * b[0]) <= _COLLINEAR)
+
+    passing = {node.id for node in structure.nodes if through(node)}
+    if not passing:
+        return structure
+    seen: set[int] = set()
+    members = []
+    for k, member in enumerate(structure.members):
+        if k in seen:
             continue
-        for other, length in links[node]:
-            if here + length < distance.get(other, np.inf):
-                distance[other] = here + length
-                heapq.heappush(queue, (here + length, other))
-    return max(max(distance.values(), default=0.0), float(lengths.max()))
+        run, tips = [k], []
+        for node in (member.start, member.end):  # walk both ways through passing nodes
+            current = k
+            while node in passing:
+                (current,) = (j for j in ends[node] if j != current)
+                run.append(current)
+                node = far_end(current, node)
+            tips.append(node)
+        seen.update(run)
+        elements = min(sum(structure.members[j].elements for j in run), MAX_ELEMENTS_PER_MEMBER)
+        members.append(replace(member, start=tips[0], end=tips[1], elements=elements))
+    nodes = tuple(node for node in structure.nodes if node.id not in passing)
+    try:
+        merged = Structure(structure.name, nodes, tuple(members), structure.lumped_masses)
+    except ValueError:  # outside the bounds: the count runs on the members as given
+        return structure
+    return merged if joint_dofs(merged).n_dof > 0 else structure
 
 
 def member_clamped_count(frame: ExactFrame, omega: np.ndarray) -> np.ndarray:
@@ -98,38 +165,64 @@ def mode_count(frame: ExactFrame, omega_rad_s: np.ndarray) -> np.ndarray:
     return member_clamped_count(frame, omega) + negative
 
 
-def natural_frequencies(frame: ExactFrame, count: int) -> np.ndarray:
+def natural_frequencies(frame: ExactFrame, count: int, *, merge: bool = True) -> np.ndarray:
     """The first ``count`` undamped natural frequencies ωₙ (rad/s), ascending.
+
+    A zero-frequency mode (a rigid-body motion or a mechanism) is found from the
+    structure's topology and supports
+    (:meth:`~waveabsorb.structure.description.Structure.require_supported`), never from a
+    frequency. The count then starts from a frequency at which it is 0, found by halving
+    from a start (:data:`_LOW_FACTOR`) — that ends, since every mode is elastic — and
+    brackets every mode from there (module docstring).
+
+    Parameters
+    ----------
+    frame
+        The exact model.
+    count
+        How many modes, 1..:data:`MAX_MODES`.
+    merge
+        Count on the structure with its straight runs of like members merged
+        (:func:`merged_runs`; exact, and accurate where a chain of many members is not).
+        ``False`` counts on ``frame`` as given.
 
     Raises
     ------
     ValueError
-        If ``count`` is not in 1..MAX_MODES, or if the structure is not supported (a mode
-        below the start of the search: a rigid-body motion or a mechanism).
+        If ``count`` is not in 1..MAX_MODES; if the structure is not supported (a
+        rigid-body motion its supports leave free, or a mechanism); if its static stiffness
+        spans more than the count resolves (:data:`_SINGULAR`), or the count is still
+        nonzero :data:`MAX_HALVINGS` halvings below the start (a zero-frequency mode to
+        rounding).
     """
     if isinstance(count, bool) or not isinstance(count, int | np.integer):
         raise ValueError(f"count must be a positive integer (got {count!r})")
     if not 1 <= count <= MAX_MODES:
         raise ValueError(f"count must be in 1..{MAX_MODES} (got {count})")
+    frame.structure.require_supported()
+    if merge:
+        merged = merged_runs(frame.structure)
+        if merged is not frame.structure:
+            frame = exact_frame(merged)
+    static = np.linalg.eigvalsh(frame.dynamic_stiffness(np.zeros(1, dtype=complex)).real[0])
+    if static[0] < _SINGULAR * np.abs(static).max():
+        raise ValueError(
+            f"structure {frame.structure.name!r} is not supported: its stiffness is singular "
+            f"to rounding (smallest/largest eigenvalue {static[0] / np.abs(static).max():.2g}, "
+            f"below {_SINGULAR:g}: members whose stiffnesses span more than 14 orders of "
+            "magnitude, e.g. a very short stiff member)"
+        )
     p = frame._properties
     reference = float(np.max(np.sqrt(p["ei"] / (p["rho_a"] * p["length"] ** 4))))
     low = _LOW_FACTOR * reference
-    if mode_count(frame, np.array([low]))[0] != 0:
-        # Below the members' own scale (far below it, their exact stiffness loses digits,
-        # so only where needed): the structure's, of many members end to end.
-        lower = _LOW_FACTOR * lowest_scale_rad_s(frame)
-        if not lower < low or mode_count(frame, np.array([lower]))[0] != 0:
-            raise ValueError(
-                f"structure {frame.structure.name!r} is not supported: it has a mode below "
-                f"{min(low, lower):.3g} rad/s (a rigid-body motion or a mechanism)"
-            )
-        low = lower
-    static = np.abs(np.linalg.eigvalsh(frame.dynamic_stiffness(np.array([1j * low])).real[0]))
-    if static.min() < _SINGULAR * static.max():
+    for _ in range(MAX_HALVINGS):
+        if mode_count(frame, np.array([low]))[0] == 0:
+            break
+        low *= 0.5
+    else:
         raise ValueError(
-            f"structure {frame.structure.name!r} is not supported: its stiffness is singular "
-            "to rounding (a mechanism, e.g. a pinned joint free to turn, or members whose "
-            "stiffnesses span more than 14 orders of magnitude)"
+            f"structure {frame.structure.name!r} is not supported: it has a mode below "
+            f"{low:.3g} rad/s (a zero-frequency mode to rounding)"
         )
     high = reference
     while mode_count(frame, np.array([high]))[0] < count:

@@ -172,11 +172,6 @@ class FrameModes:
 
 DENSE_EIGEN_LIMIT = 800
 """Up to this many DOFs the generalized eigenproblem is solved densely (LAPACK)."""
-_ZERO_EIGENVALUE = 1e-14
-"""ω² below this fraction of the model's largest scale (max Kᵢᵢ/Mᵢᵢ, above its highest
-mode) is a zero eigenvalue to rounding. Not a fraction of the highest mode computed: with
-every mode kept that is the axial mode of the shortest element, and an L-frame's soft first
-mode (1e-12 of it) was refused as a mechanism; a cantilever in 400 members is 7e-12."""
 MAX_ALL_MODES_DOFS = 1500
 """FE DOFs at most of a model whose every mode is wanted (the FE and sampled closed loops
 keep them all): dense LAPACK beyond ARPACK's reach, and a closed-loop state matrix of twice
@@ -237,11 +232,18 @@ def frame_modes(fe: FrameFE, count: int) -> FrameModes:
     """The lowest ``count`` modes: dense ``eigh`` for small models, else ARPACK ``eigsh`` in
     shift-invert mode about σ slightly below zero (so that K − σM is positive definite).
 
+    A zero-frequency mode (a rigid-body motion or a mechanism) is found from the
+    structure's topology and supports
+    (:meth:`~waveabsorb.structure.description.Structure.require_supported`), not from the
+    size of ω₁² against the model's stiffest element: an elastic frame's first mode may lie
+    any distance below that (1e-12 of it for an L-frame with a soft arm).
+
     Raises
     ------
     ValueError
-        If ``count`` is not in 1..n_dof − 1 (ARPACK) or 1..n_dof, or if the structure is not
-        supported (a zero or negative eigenvalue: a rigid-body mode or a mechanism).
+        If ``count`` is not in 1..n_dof − 1 (ARPACK) or 1..n_dof, if the structure is not
+        supported (a rigid-body motion its supports leave free, or a mechanism), or if its
+        stiffness is singular to rounding (not positive definite as computed).
     """
     import scipy.linalg
     import scipy.sparse.linalg
@@ -252,6 +254,7 @@ def frame_modes(fe: FrameFE, count: int) -> FrameModes:
         or not 1 <= count <= fe.n_dof
     ):
         raise ValueError(f"count must be an integer in 1..{fe.n_dof} (got {count!r})")
+    fe.structure.require_supported()
     if count >= fe.n_dof - 1 and fe.n_dof > MAX_ALL_MODES_DOFS:
         raise ValueError(
             f"count must be below {fe.n_dof - 1} for a model this large ({fe.n_dof:,} DOFs)"
@@ -267,8 +270,9 @@ def frame_modes(fe: FrameFE, count: int) -> FrameModes:
             )
         except np.linalg.LinAlgError:
             raise ValueError(
-                f"structure {fe.structure.name!r} is not supported: its stiffness is "
-                "singular (a rigid-body motion or a mechanism)"
+                f"structure {fe.structure.name!r} is not supported: its FE stiffness is "
+                "singular to rounding (members whose stiffnesses span more than 16 orders "
+                "of magnitude)"
             ) from None
         values = 1.0 / mu[::-1]
         vectors = vectors[:, ::-1]
@@ -282,11 +286,10 @@ def frame_modes(fe: FrameFE, count: int) -> FrameModes:
         )  # fmt: skip
         order = np.argsort(values)
         values, vectors = values[order], vectors[:, order]
-    k_diag, m_diag = fe.stiffness.diagonal(), fe.mass.diagonal()
-    top = float(np.max(k_diag[m_diag > 0] / m_diag[m_diag > 0], initial=abs(values[-1])))
-    if values[0] <= _ZERO_EIGENVALUE * top:
+    if not (np.all(np.isfinite(values)) and values[0] > 0.0):
+        # No mechanism (checked above), so K is positive definite: a value ≤ 0 is rounding.
         raise ValueError(
-            f"structure {fe.structure.name!r} is not supported: its stiffness has a zero "
-            "eigenvalue (a rigid-body motion or a mechanism)"
+            f"structure {fe.structure.name!r} is not supported: its FE stiffness is "
+            f"singular to rounding (lowest eigenvalue ω² = {values[0]:.3g} rad²/s²)"
         )
     return FrameModes(fe, np.sqrt(values), vectors)
