@@ -39,6 +39,7 @@ from waveabsorb.structure.parts import (  # noqa: F401  (re-exported)
     Node,
     NodeMass,
 )
+from waveabsorb.structure.rigidity import rigid_body_modes, zero_frequency_modes
 
 
 def _direction(axis) -> tuple[float, ...] | None:
@@ -289,40 +290,58 @@ class Structure:
 
     @property
     def rigid_body_modes(self) -> int:
-        """Rigid-body motions the supports leave free (0 … 3 planar, 0 … 6 in 3-D);
-        mechanisms of pinned joints are not counted here (the FE stiffness shows them)."""
+        """Rigid-body motions the supports leave free (0 … 3 planar, 0 … 6 in 3-D); a
+        ``clamped`` support fixes the rotation of every member end at its node, at a pinned
+        joint too (:func:`waveabsorb.structure.rigidity.rigid_body_modes`; 3-D:
+        :meth:`_spatial_rigid_body_modes`). Mechanisms of pinned joints are counted by
+        :attr:`zero_frequency_modes`."""
+        if self.is_spatial:
+            return self._spatial_rigid_body_modes()
+        return rigid_body_modes(self.nodes)
+
+    def _spatial_rigid_body_modes(self) -> int:
+        """6 less the rank of the supports' constraints on one 3-D rigid motion u = a + c × r,
+        on coordinates from the nodes' centre over their radius (as the planar count)."""
         import numpy as np
 
+        points = np.array([[n.x_m, n.y_m, n.z_m] for n in self.nodes])
+        points -= points.mean(axis=0)
+        points /= np.linalg.norm(points, axis=1).max()
         rows = []
-        if self.is_spatial:
-            for node in self.nodes:
-                # 3-D rigid motion: u = a + c × r, rotation c
-                r = (node.x_m, node.y_m, node.z_m)
-                if node.support in ("clamped", "pinned"):
-                    for axis in range(3):
-                        row = [0.0] * 6
-                        row[axis] = 1.0
-                        e = np.zeros(3)
-                        e[axis] = 1.0
-                        row[3:] = np.cross(r, e)  # (c × r)·e = c·(r × e)
-                        rows.append(row)
-                if node.support == "clamped" and node.joint == "rigid":
-                    rows += [[0.0] * 3 + [1.0 if i == k else 0.0 for i in range(3)]
-                             for k in range(3)]  # fmt: skip
-            return 6 - (int(np.linalg.matrix_rank(np.array(rows))) if rows else 0)
-        for node in self.nodes:
-            # planar rigid motion: u = a − c·y, v = b + c·x, θ = c
+        for node, r in zip(self.nodes, points, strict=True):
             if node.support in ("clamped", "pinned"):
-                rows += [[1.0, 0.0, -node.y_m], [0.0, 1.0, node.x_m]]
-            if node.support == "clamped" and node.joint == "rigid":
-                rows.append([0.0, 0.0, 1.0])
-        return 3 - (int(np.linalg.matrix_rank(np.array(rows))) if rows else 0)
+                for e in np.eye(3):
+                    rows.append(np.concatenate([e, np.cross(r, e)]))  # (c × r)·e = c·(r × e)
+            if node.support == "clamped":
+                rows += [np.concatenate([np.zeros(3), e]) for e in np.eye(3)]
+        return 6 - (int(np.linalg.matrix_rank(np.array(rows))) if rows else 0)
+
+    @property
+    def zero_frequency_modes(self) -> int:
+        """Independent motions that deform no member: the rigid-body motions the supports
+        leave free and the mechanisms (pinned joints free to turn together: a hinged
+        cantilever, a four-bar linkage) — the zero-frequency modes of the FE and the exact
+        model alike, from the topology, geometry and supports alone
+        (:func:`waveabsorb.structure.rigidity.zero_frequency_modes`). 0 when every mode
+        is elastic. A 3-D structure's count is its rigid-body motions only: its mechanisms
+        are found by the static stiffness (singular to rounding) and the FE factorization."""
+        if self.is_spatial:
+            return self.rigid_body_modes
+        return zero_frequency_modes(self.nodes, self.members, self.name)
 
     def require_supported(self) -> None:
-        """Raise ValueError if the supports leave a rigid-body motion free."""
+        """Raise ValueError if the structure has a zero-frequency mode: a rigid-body motion
+        its supports leave free, or a mechanism (:attr:`zero_frequency_modes`)."""
         free = self.rigid_body_modes
         if free:
             raise ValueError(
                 f"structure {self.name!r} is not supported: its supports leave {free} "
                 "rigid-body motion(s) free; give a node support = 'clamped' or two 'pinned'"
+            )
+        loose = self.zero_frequency_modes
+        if loose:
+            raise ValueError(
+                f"structure {self.name!r} is not supported: it is a mechanism ({loose} "
+                "motion(s) in which no member deforms: pinned joints free to turn "
+                "together); make a joint rigid, or add a member or a support"
             )
