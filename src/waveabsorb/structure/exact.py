@@ -27,6 +27,7 @@ from waveabsorb.beam.exact_segment import unit_segment_stiffness
 from waveabsorb.structure.banded import BandLayout, band_layout
 from waveabsorb.structure.description import Structure
 from waveabsorb.structure.dofs import JointDofs, joint_dofs
+from waveabsorb.structure.space import space_lumped
 from waveabsorb.structure.space_exact import KEYS as SPACE_KEYS
 from waveabsorb.structure.space_exact import space_member_stiffness, space_properties
 
@@ -102,11 +103,7 @@ class ExactFrame:
         """Diagonal lumped mass/inertia over the joint DOFs, ``(n_dof,)``."""
         out = np.zeros(self.joints.n_dof)
         if self.spatial:
-            for lumped in self.structure.lumped_masses:
-                k = self.structure.node_number(lumped.node)
-                out[self.joints.node_dofs[k][self.joints.node_dofs[k] >= 0]] += lumped.mass_kg
-                out[self.joints.node_rotations[k][0]] += lumped.rotary_inertia_kg_m2
-            return out
+            return space_lumped(self.structure, self.joints)
         for lumped in self.structure.lumped_masses:
             dof = self.joints.node_dofs[self.structure.node_number(lumped.node)]
             for d, value in zip(
@@ -199,6 +196,13 @@ class ExactFrame:
         za = s * p["length"] * np.sqrt(p["rho_a"] / p["ea"])
         return np.stack([_bending_denominator(p, p["ei"], s), _rod_denominator(za)], axis=-1)
 
+    def _summed(self, local: np.ndarray) -> np.ndarray:
+        """The global matrix's distinct nonzero entries (:attr:`_assembly`'s targets) from
+        local member matrices ``(nfreq, n_members, k, k)``: ``(nfreq, n_targets)``."""
+        source, values, starts, _ = self._assembly
+        flat = local.reshape(local.shape[0], -1)
+        return np.add.reduceat(flat[:, source] * values, starts, axis=1)
+
     @cached_property
     def band(self) -> BandLayout:
         """Where the global matrix's entries go in band storage
@@ -211,9 +215,7 @@ class ExactFrame:
         omega = np.atleast_1d(np.asarray(omega_rad_s, dtype=float))
         layout = self.band
         n, width = self.n_dof, layout.bandwidth + 1
-        local = self.member_stiffness(1j * omega).real.reshape(omega.size, -1)
-        source, values, starts, _ = self._assembly
-        sums = np.add.reduceat(local[:, source] * values, starts, axis=1)
+        sums = self._summed(self.member_stiffness(1j * omega).real)
         keep = layout.targets >= 0
         out = np.zeros((omega.size, n * width))
         out[:, layout.targets[keep]] = sums[:, keep]
@@ -237,11 +239,8 @@ class ExactFrame:
                 f"and closed loop take at most {MAX_DOFS:,} (dense matrices; its natural "
                 "frequencies are counted on the band)"
             )
-        local = self.member_stiffness(s).reshape(s.size, -1)
-        source, values, starts, targets = self._assembly
-        sums = np.add.reduceat(local[:, source] * values, starts, axis=1)
         out = np.zeros((s.size, n * n), dtype=complex)
-        out[:, targets] = sums
+        out[:, self._assembly[3]] = self._summed(self.member_stiffness(s))
         out = out.reshape(s.size, n, n)
         idx = np.arange(n)
         out[:, idx, idx] += (s * s)[:, None] * self._lumped

@@ -124,6 +124,19 @@ def space_dofs(structure: Structure) -> SpaceDofs:
                      lengths)  # fmt: skip
 
 
+def space_lumped(structure: Structure, dofs: SpaceDofs) -> np.ndarray:
+    """Diagonal lumped mass and rotary inertia over the joint DOFs, ``(n_dof,)``: ``mass_kg``
+    on the node's free translations, ``rotary_inertia_kg_m2`` on each rotation its joint has
+    (isotropic, so any orthonormal basis of them takes it whole)."""
+    out = np.zeros(dofs.n_dof)
+    for lumped in structure.lumped_masses:
+        k = structure.node_number(lumped.node)
+        translations = dofs.node_dofs[k]
+        out[translations[translations >= 0]] += lumped.mass_kg
+        out[dofs.node_rotations[k][0]] += lumped.rotary_inertia_kg_m2
+    return out
+
+
 def space_actuator_vectors(
     structure: Structure, dofs: SpaceDofs, sensor_nodes
 ) -> tuple[np.ndarray, np.ndarray]:

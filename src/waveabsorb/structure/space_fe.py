@@ -23,7 +23,7 @@ import numpy as np
 from waveabsorb.beam.fe import element_mass, element_stiffness
 from waveabsorb.structure.description import Structure
 from waveabsorb.structure.fe_model import FrameFE, check_element_count
-from waveabsorb.structure.space import END_GLOBAL, space_dofs
+from waveabsorb.structure.space import END_GLOBAL, space_dofs, space_lumped
 
 _AXIAL = (0, 6)
 _TORSION = (3, 9)
@@ -118,17 +118,9 @@ def assemble_space_frame(structure: Structure, torsional_inertia: bool = True) -
     rows = np.broadcast_to(idx[:, :, None], kg.shape).ravel()
     cols = np.broadcast_to(idx[:, None, :], kg.shape).ravel()
     keep = (rows >= 0) & (cols >= 0)
-    lumped_rows, lumped_vals = [], []
-    for lumped in structure.lumped_masses:
-        k = structure.node_number(lumped.node)
-        for d in joints.node_dofs[k]:
-            if d >= 0 and lumped.mass_kg > 0.0:
-                lumped_rows.append(d)
-                lumped_vals.append(lumped.mass_kg)
-        for d in joints.node_rotations[k][0]:
-            if lumped.rotary_inertia_kg_m2 > 0.0:
-                lumped_rows.append(int(d))
-                lumped_vals.append(lumped.rotary_inertia_kg_m2)
+    diagonal = space_lumped(structure, joints)
+    lumped_rows = np.flatnonzero(diagonal)
+    lumped_vals = diagonal[lumped_rows]
     if counter == 0:
         raise ValueError(f"structure {structure.name!r} has no free degrees of freedom")
     r, c = rows[keep], cols[keep]
