@@ -118,6 +118,16 @@ def test_max_damping_search_is_reproducible_and_never_worse_than_its_start():
     assert first.search.value == pytest.approx(expected, rel=1e-9)
 
 
+def test_refine_rounds_bound_the_grid_rounds():
+    """``refine_rounds = 0``: the grid checks the refined design but adds no loop to the set."""
+    spec = DesignSpec(objective="max-damping", maxiter=1, popsize=2, seed=4, points=24,
+                      refine_runs=1, refine_rounds=0, check_points=2)  # fmt: skip
+    design = design_controller(default_beam(), spec)
+    refinement = design.search.refinement
+    assert refinement.rounds == 0 and refinement.added.shape[0] == 0
+    assert refinement.worst is not None  # the box was still searched
+
+
 def test_absorbed_power_search_reduces_the_shortfall():
     spec = DesignSpec(objective="absorbed-power", order=2, maxiter=3, points=20)
     design = design_controller(default_beam(), spec)
@@ -147,6 +157,7 @@ def test_noncollocated_design_runs(run_json):
         (["--fmax-hz", "60", "--fit-order", "4"], "Nyquist"),
         (["--check-points", "1"], "--check-points"),
         (["--refine-runs", "-1"], "--refine-runs"),
+        (["--refine-rounds", "-1"], "--refine-rounds"),
         (["--check-points", "64", "--vary", "youngs_modulus_pa=6e10:7e10", "--vary",
           "mass_per_length_kg_m=0.2:0.3", "--vary", "lumped_masses[0].mass_kg=0.4:0.5"],
          "--check-points = 64 gives 262144 loops"),

@@ -60,6 +60,52 @@ def test_quasi_random_points_converge_faster_than_monte_carlo():
     assert errors["lhs"] < 0.2 * errors["mc"], errors
 
 
+def test_vertices_are_every_corner_then_sobol_points_inside():
+    from waveabsorb.robust.sampling import chunks
+
+    uncertain = (spec("youngs_modulus_pa=60e9:80e9"), spec("damping_ratio=0.003:0.005"),
+                 spec("gain=1:3"))  # fmt: skip
+    points = np.vstack([c.values for c in chunks(uncertain, 16, "vertices", 3, 7)])
+    low = np.array([60e9, 0.003, 1.0])
+    high = np.array([80e9, 0.005, 3.0])
+    corners = {tuple(np.isclose(row, high)) for row in points[:8]}
+    assert len(corners) == 8  # all 2^3 distinct corners, each a corner
+    assert np.all(np.isclose(points[:8], low) | np.isclose(points[:8], high))
+    inside = points[8:]
+    assert inside.shape == (8, 3) and np.all((inside > low) & (inside < high))
+
+
+def test_the_vertex_check_finds_the_unstable_gain_corners(tmp_path):
+    # The gain's corners straddle the largest stable gain (bisection, independent of the
+    # campaign): both high-gain corners unstable, both low-gain corners stable.
+    setup = build_loop(default_beam(), LoopSettings())
+    limit = gain_sweep(setup.plant, setup.unit_controller, np.linspace(0, 20, 41)).max_stable_gain
+    run_campaign(
+        default_beam(), LoopSettings(),
+        (spec("youngs_modulus_pa=±1%"), spec(f"gain={0.5 * limit}:{1.5 * limit}")),
+        samples=4, method="vertices", scheduler="serial", folder=tmp_path, refine=False,
+    )  # fmt: skip
+    table = pq.read_table(tmp_path / "samples.parquet").to_pydict()
+    for gain, stable in zip(table["gain"], table["stable"], strict=True):
+        assert stable == (gain < limit), (gain, limit)
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (("--vary", "gain=1:2", "--vary", "youngs_modulus_pa=±5%", "--samples", "3"),
+         "fewer than the 4 vertices"),
+        (("--vary", "gain=1:2", "--vary", "youngs_modulus_pa=normal(71e9,1e9)"),
+         "not uniform"),
+    ],
+)  # fmt: skip
+def test_bad_vertex_studies_are_one_line(run_cli, tmp_path, args, fragment):
+    status, out, err = run_cli("robust", *args, "--sampling", "vertices", "--out",
+                               str(tmp_path / "out"))  # fmt: skip
+    assert status == 2 and out == "" and err.count("\n") == 1 and fragment in err, err
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.fixture(scope="module")
 def serial_table(tmp_path_factory):
     folder = tmp_path_factory.mktemp("serial")

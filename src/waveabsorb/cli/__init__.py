@@ -106,6 +106,7 @@ OPTION_OF_ARGUMENT: dict[str, str | tuple[str, ...]] = {
     "maxiter": "--maxiter",
     "popsize": "--popsize",
     "refine_runs": "--refine-runs",
+    "refine_rounds": "--refine-rounds",
     "check_points": "--check-points",
     "min_decay_per_s": "--min-decay-per-s",
     "gain_margin_db": "--gain-margin-db",

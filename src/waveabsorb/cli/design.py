@@ -73,7 +73,8 @@ _DESIGN_FIELDS = {
     "sensor_offset_m": "sensor_offset_m", "fit_order": "order", "objective": "objective",
     "vary": None, "out_dir": None, "damping_target": None, "target_modes": "modes",
     "gain_margin_db": "gain_margin_db", "seed": "seed", "maxiter": "maxiter",
-    "popsize": "popsize", "refine_runs": "refine_runs", "check_points": "check_points",
+    "popsize": "popsize", "refine_runs": "refine_runs", "refine_rounds": "refine_rounds",
+    "check_points": "check_points",
     "min_decay_per_s": "min_decay_per_s",
 }  # fmt: skip
 
@@ -83,6 +84,7 @@ _DESIGN_FIELDS = {
 _SEARCH_OPTIONS = {
     "damping_target": ("max-damping",), "gain_margin_db": ("max-damping",),
     "seed": ("max-damping",), "popsize": ("max-damping",), "refine_runs": ("max-damping",),
+    "refine_rounds": ("max-damping",),
     "min_decay_per_s": ("max-damping",), "maxiter": ("max-damping", "absorbed-power"),
 }  # fmt: skip
 
@@ -263,6 +265,13 @@ def parse_weight(text: str):
     type=int,
     help="max-damping: most SLSQP runs refining the population's best (0: none).",
     **_library(default=_spec("refine_runs")),
+)
+@click.option(
+    "--refine-rounds",
+    type=int,
+    help="max-damping: most rounds adding the check grid's worst loop to the set and "
+    "refining again (0: the grid only checks).",
+    **_library(default=_spec("refine_rounds")),
 )
 @out_option("controller.json")
 @force_option("a controller.json already in --out")

@@ -46,7 +46,9 @@ invalid_reasons (reason: designs it refused), figures.
     type=click.Choice(SAMPLINGS),
     default="mc",
     show_default=True,
-    help="Sampled points: Monte Carlo, Latin hypercube or Sobol.",
+    help="Sampled points: Monte Carlo, Latin hypercube, Sobol, or vertices (the box's 2^d "
+    "corners of uniform parameters, then Sobol points up to --samples; P(unstable) is then "
+    "the fraction of those points, not a probability).",
 )
 @renamed_option("--method", "--sampling", click.Choice(SAMPLINGS))
 @seed_option("the sampled points")

@@ -261,6 +261,8 @@ def design_record(design) -> Document:
             "seed": search.seed,
             "maxiter": spec.maxiter,
             "popsize": spec.popsize,
+            "refine_runs": spec.refine_runs,
+            "refine_rounds": spec.refine_rounds,
             "refinement": _refinement(search.refinement),
             "min_decay_per_s": spec.decay_per_s(design.models.elastic_frequencies_hz[0]),
         },

@@ -132,7 +132,7 @@ def run_campaign(
         The parameters that vary (:func:`waveabsorb.robust.uncertainty.parse_uncertain`),
         each once; ignored with a ``grid``.
     samples, method, seed
-        How many designs, drawn how (``mc``, ``lhs``, ``sobol``), from which seed.
+        How many designs, drawn how (``mc``, ``lhs``, ``sobol``, ``vertices``), from which seed.
     scheduler
         ``"serial"``, ``"processes"`` (a local Dask cluster) or a scheduler address.
     folder

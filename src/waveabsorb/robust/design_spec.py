@@ -62,6 +62,10 @@ class DesignSpec:
     refine_runs
         ``max-damping``: most SLSQP runs of the epigraph refinement after the population
         search (:mod:`~waveabsorb.robust.epigraph`; 0: no refinement).
+    refine_rounds
+        ``max-damping`` with a check grid: most design–check rounds of the refinement, each
+        adding the box's worst loop to the design set and searching again (0: the grid only
+        checks).
     fit_root_top
         Top of the fit's root band as a fraction of Nyquist (0.8: matched mapping faithful;
         up to 0.98).
@@ -87,6 +91,7 @@ class DesignSpec:
     popsize: int = 12
     fit_root_top: float = 0.8
     refine_runs: int = 12
+    refine_rounds: int = 8
     check_points: int | None = None
     min_decay_per_s: float | None = None
 
@@ -120,6 +125,7 @@ class DesignSpec:
         check_count(self.maxiter, "maxiter", 1, 10_000)
         check_count(self.popsize, "popsize", 2, 200)
         check_count(self.refine_runs, "refine_runs", 0, 200)
+        check_count(self.refine_rounds, "refine_rounds", 0, 64)
         if self.min_decay_per_s is not None:
             check_positive(self.min_decay_per_s, "min_decay_per_s", "1/s")
         if self.check_points is not None and self.check_points != 0:

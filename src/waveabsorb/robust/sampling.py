@@ -1,11 +1,15 @@
-"""Sample points of the uncertain parameters: Monte Carlo, Latin hypercube, Sobol, or a grid.
+"""Sample points of the uncertain parameters: Monte Carlo, Latin hypercube, Sobol, the box's
+vertices, or a grid.
 
 Points are drawn in the unit cube and mapped through each parameter's inverse CDF.
 Monte Carlo draws chunk by chunk from ``numpy.random.SeedSequence(seed).spawn(n_chunks)``,
 one independent stream per chunk; Latin hypercube and Sobol are space-filling over the
 whole campaign, so they are drawn at once (SciPy's ``qmc``, seeded) and then cut into the
 same chunks. Either way a chunk's points depend only on the seed and the chunk's index:
-serial, local and distributed runs evaluate the same points.
+serial, local and distributed runs evaluate the same points. ``"vertices"`` is the corner
+check of a robust analysis: the 2^d vertices of the box of d uniform parameters first (a
+loop's worst member is often a corner), then scrambled Sobol points of the same seed up to
+``samples``, which sample its inside.
 """
 
 from __future__ import annotations
@@ -17,8 +21,10 @@ import numpy as np
 
 from waveabsorb.robust.uncertainty import Uncertain
 
-METHODS: tuple[str, ...] = ("mc", "lhs", "sobol")
+METHODS: tuple[str, ...] = ("mc", "lhs", "sobol", "vertices")
 MAX_SAMPLES = 1_000_000
+MAX_VERTEX_PARAMETERS = 16
+"""The most parameters ``"vertices"`` takes: 2^16 = 65,536 corners."""
 
 
 @dataclass(frozen=True)
@@ -43,7 +49,8 @@ def chunks(
     samples
         How many designs, 1 … :data:`MAX_SAMPLES`.
     method
-        ``"mc"``, ``"lhs"`` or ``"sobol"`` (module docstring).
+        ``"mc"``, ``"lhs"``, ``"sobol"`` or ``"vertices"`` (module docstring; the vertices
+        need uniform parameters and ``samples`` ≥ 2^d).
     seed
         Integer ≥ 0.
     size
@@ -69,16 +76,40 @@ def chunks(
     else:
         from scipy.stats import qmc
 
+        corners = _vertices(uncertain, samples) if method == "vertices" else np.empty((0, dims))
         if method == "lhs":
             sampler = qmc.LatinHypercube(d=dims, seed=np.random.default_rng(seed))
         else:
             sampler = qmc.Sobol(d=dims, scramble=True, seed=np.random.default_rng(seed))
-        cube = sampler.random(samples)
+        cube = np.vstack([corners, sampler.random(samples - corners.shape[0])])
         units = [cube[k * size : (k + 1) * size] for k in range(count)]
     return [
         Chunk(k, k * size, np.column_stack([u.values(unit[:, j]) for j, u in enumerate(uncertain)]))
         for k, unit in enumerate(units)
     ]
+
+
+def _vertices(uncertain: tuple[Uncertain, ...], samples: int) -> np.ndarray:
+    """The box's 2^d corners in the unit cube, ``(2^d, d)``: 0 is a parameter's low end."""
+    unbounded = [u for u in uncertain if u.kind != "uniform"]
+    if unbounded:
+        raise ValueError(
+            f"sampling vertices: {unbounded[0].name} is {unbounded[0].kind}, not uniform; the "
+            "vertices need bounded (uniform) parameters"
+        )
+    dims = len(uncertain)
+    if dims > MAX_VERTEX_PARAMETERS:
+        raise ValueError(
+            f"sampling vertices: {dims} parameters have 2^{dims} vertices; at most "
+            f"{MAX_VERTEX_PARAMETERS} parameters"
+        )
+    if samples < 2**dims:
+        raise ValueError(
+            f"samples = {samples} is fewer than the {2**dims} vertices of {dims} parameters "
+            "(sampling vertices)"
+        )
+    bits = (np.arange(2**dims)[:, None] >> np.arange(dims)[None, :]) & 1
+    return bits.astype(float)
 
 
 def check_samples(samples: int) -> int:

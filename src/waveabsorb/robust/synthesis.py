@@ -209,7 +209,8 @@ def _max_damping(spec: DesignSpec, models: ModelSet, fit: RationalFit, start=Non
 
         refined, refinement = refine_designed_part(
             models, designed, spec.targets, filter_cutoff_rad_s=spec.filter_cutoff_rad_s,
-            probes=probes, runs=spec.refine_runs, seed=spec.seed, box=box,
+            probes=probes, runs=spec.refine_runs, rounds=spec.refine_rounds, seed=spec.seed,
+            box=box,
             margin=decay_margin(spec.decay_per_s(models.elastic_frequencies_hz[0]), models.dt),
         )  # fmt: skip
         optimizer = f"{_DE}, then {_EPIGRAPH}"
