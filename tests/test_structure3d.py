@@ -126,6 +126,20 @@ def test_repeated_frequencies_are_counted_with_their_multiplicity():
     np.testing.assert_array_equal(counts, [0, 2, 2, 4])
 
 
+@pytest.mark.parametrize(("count", "pair"), [(1, 0), (3, 1), (6, 2)])  # mode 5 is no bending mode
+def test_a_count_ending_inside_a_repeated_pair_returns_its_first_member(count, pair):
+    """Asked for modes up to the first of a pair of the round tube's double bending
+    frequencies, the last one is that pair's (closed form) — the count at the search's top
+    exceeds ``count`` there (a stale ``count`` made the last mode converge on another sign
+    change of det D)."""
+    section = dict(second_moment_y_m4=4e-8, second_moment_z_m4=4e-8)
+    frame = exact_frame(_cantilever((0.3, -0.5, 0.8), (1.0, 0.2, 0.1), **section))
+    bending = (BETA_L[:3] / 1.3) ** 2 * np.sqrt(E * 4e-8 / (RHO * 1e-4))
+    omega = natural_frequencies(frame, count)
+    assert omega[-1] == pytest.approx(bending[pair], rel=1e-10)
+    np.testing.assert_allclose(omega, natural_frequencies(frame, 8)[:count], rtol=1e-10)
+
+
 def test_a_planar_frame_keeps_its_frequencies_in_3d():
     """The L-frame in the x–y plane, given the 3-D keys: its planar frequencies are among
     the 3-D model's, the rest are out-of-plane. With the default orientation (global z),

@@ -78,6 +78,7 @@ def structure_loop_document(study: StructureStudy) -> Document:
         "band_hz": [b / _TWO_PI for b in study.band_rad_s],
         "controllers": _controllers(loop.controllers),
         "fe_stable": loop.fe_stable,
+        "fe_modes": loop.fe_modes,
         "ts_s": None if study.sampled is None else study.sampled.dt,
         "sampled_stable": None if study.sampled is None else study.sampled.stable,
         "exact_stable": not bool(np.any(unstable(loop.exact_poles))),

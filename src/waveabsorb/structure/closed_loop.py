@@ -80,6 +80,9 @@ class StructureLoop:
     power_share
         ``(n, n_act)``: the share of each mode's dissipated power that each joint
         controller absorbs (exact model, from the mode's closed-loop shape; rows sum to 1).
+    fe_modes
+        FE modes kept in the FE loop's modal plant (all of the model's, or its lowest when
+        it is too large to keep them all); ``None`` without the FE loop.
     """
 
     structure: Structure
@@ -89,6 +92,7 @@ class StructureLoop:
     fe_poles: np.ndarray | None
     fe_stable: bool | None
     power_share: np.ndarray | None = None
+    fe_modes: int | None = None
 
     @property
     def exact_damping(self) -> np.ndarray:
@@ -126,8 +130,43 @@ def loop_matrix(frame, controllers, b, c, s: np.ndarray, scale: float = 1.0) -> 
     return a
 
 
+def _dense_log_derivative(frame, controllers, b, c, s, h, scale) -> np.ndarray:
+    """tr(A⁻¹A′) = d log det A / ds at each s (dense; A′ by central differences)."""
+    a = loop_matrix(frame, controllers, b, c, s, scale)
+    derivative = (
+        loop_matrix(frame, controllers, b, c, s + h, scale)
+        - loop_matrix(frame, controllers, b, c, s - h, scale)
+    ) / (2.0 * h)[:, None, None]
+    try:
+        return np.trace(np.linalg.solve(a, derivative), axis1=1, axis2=2)
+    except np.linalg.LinAlgError:  # an exact zero pivot: some s is a root to the last bit
+        nudged = loop_matrix(frame, controllers, b, c, s * (1.0 + 1e-13), scale)
+        return np.trace(np.linalg.solve(nudged, derivative), axis1=1, axis2=2)
+
+
+def loop_window(frame, controllers, band, s: np.ndarray, scale: float = 1.0) -> np.ndarray:
+    """A(s) in the window storage of ``band``
+    (:class:`~waveabsorb.structure.band_loop.LoopBand`), ``(nfreq, n, 2b + 1)``."""
+    w = frame.window_stiffness(s, band)
+    flat = w.reshape(w.shape[0], -1)
+    for controller, (positions, values) in zip(controllers, band.controls, strict=True):
+        flat[:, positions] += scale * controller.evaluate(s)[:, None] * values[None, :]
+    return w
+
+
+def _band_log_derivative(frame, controllers, band, s, h, scale) -> np.ndarray:
+    """d log det A / ds at each s from the band's LU (:mod:`~waveabsorb.structure.band_loop`;
+    A′ by central differences, as the dense loop's)."""
+    from waveabsorb.structure.band_loop import log_det_derivative
+
+    n = s.size
+    every = loop_window(frame, controllers, band, np.concatenate([s, s + h, s - h]), scale)
+    a, up, down = every[:n], every[n : 2 * n], every[2 * n :]
+    return log_det_derivative(a, (up - down) / (2.0 * h)[:, None, None], band.bandwidth)
+
+
 def _newton(
-    frame, controllers, b, c, s: np.ndarray, scale: float, twins: np.ndarray
+    frame, controllers, b, c, s: np.ndarray, scale: float, twins: np.ndarray, band=None
 ) -> np.ndarray | None:
     """Newton's method on det A from ``s``; ``None`` if it does not converge (to
     :data:`_NEWTON_TOLERANCE`, or to the rounding of det A: :data:`_NEWTON_STALL`), if a
@@ -137,6 +176,8 @@ def _newton(
     ``twins[k, j]`` marks modes that were degenerate in the open loop (a symmetric
     structure): those are kept apart by the Ehrlich–Aberth correction,
     Δsₖ = −1/(tr(A⁻¹A′) − Σ_twins 1/(sₖ − sⱼ)), and neither limits the other's reach.
+    ``band``: the loop's band layout (a large structure: d log det A from the band's LU),
+    or ``None`` (dense).
     """
     start = s
     quiet = np.zeros(s.size, dtype=np.int64)  # steps in a row below _NEWTON_STALL
@@ -144,16 +185,10 @@ def _newton(
     reach = np.minimum(far.min(axis=1) / 3.0, 0.5 * np.abs(s))
     for _ in range(NEWTON_STEPS):
         h = _DIFFERENCE_STEP * np.abs(s)
-        a = loop_matrix(frame, controllers, b, c, s, scale)
-        derivative = (
-            loop_matrix(frame, controllers, b, c, s + h, scale)
-            - loop_matrix(frame, controllers, b, c, s - h, scale)
-        ) / (2.0 * h)[:, None, None]
-        try:
-            trace = np.trace(np.linalg.solve(a, derivative), axis1=1, axis2=2)
-        except np.linalg.LinAlgError:  # an exact zero pivot: some s is a root to the last bit
-            nudged = loop_matrix(frame, controllers, b, c, s * (1.0 + 1e-13), scale)
-            trace = np.trace(np.linalg.solve(nudged, derivative), axis1=1, axis2=2)
+        if band is None:
+            trace = _dense_log_derivative(frame, controllers, b, c, s, h, scale)
+        else:
+            trace = _band_log_derivative(frame, controllers, band, s, h, scale)
         # det A has the members' clamped–clamped poles; F = det A · Π(denominators) does
         # not, and F′/F = tr(A⁻¹A′) + Σ (log denominator)′.
         ratio = (frame.member_denominators(s + h) - frame.member_denominators(s - h)) / (
@@ -183,22 +218,43 @@ def _newton(
 
 
 MAX_LOOP_DOFS = 300
-"""Joint DOFs (offset sensors' nodes included) of a structure whose exact closed loop is
-followed (``loop``, ``run``, ``placement``): each continuation step solves the dense loop
-matrix at every followed mode many times. Measured for 10 modes on trusses of 1-element
-members (one core): 60 DOFs 2.3 processor s, 150 3.6 s, 300 14 s, 450 78 s, 600 over
-10 minutes."""
+"""Joint DOFs (offset sensors' nodes included) up to which the exact closed loop is followed
+on dense matrices (``loop``, ``run``, ``placement``): each continuation step solves the
+dense loop matrix at every followed mode many times. Measured for 10 modes on trusses of
+1-element members (one core): 60 DOFs 2.3 processor s, 150 3.6 s, 300 14 s, 450 78 s, 600
+over 10 minutes. Beyond it the loop runs on the band (:mod:`~waveabsorb.structure.band_loop`)."""
+MAX_LOOP_BAND_WORK = 2.0e7
+"""n·(b + 1)² at most (n joint DOFs, b the loop's half-bandwidth) of a structure whose exact
+closed loop runs on the band: one LU with its derivative is about 8·n·b² flops per mode and
+Newton step (the 100-bay space truss, n = 1,800 and b = 35: 2.4e6)."""
+
+
+def _loop_layout(structure: Structure):
+    """The exact frame of the sensor-split structure, its actuator and sensor vectors, and
+    its loop's band layout (``None``: dense)."""
+    from waveabsorb.structure.band_loop import loop_band
+
+    split, _ = with_sensor_nodes(structure)
+    frame = exact_frame(split)
+    b, c = _signals(structure, frame.joints)
+    if frame.n_dof <= MAX_LOOP_DOFS:
+        return frame, b, c, None
+    return frame, b, c, loop_band(frame.n_dof, frame._assembly[3], b, c)
 
 
 def check_loop_size(structure: Structure) -> None:
     """Refuse (before any work) a structure too large for the exact closed loop."""
     split, _ = with_sensor_nodes(structure)
     n_dof = joint_dofs(split).n_dof
-    if n_dof > MAX_LOOP_DOFS:
+    if n_dof <= MAX_LOOP_DOFS:
+        return
+    _, _, _, band = _loop_layout(structure)
+    work = n_dof * (band.bandwidth + 1) ** 2
+    if work > MAX_LOOP_BAND_WORK:
         raise ValueError(
-            f"structure {structure.name!r} has {n_dof:,} joint DOFs; its exact closed loop "
-            f"takes at most {MAX_LOOP_DOFS} (a dense solve per mode and step: 14 processor s "
-            "at 300; docs/limits.md)"
+            f"structure {structure.name!r} has {n_dof:,} joint DOFs of half-bandwidth "
+            f"{band.bandwidth}; its exact closed loop takes n·(b + 1)² ≤ {MAX_LOOP_BAND_WORK:.0e} "
+            f"(got {work:.2g}: a band LU per mode and Newton step; docs/limits.md)"
         )
 
 
@@ -214,9 +270,7 @@ def exact_closed_loop_poles(
         structure is too large (:data:`MAX_LOOP_DOFS`).
     """
     check_loop_size(structure)
-    split, _ = with_sensor_nodes(structure)
-    frame = exact_frame(split)
-    b, c = _signals(structure, frame.joints)
+    frame, b, c, band = _loop_layout(structure)
     omega = natural_frequencies(frame, count)
     twins = np.abs(omega[:, None] - omega[None, :]) < _DEGENERATE * omega[:, None]
     np.fill_diagonal(twins, False)
@@ -226,7 +280,7 @@ def exact_closed_loop_poles(
     scale, increment = 0.0, 1.0 / CONTINUATION_STEPS
     while scale < 1.0:
         target = min(1.0, scale + increment)
-        moved = _newton(frame, controllers, b, c, s, target, twins)
+        moved = _newton(frame, controllers, b, c, s, target, twins, band)
         if moved is None:
             increment /= 2.0
             if increment < 1e-4:
@@ -315,11 +369,25 @@ def closed_loop(
     share = joint_power_share(structure, controllers, poles)
     fe_poles, stable = None, None
     if fe:
-        eig, _ = fe_closed_loop(structure, controllers, modes)
+        eig, modal = fe_closed_loop(structure, controllers, modes)
         stable = not bool(np.any(unstable(eig)))
-        upper = eig[eig.imag > 0.0]
-        fe_poles = upper[np.argmin(np.abs(upper[None, :] - poles[:, None]), axis=1)]
-    return StructureLoop(structure, tuple(controllers), omega, poles, fe_poles, stable, share)
+        fe_poles = matched_poles(eig[eig.imag > 0.0], poles)
+        kept = int(modal.natural_frequencies_rad_s.size)
+    return StructureLoop(structure, tuple(controllers), omega, poles, fe_poles, stable, share,
+                         None if not fe else kept)  # fmt: skip
+
+
+def matched_poles(candidates: np.ndarray, poles: np.ndarray) -> np.ndarray:
+    """The candidates (rad/s) paired one to one with ``poles`` at the least total distance
+    (an assignment: the nearest alone pairs twin modes of a symmetric truss, split by the
+    controllers, with one and the same candidate), ``poles``' shape."""
+    from scipy.optimize import linear_sum_assignment
+
+    distance = np.abs(candidates[None, :] - poles[:, None])
+    rows, cols = linear_sum_assignment(distance)
+    out = np.empty(poles.shape, dtype=complex)
+    out[rows] = candidates[cols]
+    return out
 
 
 def joint_power_share(structure: Structure, controllers, poles: np.ndarray) -> np.ndarray:
@@ -330,12 +398,15 @@ def joint_power_share(structure: Structure, controllers, poles: np.ndarray) -> n
     at ω = |sₙ| with yₖ = cₖᵀd; the shares are Pₖ/ΣP, ``(n_modes, n_act)`` (nan for a
     mode no controller reaches).
     """
-    split, _ = with_sensor_nodes(structure)
-    frame = exact_frame(split)
-    b, c = _signals(structure, frame.joints)
+    frame, b, c, band = _loop_layout(structure)
     poles = np.asarray(poles, dtype=complex)
-    a = loop_matrix(frame, controllers, b, c, poles)
-    shape = np.conj(np.linalg.svd(a)[2][:, -1, :])  # right singular vector of σ_min
+    if band is None:
+        a = loop_matrix(frame, controllers, b, c, poles)
+        shape = np.conj(np.linalg.svd(a)[2][:, -1, :])  # right singular vector of σ_min
+    else:
+        from waveabsorb.structure.band_loop import null_vectors
+
+        shape = null_vectors(loop_window(frame, controllers, band, poles), band)
     omega = np.abs(poles)
     law = np.column_stack([k.evaluate(1j * omega) for k in controllers])
     y = shape @ c

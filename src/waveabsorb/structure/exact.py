@@ -222,6 +222,16 @@ class ExactFrame:
         out[:, layout.diagonal] -= (omega * omega)[:, None] * self._lumped
         return out.reshape(omega.size, n, width)
 
+    def window_stiffness(self, s: np.ndarray, layout) -> np.ndarray:
+        """The complex D(s) in window storage of ``layout``
+        (:class:`~waveabsorb.structure.band_loop.LoopBand`), ``(nfreq, n, 2b + 1)``
+        (``[f, i, j − i + b]`` = D[i, j] in the band's order)."""
+        s = np.atleast_1d(np.asarray(s, dtype=complex))
+        out = np.zeros((s.size, self.n_dof * layout.width), dtype=complex)
+        out[:, layout.targets] = self._summed(self.member_stiffness(s))
+        out[:, layout.diagonal] += (s * s)[:, None] * self._lumped
+        return out.reshape(s.size, self.n_dof, layout.width)
+
     def dynamic_stiffness(self, s: np.ndarray) -> np.ndarray:
         """Global dynamic stiffness D(s) over the free joint DOFs, ``(nfreq, n, n)``.
 

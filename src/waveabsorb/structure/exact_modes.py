@@ -241,12 +241,16 @@ def natural_frequencies(frame: ExactFrame, count: int, *, merge: bool = True) ->
             f"{low:.3g} rad/s (a zero-frequency mode to rounding)"
         )
     high = reference
-    while mode_count(frame, np.array([high]))[0] < count:
+    while (j_high := int(mode_count(frame, np.array([high]))[0])) < count:
         high *= 2.0
     wanted = np.arange(1, count + 1)
     lo = np.full(count, low)
     hi = np.full(count, high)
-    j_lo, j_hi = np.zeros(count, dtype=np.int64), np.full(count, count, dtype=np.int64)
+    # The count at the top as it is, not as asked: where it exceeds ``count`` (the last mode
+    # asked for one of a repeated pair), a stale ``count`` there would make the last
+    # bracket look isolated before it is, and the root finder would converge on whatever
+    # sign change of det D the bracket holds (seen: 13.49 Hz for a twin at 12.81 Hz).
+    j_lo, j_hi = np.zeros(count, dtype=np.int64), np.full(count, j_high, dtype=np.int64)
     p_lo = np.repeat(member_clamped_count(frame, np.array([low])), count)
     p_hi = np.repeat(member_clamped_count(frame, np.array([high])), count)
     # Isolated: exactly this mode in (lo, hi] and no member pole: det D changes sign once

@@ -21,7 +21,13 @@ from waveabsorb.structure.description import Actuator, Structure
 from waveabsorb.structure.dofs import joint_dofs
 from waveabsorb.structure.exact import exact_frame
 from waveabsorb.structure.exact_modes import natural_frequencies
-from waveabsorb.structure.fe import assemble_frame, check_all_modes, frame_modes
+from waveabsorb.structure.fe import (
+    MAX_ALL_MODES_DOFS,
+    assemble_frame,
+    check_all_modes,
+    fe_dof_count,
+    frame_modes,
+)
 from waveabsorb.structure.sampled import SampledStructureLoop, sampled_closed_loop
 from waveabsorb.structure.sensors import with_sensor_nodes
 
@@ -29,6 +35,11 @@ MAX_COUNT = 100
 """Modes a command reports at most (the exact count itself goes to 500)."""
 BAND_MARGIN = 3.0
 """The controllers' design band spans the followed modes, widened by this factor each way."""
+TRUNCATED_FE_MODES = 200
+"""FE modes the FE closed loop keeps of a model too large to keep them all (above
+:data:`~waveabsorb.structure.fe.MAX_ALL_MODES_DOFS`): the lowest, by ARPACK; the modes left
+out carry the controllers' high-frequency residual, which the exact loop has (measured on
+the 100-bay space truss with 20 controllers: ``benchmarks/bench_structure3d_loop.py``)."""
 MAX_PLACEMENTS = 1000
 """Sets of joints a placement study tries at most: C(candidates, actuators). Each is one
 local design and one exact closed loop; on ``truss10`` at the default 5 modes that is
@@ -110,8 +121,11 @@ def structure_loop(
     structure: Structure, count: int = 10, *, fe: bool = True, dt: float | None = None
 ) -> StructureStudy:
     """Design a controller at every actuator from its joint alone, close all loops, and
-    follow the first ``count`` modes (exact model; FE too unless ``fe`` is False); with
-    ``dt`` (s) also the sampled-data loop (matched controllers, ZOH plant, all FE modes).
+    follow the first ``count`` modes (exact model; FE too unless ``fe`` is False: every FE
+    mode, or the lowest :data:`TRUNCATED_FE_MODES` of a model above
+    :data:`~waveabsorb.structure.fe.MAX_ALL_MODES_DOFS`, said in
+    :attr:`StructureLoop.fe_modes`); with ``dt`` (s) also the sampled-data loop (matched
+    controllers, ZOH plant, all FE modes).
 
     The design band is [ω₁/3, 3ωₙ] of the followed open-loop modes.
 
@@ -125,12 +139,16 @@ def structure_loop(
     if not structure.actuators:
         raise ValueError(f"structure {structure.name!r} has no actuators ([[structure.actuators]])")
     check_loop_size(structure)  # refuse a model too large before any work
-    if fe or dt is not None:  # both keep every FE mode
-        check_all_modes(with_sensor_nodes(structure)[0])
+    split = with_sensor_nodes(structure)[0]
+    if dt is not None:  # the sampled loop keeps every FE mode
+        check_all_modes(split)
+    modes = None  # every FE mode, or the lowest of a model too large to keep them all
+    if fe and fe_dof_count(split) > MAX_ALL_MODES_DOFS:
+        modes = min(TRUNCATED_FE_MODES, fe_dof_count(split) - 2)
     omega = natural_frequencies(exact_frame(structure), count)
     band = (float(omega[0] / BAND_MARGIN), float(omega[-1] * BAND_MARGIN))
     controllers = design_controllers(structure, band, rational=True)
-    loop = closed_loop(structure, controllers, count, fe=fe)
+    loop = closed_loop(structure, controllers, count, fe=fe, modes=modes)
     if dt is None:
         return StructureStudy(loop, band)
     sampled = sampled_closed_loop(structure, controllers, dt)
