@@ -96,6 +96,23 @@ def test_collocated_controllers_damp_every_mode_exact_equals_fe():
     np.testing.assert_allclose(loop.fe_poles, loop.exact_poles, rtol=2e-4)
 
 
+@pytest.mark.parametrize("offset", [0.0, 0.05])
+def test_the_band_loop_is_the_dense_loop(monkeypatch, offset):
+    """The loop beyond 300 DOFs (band LU and its derivative, sparse inverse iteration for
+    the shapes) against the dense one (``solve`` of A⁻¹A′, the SVD) on the same 3-D
+    structure, an offset sensor's node included."""
+    import waveabsorb.structure.closed_loop as cl
+
+    structure = _controlled(offset)
+    controllers = design_controllers(structure, design_band(structure), rational=True)
+    dense = closed_loop(structure, controllers, 8, fe=False)
+    monkeypatch.setattr(cl, "MAX_LOOP_DOFS", 0)
+    assert cl._loop_layout(structure)[3] is not None  # the band route, this time
+    band = closed_loop(structure, controllers, 8, fe=False)
+    np.testing.assert_allclose(band.exact_poles, dense.exact_poles, rtol=1e-10)
+    np.testing.assert_allclose(band.power_share, dense.power_share, atol=1e-7)
+
+
 def test_two_moment_actuators_about_one_axis_are_one_dof():
     base = _tripod()
     twice = (Actuator("J", "J-T", axis=(0.0, 2.0, 0.0)), Actuator("J", "J-T", axis=(0, -1, 0)))

@@ -20,6 +20,7 @@ from waveabsorb.structure.exact import exact_frame
 from waveabsorb.structure.exact_modes import _LOW_FACTOR, merged_runs, natural_frequencies
 from waveabsorb.structure.fe import assemble_frame, frame_modes
 from waveabsorb.structure.presets import lframe
+from waveabsorb.structure.study import structure_loop
 
 SECTION = dict(youngs_modulus_pa=71e9, second_moment_m4=6.6e-11, area_m2=8.1e-5)
 SECTION["density_kg_m3"] = 2700.0
@@ -167,10 +168,28 @@ def test_a_cantilever_of_300_members_gives_the_closed_form(tmp_path, run_json, r
     # The FE model (300 cubic elements): measured 3.6e-7 off on mode 1, its rounding.
     fe = np.array([m["fe_frequency_hz"] for m in modes]) * 2 * np.pi
     np.testing.assert_allclose(fe, cantilever_rad_s(), rtol=1e-6)
-    # The exact closed loop is bounded at 300 joint DOFs (docs/limits.md: a dense solve per
-    # mode and continuation step, 14 processor s at 300 DOFs, 78 s at 450); 300 members
-    # are 900, refused before any work.
-    assert_refused(*run_cli("loop", path), "900 joint DOFs", "at most 300")
+    # The exact closed loop of 900 joint DOFs: its straight run merged (one member, exact),
+    # it is the loop of the same cantilever cut into 10 members (30 DOFs, as they are).
+    loop = run_json("loop", path)
+    one = structure_loop(chain(10), len(loop["closed_loop"]), fe=False).loop
+    exact = np.array([row["damping_exact"] for row in loop["closed_loop"]])
+    np.testing.assert_allclose(exact, one.exact_damping, rtol=1e-7)
+    frequency = np.array([row["frequency_hz"] for row in loop["closed_loop"]]) * 2 * np.pi
+    np.testing.assert_allclose(frequency, np.abs(one.exact_poles), rtol=1e-9)
+    assert loop["exact_stable"] and loop["fe_stable"] and loop["fe_modes"] == 900
+    fe = np.array([row["damping_fe"] for row in loop["closed_loop"]])
+    np.testing.assert_allclose(fe, exact, rtol=1e-3)  # the FE loop of 300 elements
+
+
+def test_a_long_members_loop_is_not_misled_by_its_clamped_clamped_poles():
+    """A cantilever as one member: from mode 5 on (βL ≥ 14) its member's clamped–clamped
+    pole lies within e^(−βL) ≈ 1e-6 of each mode, inside a 1e-6 central difference; those
+    modes were left undamped (ζ ~ 1e-32). The same cantilever as two members (poles 4×
+    higher) is the reference."""
+    one = structure_loop(chain(1), 10, fe=False).loop
+    two = structure_loop(chain(2), 10, fe=False).loop
+    np.testing.assert_allclose(one.exact_damping, two.exact_damping, rtol=1e-7)
+    assert one.exact_damping[4:].min() > 0.01
 
 
 def test_a_straight_run_of_like_members_is_counted_as_one_member():

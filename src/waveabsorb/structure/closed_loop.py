@@ -59,6 +59,9 @@ _DEGENERATE = 1e-8
 the bisection of the count resolves frequencies to 1e-13."""
 _DIFFERENCE_STEP = 1e-6
 """Central-difference step for A′(s), relative to |s| (error ~1e-12 relative)."""
+_POLE_CLEARANCE = 100.0
+"""The central difference's step is at most 1/this of the distance to the nearest member
+pole (a Newton step's accuracy, not its root, depends on it: (h/δ)² = 1e-4)."""
 
 
 @dataclass(frozen=True)
@@ -130,6 +133,13 @@ def loop_matrix(frame, controllers, b, c, s: np.ndarray, scale: float = 1.0) -> 
     return a
 
 
+def _log_derivatives(frame, s, h, denominators) -> np.ndarray:
+    """(log dₘ)′ of every member denominator at each s, ``(nfreq, n_members, k)`` (central
+    differences: dₘ is entire)."""
+    up, down = frame.member_denominators(s + h), frame.member_denominators(s - h)
+    return (up - down) / (2.0 * h[:, None, None] * denominators)
+
+
 def _dense_log_derivative(frame, controllers, b, c, s, h, scale) -> np.ndarray:
     """tr(A⁻¹A′) = d log det A / ds at each s (dense; A′ by central differences)."""
     a = loop_matrix(frame, controllers, b, c, s, scale)
@@ -185,15 +195,22 @@ def _newton(
     reach = np.minimum(far.min(axis=1) / 3.0, 0.5 * np.abs(s))
     for _ in range(NEWTON_STEPS):
         h = _DIFFERENCE_STEP * np.abs(s)
+        denominators = frame.member_denominators(s)
+        ratio = _log_derivatives(frame, s, h, denominators)
+        # A member pole next to the root (within 1e-4 of it: a long member's clamped–clamped
+        # frequency approaches its cantilever's as e^(−βL), 1e-6 apart at βL = 14) would
+        # fall inside the central difference of A: the step is kept a hundredth of its
+        # distance, 1/|d′/d| of the nearest.
+        near = 1.0 / np.max(np.abs(ratio), axis=(1, 2))
+        if np.any(near < _POLE_CLEARANCE * h):
+            h = np.minimum(h, near / _POLE_CLEARANCE)
+            ratio = _log_derivatives(frame, s, h, denominators)
         if band is None:
             trace = _dense_log_derivative(frame, controllers, b, c, s, h, scale)
         else:
             trace = _band_log_derivative(frame, controllers, band, s, h, scale)
         # det A has the members' clamped–clamped poles; F = det A · Π(denominators) does
         # not, and F′/F = tr(A⁻¹A′) + Σ (log denominator)′.
-        ratio = (frame.member_denominators(s + h) - frame.member_denominators(s - h)) / (
-            2.0 * h[:, None, None] * frame.member_denominators(s)
-        )
         trace = trace + ratio.sum(axis=(1, 2))
         if np.any(twins):
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -231,12 +248,24 @@ Newton step (the 100-bay space truss, n = 1,800 and b = 35: 2.4e6)."""
 
 def _loop_layout(structure: Structure):
     """The exact frame of the sensor-split structure, its actuator and sensor vectors, and
-    its loop's band layout (``None``: dense)."""
-    from waveabsorb.structure.band_loop import loop_band
+    its loop's band layout (``None``: dense).
 
-    split, _ = with_sensor_nodes(structure)
+    Beyond :data:`MAX_LOOP_DOFS` the frame is the structure with its straight runs of like
+    members merged, the actuators' and sensors' nodes kept
+    (:func:`~waveabsorb.structure.exact_modes.merged_runs`): exact, and a cantilever cut
+    into 300 members is then one member, where its 900-DOF joint stiffness (eigenvalues
+    spanning 1e12) leaves det A noise at 1e-7 and the poles cannot be followed."""
+    from waveabsorb.structure.band_loop import loop_band
+    from waveabsorb.structure.exact_modes import merged_runs
+
+    split, sensors = with_sensor_nodes(structure)
     frame = exact_frame(split)
-    b, c = _signals(structure, frame.joints)
+    if frame.n_dof > MAX_LOOP_DOFS:
+        merged = merged_runs(split, keep_actuators=True, keep_nodes=sensors)
+        if merged is not split:
+            frame = exact_frame(merged)
+            split = merged
+    b, c = actuator_vectors(split, frame.joints, sensors)
     if frame.n_dof <= MAX_LOOP_DOFS:
         return frame, b, c, None
     return frame, b, c, loop_band(frame.n_dof, frame._assembly[3], b, c)
@@ -248,7 +277,10 @@ def check_loop_size(structure: Structure) -> None:
     n_dof = joint_dofs(split).n_dof
     if n_dof <= MAX_LOOP_DOFS:
         return
-    _, _, _, band = _loop_layout(structure)
+    frame, _, _, band = _loop_layout(structure)
+    if band is None:  # its straight runs merged, it is small
+        return
+    n_dof = frame.n_dof
     work = n_dof * (band.bandwidth + 1) ** 2
     if work > MAX_LOOP_BAND_WORK:
         raise ValueError(

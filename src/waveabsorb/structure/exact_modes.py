@@ -76,7 +76,7 @@ origin differs by 5e-11 and is counted member by member (correct, to 1e-6 rather
 1e-13)."""
 
 
-def merged_runs(structure: Structure) -> Structure:
+def merged_runs(structure: Structure, *, keep_actuators: bool = False, keep_nodes=()) -> Structure:
     """``structure`` with each straight run of like members made one member, for its
     natural frequencies: exact, as for a beam's elements (:func:`waveabsorb.beam.exact.
     exact_beam` ``merge``), since each member is one uniform beam.
@@ -85,9 +85,11 @@ def merged_runs(structure: Structure) -> Structure:
     (:data:`_COLLINEAR`), with the same EI, EA and ρA, at a rigid joint with no support
     and no lumped mass. A run's member keeps the first one's id and section and the sum
     of their elements (at most :data:`~waveabsorb.structure.bounds.MAX_ELEMENTS_PER_MEMBER`).
-    Actuators are dropped (the open-loop frequencies do not depend on them). Where the
-    merged description is outside the bounds (a run longer than 1e4 m), or has no free
-    joint DOF (a run between two clamps), ``structure`` is returned unchanged.
+    Actuators are dropped (the open-loop frequencies do not depend on them), or, with
+    ``keep_actuators`` (the closed loop), kept: their nodes end runs, and each names its
+    run's member. The nodes ``keep_nodes`` (sensors') end runs too. Where the merged
+    description is outside the bounds (a run longer than 1e4 m), or has no free joint DOF
+    (a run between two clamps), ``structure`` is returned unchanged.
 
     Why: a cantilever cut into 300 members has a joint stiffness whose eigenvalues span
     ~1e12, and the count near its first mode is noise at 8e-7 relative; as one member it is
@@ -100,6 +102,9 @@ def merged_runs(structure: Structure) -> Structure:
         ends[member.start].append(k)
         ends[member.end].append(k)
     loaded = {lumped.node for lumped in structure.lumped_masses}
+    loaded |= set(keep_nodes)
+    if keep_actuators:
+        loaded |= {actuator.node for actuator in structure.actuators}
 
     def section(member: Member) -> tuple[float, float, float]:
         return (member.flexural_rigidity_n_m2, member.axial_rigidity_n, member.linear_density_kg_m)
@@ -127,6 +132,7 @@ def merged_runs(structure: Structure) -> Structure:
         return structure
     seen: set[int] = set()
     members = []
+    renamed: dict[str, str] = {}  # each member's id → its run's
     for k, member in enumerate(structure.members):
         if k in seen:
             continue
@@ -141,9 +147,14 @@ def merged_runs(structure: Structure) -> Structure:
         seen.update(run)
         elements = min(sum(structure.members[j].elements for j in run), MAX_ELEMENTS_PER_MEMBER)
         members.append(replace(member, start=tips[0], end=tips[1], elements=elements))
+        renamed.update({structure.members[j].id: members[-1].id for j in run})
     nodes = tuple(node for node in structure.nodes if node.id not in passing)
+    actuators = ()
+    if keep_actuators:
+        actuators = tuple(replace(a, member=renamed[a.member]) for a in structure.actuators)
     try:
-        merged = Structure(structure.name, nodes, tuple(members), structure.lumped_masses)
+        merged = Structure(structure.name, nodes, tuple(members), structure.lumped_masses,
+                           actuators)  # fmt: skip
     except ValueError:  # outside the bounds: the count runs on the members as given
         return structure
     return merged if joint_dofs(merged).n_dof > 0 else structure
