@@ -1,10 +1,17 @@
-"""Figures of a structure: mode shapes of the deformed frame, damping per mode."""
+"""Figures of a structure: mode shapes of the deformed frame, damping per mode.
+
+Each figure is drawn once and rendered once per format asked for (PNG bytes for a file,
+inline SVG text for the HTML report: :func:`~waveabsorb.report.figures.render`): drawing a
+3-D mode-shape figure costs about as much as rendering it, so ``run`` does not draw it twice.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
-from waveabsorb.report.figures import _figure, _png
+from waveabsorb.report.figures import _figure, render
 from waveabsorb.structure.fe import assemble_frame
 from waveabsorb.structure.study import StructureModes, StructureStudy
 
@@ -23,13 +30,41 @@ def _node_xy(structure) -> dict[str, tuple[float, float]]:
     return {n.id: (n.x_m, n.y_m) for n in structure.nodes}
 
 
+def _rendered(fig, formats: Sequence[str]) -> dict[str, bytes | str]:
+    if isinstance(formats, str) or not formats:
+        raise ValueError(f"formats must be a non-empty sequence of 'png', 'svg' (got {formats!r})")
+    return {fmt: render(fig, fmt) for fmt in dict.fromkeys(formats)}
+
+
+def mode_shapes(modes: StructureModes, formats: Sequence[str] = ("png",)) -> dict[str, bytes | str]:
+    """The undeformed frame (grey), the first modes' deformed FE shapes, supports (▲) and
+    controlled joints (red squares), drawn once.
+
+    Parameters
+    ----------
+    modes
+        The structure's modes (:func:`~waveabsorb.structure.study.structure_modes`).
+    formats
+        ``"png"`` and/or ``"svg"``.
+
+    Returns
+    -------
+    dict
+        Format → the figure: PNG ``bytes``, inline SVG ``str``.
+    """
+    return _rendered(_mode_shapes_figure(modes), formats)
+
+
 def mode_shapes_png(modes: StructureModes) -> bytes:
-    """The undeformed frame (grey), the first modes' deformed FE shapes, supports and
-    controlled joints (red squares)."""
+    """:func:`mode_shapes` as PNG bytes."""
+    return mode_shapes(modes)["png"]
+
+
+def _mode_shapes_figure(modes: StructureModes):
     structure = modes.structure
     fe = assemble_frame(structure)
     if structure.is_spatial:
-        return _space_mode_shapes_png(modes, fe)
+        return _space_mode_shapes_figure(modes, fe)
     xy = _node_xy(structure)
     width = np.ptp([p[0] for p in xy.values()])
     height = np.ptp([p[1] for p in xy.values()])
@@ -63,7 +98,7 @@ def mode_shapes_png(modes: StructureModes) -> bytes:
         axis.set_xticks([])
         axis.set_yticks([])
     fig.suptitle(f"{_literal(structure.name)}: FE mode shapes (□ controlled joints, ▲ supports)")
-    return _png(fig)
+    return fig
 
 
 def _space_translations(structure, fe, shape: np.ndarray) -> list[np.ndarray]:
@@ -84,7 +119,7 @@ def _space_translations(structure, fe, shape: np.ndarray) -> list[np.ndarray]:
     return out
 
 
-def _space_mode_shapes_png(modes: StructureModes, fe) -> bytes:
+def _space_mode_shapes_figure(modes: StructureModes, fe):
     """3-D mode shapes: the undeformed frame (grey), each mode's deformed FE shape
     (straight between FE nodes), supports (▲) and controlled joints (red squares)."""
     structure = modes.structure
@@ -118,11 +153,21 @@ def _space_mode_shapes_png(modes: StructureModes, fe) -> bytes:
         axis.set_yticks([])
         axis.set_zticks([])
     fig.suptitle(f"{_literal(structure.name)}: FE mode shapes (□ controlled joints, ▲ supports)")
-    return _png(fig)
+    return fig
+
+
+def damping(study: StructureStudy, formats: Sequence[str] = ("png",)) -> dict[str, bytes | str]:
+    """Damping ratio per mode: open loop (structure undamped: 0), closed loop exact and FE;
+    drawn once, rendered in each of ``formats`` (as :func:`mode_shapes`)."""
+    return _rendered(_damping_figure(study), formats)
 
 
 def damping_png(study: StructureStudy) -> bytes:
-    """Damping ratio per mode: open loop (structure undamped: 0), closed loop exact and FE."""
+    """:func:`damping` as PNG bytes."""
+    return damping(study)["png"]
+
+
+def _damping_figure(study: StructureStudy):
     loop = study.loop
     modes = np.arange(1, loop.exact_poles.size + 1)
     fig, axis = _figure(1, figsize=(6.4, 3.8))
@@ -137,4 +182,4 @@ def damping_png(study: StructureStudy) -> bytes:
     axis.set_title(f"{_literal(loop.structure.name)}: wave-absorbing control at {nodes}")
     axis.grid(True, alpha=0.3)
     axis.legend(fontsize="small")
-    return _png(fig)
+    return fig
