@@ -8,6 +8,7 @@ import numpy as np
 
 from waveabsorb.structure.closed_loop import unstable
 from waveabsorb.structure.description import Structure
+from waveabsorb.structure.dofs import joint_dofs
 from waveabsorb.structure.study import Placement, StructureModes, StructureStudy
 
 Document = dict[str, Any]
@@ -15,11 +16,14 @@ _TWO_PI = 2.0 * np.pi
 
 
 def structure_summary(structure: Structure) -> Document:
-    """Name, counts and the controlled joints of a structure."""
+    """Name, planar or 3-D (``spatial``), counts (nodes, members, free joint DOFs of the
+    exact model) and the controlled joints of a structure."""
     return {
         "name": structure.name,
+        "spatial": structure.is_spatial,
         "nodes": len(structure.nodes),
         "members": len(structure.members),
+        "joint_dofs": joint_dofs(structure).n_dof,
         "supports": {n.id: n.support for n in structure.nodes if n.support != "free"},
         "actuators": [
             {
@@ -31,6 +35,25 @@ def structure_summary(structure: Structure) -> Document:
             for a in structure.actuators
         ],
     }
+
+
+def controller_keys(nodes: list[str]) -> list[str]:
+    """Each controller's key in ``power_share``: its node id, and from a node's second
+    controller on ``NODE#2``, ``NODE#3``, … in the order of the document's ``controllers``
+    (a 3-D joint may carry a force and moments about several axes; a suffix that would make
+    another node's id counts on)."""
+    taken = set(nodes)
+    count: dict[str, int] = {}
+    keys = []
+    for node in nodes:
+        count[node] = count.get(node, 0) + 1
+        key = node
+        if count[node] > 1:
+            while (key := f"{node}#{count[node]}") in taken:
+                count[node] += 1
+        taken.add(key)
+        keys.append(key)
+    return keys
 
 
 def structure_modes_document(modes: StructureModes) -> Document:
@@ -56,6 +79,7 @@ def structure_loop_document(study: StructureStudy) -> Document:
     """Controllers (κ from each joint's scattering) and closed-loop damping per mode."""
     loop = study.loop
     fe_damping = loop.fe_damping
+    keys = controller_keys([c.node for c in loop.controllers])
     rows = []
     for k, (omega, pole) in enumerate(zip(loop.open_loop_rad_s, loop.exact_poles, strict=True)):
         row = {
@@ -69,9 +93,7 @@ def structure_loop_document(study: StructureStudy) -> Document:
         if study.sampled_damping is not None:
             row["damping_sampled"] = float(study.sampled_damping[k])
         if loop.power_share is not None:
-            row["power_share"] = {
-                c.node: float(loop.power_share[k, i]) for i, c in enumerate(loop.controllers)
-            }
+            row["power_share"] = {key: float(loop.power_share[k, i]) for i, key in enumerate(keys)}
         rows.append(row)
     return {
         "structure": structure_summary(loop.structure),
