@@ -40,6 +40,8 @@ summary { cursor: pointer; }
 
 
 def rounded(value, digits: int = 3) -> str:
+    """A table cell's number at ``digits`` significant digits; ``—`` for None or NaN (an
+    undefined quantity), ``∞``; a bool as yes or no."""
     if value is None:
         return "—"
     if isinstance(value, bool):
@@ -53,6 +55,9 @@ def rounded(value, digits: int = 3) -> str:
 
 
 def table(header: list[str], rows: list[list], text_columns: int = 1) -> str:
+    """An HTML table: the ``header`` escaped, the cells of ``rows`` as given (HTML already:
+    a caller escapes its text); the first ``text_columns`` columns left-aligned, the rest
+    right-aligned numbers."""
     head = "".join(
         f'<th class="text">{escape(h)}</th>' if i < text_columns else f"<th>{escape(h)}</th>"
         for i, h in enumerate(header)
@@ -68,6 +73,7 @@ def table(header: list[str], rows: list[list], text_columns: int = 1) -> str:
 
 
 def figure(svg: str, caption: str) -> str:
+    """An inline SVG figure with its ``caption`` (escaped)."""
     return f"<figure>{svg}<figcaption>{escape(caption)}</figcaption></figure>\n"
 
 
