@@ -178,7 +178,7 @@ def _damping_figure(study: StructureStudy):
     axis.set_xticks(modes)
     axis.set_xlabel("mode")
     axis.set_ylabel("damping ratio ζ")
-    nodes = _literal(", ".join(c.node for c in loop.controllers))
+    nodes = _literal(", ".join(dict.fromkeys(c.node for c in loop.controllers)))  # once each
     axis.set_title(f"{_literal(loop.structure.name)}: wave-absorbing control at {nodes}")
     axis.grid(True, alpha=0.3)
     axis.legend(fontsize="small")
