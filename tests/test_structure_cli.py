@@ -112,10 +112,13 @@ def test_loop_and_run_write_their_figures_and_keep_a_users_file(tmp_path, run_cl
     assert status == 0, err
     document = json.loads(stdout)
     assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
+        "report.html",
         "structure_damping.png",
         "structure_modes.png",
     ]
     assert (out / "structure_modes.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert document["report"] == [str(out / "report.html")]
+    assert (out / "report.html").read_text(encoding="utf-8").count("<svg") == 2
     loop = document["loop"]
     assert loop["fe_stable"] and loop["exact_stable"]
     exact = np.array([r["damping_exact"] for r in loop["closed_loop"]])

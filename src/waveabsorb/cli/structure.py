@@ -230,7 +230,8 @@ def _print_loop(study, document) -> None:
 
 
 def run_command(structure, out_dir: str, force: bool, as_json: bool) -> None:
-    """Modes, the closed loop (if the structure has actuators) and both figures."""
+    """Modes, the closed loop (if the structure has actuators), both figures (PNG) and the
+    HTML report (the same figures inline as SVG: each drawn once, rendered once per format)."""
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.serialize_structure import (
         structure_loop_document,
@@ -239,13 +240,14 @@ def run_command(structure, out_dir: str, force: bool, as_json: bool) -> None:
     from waveabsorb.report.structure_figures import (
         STRUCTURE_DAMPING,
         STRUCTURE_MODES,
-        damping_png,
-        mode_shapes_png,
+        damping,
+        mode_shapes,
     )
+    from waveabsorb.report.structure_html import STRUCTURE_REPORT, structure_report_html
     from waveabsorb.structure.study import structure_loop
 
     names = (STRUCTURE_MODES, STRUCTURE_DAMPING) if structure.actuators else (STRUCTURE_MODES,)
-    check_outputs(out_dir, names, force)
+    check_outputs(out_dir, (*names, STRUCTURE_REPORT), force)
     if structure.actuators:  # refuse a model too large for the loop before any work
         from waveabsorb.structure.closed_loop import check_loop_size
         from waveabsorb.structure.fe import check_all_modes
@@ -254,14 +256,18 @@ def run_command(structure, out_dir: str, force: bool, as_json: bool) -> None:
         check_loop_size(structure)
         check_all_modes(with_sensor_nodes(structure)[0])
     modes = _modes(structure, 10)
-    files = {STRUCTURE_MODES: mode_shapes_png(modes)}
+    shapes = mode_shapes(modes, ("png", "svg"))
+    files = {STRUCTURE_MODES: shapes["png"]}
     document = {"modes": structure_modes_document(modes)}
-    study = None
+    study = loop_svg = None
     if structure.actuators:
         study = structure_loop(structure, 10)
-        files[STRUCTURE_DAMPING] = damping_png(study)
+        drawn = damping(study, ("png", "svg"))
+        files[STRUCTURE_DAMPING], loop_svg = drawn["png"], drawn["svg"]
         document["loop"] = structure_loop_document(study)
-    document["figures"] = write_outputs(out_dir, files, force)
+    files[STRUCTURE_REPORT] = structure_report_html(document, shapes["svg"], loop_svg)
+    written = write_outputs(out_dir, files, force)
+    document["figures"], document["report"] = written[:-1], written[-1:]  # as the beam's run
     if as_json:
         print_json(document)
         return
@@ -276,6 +282,7 @@ def run_command(structure, out_dir: str, force: bool, as_json: bool) -> None:
         _print_loop(study, {**document["loop"], "figures": document["figures"]})
     else:
         echo("figures: " + ", ".join(document["figures"]))
+    echo("report: " + ", ".join(document["report"]))
 
 
 _PLACEMENT_KEYS = """\b
