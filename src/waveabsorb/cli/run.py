@@ -31,6 +31,8 @@ JSON keys: beam, ts_s, cutoff_rad_s, frequencies_hz, modes_above_nyquist, design
 rigid_modes, modes (the first two elastic modes), forced (as 'waveabsorb simulate'),
 max_stable_gain, max_stable_mode1_damping; with --controller also 'designed'; figures;
 report (report.html and report.json, as 'waveabsorb report').
+A structure config: modes (as 'waveabsorb modes'), loop (as 'waveabsorb loop', with
+actuators), figures (structure_*.png), report (report.html).
 """
 
 
