@@ -37,6 +37,7 @@ MEANINGS = {
     "--gain": "gain factor",
     "--json": "machine-readable json",
     "--law": "control law",
+    "--model": "model of the",
     "--modes": "modes n",
     "--order": "zero/pole pairs",
     "--out": "folder for",
@@ -92,7 +93,10 @@ OWN_DEFAULT = {
     "--count": "modes lists every FE mode (at most 16), exact finds 8 exact roots, placement "
     "ranks by the first 5 modes",
     "--gain": "exact closes a loop only when given a gain",
-    "--modes": "the loop commands retain every mode; frf fits the resonances of one band",
+    "--modes": "the loop commands retain every mode; frf fits the resonances of one band; "
+    "placement's FE plant keeps 20",
+    "--model": "calibrate fits on a hub with the FE model; placement scores with the exact "
+    "loop unless asked",
     "--scheduler": "a robust campaign (thousands of designs) is worth a local Dask cluster; "
     "a placement study (a few dozen) is not",
     "--out": "the folder rule (test_output_folders_follow_one_rule)",

@@ -26,13 +26,13 @@ from waveabsorb.cli.identify import identify
 from waveabsorb.cli.import_deck import import_deck
 from waveabsorb.cli.loop import loop
 from waveabsorb.cli.modes import modes
+from waveabsorb.cli.placement import placement
 from waveabsorb.cli.preset import preset
 from waveabsorb.cli.repeated import repeated_option
 from waveabsorb.cli.report import report
 from waveabsorb.cli.robust import robust
 from waveabsorb.cli.run import run
 from waveabsorb.cli.simulate import simulate
-from waveabsorb.cli.structure import placement
 
 EXIT_USAGE = 2
 

@@ -1,4 +1,5 @@
-"""The structure branch of ``modes``, ``exact``, ``loop`` and ``run``, and ``placement``.
+"""The structure branch of ``modes``, ``exact``, ``loop`` and ``run`` (``placement``:
+:mod:`waveabsorb.cli.placement`).
 
 A config with a ``[structure]`` table (or ``preset:lframe``, ``preset:truss10``, or a
 NASTRAN deck: ``.bdf``, ``.dat``, ``.nas``) takes this branch; every beam config keeps its
@@ -8,19 +9,14 @@ something for a beam are refused for a structure rather than ignored.
 
 from __future__ import annotations
 
-import contextlib
 import functools
 
 import click
 
 from waveabsorb.cli.common import (
-    config_argument,
     echo,
-    json_option,
-    parse_direction,
     print_json,
     print_table,
-    scheduler_option,
 )
 
 _TWO_PI = 6.283185307179586
@@ -276,132 +272,3 @@ def run_command(structure, out_dir: str, force: bool, as_json: bool) -> None:
         _print_loop(study, {**document["loop"], "figures": document["figures"]})
     else:
         echo("figures: " + ", ".join(document["figures"]))
-
-
-_PLACEMENT_KEYS = """\b
-JSON keys: modes, placements (nodes, min_damping, damping per mode), best first.
-"""
-
-
-@click.command(epilog=_PLACEMENT_KEYS)
-@config_argument
-@click.option(
-    "--candidates", required=True, metavar="N1,N2,…",
-    help="Comma-separated joint node ids to try, each once.",
-)  # fmt: skip
-@click.option("--actuators", type=int, default=2, show_default=True, help="Joints to control.")
-@click.option(
-    "--count", type=int, default=5, show_default=True, help="Number of modes to damp (the first N)."
-)
-@click.option(
-    "--kind", type=click.Choice(["moment", "force"]), default="moment", show_default=True,
-    help="Actuator at each joint.",
-)  # fmt: skip
-@click.option(
-    "--moment-axis", "axis", metavar="AX,AY,AZ", default=None,
-    help="A 3-D structure's moment direction (global), for every candidate.",
-)  # fmt: skip
-@scheduler_option("serial")
-@deck_options(actuators=False)
-@json_option
-def placement(config, candidates, actuators, count, kind, axis, scheduler, as_json) -> None:
-    """Which joints of the structure in CONFIG to control: every set of --actuators joints
-    among --candidates, each designed joint by joint, ranked by the smallest closed-loop
-    damping of the first --count modes (exact model).
-
-    At most 1,000 sets (docs/limits.md). Once the first set is done, an estimate of the
-    whole study's time is printed on stderr; on a terminal a progress bar follows it."""
-    from waveabsorb.report.serialize_structure import placement_document
-    from waveabsorb.structure.study import placement_study
-
-    structure = structure_of(config)
-    if structure is None:
-        raise click.UsageError("placement needs a structure config ([structure] table)")
-    nodes = [c.strip() for c in candidates.split(",")]
-    if "" in nodes and any(nodes):  # "T1,,T2" or "T1,": an id left out, not dropped in silence
-        raise click.BadParameter(
-            f"{candidates!r} has an empty item: give node ids separated by single commas",
-            param_hint="--candidates",
-        )
-    nodes = [n for n in nodes if n]
-    direction = None if axis is None else parse_direction(axis, "--moment-axis")
-    if direction is None and kind == "moment" and structure.is_spatial:
-        raise click.UsageError(
-            f"{structure.name!r} is 3-D: give its moment actuators' direction, --moment-axis "
-            "AX,AY,AZ (or --kind force)"
-        )
-    with _placement_progress(as_json) as progress:
-        results = placement_study(
-            structure, nodes, actuators, count, kind=kind, scheduler=scheduler, progress=progress,
-            axis=direction,
-        )  # fmt: skip
-    document = placement_document(results, count)
-    if as_json:
-        print_json(document)
-        return
-    rows = [(", ".join(p.nodes), p.score, *p.damping) for p in results]
-    columns = ["joints", "min_damping"] + [f"mode {k + 1}" for k in range(count)]
-    print_table(f"{structure.name}: placements, best first", columns, rows)
-
-
-def duration_text(seconds: float) -> str:
-    """A duration as a person reads it: ``0.42 s``, ``38 s``, ``7.8 min``, ``2.1 h``."""
-    if seconds < 10:
-        return f"{seconds:.2g} s"
-    if seconds < 90:
-        return f"{seconds:.0f} s"
-    if seconds < 90 * 60:
-        return f"{seconds / 60:.2g} min"
-    return f"{seconds / 3600:.2g} h"
-
-
-@contextlib.contextmanager
-def _placement_progress(as_json: bool):
-    """The study's ``progress``: the estimate line on stderr once the first placement is
-    timed, and a rich progress bar on stderr, only on a terminal and never with --json
-    (stdout keeps the one JSON document or the table)."""
-    import sys
-    import time
-
-    from waveabsorb.structure.study import estimate_s
-
-    bar = None
-    state: dict = {}
-
-    def progress(done: int, total: int, workers: int) -> None:
-        nonlocal bar
-        if done == 0:
-            state["start"] = time.perf_counter()
-            return
-        if done == 1 and total > 1:
-            first = time.perf_counter() - state["start"]
-            guess = estimate_s(first, total, workers)
-            click.echo(
-                f"waveabsorb: placement: {total:,} placements; the first took "
-                f"{duration_text(first)}: about {duration_text(guess)} in all",
-                err=True,
-            )
-            if not as_json and sys.stderr.isatty():
-                from rich.console import Console
-                from rich.progress import (
-                    BarColumn,
-                    MofNCompleteColumn,
-                    Progress,
-                    TextColumn,
-                    TimeRemainingColumn,
-                )
-
-                bar = Progress(
-                    TextColumn("placements"), BarColumn(), MofNCompleteColumn(),
-                    TimeRemainingColumn(), console=Console(stderr=True), transient=True,
-                )  # fmt: skip
-                bar.start()
-                state["task"] = bar.add_task("placements", total=total, completed=1)
-        if bar is not None:
-            bar.update(state["task"], completed=done)
-
-    try:
-        yield progress
-    finally:
-        if bar is not None:
-            bar.stop()

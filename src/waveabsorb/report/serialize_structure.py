@@ -109,10 +109,23 @@ def structure_design_document(structure: Structure, band_rad_s, controllers) -> 
     }
 
 
-def placement_document(results: tuple[Placement, ...], count: int) -> Document:
-    """Every tried set of controlled joints, best first."""
+def placement_document(
+    results: tuple[Placement, ...],
+    count: int,
+    *,
+    search: str = "exhaustive",
+    model: str = "exact",
+    modes_kept: int | None = None,
+) -> Document:
+    """The sets of controlled joints a placement study returns, best first (exhaustive:
+    every set; greedy: the chosen set, then the set after each earlier step), with the
+    ``search`` (the study's ``method``), the closed-loop ``model`` and the FE modes it kept
+    (``None``: the exact model, no truncation)."""
     return {
         "modes": count,
+        "search": search,
+        "model": model,
+        "modes_kept": modes_kept,
         "placements": [
             {
                 "nodes": list(p.nodes),

@@ -3,6 +3,7 @@ every joint controller, and a placement study over candidate joints."""
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Callable
@@ -17,24 +18,36 @@ from waveabsorb.structure.closed_loop import (
     closed_loop,
 )
 from waveabsorb.structure.control import design_controllers
-from waveabsorb.structure.description import Actuator, Structure
+from waveabsorb.structure.description import Structure
 from waveabsorb.structure.dofs import joint_dofs
 from waveabsorb.structure.exact import exact_frame
 from waveabsorb.structure.exact_modes import natural_frequencies
-from waveabsorb.structure.fe import assemble_frame, check_all_modes, frame_modes
+from waveabsorb.structure.fe import assemble_frame, check_all_modes, fe_dof_count, frame_modes
+from waveabsorb.structure.placement_fe import (
+    BAND_MARGIN,
+    ModalPlacement,
+    candidate_actuator,
+    modal_placement,
+)
+from waveabsorb.structure.placement_search import check_method, evaluation_count, greedy_search
 from waveabsorb.structure.sampled import SampledStructureLoop, sampled_closed_loop
 from waveabsorb.structure.sensors import with_sensor_nodes
 
 MAX_COUNT = 100
 """Modes a command reports at most (the exact count itself goes to 500)."""
-BAND_MARGIN = 3.0
-"""The controllers' design band spans the followed modes, widened by this factor each way."""
 MAX_PLACEMENTS = 1000
-"""Sets of joints a placement study tries at most: C(candidates, actuators). Each is one
-local design and one exact closed loop; on ``truss10`` at the default 5 modes that is
-0.3–0.5 processor seconds (median 0.4, measured over 24 placements of 1, 2 and 3 actuators),
-so 1,000 placements are about 7 processor minutes. Beyond that the count grows
-combinatorially (20 candidates: 1,140 sets of 3, 4,845 of 4): narrow the candidates."""
+"""Sets of joints an exhaustive placement study tries at most: C(candidates, actuators).
+Each is one local design and one exact closed loop; on ``truss10`` at the default 5 modes
+that is 0.3–0.5 processor seconds (median 0.4, measured over 24 placements of 1, 2 and 3
+actuators), so 1,000 placements are about 7 processor minutes. Beyond that the count grows
+combinatorially (20 candidates: 1,140 sets of 3, 4,845 of 4): narrow the candidates, or
+search greedily (n + (n − 1) + … sets, never refused by this bound)."""
+MODELS = ("exact", "fe")
+"""A placement's closed loop: exact (no truncation, at most 300 joint DOFs) or FE-modal."""
+FE_MODES = 20
+"""FE modes a placement's modal plant keeps by default (``model="fe"``; at most the FE
+model's DOFs); the convergence in the modes kept is measured by
+``benchmarks/bench_placement.py``."""
 
 
 def _check_count(count: int) -> int:
@@ -151,35 +164,48 @@ class Placement:
         return float(self.damping.min())
 
 
-def _actuator_at(structure: Structure, node: str, kind: str, axis=None) -> Actuator:
-    member = next(m for m in structure.members if node in (m.start, m.end))
-    return Actuator(node, member.id, kind, axis=axis if kind == "moment" else None)
-
-
 def _evaluate(structure: Structure, nodes, kind, count, band, axis=None) -> Placement:
-    actuators = tuple(_actuator_at(structure, n, kind, axis) for n in nodes)
+    actuators = tuple(candidate_actuator(structure, n, kind, axis) for n in nodes)
     trial = replace(structure, actuators=actuators)
     controllers = design_controllers(trial, band)
     loop = closed_loop(trial, controllers, count, fe=False)
     return Placement(tuple(nodes), loop.exact_damping)
 
 
+def _evaluate_fe(modal: ModalPlacement, nodes) -> Placement:
+    return Placement(tuple(nodes), modal.damping([modal.candidates.index(n) for n in nodes]))
+
+
+def fe_modes_kept(structure: Structure, count: int, modes: int | None = None) -> int:
+    """The FE modes a ``model="fe"`` placement keeps: ``modes``, or by default
+    :data:`FE_MODES` (at most the FE model's DOFs, at least ``count``)."""
+    return max(count, min(FE_MODES, fe_dof_count(structure))) if modes is None else modes
+
+
 def placement_sets(
-    structure: Structure, candidates, actuators: int, kind: str = "moment", axis=None
+    structure: Structure,
+    candidates,
+    actuators: int,
+    kind: str = "moment",
+    axis=None,
+    method: str = "exhaustive",
 ) -> int:
     """Check a placement study's candidates and actuator count before any work; returns the
-    number of placements, C(len(candidates), actuators), without listing them. ``axis``: the
-    global direction of a 3-D structure's moment actuators (required there, refused on a
-    planar structure or with force actuators).
+    number of sets it evaluates, without listing them: C(len(candidates), actuators)
+    (``method="exhaustive"``) or Σᵢ₌₀ᵏ⁻¹ (n − i) (``"greedy"``). ``axis``: the global
+    direction of a 3-D structure's moment actuators (required there, refused on a planar
+    structure or with force actuators).
 
     Raises
     ------
     ValueError
         No candidate, a candidate given twice, an unknown node, a pinned joint, a joint
         where the actuator would act on a DOF its support removes, ``actuators`` outside
-        1..len(candidates), or more than :data:`MAX_PLACEMENTS` placements. The message
-        names ``candidates`` or ``actuators``.
+        1..len(candidates), an unknown method, or (exhaustive) more than
+        :data:`MAX_PLACEMENTS` placements. The message names ``candidates``, ``actuators``
+        or ``method``.
     """
+    check_method(method)
     candidates = tuple(candidates)
     if not candidates:
         raise ValueError("candidates must name at least one joint (got none)")
@@ -207,13 +233,20 @@ def placement_sets(
         raise ValueError(
             f"axis: {structure.name!r} is 3-D; its moment actuators need an axis [ax, ay, az]"
         )
-    for node in candidates:  # an actuator there must act on a DOF the supports leave free
+    for node in candidates:
         if structure.node(node).joint != "rigid":
             raise ValueError(
                 f"candidates: {node!r} is a pinned joint; the local design (joint scattering) "
                 "is built for rigid joints"
             )
-        trial = replace(structure, actuators=(_actuator_at(structure, node, kind, axis),))
+    # An actuator must act on a DOF the supports leave free: only a supported node can fail
+    # (a free rigid joint keeps every DOF), so only those are tried, and the first candidate
+    # (an actuator the description refuses fails everywhere). One trial per candidate cost
+    # 0.24 s on truss3d-100 (a validated copy of 900 members and its DOFs): 71 s for 300.
+    for node in dict.fromkeys((candidates[0], *(
+        n for n in candidates if structure.node(n).support != "free"
+    ))):  # fmt: skip
+        trial = replace(structure, actuators=(candidate_actuator(structure, node, kind, axis),))
         try:
             _signals(trial, joint_dofs(trial))
         except ValueError:
@@ -227,13 +260,13 @@ def placement_sets(
         raise ValueError(
             f"actuators must be in 1..{n}, the number of candidates (got {actuators!r})"
         )
-    sets = math.comb(n, actuators)
-    if sets > MAX_PLACEMENTS:
+    sets = evaluation_count(n, actuators, method)
+    if method == "exhaustive" and sets > MAX_PLACEMENTS:
         raise ValueError(
             f"actuators = {actuators} among candidates = {n} joints give C({n}, {actuators}) = "
             f"{sets:,} placements to try (at most {MAX_PLACEMENTS:,}: each is a closed-loop "
             "analysis, 0.4 processor s on truss10; docs/limits.md); give fewer candidates "
-            "or actuators"
+            "or actuators, or use the greedy method"
         )
     return sets
 
@@ -253,78 +286,109 @@ def placement_study(
     scheduler: str = "serial",
     progress: Progress | None = None,
     axis=None,
+    method: str = "exhaustive",
+    model: str = "exact",
+    modes: int | None = None,
 ) -> tuple[Placement, ...]:
-    """Enumerate every set of ``actuators`` joints among ``candidates``; each set gets its
-    local designs (ideal √s) and its exact closed loop; best first by the smallest damping
-    over the first ``count`` modes (ties keep the order of enumeration).
+    """Choose ``actuators`` joints among ``candidates``, scored by the smallest closed-loop
+    damping over the first ``count`` modes; each set's controllers are designed joint by
+    joint, each from its own joint.
+
+    ``method``: ``exhaustive`` tries every set (at most :data:`MAX_PLACEMENTS`) and returns
+    them all, best first (ties keep the order of enumeration). ``greedy`` adds one joint at a
+    time, the candidate whose set so far plus it scores best (equal scores to
+    :data:`~waveabsorb.structure.placement_search.SCORE_TIE`: the larger next-smallest
+    damping, then the earlier candidate; deterministic), n + (n − 1) + … evaluations, never
+    refused by the bound; it returns the chosen set (its joints in the order chosen), then
+    the set after each earlier step, ``actuators − 1`` joints down to one.
+
+    ``model``: ``exact`` — each set's exact closed loop (ideal √s; at most
+    :data:`~waveabsorb.structure.closed_loop.MAX_LOOP_DOFS` joint DOFs; the design band
+    [ω₁/3, 3ω_count] of the exact modes). ``fe`` — the FE model's lowest ``modes`` modes
+    (default :data:`FE_MODES`, at most the FE DOFs), computed once, as the plant of every
+    set, rational √s (:mod:`~waveabsorb.structure.placement_fe`; the band from the FE
+    modes). The modes above ``modes`` are left out: the score is the truncated model's.
 
     ``scheduler``: ``serial`` (here), ``processes`` (a Dask ``LocalCluster`` of one
     single-threaded worker per core, as the robustness engine starts) or a running
-    scheduler's ``tcp://host:port``. The result does not depend on it: the first placement
-    is always evaluated here (its time is what an estimate of the whole study can use), the
-    others where the scheduler says.
+    scheduler's ``tcp://host:port``; exhaustive only (a greedy step waits for the last).
+    The result does not depend on it: the first placement is always evaluated here (its
+    time is what an estimate of the whole study can use), the others where the scheduler
+    says.
 
-    ``progress`` (see :data:`Progress`) is told how far the study is. ``axis``: a 3-D
-    structure's moment direction (:func:`placement_sets`).
+    ``progress`` (see :data:`Progress`) is told of every evaluation; its ``total`` is what
+    :func:`placement_sets` counts. ``axis``: a 3-D structure's moment direction.
 
     Raises
     ------
     ValueError
-        Bad candidates or actuators (:func:`placement_sets`), a bad count or scheduler, or
-        an unsupported structure.
+        Bad candidates or actuators (:func:`placement_sets`), a bad count, scheduler,
+        method or model, ``modes`` outside ``count..n_dof`` or given with the exact model,
+        or an unsupported structure.
     """
     _check_count(count)
     structure.require_supported()
     from waveabsorb.robust.execute import check_scheduler
 
     check_scheduler(scheduler)  # a malformed address, even where one placement runs here
+    check_method(method)
+    if model not in MODELS:
+        raise ValueError(f"model must be 'exact' or 'fe' (got {model!r})")
+    if model == "exact" and modes is not None:
+        raise ValueError(
+            f"modes applies to model = 'fe' (the exact loop keeps every mode; got {modes!r})"
+        )
+    if method == "greedy" and scheduler != "serial":
+        raise ValueError(
+            "scheduler: the greedy search runs serially, each step after the last "
+            f"(got {scheduler!r})"
+        )
     candidates = tuple(candidates)
-    total = placement_sets(structure, candidates, actuators, kind, axis)
-    check_loop_size(structure)
-    omega = natural_frequencies(exact_frame(structure), count)
-    band = (float(omega[0] / BAND_MARGIN), float(omega[-1] * BAND_MARGIN))
-    sets = itertools.combinations(candidates, actuators)
+    total = placement_sets(structure, candidates, actuators, kind, axis, method)
+    if model == "exact":
+        check_loop_size(structure)
+        omega = natural_frequencies(exact_frame(structure), count)
+        band = (float(omega[0] / BAND_MARGIN), float(omega[-1] * BAND_MARGIN))
+        evaluate = functools.partial(
+            _evaluate, structure, kind=kind, count=count, band=band, axis=axis
+        )
+    else:
+        modes = fe_modes_kept(structure, count, modes)
+        modal = modal_placement(structure, candidates, kind, count, modes, axis)
+        evaluate = functools.partial(_evaluate_fe, modal)
     report = progress or (lambda done, total, workers: None)
+    if method == "greedy":
+        report(0, total, 1)
+        steps = greedy_search(candidates, actuators, evaluate, lambda done: report(done, total, 1))
+        return (steps[-1], *reversed(steps[:-1]))
+    sets = itertools.combinations(candidates, actuators)
 
     def first(workers: int) -> list[Placement]:  # timed by ``progress``, here in any case
         report(0, total, workers)
-        result = [_evaluate(structure, next(sets), kind, count, band, axis)]
+        result = [evaluate(next(sets))]
         report(1, total, workers)
         return result
 
     if scheduler == "serial" or total == 1:
         results = first(1)
         for nodes in sets:
-            results.append(_evaluate(structure, nodes, kind, count, band, axis))
+            results.append(evaluate(nodes))
             report(len(results), total, 1)
     else:
-        job = (kind, count, band, axis)
-        results = _distributed(scheduler, structure, sets, total, job, first, report)
+        results = _distributed(scheduler, sets, total, evaluate, first, report)
     return tuple(sorted(results, key=lambda p: -p.score))
 
 
-def _distributed(scheduler: str, structure, sets, total, job, first, report) -> list[Placement]:
+def _distributed(scheduler: str, sets, total, evaluate, first, report) -> list[Placement]:
     """The first placement here (``first``), the ``total - 1`` others of ``sets`` on Dask."""
     from distributed import as_completed
 
     from waveabsorb.robust.execute import dask_client
 
-    kind, count, band, axis = job
     with dask_client(scheduler, total - 1) as client:
         workers = max(1, sum(client.nthreads().values()))
         results = first(workers)
-        rest = list(sets)
-        n = len(rest)
-        futures = client.map(
-            _evaluate,
-            [structure] * n,
-            rest,
-            [kind] * n,
-            [count] * n,
-            [band] * n,
-            [axis] * n,
-            pure=False,
-        )
+        futures = client.map(evaluate, list(sets), pure=False)
         for done, _ in enumerate(as_completed(futures), start=2):
             report(done, total, workers)
         return results + client.gather(futures)
