@@ -46,8 +46,9 @@ MODELS = ("exact", "fe")
 """A placement's closed loop: exact (no truncation, at most 300 joint DOFs) or FE-modal."""
 FE_MODES = 20
 """FE modes a placement's modal plant keeps by default (``model="fe"``; at most the FE
-model's DOFs); the convergence in the modes kept is measured by
-``benchmarks/bench_placement.py``."""
+model's DOFs). On truss3d-100 (8 moment actuators chosen greedily among 300 joints, 5
+modes scored) the chosen set's damping changes by at most 1.4e-3 per mode with 40 or 80
+modes, and the greedy with 40 chooses the same set (``benchmarks/bench_placement.py``)."""
 
 
 def _check_count(count: int) -> int:
