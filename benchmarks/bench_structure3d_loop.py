@@ -4,8 +4,11 @@ Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_structure3d_loop.py [--ele
 
 ``truss3d(100)`` (900 members, 1,800 joint DOFs) with 20 controllers, each designed from its
 own joint's scattering problem (:func:`~waveabsorb.structure.control.design_controllers`):
-ten moment actuators about x on the longerons of every tenth bay, five about y, five
-active struts (axial force) on diagonals. Printed side by side:
+ten moment actuators about x on the longerons of every tenth bay and ten about y between
+them (both bending twins of each pair damped). Not active struts: their joint design (rate
+feedback of ~2e3 N·s/m each) drives the truss's first modes past critical damping, where
+two poles meet on the real axis and a continuation from jωₙ cannot follow them (the FE
+loop has them; measured with five struts). Printed side by side:
 
 * one Newton step's d log det A at the 20 followed modes: the dense route (NumPy's LAPACK
   ``solve`` of A⁻¹A′, the strongest general baseline; what the loop does up to 300 DOFs)
@@ -25,7 +28,8 @@ from dataclasses import replace
 import numpy as np
 
 from _timing import best_of
-from waveabsorb.structure import closed_loop as cl
+from waveabsorb.structure import closed_loop as loop
+from waveabsorb.structure import exact_loop as cl
 from waveabsorb.structure.control import design_controllers
 from waveabsorb.structure.description import Actuator
 from waveabsorb.structure.exact import exact_frame
@@ -36,14 +40,13 @@ COUNT = 20
 
 
 def twenty_controllers(structure):
-    """The truss with 20 actuators spread along it (module docstring)."""
+    """The truss with 20 moment actuators spread along it (module docstring)."""
     x, y = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)
-    moments = [Actuator(f"N{k}_0", f"N{k - 1}_0-N{k}_0", "moment", axis=x)
+    about_x = [Actuator(f"N{k}_0", f"N{k - 1}_0-N{k}_0", "moment", axis=x)
                for k in range(10, 101, 10)]  # fmt: skip
-    moments += [Actuator(f"N{k}_1", f"N{k - 1}_1-N{k}_1", "moment", axis=y)
-                for k in range(15, 100, 20)]  # fmt: skip
-    struts = [Actuator(f"N{k + 1}_1", f"N{k}_0-N{k + 1}_1", "force") for k in range(5, 90, 20)]
-    return replace(structure, actuators=tuple(moments + struts))
+    about_y = [Actuator(f"N{k}_1", f"N{k - 1}_1-N{k}_1", "moment", axis=y)
+               for k in range(5, 100, 10)]  # fmt: skip
+    return replace(structure, actuators=tuple(about_x + about_y))
 
 
 def main() -> None:
@@ -57,7 +60,7 @@ def main() -> None:
     t_modes = time.perf_counter() - start
     band = (omega[0] / 3.0, omega[-1] * 3.0)
     controllers = design_controllers(structure, band, rational=True)
-    frame, b, c, layout = cl._loop_layout(structure)
+    frame, b, c, layout = cl.loop_layout(structure)
     print(f"truss3d-100 with {len(controllers)} controllers: {frame.n_dof} joint DOFs, loop "
           f"half-bandwidth {layout.bandwidth}; first {COUNT} exact modes {t_modes:.1f} s "
           f"({omega[0] / 2 / np.pi:.4f} … {omega[-1] / 2 / np.pi:.3f} Hz)")  # fmt: skip
@@ -90,9 +93,9 @@ def main() -> None:
           f"{exact_damping.min():.3g} … {exact_damping.max():.3g}")  # fmt: skip
     for kept in (int(m) for m in args.modes.split(",")):
         start = time.perf_counter()
-        eig, _ = cl.fe_closed_loop(structure, controllers, kept)
+        eig, _ = loop.fe_closed_loop(structure, controllers, kept)
         t_fe = time.perf_counter() - start
-        fe = cl.matched_poles(eig[eig.imag > 0], poles)
+        fe = loop.matched_poles(eig[eig.imag > 0], poles)
         fe_damping = -fe.real / np.abs(fe)
         error = np.abs(fe_damping / exact_damping - 1.0)
         print(f"FE loop, {args.elements} elements per member, {kept} modes kept: {t_fe:.1f} s; "

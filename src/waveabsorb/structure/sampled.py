@@ -22,8 +22,8 @@ from waveabsorb.controllers.laws import low_pass
 from waveabsorb.controllers.zpk import Zpk
 from waveabsorb.plant.modal import ModalPlant
 from waveabsorb.plant.sampled import discretize_plant
-from waveabsorb.structure.closed_loop import _signals
 from waveabsorb.structure.description import Structure
+from waveabsorb.structure.exact_loop import signal_vectors
 from waveabsorb.structure.fe import all_modes, assemble_frame, frame_modes
 from waveabsorb.structure.sensors import with_sensor_nodes
 
@@ -113,7 +113,7 @@ def sampled_closed_loop(
     split, _ = with_sensor_nodes(structure)
     fe = assemble_frame(split)
     modal = all_modes(fe) if modes is None else frame_modes(fe, min(modes, fe.n_dof))
-    b, c = _signals(structure, fe.joints)
+    b, c = signal_vectors(structure, fe.joints)
     phi = modal.shapes
     bq = phi.T @ fe.joint_vector(b)
     cq = fe.joint_vector(c).T @ phi
