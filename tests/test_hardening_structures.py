@@ -415,20 +415,29 @@ def test_a_truss_of_eight_elements_a_member_closes_its_loop(tmp_path):
     assert all(r["damping_fe"] == pytest.approx(r["damping_exact"], rel=0.02) for r in rows[:3])
 
 
-def test_a_fe_model_too_large_for_the_loop_is_refused_before_the_work(tmp_path):
-    # Was: the exact loop computed, then "count must be below 6047 for a model this large".
+def test_a_fe_model_too_large_to_keep_every_mode_keeps_its_lowest(tmp_path):
+    # Was: the exact loop computed, then "count must be below 6047 for a model this large";
+    # then refused before the work. Now the FE loop keeps the lowest 200 modes, and says so.
     path = lframe(tmp_path, ("elements = 16", "elements = 2000"))
-    assert_refused(*run("loop", path, cpu_s=REFUSAL_CPU_S), "6,048 DOFs", "fewer elements")
+    status, out, err = run("loop", path, "--json")
+    assert status == 0, err
+    document = json.loads(out)
+    assert document["fe_modes"] == 200 and document["fe_stable"]
+    rows = document["closed_loop"]
+    assert all(r["damping_fe"] == pytest.approx(r["damping_exact"], rel=1e-3) for r in rows[:3])
 
 
 def test_a_structure_too_large_for_the_exact_loop_is_refused_before_the_work(tmp_path):
-    # Was: accepted up to 1,500 joint DOFs, minutes of work each (78 s at 450).
-    path = chain(tmp_path, 150)
-    assert_refused(*run("loop", path, cpu_s=REFUSAL_CPU_S), "450 joint DOFs", "at most 300")
+    # Was: accepted up to 1,500 joint DOFs, minutes of work each (78 s at 450); now the
+    # band's work n·(b + 1)² is bounded. 200 nodes, three of them joined to every other:
+    # 597 joint DOFs of half-bandwidth ~300, 5e7 > 2e7.
+    path = Path(complete_graph(tmp_path, 200, members=600))
+    path.write_text(path.read_text() + 'actuators = [{node="n1",member="n0-n1"}]\n')
+    assert_refused(*run("loop", path, cpu_s=REFUSAL_CPU_S), "597 joint DOFs", "n·(b + 1)²")
     status, out, err = run(
-        "placement", path, "--candidates", "N10,N150", "--actuators", "1", cpu_s=REFUSAL_CPU_S
+        "placement", path, "--candidates", "n1,n2", "--actuators", "1", cpu_s=REFUSAL_CPU_S
     )
-    assert_refused(status, out, err, "450 joint DOFs")
+    assert_refused(status, out, err, "597 joint DOFs")
 
 
 def test_a_dollar_sign_in_a_name_draws_as_a_dollar_sign(tmp_path):

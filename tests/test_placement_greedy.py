@@ -61,8 +61,12 @@ def test_greedy_is_counted_not_bounded(truss):
     assert placement_sets(truss, joints, 3, method="greedy") == 20 + 19 + 18 < MAX_PLACEMENTS
 
 
-def test_the_fe_model_is_not_held_to_the_exact_loops_size():
-    # minimast: 396 joint DOFs, refused by the exact loop (at most 300), fine for the FE one.
+def test_the_fe_model_is_not_held_to_the_exact_loops_size(monkeypatch):
+    # minimast: 396 joint DOFs, its exact loop on the band; with that loop's work bound set
+    # below it, the exact placement is refused before any work and the FE one runs.
+    import waveabsorb.structure.exact_loop as exact_loop
+
+    monkeypatch.setattr(exact_loop, "MAX_LOOP_BAND_WORK", 1e5)
     mast = structure_preset("minimast")
     nodes = ("N22_0", "N22_1", "N11_0", "N11_2")
     with pytest.raises(ValueError, match="396 joint DOFs"):

@@ -131,6 +131,7 @@ def _newton(
     """
     start = s
     quiet = np.zeros(s.size, dtype=np.int64)  # steps in a row below _NEWTON_STALL
+    live = np.ones(s.size, dtype=bool)  # modes still stepping (band: the converged stay)
     far = np.where(twins | np.eye(s.size, dtype=bool), np.inf, np.abs(s[:, None] - s[None, :]))
     reach = np.minimum(far.min(axis=1) / 3.0, 0.5 * np.abs(s))
     for _ in range(NEWTON_STEPS):
@@ -147,8 +148,9 @@ def _newton(
             ratio = _log_derivatives(frame, s, h, denominators)
         if band is None:
             trace = _dense_log_derivative(frame, controllers, b, c, s, h, scale)
-        else:
-            trace = _band_log_derivative(frame, controllers, band, s, h, scale)
+        else:  # a mode that has converged stays (its LU is most of a step's work)
+            trace = np.ones(s.size, dtype=complex)
+            trace[live] = _band_log_derivative(frame, controllers, band, s[live], h[live], scale)
         # det A has the members' clamped–clamped poles; F = det A · Π(denominators) does
         # not, and F′/F = tr(A⁻¹A′) + Σ (log denominator)′.
         trace = trace + ratio.sum(axis=(1, 2))
@@ -156,11 +158,13 @@ def _newton(
             with np.errstate(divide="ignore", invalid="ignore"):
                 repulsion = np.where(twins, 1.0 / (s[:, None] - s[None, :]), 0.0).sum(axis=1)
             trace = trace - repulsion
-        step = -1.0 / trace
+        step = np.where(live, -1.0 / trace, 0.0)
         s = s + step
         if np.any(np.abs(s - start) > reach) or not np.all(np.isfinite(s)):
             return None
         converged = np.abs(step) <= _NEWTON_TOLERANCE * np.abs(s)
+        if band is not None:
+            live &= ~converged
         if np.all(converged):
             break
         quiet = np.where(np.abs(step) <= _NEWTON_STALL * np.abs(s), quiet + 1, 0)
