@@ -199,9 +199,37 @@ class ExactFrame:
     def _summed(self, local: np.ndarray) -> np.ndarray:
         """The global matrix's distinct nonzero entries (:attr:`_assembly`'s targets) from
         local member matrices ``(nfreq, n_members, k, k)``: ``(nfreq, n_targets)``."""
+        if self.spatial:  # rotated by batched products first: 9× fewer gathered terms
+            t = self.joints.transformation()
+            rotated = np.swapaxes(t, 1, 2)[None] @ local @ t[None]
+            source, starts = self._rotated_assembly
+            flat = rotated.reshape(local.shape[0], -1)
+            return np.add.reduceat(flat[:, source], starts, axis=1)
         source, values, starts, _ = self._assembly
         flat = local.reshape(local.shape[0], -1)
         return np.add.reduceat(flat[:, source] * values, starts, axis=1)
+
+    @cached_property
+    def _rotated_assembly(self) -> tuple[np.ndarray, np.ndarray]:
+        """3-D: how the rotated member matrices TᵀDT ``(n_members, g, g)`` sum into the
+        global one — their flat entries sorted by target and each target's start, on
+        :attr:`_assembly`'s targets (an entry whose every weight is zero is zero, and left
+        out). In 3-D a local entry spreads over up to nine global ones, so the gather of
+        :attr:`_assembly` moves nine times the data the rotation's batched products do
+        (three quarters of the band loop's time on the 100-bay truss)."""
+        n = self.joints.n_dof
+        dofs = self.joints.member_dofs
+        rows = np.broadcast_to(dofs[:, :, None], (*dofs.shape, dofs.shape[1]))
+        cols = np.broadcast_to(dofs[:, None, :], rows.shape)
+        flat_target = (rows * n + cols).ravel()
+        keep = (rows >= 0).ravel() & (cols >= 0).ravel()
+        keep &= np.isin(flat_target, self._assembly[3])
+        source = np.flatnonzero(keep)
+        target = flat_target[source]
+        order = np.argsort(target, kind="stable")
+        source, target = source[order], target[order]
+        starts = np.flatnonzero(np.r_[True, target[1:] != target[:-1]])
+        return source, starts
 
     @cached_property
     def band(self) -> BandLayout:
