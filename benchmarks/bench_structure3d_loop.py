@@ -15,8 +15,9 @@ loop has them; measured with five struts). Printed side by side:
   against the band LU with its derivative (:mod:`~waveabsorb.structure.band_loop`), with
   their agreement;
 * the whole exact closed loop of the first 20 modes (continuation and Newton on the band);
-* the FE closed loop (``--elements`` per member, the lowest 100, 200 and 400 FE modes kept)
-  and its damping against the exact model's, mode by mode.
+* the FE closed loop (``--elements`` per member, the lowest 100, 200 and 400 FE modes kept,
+  the rest as their static residual) and its damping against the exact model's, mode by
+  mode. ``--exact FILE.npy`` saves the exact poles there, or reads them if it exists.
 """
 
 from __future__ import annotations
@@ -53,6 +54,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--elements", type=int, default=4)
     parser.add_argument("--modes", default="100,200,400")
+    parser.add_argument("--exact", default=None, help="the exact poles' .npy (saved or read)")
     args = parser.parse_args()
     structure = twenty_controllers(truss3d(100, elements=args.elements))
     start = time.perf_counter()
@@ -85,8 +87,16 @@ def main() -> None:
     print(f"one Newton step, d log det A at {COUNT} modes: dense solve {t_dense:.2f} s, band LU "
           f"{t_band:.3f} s, ratio {t_dense / t_band:.0f}x, agreement {agree:.1e}")  # fmt: skip
 
+    import pathlib
+
     start = time.perf_counter()
-    _, poles = cl.exact_closed_loop_poles(structure, controllers, COUNT)
+    if args.exact and pathlib.Path(args.exact).exists():
+        poles = np.load(args.exact)
+        print(f"exact poles read from {args.exact}")
+    else:
+        _, poles = cl.exact_closed_loop_poles(structure, controllers, COUNT)
+        if args.exact:
+            np.save(args.exact, poles)
     t_loop = time.perf_counter() - start
     exact_damping = -poles.real / np.abs(poles)
     print(f"exact closed loop, first {COUNT} modes: {t_loop:.1f} s; damping "

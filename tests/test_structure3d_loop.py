@@ -96,6 +96,32 @@ def test_collocated_controllers_damp_every_mode_exact_equals_fe():
     np.testing.assert_allclose(loop.fe_poles, loop.exact_poles, rtol=2e-4)
 
 
+def test_a_truncated_fe_loop_keeps_the_modes_left_out_as_their_static_residual():
+    """The residual R = cᵀ(K⁻¹ − Φ_kept Ω⁻² Φ_keptᵀ)b equals the left-out modes' own sum
+    Σ_rest cᵀφ φᵀb / ω² (every mode, dense: another way); with it, 40 of the tripod's 180
+    FE modes give the exact loop's damping to 2 % (without it: 41 %)."""
+    from waveabsorb.structure.closed_loop import _static_residual, fe_closed_loop, matched_poles
+    from waveabsorb.structure.exact_loop import signal_vectors
+    from waveabsorb.structure.fe import all_modes, assemble_frame, frame_modes
+    from waveabsorb.structure.sensors import with_sensor_nodes
+
+    structure = _controlled()
+    fe = assemble_frame(with_sensor_nodes(structure)[0])
+    b, c = (fe.joint_vector(v) for v in signal_vectors(structure, fe.joints))
+    kept, every = frame_modes(fe, 40), all_modes(fe)
+    bq, cq = kept.shapes.T @ b, c.T @ kept.shapes
+    residual = _static_residual(fe, b, c, bq, cq, kept.natural_frequencies_rad_s**2)
+    rest = every.shapes[:, 40:]
+    expected = (c.T @ rest) / every.natural_frequencies_rad_s[40:] ** 2 @ (rest.T @ b)
+    np.testing.assert_allclose(residual, expected, rtol=1e-6, atol=1e-9 * np.abs(expected).max())
+    controllers = design_controllers(structure, design_band(structure), rational=True)
+    exact = closed_loop(structure, controllers, 8, fe=False).exact_poles
+    eig, _ = fe_closed_loop(structure, controllers, 40)
+    fe_poles = matched_poles(eig[eig.imag > 0], exact)
+    damping = -fe_poles.real / np.abs(fe_poles)
+    np.testing.assert_allclose(damping, -exact.real / np.abs(exact), rtol=0.02)
+
+
 @pytest.mark.parametrize("offset", [0.0, 0.05])
 def test_the_band_loop_is_the_dense_loop(monkeypatch, offset):
     """The loop beyond 300 DOFs (band LU and its derivative, sparse inverse iteration for

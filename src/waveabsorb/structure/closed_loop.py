@@ -90,7 +90,10 @@ def fe_closed_loop(structure: Structure, controllers, modes: int | None = None):
 
     The plant is the FE model's ``modes`` lowest modes (default: all), undamped, in modal
     form ``[η, η̇]``; each moment controller a state-space κR(s), each force controller
-    rate feedback κ·u̇.
+    rate feedback κ·u̇. With fewer modes than DOFs the modes left out enter as their static
+    residual (:func:`_static_residual`): a moment at a truss joint turns it mostly through
+    its members' local bending, high modes all, and without them the 100-bay truss's first
+    20 modes came out 56–130 % too damped with 100–400 modes kept.
     """
     split, _ = with_sensor_nodes(structure)
     fe = assemble_frame(split)
@@ -101,6 +104,9 @@ def fe_closed_loop(structure: Structure, controllers, modes: int | None = None):
     cq = fe.joint_vector(c).T @ phi  # (n_act, n_m)
     n_m = phi.shape[1]
     omega2 = modal.natural_frequencies_rad_s**2
+    if modes is not None and n_m < fe.n_dof:  # truncated: the modes left out as a residual
+        residual = _static_residual(fe, fe.joint_vector(b), fe.joint_vector(c), bq, cq, omega2)
+        return np.linalg.eigvals(_residual_loop(controllers, bq, cq, omega2, residual)), modal
     blocks_a, blocks_b, blocks_c = [], [], []
     a_plant = np.zeros((2 * n_m, 2 * n_m))
     a_plant[:n_m, n_m:] = np.eye(n_m)
@@ -131,6 +137,58 @@ def fe_closed_loop(structure: Structure, controllers, modes: int | None = None):
         full[:n_p, offset : offset + k] = cc
         offset += k
     return np.linalg.eigvals(full), modal
+
+
+def _static_residual(fe, b_full, c_full, bq, cq, omega2) -> np.ndarray:
+    """R = cᵀ(K⁻¹ − Φ Ω⁻² Φᵀ) b, ``(n_act, n_act)``: the static flexibility of the modes left
+    out between each actuator and each sensor (the static correction of modal truncation)."""
+    from scipy.sparse.linalg import splu
+
+    static = splu(fe.stiffness.tocsc()).solve(b_full)  # K⁻¹ b
+    return c_full.T @ static - (cq / omega2[None, :]) @ bq
+
+
+def _residual_loop(controllers, bq, cq, omega2, residual) -> np.ndarray:
+    """The closed loop's state matrix over [η, η̇, controller states] with the plant's
+    feedthrough ``residual`` (y = Cη + R u): u = −D y − C_c x_c − K_f ẏ solved for u,
+    (I + D R) u = −D Cη − C_c x_c − K_f C η̇ (the force controllers' rate feedback reads
+    the modal velocity: a static residual has none)."""
+    n_m, n_act = bq.shape
+    d = np.zeros((n_act, n_act))
+    k_force = np.zeros((n_act, n_act))
+    blocks = []
+    for k, controller in enumerate(controllers):
+        if controller.kind == "force":
+            k_force[k, k] = controller.gain
+            continue
+        if controller.rational is None:
+            raise ValueError("the FE loop needs a rational √s: design with rational=True")
+        ac, bc, cc, dc = controller.rational.state_space()
+        d[k, k] = controller.gain * dc[0, 0]
+        blocks.append((k, ac, bc[:, 0], controller.gain * cc[0]))
+    n_c = sum(a.shape[0] for _, a, _, _ in blocks)
+    a_c = np.zeros((n_c, n_c))
+    b_c = np.zeros((n_c, n_act))
+    c_c = np.zeros((n_act, n_c))
+    offset = 0
+    for k, ac, bc, cc in blocks:
+        size = ac.shape[0]
+        a_c[offset : offset + size, offset : offset + size] = ac
+        b_c[offset : offset + size, k] = bc
+        c_c[k, offset : offset + size] = cc
+        offset += size
+    solve = np.linalg.inv(np.eye(n_act) + d @ residual)
+    u_eta, u_rate, u_ctrl = -solve @ d @ cq, -solve @ k_force @ cq, -solve @ c_c
+    y_eta, y_rate, y_ctrl = cq + residual @ u_eta, residual @ u_rate, residual @ u_ctrl
+    full = np.zeros((2 * n_m + n_c, 2 * n_m + n_c))
+    full[:n_m, n_m : 2 * n_m] = np.eye(n_m)
+    full[n_m : 2 * n_m, :n_m] = -np.diag(omega2) + bq @ u_eta
+    full[n_m : 2 * n_m, n_m : 2 * n_m] = bq @ u_rate
+    full[n_m : 2 * n_m, 2 * n_m :] = bq @ u_ctrl
+    full[2 * n_m :, :n_m] = b_c @ y_eta
+    full[2 * n_m :, n_m : 2 * n_m] = b_c @ y_rate
+    full[2 * n_m :, 2 * n_m :] = a_c + b_c @ y_ctrl
+    return full
 
 
 def closed_loop(
