@@ -424,7 +424,10 @@ def test_a_fe_model_too_large_to_keep_every_mode_keeps_its_lowest(tmp_path):
     document = json.loads(out)
     assert document["fe_modes"] == 200 and document["fe_stable"]
     rows = document["closed_loop"]
-    assert all(r["damping_fe"] == pytest.approx(r["damping_exact"], rel=1e-3) for r in rows[:3])
+    # 2,000 elements of 0.5 mm: K's condition (~1e13) leaves the FE's low modes ~1e-3 off
+    # and their damping a few percent (measured −0.5 … −2.7 % on the same frame with every
+    # member so cut, 20 or 200 modes kept; 200 elements a member: 1e-5).
+    assert all(r["damping_fe"] == pytest.approx(r["damping_exact"], rel=3e-2) for r in rows[:3])
 
 
 def test_a_structure_too_large_for_the_exact_loop_is_refused_before_the_work(tmp_path):

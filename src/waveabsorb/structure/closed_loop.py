@@ -141,11 +141,22 @@ def fe_closed_loop(structure: Structure, controllers, modes: int | None = None):
 
 def _static_residual(fe, b_full, c_full, bq, cq, omega2) -> np.ndarray:
     """R = cᵀ(K⁻¹ − Φ Ω⁻² Φᵀ) b, ``(n_act, n_act)``: the static flexibility of the modes left
-    out between each actuator and each sensor (the static correction of modal truncation)."""
-    from scipy.sparse.linalg import splu
+    out between each actuator and each sensor (the static correction of modal truncation).
 
-    static = splu(fe.stiffness.tocsc()).solve(b_full)  # K⁻¹ b
-    return c_full.T @ static - (cq / omega2[None, :]) @ bq
+    cᵀK⁻¹b is taken from the exact model's D(0) over the joints: cubic (and linear axial,
+    torsional) elements are statically exact at their nodes, and the joints' matrix is
+    well conditioned where a fine mesh's K is not — with 2,000 elements a member K⁻¹b
+    wanders by 5e-5 under iterative refinement, more than the residual itself."""
+    from scipy.linalg import solveh_banded
+
+    frame = exact_frame(fe.structure)
+    n = frame.n_dof
+    b, c = b_full[:n], c_full[:n]  # the joint DOFs come first in the FE numbering
+    band = frame.band_stiffness(np.zeros(1))[0]  # [j, d] = D[j + d, j], band order
+    order = frame.band.order
+    static = np.empty_like(b)
+    static[order] = solveh_banded(band.T, b[order], lower=True)
+    return c.T @ static - (cq / omega2[None, :]) @ bq
 
 
 def _residual_loop(controllers, bq, cq, omega2, residual) -> np.ndarray:
