@@ -39,9 +39,9 @@ MAX_COUNT = 100
 """Modes a command reports at most (the exact count itself goes to 500)."""
 TRUNCATED_FE_MODES = 200
 """FE modes the FE closed loop keeps of a model too large to keep them all (above
-:data:`~waveabsorb.structure.fe.MAX_ALL_MODES_DOFS`): the lowest, by ARPACK; the modes left
-out carry the controllers' high-frequency residual, which the exact loop has (measured on
-the 100-bay space truss with 20 controllers: ``benchmarks/bench_structure3d_loop.py``)."""
+:data:`~waveabsorb.structure.fe.MAX_ALL_MODES_DOFS`): the lowest, by ARPACK, the rest as
+their static residual (:func:`~waveabsorb.structure.closed_loop.fe_closed_loop`; measured
+on the 100-bay space truss with 20 controllers: ``benchmarks/bench_structure3d_loop.py``)."""
 MAX_PLACEMENTS = 1000
 """Sets of joints an exhaustive placement study tries at most: C(candidates, actuators).
 Each is one local design and one exact closed loop; on ``truss10`` at the default 5 modes
