@@ -49,8 +49,8 @@ mode), best first (greedy: the chosen set, then the set after each earlier step)
 )  # fmt: skip
 @click.option(
     "--model", type=click.Choice(["exact", "fe"]), default="exact", show_default=True,
-    help="Model of the closed loop each set is scored by: exact (no truncation, at most 300 "
-    "joint DOFs) or the FE model's lowest --modes modes, found once for the whole study.",
+    help="Model of the closed loop each set is scored by: exact (no truncation; on the band "
+    "beyond 300 joint DOFs) or the FE model's lowest --modes modes, found once for the study.",
 )  # fmt: skip
 @click.option(
     "--modes", type=int, default=None,

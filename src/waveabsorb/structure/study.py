@@ -50,7 +50,8 @@ actuators), so 1,000 placements are about 7 processor minutes. Beyond that the c
 combinatorially (20 candidates: 1,140 sets of 3, 4,845 of 4): narrow the candidates, or
 search greedily (n + (n − 1) + … sets, never refused by this bound)."""
 MODELS = ("exact", "fe")
-"""A placement's closed loop: exact (no truncation, at most 300 joint DOFs) or FE-modal."""
+"""A placement's closed loop: exact (no truncation; on the band beyond 300 joint DOFs) or
+FE-modal."""
 FE_MODES = 20
 """FE modes a placement's modal plant keeps by default (``model="fe"``; at most the FE
 model's DOFs). On truss3d-100 (8 moment actuators chosen greedily among 300 joints, 5
