@@ -11,15 +11,15 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from waveabsorb.structure.closed_loop import closed_loop, fe_closed_loop
+from waveabsorb.structure.closed_loop import (
+    assigned,
+    closed_loop,
+    fe_closed_loop,
+    modal_loop_matrix,
+)
 from waveabsorb.structure.control import design_controllers
 from waveabsorb.structure.fe import assemble_frame
-from waveabsorb.structure.placement_fe import (
-    _assign,
-    candidate_actuator,
-    modal_loop_matrix,
-    modal_placement,
-)
+from waveabsorb.structure.placement_fe import candidate_actuator, modal_placement
 from waveabsorb.structure.placement_search import SCORE_TIE, better, evaluation_count
 from waveabsorb.structure.presets import structure_preset, truss3d, truss10
 from waveabsorb.structure.study import MAX_PLACEMENTS, placement_sets, placement_study
@@ -107,7 +107,7 @@ def test_the_modal_evaluator_with_every_mode_is_the_fe_closed_loop(nodes, kind):
     eigenvalues = np.linalg.eigvals(modal_loop_matrix(
         modal.omega_rad_s, modal.inputs, modal.outputs, modal.controllers))  # fmt: skip
     upper = eigenvalues[eigenvalues.imag >= 0.0]
-    direct = upper[_assign(upper, 1j * modal.omega_rad_s[:5])]
+    direct = upper[assigned(upper, 1j * modal.omega_rad_s[:5])]
     wrong = np.max(np.abs(-direct.real / np.abs(direct) - loop.fe_damping))
     assert (wrong > 1e-3) == (kind == "force"), wrong
 

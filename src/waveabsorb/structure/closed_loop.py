@@ -85,6 +85,83 @@ def unstable(poles: np.ndarray) -> np.ndarray:
     return poles.real > MARGINAL * np.maximum(np.abs(poles), 1e-300)
 
 
+def modal_loop_parts(
+    omega_rad_s: np.ndarray, inputs: np.ndarray, outputs: np.ndarray, controllers
+) -> tuple[np.ndarray, np.ndarray]:
+    """State matrix of the modal plant closed by joint controllers (negative feedback), as
+    ``(open, feedback)``: the loop with the controllers' gains scaled by g is
+    ``open + g·feedback`` (g = 1: the designed loop).
+
+    Parameters
+    ----------
+    omega_rad_s
+        The kept modes' natural frequencies ωₙ (rad/s), ``(n_m,)``; the plant is
+        η̈ₙ + ωₙ²ηₙ = (Φᵀb)ₙ·u, undamped.
+    inputs
+        Modal input vectors Φᵀbₖ (mass-normalized shapes: 1/√kg per N or N·m),
+        ``(n_m, n_act)``.
+    outputs
+        Modal output vectors cₖᵀΦ (m/√kg or rad/√kg), ``(n_act, n_m)``.
+    controllers
+        One :class:`~waveabsorb.structure.control.JointController` per column of
+        ``inputs``: a moment controller u = −κR(s)y with R a rational :class:`Zpk`
+        (``rational=True``), a force controller u = −κẏ.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Each ``(2n_m + n_c, 2n_m + n_c)``: states ``[η, η̇, controller states]``, the
+        moment controllers' states in their order. ``open`` holds the plant, the
+        controllers' own dynamics and their reading of y = cᵀΦη; ``feedback`` the gains'
+        terms, u into the plant.
+
+    Raises
+    ------
+    ValueError
+        A moment controller without a rational √s.
+    """
+    omega = np.asarray(omega_rad_s, dtype=float)
+    n_m = omega.size
+    n_p = 2 * n_m
+    realizations = []
+    for controller in controllers:
+        if controller.kind == "force":
+            realizations.append(None)
+            continue
+        if controller.rational is None:
+            raise ValueError("controllers: the FE loop needs a rational √s (rational=True)")
+        realizations.append(controller.rational.state_space())
+    n_c = sum(r[0].shape[0] for r in realizations if r is not None)
+    full = np.zeros((n_p + n_c, n_p + n_c))
+    feedback = np.zeros_like(full)
+    full[:n_m, n_m:n_p] = np.eye(n_m)
+    full[n_m:n_p, :n_m] = -np.diag(omega**2)
+    offset = n_p
+    for k, (controller, realization) in enumerate(zip(controllers, realizations, strict=True)):
+        bq, cq = inputs[:, k], outputs[k]
+        if realization is None:  # u = −κ ẏ: acts on η̈ through η̇
+            feedback[n_m:n_p, n_m:n_p] -= controller.gain * np.outer(bq, cq)
+            continue
+        ac, bc, cc, dc = realization
+        n = ac.shape[0]
+        block = slice(offset, offset + n)
+        feedback[n_m:n_p, :n_m] -= controller.gain * dc[0, 0] * np.outer(bq, cq)  # −κ·D·y
+        full[block, block] = ac
+        full[block, :n_m] = bc[:, 0][:, None] * cq[None, :]  # the controller reads y = cᵀΦη
+        feedback[n_m:n_p, block] = -controller.gain * np.outer(bq, cc[0])  # −κ·C·x
+        offset += n
+    return full, feedback
+
+
+def modal_loop_matrix(
+    omega_rad_s: np.ndarray, inputs: np.ndarray, outputs: np.ndarray, controllers
+) -> np.ndarray:
+    """The designed loop's state matrix, ``open + feedback`` of :func:`modal_loop_parts`
+    (:func:`fe_closed_loop`'s, from the modal data), ``(2n_m + n_c, 2n_m + n_c)``."""
+    full, feedback = modal_loop_parts(omega_rad_s, inputs, outputs, controllers)
+    return full + feedback
+
+
 def fe_closed_loop(structure: Structure, controllers, modes: int | None = None):
     """Eigenvalues of the FE closed loop (rad/s) and the FE model's modes.
 
@@ -102,41 +179,12 @@ def fe_closed_loop(structure: Structure, controllers, modes: int | None = None):
     phi = modal.shapes
     bq = phi.T @ fe.joint_vector(b)  # (n_m, n_act)
     cq = fe.joint_vector(c).T @ phi  # (n_act, n_m)
-    n_m = phi.shape[1]
-    omega2 = modal.natural_frequencies_rad_s**2
-    if modes is not None and n_m < fe.n_dof:  # truncated: the modes left out as a residual
+    omega = modal.natural_frequencies_rad_s
+    if omega.size < fe.n_dof:  # truncated: the modes left out as their static residual
+        omega2 = omega**2
         residual = _static_residual(fe, fe.joint_vector(b), fe.joint_vector(c), bq, cq, omega2)
         return np.linalg.eigvals(_residual_loop(controllers, bq, cq, omega2, residual)), modal
-    blocks_a, blocks_b, blocks_c = [], [], []
-    a_plant = np.zeros((2 * n_m, 2 * n_m))
-    a_plant[:n_m, n_m:] = np.eye(n_m)
-    a_plant[n_m:, :n_m] = -np.diag(omega2)
-    for k, controller in enumerate(controllers):
-        bk = np.concatenate([np.zeros(n_m), bq[:, k]])
-        if controller.kind == "force":  # u = −κ ẏ
-            ck = np.concatenate([np.zeros(n_m), cq[k]])
-            a_plant -= controller.gain * np.outer(bk, ck)
-            continue
-        if controller.rational is None:
-            raise ValueError("the FE loop needs a rational √s: design with rational=True")
-        ac, bc, cc, dc = controller.rational.state_space()
-        ck = np.concatenate([cq[k], np.zeros(n_m)])
-        a_plant -= controller.gain * dc[0, 0] * np.outer(bk, ck)
-        blocks_a.append(ac)
-        blocks_b.append(bc[:, 0][:, None] * ck[None, :])
-        blocks_c.append(-controller.gain * np.outer(bk, cc[0]))
-    n_c = sum(a.shape[0] for a in blocks_a)
-    n_p = 2 * n_m
-    full = np.zeros((n_p + n_c, n_p + n_c))
-    full[:n_p, :n_p] = a_plant
-    offset = n_p
-    for ac, bc, cc in zip(blocks_a, blocks_b, blocks_c, strict=True):
-        k = ac.shape[0]
-        full[offset : offset + k, offset : offset + k] = ac
-        full[offset : offset + k, :n_p] = bc
-        full[:n_p, offset : offset + k] = cc
-        offset += k
-    return np.linalg.eigvals(full), modal
+    return np.linalg.eigvals(modal_loop_matrix(omega, bq, cq, controllers)), modal
 
 
 def _static_residual(fe, b_full, c_full, bq, cq, omega2) -> np.ndarray:
@@ -223,8 +271,9 @@ def closed_loop(
         raise ValueError(
             f"controllers: {len(controllers)} given for {len(structure.actuators)} actuators"
         )
-    omega, poles = exact_closed_loop_poles(structure, controllers, count)
-    share = joint_power_share(structure, controllers, poles)
+    layout = loop_layout(structure)  # the frame and band, built once for both
+    omega, poles = exact_closed_loop_poles(structure, controllers, count, layout)
+    share = joint_power_share(structure, controllers, poles, layout)
     fe_poles, stable = None, None
     if fe:
         eig, modal = fe_closed_loop(structure, controllers, modes)
@@ -235,28 +284,34 @@ def closed_loop(
                          None if not fe else kept)  # fmt: skip
 
 
-def matched_poles(candidates: np.ndarray, poles: np.ndarray) -> np.ndarray:
-    """The candidates (rad/s) paired one to one with ``poles`` at the least total distance
-    (an assignment: the nearest alone pairs twin modes of a symmetric truss, split by the
-    controllers, with one and the same candidate), ``poles``' shape."""
+def assigned(candidates: np.ndarray, poles: np.ndarray) -> np.ndarray:
+    """Indices into ``candidates``, one distinct one per pole, at the least summed distance
+    (:func:`scipy.optimize.linear_sum_assignment`: the nearest alone pairs twin modes of a
+    symmetric truss, split by the controllers, with one and the same candidate)."""
     from scipy.optimize import linear_sum_assignment
 
-    distance = np.abs(candidates[None, :] - poles[:, None])
-    rows, cols = linear_sum_assignment(distance)
-    out = np.empty(poles.shape, dtype=complex)
-    out[rows] = candidates[cols]
-    return out
+    rows, cols = linear_sum_assignment(np.abs(candidates[None, :] - poles[:, None]))
+    return cols[np.argsort(rows)]
 
 
-def joint_power_share(structure: Structure, controllers, poles: np.ndarray) -> np.ndarray:
+def matched_poles(candidates: np.ndarray, poles: np.ndarray) -> np.ndarray:
+    """The candidates (rad/s) paired one to one with ``poles`` (:func:`assigned`),
+    ``poles``' shape."""
+    return candidates[assigned(candidates, poles)]
+
+
+def joint_power_share(
+    structure: Structure, controllers, poles: np.ndarray, layout=None
+) -> np.ndarray:
     """Share of each closed-loop mode's dissipated power absorbed by each controller.
 
     The mode's shape d is the null vector of A(sₙ) (its right singular vector of the
     smallest singular value); controller k absorbs Pₖ = ½ Re(Cₖ(jω) yₖ · conj(jω bₖᵀd))
     at ω = |sₙ| with yₖ = cₖᵀd; the shares are Pₖ/ΣP, ``(n_modes, n_act)`` (nan for a
-    mode no controller reaches).
+    mode no controller reaches). ``layout``: the structure's
+    :func:`~waveabsorb.structure.exact_loop.loop_layout`, if the caller has it.
     """
-    frame, b, c, band = loop_layout(structure)
+    frame, b, c, band = loop_layout(structure) if layout is None else layout
     poles = np.asarray(poles, dtype=complex)
     if band is None:
         a = loop_matrix(frame, controllers, b, c, poles)

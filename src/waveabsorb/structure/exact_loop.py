@@ -198,7 +198,13 @@ def loop_layout(structure: Structure):
     members merged, the actuators' and sensors' nodes kept
     (:func:`~waveabsorb.structure.exact_modes.merged_runs`): exact, and a cantilever cut
     into 300 members is then one member, where its 900-DOF joint stiffness (eigenvalues
-    spanning 1e12) leaves det A noise at 1e-7 and the poles cannot be followed."""
+    spanning 1e12) leaves det A noise at 1e-7 and the poles cannot be followed.
+
+    Raises
+    ------
+    ValueError
+        The band's work n·(b + 1)² above :data:`MAX_LOOP_BAND_WORK`.
+    """
     from waveabsorb.structure.band_loop import loop_band
     from waveabsorb.structure.exact_modes import merged_runs
 
@@ -212,41 +218,39 @@ def loop_layout(structure: Structure):
     b, c = actuator_vectors(split, frame.joints, sensors)
     if frame.n_dof <= MAX_LOOP_DOFS:
         return frame, b, c, None
-    return frame, b, c, loop_band(frame.n_dof, frame._assembly[3], b, c)
-
-
-def check_loop_size(structure: Structure) -> None:
-    """Refuse (before any work) a structure too large for the exact closed loop."""
-    split, _ = with_sensor_nodes(structure)
-    n_dof = joint_dofs(split).n_dof
-    if n_dof <= MAX_LOOP_DOFS:
-        return
-    frame, _, _, band = loop_layout(structure)
-    if band is None:  # its straight runs merged, it is small
-        return
-    n_dof = frame.n_dof
-    work = n_dof * (band.bandwidth + 1) ** 2
+    band = loop_band(frame.n_dof, frame._assembly[3], b, c)
+    work = frame.n_dof * (band.bandwidth + 1) ** 2
     if work > MAX_LOOP_BAND_WORK:
         raise ValueError(
-            f"structure {structure.name!r} has {n_dof:,} joint DOFs of half-bandwidth "
+            f"structure {structure.name!r} has {frame.n_dof:,} joint DOFs of half-bandwidth "
             f"{band.bandwidth}; its exact closed loop takes n·(b + 1)² ≤ {MAX_LOOP_BAND_WORK:.0e} "
             f"(got {work:.2g}: a band LU per mode and Newton step; docs/limits.md)"
         )
+    return frame, b, c, band
+
+
+def check_loop_size(structure: Structure) -> None:
+    """Refuse (before any work) a structure too large for the exact closed loop
+    (:func:`loop_layout`'s bound; a structure of at most :data:`MAX_LOOP_DOFS` joint DOFs
+    passes without building its frame)."""
+    split, _ = with_sensor_nodes(structure)
+    if joint_dofs(split).n_dof > MAX_LOOP_DOFS:
+        loop_layout(structure)
 
 
 def exact_closed_loop_poles(
-    structure: Structure, controllers, count: int
+    structure: Structure, controllers, count: int, layout=None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Open-loop ωₙ and the exact closed-loop poles of the first ``count`` modes (rad/s).
+    ``layout``: the structure's :func:`loop_layout`, if the caller has it.
 
     Raises
     ------
     ValueError
         If a root cannot be followed (Newton fails to converge at some gain step), or the
-        structure is too large (:data:`MAX_LOOP_DOFS`).
+        structure is too large (:func:`loop_layout`).
     """
-    check_loop_size(structure)
-    frame, b, c, band = loop_layout(structure)
+    frame, b, c, band = loop_layout(structure) if layout is None else layout
     omega = natural_frequencies(frame, count)
     twins = np.abs(omega[:, None] - omega[None, :]) < _DEGENERATE * omega[:, None]
     np.fill_diagonal(twins, False)

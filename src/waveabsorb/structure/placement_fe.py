@@ -26,14 +26,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from waveabsorb.structure.closed_loop import assigned, modal_loop_parts
 from waveabsorb.structure.control import JointController, design_controllers
 from waveabsorb.structure.description import Actuator, Structure
-from waveabsorb.structure.exact_loop import signal_vectors
+from waveabsorb.structure.exact_loop import _DEGENERATE, signal_vectors
 from waveabsorb.structure.fe import assemble_frame, frame_modes
 from waveabsorb.structure.sensors import with_sensor_nodes
 
-_DEGENERATE = 1e-8
-"""Open-loop modes closer than this (relative) are degenerate twins (as the exact loop's)."""
 MIN_STEP = 1.0 / 1024.0
 """The smallest gain step of the poles' continuation; below it the step is taken as it is
 (a pole that moves that far in 1/1024 of its gain is no longer told from its neighbour)."""
@@ -47,93 +46,6 @@ def candidate_actuator(structure: Structure, node: str, kind: str, axis=None) ->
     there, about ``axis`` (3-D moment) or along that member (force)."""
     member = next(m for m in structure.members if node in (m.start, m.end))
     return Actuator(node, member.id, kind, axis=axis if kind == "moment" else None)
-
-
-def modal_loop_parts(
-    omega_rad_s: np.ndarray, inputs: np.ndarray, outputs: np.ndarray, controllers
-) -> tuple[np.ndarray, np.ndarray]:
-    """State matrix of the modal plant closed by joint controllers (negative feedback), as
-    ``(open, feedback)``: the loop with the controllers' gains scaled by g is
-    ``open + g·feedback`` (g = 1: the designed loop).
-
-    Parameters
-    ----------
-    omega_rad_s
-        The kept modes' natural frequencies ωₙ (rad/s), ``(n_m,)``; the plant is
-        η̈ₙ + ωₙ²ηₙ = (Φᵀb)ₙ·u, undamped.
-    inputs
-        Modal input vectors Φᵀbₖ (mass-normalized shapes: 1/√kg per N or N·m),
-        ``(n_m, n_act)``.
-    outputs
-        Modal output vectors cₖᵀΦ (m/√kg or rad/√kg), ``(n_act, n_m)``.
-    controllers
-        One :class:`~waveabsorb.structure.control.JointController` per column of
-        ``inputs``: a moment controller u = −κR(s)y with R a rational :class:`Zpk`
-        (``rational=True``), a force controller u = −κẏ.
-
-    Returns
-    -------
-    tuple of numpy.ndarray
-        Each ``(2n_m + n_c, 2n_m + n_c)``: states ``[η, η̇, controller states]``, the
-        moment controllers' states in their order. ``open`` holds the plant, the
-        controllers' own dynamics and their reading of y = cᵀΦη; ``feedback`` the gains'
-        terms, u into the plant.
-
-    Raises
-    ------
-    ValueError
-        A moment controller without a rational √s.
-    """
-    omega = np.asarray(omega_rad_s, dtype=float)
-    n_m = omega.size
-    n_p = 2 * n_m
-    realizations = []
-    for controller in controllers:
-        if controller.kind == "force":
-            realizations.append(None)
-            continue
-        if controller.rational is None:
-            raise ValueError("controllers: the FE loop needs a rational √s (rational=True)")
-        realizations.append(controller.rational.state_space())
-    n_c = sum(r[0].shape[0] for r in realizations if r is not None)
-    full = np.zeros((n_p + n_c, n_p + n_c))
-    feedback = np.zeros_like(full)
-    full[:n_m, n_m:n_p] = np.eye(n_m)
-    full[n_m:n_p, :n_m] = -np.diag(omega**2)
-    offset = n_p
-    for k, (controller, realization) in enumerate(zip(controllers, realizations, strict=True)):
-        bq, cq = inputs[:, k], outputs[k]
-        if realization is None:  # u = −κ ẏ: acts on η̈ through η̇
-            feedback[n_m:n_p, n_m:n_p] -= controller.gain * np.outer(bq, cq)
-            continue
-        ac, bc, cc, dc = realization
-        n = ac.shape[0]
-        block = slice(offset, offset + n)
-        feedback[n_m:n_p, :n_m] -= controller.gain * dc[0, 0] * np.outer(bq, cq)  # −κ·D·y
-        full[block, block] = ac
-        full[block, :n_m] = bc[:, 0][:, None] * cq[None, :]  # the controller reads y = cᵀΦη
-        feedback[n_m:n_p, block] = -controller.gain * np.outer(bq, cc[0])  # −κ·C·x
-        offset += n
-    return full, feedback
-
-
-def modal_loop_matrix(
-    omega_rad_s: np.ndarray, inputs: np.ndarray, outputs: np.ndarray, controllers
-) -> np.ndarray:
-    """The designed loop's state matrix, ``open + feedback`` of :func:`modal_loop_parts`
-    (the matrix :func:`~waveabsorb.structure.closed_loop.fe_closed_loop` builds, from the
-    modal data instead of the structure), ``(2n_m + n_c, 2n_m + n_c)``."""
-    full, feedback = modal_loop_parts(omega_rad_s, inputs, outputs, controllers)
-    return full + feedback
-
-
-def _assign(candidates: np.ndarray, poles: np.ndarray) -> np.ndarray:
-    """Indices into ``candidates``, one distinct one per pole, minimizing the summed
-    distance (:func:`scipy.optimize.linear_sum_assignment`)."""
-    from scipy.optimize import linear_sum_assignment
-
-    rows, cols = linear_sum_assignment(np.abs(candidates[None, :] - poles[:, None]))
-    return cols[np.argsort(rows)]
 
 
 def followed_poles(
@@ -172,7 +84,7 @@ def followed_poles(
         eigenvalues = np.linalg.eigvals(open_matrix + target * feedback)
         solves += 1
         upper = eigenvalues[eigenvalues.imag >= 0.0]
-        chosen = _assign(upper, predicted)
+        chosen = assigned(upper, predicted)
         error = np.abs(upper[chosen] - predicted)
         others = np.abs(upper[None, :] - predicted[:, None])
         for k in range(track):
