@@ -41,6 +41,12 @@ BAND_MARGIN = 3.0
 [ω₁/3, 3ω_count] (of the exact modes in the exact study, of the FE modes here)."""
 
 
+def band_of(omega_rad_s: np.ndarray) -> tuple[float, float]:
+    """The design band (rad/s) of followed modes ωₙ (ascending): [ω₁, ωₙ] widened by
+    :data:`BAND_MARGIN` each way."""
+    return float(omega_rad_s[0] / BAND_MARGIN), float(omega_rad_s[-1] * BAND_MARGIN)
+
+
 def candidate_actuator(structure: Structure, node: str, kind: str, axis=None) -> Actuator:
     """The actuator a placement study puts at joint ``node``: on the first member that ends
     there, about ``axis`` (3-D moment) or along that member (force)."""
@@ -193,7 +199,7 @@ def modal_placement(
     fe = assemble_frame(split)
     modal = frame_modes(fe, check_modes(modes, count, fe.n_dof))
     omega = modal.natural_frequencies_rad_s
-    band = (float(omega[0] / BAND_MARGIN), float(omega[count - 1] * BAND_MARGIN))
+    band = band_of(omega[:count])
     controllers = design_controllers(trial, band, rational=True)
     b, c = signal_vectors(trial, fe.joints)
     phi = modal.shapes

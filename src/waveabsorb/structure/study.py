@@ -28,6 +28,7 @@ from waveabsorb.structure.fe import (
 from waveabsorb.structure.placement_fe import (
     BAND_MARGIN,
     ModalPlacement,
+    band_of,
     candidate_actuator,
     modal_placement,
 )
@@ -153,11 +154,11 @@ def structure_loop(
     split = with_sensor_nodes(structure)[0]
     if dt is not None:  # the sampled loop keeps every FE mode
         check_all_modes(split)
-    modes = None  # every FE mode, or the lowest of a model too large to keep them all
-    if fe and fe_dof_count(split) > MAX_ALL_MODES_DOFS:
-        modes = min(TRUNCATED_FE_MODES, fe_dof_count(split) - 2)
+    modes, n_fe = None, fe_dof_count(split)  # every FE mode, or a large model's lowest
+    if fe and n_fe > MAX_ALL_MODES_DOFS:
+        modes = min(TRUNCATED_FE_MODES, n_fe - 2)
     omega = natural_frequencies(exact_frame(structure), count)
-    band = (float(omega[0] / BAND_MARGIN), float(omega[-1] * BAND_MARGIN))
+    band = band_of(omega)
     controllers = design_controllers(structure, band, rational=True)
     loop = closed_loop(structure, controllers, count, fe=fe, modes=modes)
     if dt is None:
@@ -318,7 +319,7 @@ def placement_study(
     refused by the bound; it returns the chosen set (its joints in the order chosen), then
     the set after each earlier step, ``actuators − 1`` joints down to one.
 
-    ``model``: ``exact`` — each set's exact closed loop (ideal √s; at most
+    ``model``: ``exact`` — each set's exact closed loop (ideal √s; on the band beyond
     :data:`~waveabsorb.structure.exact_loop.MAX_LOOP_DOFS` joint DOFs; the design band
     [ω₁/3, 3ω_count] of the exact modes). ``fe`` — the FE model's lowest ``modes`` modes
     (default :data:`FE_MODES`, at most the FE DOFs), computed once, as the plant of every
@@ -364,7 +365,7 @@ def placement_study(
     if model == "exact":
         check_loop_size(structure)
         omega = natural_frequencies(exact_frame(structure), count)
-        band = (float(omega[0] / BAND_MARGIN), float(omega[-1] * BAND_MARGIN))
+        band = band_of(omega)
         evaluate = functools.partial(
             _evaluate, structure, kind=kind, count=count, band=band, axis=axis
         )
