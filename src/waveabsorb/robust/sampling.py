@@ -105,8 +105,8 @@ def _vertices(uncertain: tuple[Uncertain, ...], samples: int) -> np.ndarray:
         )
     if samples < 2**dims:
         raise ValueError(
-            f"samples = {samples} is fewer than the {2**dims} vertices of {dims} parameters "
-            "(sampling vertices)"
+            f"samples = {samples} is fewer than the {2**dims} vertices of {dims} "
+            f"parameter{'s' if dims > 1 else ''} (sampling vertices)"
         )
     bits = (np.arange(2**dims)[:, None] >> np.arange(dims)[None, :]) & 1
     return bits.astype(float)
