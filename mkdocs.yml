@@ -46,6 +46,7 @@ nav:
       - The experiment, emulated: experiment.md
       - A design for the lab set: lab_design.md
       - Frames and trusses: structures.md
+      - A modal model as the plant: modal.md
       - Calibration: calibration.md
       - Deploying the controller: deploy.md
       - Limits: limits.md
@@ -56,6 +57,7 @@ nav:
       - Beam: api/beam.md
       - Waves: api/waves.md
       - Controllers: api/controllers.md
+      - Modal model: api/modal.md
       - Plant: api/plant.md
       - Loop: api/loop.md
       - Simulate: api/simulate.md

@@ -17,6 +17,7 @@ LAYERS = (
     "_checks",
     "_display",  # how result objects print (repr, notebook HTML): below every layer using it
     "beam",
+    "modal",  # the modal-model kind: a structure's modes at its inputs and outputs (FE or test)
     "waves",
     "controllers",
     "plant",
@@ -26,7 +27,7 @@ LAYERS = (
     "experiment",
     "robust",
     "structure",  # frames and trusses: FE, exact (W–W), joint waves, decentralized control
-    "io",  # readers of external formats (NASTRAN decks) → the structure layer's description
+    "io",  # readers of external formats (NASTRAN decks, UFF and CSV modes) → a description
     "calibrate",  # model updating to measured modes (beam, experiment, robust's names)
     "config",  # TOML → Beam and the experiment's settings (pydantic data)
     "report",

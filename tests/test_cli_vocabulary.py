@@ -85,6 +85,11 @@ DISTINCT = {
     "--damping-target": "the damping ratios design aims for, not export's --target",
     "--actuators-from": "a TOML file of actuators layered on a NASTRAN deck, not placement's "
     "number of joints to control (--actuators)",
+    "--modal-out": "a file (the beam's modal model, TOML), named with its own option, not a folder",
+    "--input-unit": "the unit of a modes file's inputs, not frf's input column (--input)",
+    "--output-unit": "the unit of a modes file's outputs, not frf's output column (--output)",
+    "--inputs": "a UFF modes file's actuator points, not frf's input column (--input)",
+    "--outputs": "a UFF modes file's sensor points, not frf's output column (--output)",
     "--moment-axis": "placement's direction of a 3-D structure's moment actuators, not the "
     "card's uncertain parameters (--axis)",
 }

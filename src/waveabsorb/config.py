@@ -69,6 +69,9 @@ def parse_study(text: str, source: str = "<config>") -> Study:
             f"{source}: a [structure] config works with modes, exact, design, loop, run and "
             "placement; this command needs a [beam] table"
         )
+    if isinstance(data, dict) and "modal" in data:
+        raise ConfigError(f"{source}: a [modal] model works with {MODAL_COMMANDS}; this "
+                          "command needs a [beam] table")  # fmt: skip
     try:
         return Study.model_validate(data)
     except ValidationError as exc:
@@ -325,6 +328,46 @@ def _actuator_layer(path: str | Path) -> tuple:
                           f"entries{found}")  # fmt: skip
     try:
         return parse_actuators(table["actuators"])
+    except ValueError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+
+
+MODAL_COMMANDS = "modes, loop and simulate"
+"""The commands that take a [modal] model, in the words of a refusal."""
+
+
+def load_modal(path: str | Path | None):
+    """The modal model of a ``[modal]`` config, or ``None`` for any other config.
+
+    Parameters
+    ----------
+    path
+        As for :func:`load_study` (a preset or ``None`` is never a modal model).
+
+    Returns
+    -------
+    ModalDescription or None
+
+    Raises
+    ------
+    ConfigError
+        A ``[modal]`` table that fails validation, or one combined with another table (one
+        line naming the file and the key).
+    """
+    from waveabsorb.io import is_deck
+    from waveabsorb.modal.parse import parse_modal
+
+    if path is None or str(path).startswith("preset:") or is_deck(str(path)):
+        return None
+    text, source = _config_text(path)  # a stream's text is kept for the other loaders
+    data = _toml_table(text, source)
+    if "modal" not in data:
+        return None
+    extra = sorted(set(data) - {"modal"})
+    if extra:
+        raise ConfigError(f"{source}: {extra[0]!r} cannot be combined with [modal]")
+    try:
+        return parse_modal(data["modal"])
     except ValueError as exc:
         raise ConfigError(f"{source}: {exc}") from None
 

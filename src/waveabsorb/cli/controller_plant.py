@@ -119,7 +119,7 @@ def _differs(config, designed, beam, plant_beam) -> None:
     )
 
 
-def loop_plant(config, settings, *, keep_modes: bool = True):
+def loop_plant(config, settings, *, keep_modes: bool = True, command: str = ""):
     """The beam (and settings) of a loop command (loop, simulate, export, robust, report).
 
     Parameters
@@ -132,14 +132,32 @@ def loop_plant(config, settings, *, keep_modes: bool = True):
         Whether the command retains the plant's mode count (``settings.modes``, unless
         ``--modes`` is typed); ``False`` for those that fix their own (robust, report: at
         most 16), which the line then states.
+    command
+        The command's name if it does not take a modal model yet (a ``[modal]`` config is
+        then refused in one line).
 
     Returns
     -------
     beam, settings
+        The beam, or the config's modal model
+        (:class:`~waveabsorb.modal.description.ModalDescription`).
     """
-    from waveabsorb.config import load_study
+    from waveabsorb.config import load_modal, load_study
 
     designed = remembered()
+    modal = load_modal(config)
+    if modal is not None and command:
+        from waveabsorb.config import MODAL_COMMANDS, ConfigError
+
+        raise ConfigError(f"{config}: a [modal] model works with {MODAL_COMMANDS}; {command} "
+                          "needs a [beam] config")  # fmt: skip
+    if modal is not None:  # a [modal] config: analysed as given, whatever the file's plant
+        if designed is not None and designed.plant is not None:
+            warn(f"{config} is a modal model ({modal.name}), not the plant {designed.source} "
+                 f"was designed for ({designed.plant.name} on the experiment's hub): "
+                 f"analysing {config}'s")  # fmt: skip
+            _record("config, not the controller file's plant", designed.plant)
+        return modal, settings
     if designed is None:
         return load_study(config).beam, settings
     if designed.plant is None:

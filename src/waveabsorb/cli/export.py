@@ -99,7 +99,7 @@ def export(
         raise click.UsageError("export needs a sampled loop (drop --continuous)")
     check_options(saturation=saturation, input_range=input_range, precision=precision,
                   name=name, target=target)  # fmt: skip
-    beam, settings = loop_plant(config, settings)  # a controller file's plant
+    beam, settings = loop_plant(config, settings, command="export")  # a controller file's plant
     exported = export_controller(
         beam, settings, target=target, precision=precision, saturation=saturation,
         transducers=transducers, input_range=input_range, name=name,

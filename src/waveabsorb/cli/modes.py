@@ -4,12 +4,20 @@ from __future__ import annotations
 
 import click
 
-from waveabsorb.cli.common import config_argument, json_option, print_json, print_table
+from waveabsorb.cli.common import (
+    config_argument,
+    force_option,
+    json_option,
+    print_json,
+    print_table,
+)
 from waveabsorb.cli.structure import deck_options
 
 _KEYS_HELP = """\b
 JSON keys: beam, frequencies_hz; with --shapes also node_positions_m and mode_shapes
-(mode, displacement_m_per_sqrt_kg, rotation_rad_per_sqrt_kg).
+(mode, displacement_m_per_sqrt_kg, rotation_rad_per_sqrt_kg); with --modal-out also
+modal_out (the file written). A [modal] model: modal, frequencies_hz, damping_ratios,
+inputs, outputs, input_unit, output_unit.
 """
 
 
@@ -17,11 +25,21 @@ JSON keys: beam, frequencies_hz; with --shapes also node_positions_m and mode_sh
 @config_argument
 @click.option("--count", type=int, default=None, help="Number of modes [default: all, at most 16].")
 @click.option("--shapes", is_flag=True, help="Include mass-normalized mode shapes.")
+@click.option(
+    "--modal-out",
+    "modal_out",
+    default=None,
+    metavar="FILE.toml",
+    help="Write the beam's modal model at its patch ([modal]: actuator → sensor, the "
+    "--count modes) to this file.",
+)
+@force_option("an existing --modal-out file")
 @deck_options()
 @json_option
-def modes(config: str | None, count: int | None, shapes: bool, as_json: bool) -> None:
+def modes(config, count, shapes, modal_out, force, as_json) -> None:
     """Natural frequencies of the beam in CONFIG (default: the built-in FSS beam)."""
     from waveabsorb.cli.structure import refuse_beam_options, structure_of
+    from waveabsorb.config import load_modal
 
     structure = structure_of(config)
     if structure is not None:  # a [structure] config: frames and trusses
@@ -29,6 +47,10 @@ def modes(config: str | None, count: int | None, shapes: bool, as_json: bool) ->
 
         refuse_beam_options(("count", "as_json"))
         return modes_command(structure, count, as_json)
+    model = load_modal(config)
+    if model is not None:  # a [modal] config: its modes as given
+        refuse_beam_options(("as_json",), "a modal model (its modes are given)")
+        return _modal_modes(model, as_json)
     from waveabsorb.beam.fe import assemble
     from waveabsorb.beam.modal import default_mode_count, modal_analysis
     from waveabsorb.config import load_study
@@ -39,8 +61,17 @@ def modes(config: str | None, count: int | None, shapes: bool, as_json: bool) ->
     if count is None:
         count = default_mode_count(fe.n_dof)
     modal = modal_analysis(fe, count)
+    document = modes_document(beam, modal, shapes)
+    if modal_out is not None:
+        from waveabsorb.modal.parse import modal_toml
+        from waveabsorb.plant.described import beam_description
+        from waveabsorb.report.files import check_file, write_atomic
+
+        check_file(modal_out, force)
+        text = modal_toml(beam_description(beam, modal, modal.n_modes))
+        document["modal_out"] = str(write_atomic(modal_out, text, force=force))
     if as_json:
-        print_json(modes_document(beam, modal, shapes))
+        print_json(document)
         return
     rows = [
         (i + 1, f, w)
@@ -56,3 +87,28 @@ def modes(config: str | None, count: int | None, shapes: bool, as_json: bool) ->
             (node, x, *displacement[node]) for node, x in enumerate(beam.node_positions_m)
         ]
         print_table("Mode shapes (displacement, m/√kg)", columns, shape_rows)
+    if modal_out is not None:
+        click.echo(f"modal model: {document['modal_out']}")
+
+
+def _modal_modes(model, as_json: bool) -> None:
+    """The modes of a [modal] model, as given."""
+    document = {
+        "modal": model.name,
+        "frequencies_hz": model.frequencies_hz.tolist(),
+        "damping_ratios": model.damping_ratios.tolist(),
+        "inputs": list(model.inputs),
+        "outputs": list(model.outputs),
+        "input_unit": model.input_unit,
+        "output_unit": model.output_unit,
+    }
+    if as_json:
+        print_json(document)
+        return
+    rows = [(i + 1, m.frequency_hz, m.damping_ratio) for i, m in enumerate(model.modes)]
+    print_table(
+        f"Modes of modal model {model.name}: inputs {', '.join(model.inputs)} "
+        f"({model.input_unit}), outputs {', '.join(model.outputs)} ({model.output_unit})",
+        ["mode", "frequency_hz", "damping_ratio"],
+        rows,
+    )

@@ -44,7 +44,8 @@ def report(config, settings, disturbance_hz, out_dir, force, as_json) -> None:
     from waveabsorb.report.serialize_report import report_document
 
     check_outputs(out_dir, REPORT_FILES, force)
-    beam, settings = loop_plant(config, settings, keep_modes=False)  # a controller file's plant
+    # a controller file's plant; a [modal] config refused
+    beam, settings = loop_plant(config, settings, keep_modes=False, command="report")
     built = build_report(beam, settings, disturbance_hz=disturbance_hz)
     document = report_document(built)
     files = {"report.html": report_html(built), "report.json": dumps(document, ensure_ascii=False)}

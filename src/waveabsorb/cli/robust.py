@@ -100,7 +100,8 @@ def robust(
             )
     if settings.dt is None:
         raise click.UsageError("robust needs a sampled loop (drop --continuous)")
-    beam, settings = loop_plant(config, settings, keep_modes=False)  # a controller file's plant
+    # a controller file's plant; a [modal] config refused
+    beam, settings = loop_plant(config, settings, keep_modes=False, command="robust")
     loop = {"gain": settings.gain, "cutoff_rad_s": settings.cutoff_rad_s, "ts_s": settings.dt,
             "delay_s": settings.delay_s}  # fmt: skip
     try:

@@ -47,7 +47,7 @@ def simulate(config, settings, disturbance_hz, amplitude_nm, csv_path, force, as
     from waveabsorb.cli.controller_plant import loop_plant
     from waveabsorb.loop.setup import build_loop
     from waveabsorb.report.files import check_file, write_atomic
-    from waveabsorb.report.serialize import forced_csv, simulate_document
+    from waveabsorb.report.serialize import forced_csv, relabelled, simulate_document
     from waveabsorb.simulate.responses import forced_response
 
     if settings.dt is None:
@@ -60,8 +60,10 @@ def simulate(config, settings, disturbance_hz, amplitude_nm, csv_path, force, as
         setup.plant, setup.controller, disturbance_hz, amplitude_nm=amplitude_nm
     )
     document = simulate_document(settings, response)
+    units = getattr(beam, "input_unit", "N·m"), getattr(beam, "output_unit", "rad")
+    document = relabelled(document, *units)  # a modal model's units in the keys
     if csv_path is not None:
-        document["csv"] = str(write_atomic(csv_path, forced_csv(response), force=force))
+        document["csv"] = str(write_atomic(csv_path, forced_csv(response, units), force=force))
     if as_json:
         print_json(document)
         return

@@ -81,9 +81,10 @@ def structure_of(config: str | None):
     return loaded.structure
 
 
-def refuse_beam_options(allowed: tuple[str, ...]) -> None:
+def refuse_beam_options(allowed: tuple[str, ...], kind: str = "") -> None:
     """Refuse every option of the running command given on the command line but not in
-    ``allowed`` (they configure a beam's loop, not a structure's)."""
+    ``allowed`` (they configure a beam's loop, not a structure's; ``kind``: the words for
+    another kind of config, ``"a modal model (its modes are given)"``)."""
     from click.core import ParameterSource
 
     context = click.get_current_context()
@@ -92,10 +93,11 @@ def refuse_beam_options(allowed: tuple[str, ...]) -> None:
             continue
         if context.get_parameter_source(param.name) not in (ParameterSource.DEFAULT, None):
             flag = param.opts[-1] if getattr(param, "opts", None) else param.name
-            raise click.UsageError(
-                f"{flag} applies to a beam config, not to a structure (a structure's "
-                "controllers are its [[structure.actuators]], designed joint by joint)"
+            kind = kind or (
+                "a structure (a structure's controllers are its [[structure.actuators]], "
+                "designed joint by joint)"
             )
+            raise click.UsageError(f"{flag} applies to a beam config, not to {kind}")
 
 
 def _modes(structure, count: int):

@@ -41,6 +41,7 @@ from waveabsorb.waves.gain import kappa_hinf
 
 if TYPE_CHECKING:
     from waveabsorb.beam.description import Beam
+    from waveabsorb.modal.description import WaveMedium
 
 LawName = Literal[
     "sqrt", "sqrt-filter", "derivative", "derivative-filter", "integral", "rational", "designed"
@@ -140,7 +141,8 @@ class ControlLaw(Summary):
     law
         Law name, one of :data:`LAWS`.
     kappa_nm_s05_per_rad
-        κ of the beam (N·m·s^½/rad).
+        κ of the beam (N·m·s^½/rad); ``None`` for a rational or designed law on a plant
+        with no wave medium (a modal model without one).
     reference_rad_s
         ω_r used to scale non-√s laws (rad/s), or ``None``.
     cutoff_rad_s
@@ -152,7 +154,7 @@ class ControlLaw(Summary):
     """
 
     law: str
-    kappa_nm_s05_per_rad: float
+    kappa_nm_s05_per_rad: float | None
     reference_rad_s: float | None
     cutoff_rad_s: float | None
     approximation: str | None
@@ -197,7 +199,7 @@ class ControlLaw(Summary):
 
 
 def make_law(
-    beam: Beam,
+    beam: Beam | WaveMedium | None,
     law: LawName = "sqrt-filter",
     *,
     cutoff_rad_s: float = DEFAULT_CUTOFF_RAD_S,
@@ -214,7 +216,8 @@ def make_law(
     Parameters
     ----------
     beam
-        Supplies κ = (√2/3)(EI)^¾(ρA)^¼.
+        Supplies κ = (√2/3)(EI)^¾(ρA)^¼: a beam, or a modal model's wave medium; ``None``
+        (no medium) for the ``rational`` and ``designed`` laws only.
     law
         One of :data:`LAWS`.
     cutoff_rad_s
@@ -240,7 +243,13 @@ def make_law(
     """
     if law not in LAWS:
         raise ValueError(f"law must be one of {LAWS} (got {law!r})")
-    kappa = kappa_hinf(beam)
+    kappa = None if beam is None else kappa_hinf(beam)
+    if kappa is None and law not in ROOT_LAWS:
+        raise ValueError(
+            f"law {law!r} needs κ from the wave medium at the actuator (EI and ρA; a modal "
+            "model's [modal.wave_medium]); without it only law 'rational' or a designed "
+            "controller (--controller FILE.json) can be closed"
+        )
     filtered = law.endswith("-filter")
     cutoff = check_cutoff(cutoff_rad_s) if filtered else None
     reference = None

@@ -27,7 +27,6 @@ import numpy as np
 
 from waveabsorb._checks import check_count, check_positive, shown
 from waveabsorb._display import Rows, Summary, listing, num
-from waveabsorb.beam.modal import ModalModel, default_mode_count, modal_analysis, modes_to_compute
 from waveabsorb.controllers.designed import MAX_CONTROLLER_ROOTS, MAX_ROOT_RAD_S
 from waveabsorb.controllers.discretize import _matched
 from waveabsorb.controllers.fractional import check_band
@@ -47,12 +46,15 @@ from waveabsorb.controllers.laws import (
     make_law,
 )
 from waveabsorb.controllers.zpk import Zpk
+from waveabsorb.loop.model_plant import model_plant
 from waveabsorb.plant.delay import check_delay
-from waveabsorb.plant.modal import ModalPlant, modal_plant
+from waveabsorb.plant.modal import ModalPlant
 from waveabsorb.plant.sampled import PLANT_DISCRETIZATIONS, DiscreteModalPlant, _discretize
 
 if TYPE_CHECKING:
     from waveabsorb.beam.description import Beam
+    from waveabsorb.beam.modal import ModalModel
+    from waveabsorb.modal.description import ModalDescription
 
 CONVENTIONS: tuple[str, ...] = ("waveabsorb", "thesis")
 DEFAULT_DT_S = 0.01
@@ -253,7 +255,7 @@ class LoopSetup(Summary):
     law
         The continuous law at gain 1 (waveabsorb convention), or ``None`` (thesis).
     modal
-        The modal model the plant was truncated from.
+        The modal model the plant was truncated from (a beam's, or the modal model's).
     settings
         The settings used.
     """
@@ -261,7 +263,7 @@ class LoopSetup(Summary):
     plant: ModalPlant | DiscreteModalPlant
     unit_controller: Zpk
     law: ControlLaw | None
-    modal: ModalModel
+    modal: ModalModel | ModalDescription
     settings: LoopSettings
 
     @property
@@ -326,13 +328,19 @@ class LoopSetup(Summary):
         return int((omega > np.pi / self.settings.dt).sum())
 
 
-def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = None) -> LoopSetup:
+def build_loop(
+    beam: Beam | ModalDescription, settings: LoopSettings, modal: ModalModel | None = None
+) -> LoopSetup:
     """Build plant and controller for ``settings``.
 
     Parameters
     ----------
     beam
-        The beam (supplies κ and, unless ``modal`` is given, the modal model).
+        The beam (supplies κ and, unless ``modal`` is given, the modal model), or a modal
+        model (:class:`~waveabsorb.modal.description.ModalDescription`: its first input is
+        the actuator, its first output the sensor; κ from its wave medium, if it has one;
+        every mode kept unless ``settings.modes`` says otherwise; the waveabsorb
+        convention).
     settings
         A validated :class:`LoopSettings`.
     modal
@@ -349,21 +357,14 @@ def build_loop(beam: Beam, settings: LoopSettings, modal: ModalModel | None = No
     >>> setup.plant.n_modes, setup.unit_controller.order, setup.modes_above_nyquist
     (16, 8, 13)
     """
-    if modal is None:
-        from waveabsorb.beam.fe import assemble
-
-        fe = assemble(beam)
-        modal = modal_analysis(fe, modes_to_compute(fe, settings.modes))
-    modes = default_mode_count(modal.n_modes) if settings.modes is None else settings.modes
-    check_count(modes, "modes", 1, modal.n_modes)
-    plant = modal_plant(modal, modes, outputs=settings.outputs)
+    plant, modal, medium = model_plant(beam, settings, modal)
     dt = settings.dt
     if settings.convention == "thesis":
         _check_sampled_phase(plant, dt)
         controller = _beam_m_law(settings.law, dt, settings.cutoff_rad_s)
         return LoopSetup(_discretize(plant, dt, "tustin"), controller, None, modal, settings)
     law = make_law(
-        beam,
+        medium,
         settings.law,
         cutoff_rad_s=settings.cutoff_rad_s,
         approximation=settings.approximation,

@@ -179,11 +179,32 @@ def simulate_document(settings: LoopSettings, response: ForcedResponse) -> Docum
             "delay_s": settings.delay_s} | forced_document(response)  # fmt: skip
 
 
-def forced_csv(response: ForcedResponse) -> str:
-    """The forced response's time series as CSV text (SI units in the header)."""
+UNIT_SUFFIXES = {"N·m": "nm", "N": "n", "V": "v", "rad": "rad", "m": "m", "rad/s": "rad_s",
+                 "m/s": "m_s"}  # fmt: skip
+"""The key suffix of each modal-model unit (:mod:`waveabsorb.modal.description`)."""
+
+
+def relabelled(document: Document, input_unit: str, output_unit: str) -> Document:
+    """``document`` with the beam's unit suffixes (``_nm`` of a moment, ``_rad`` of θ) made
+    a modal model's input and output units' (``_n``, ``_m``, …): the keys carry the unit."""
+
+    def key(name: str) -> str:
+        for beam_unit, unit in (("_nm", input_unit), ("_rad", output_unit)):
+            if name.endswith(beam_unit):
+                return name.removesuffix(beam_unit) + "_" + UNIT_SUFFIXES[unit]
+        return name
+
+    return {key(name): value for name, value in document.items()}
+
+
+def forced_csv(response: ForcedResponse, units: tuple[str, str] = ("N·m", "rad")) -> str:
+    """The forced response's time series as CSV text (SI units in the header: the beam's,
+    or a modal model's ``units``, input and output)."""
     import numpy as np
 
-    header = "time_s,disturbance_nm,theta_open_rad,theta_closed_rad,moment_closed_nm"
+    names = ["time_s", "disturbance_nm", "theta_open_rad", "theta_closed_rad",
+             "moment_closed_nm"]  # fmt: skip
+    header = ",".join(relabelled(dict.fromkeys(names), *units))
     columns = np.column_stack(
         [
             response.time_s,

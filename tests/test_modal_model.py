@@ -1,0 +1,327 @@
+"""A structure's modal model as a plant (issue 22): the [modal] config, its importers (UFF
+dataset 55 with pyuff, a CSV of residues), and the loop on it.
+
+References are independent of the code under test: the beam route (FE → modal analysis →
+plant) for the round trip, a residue sum written here for the plant's response, and
+pyuff's own writer (its file's fixed-format numbers, parsed here) for the UFF reader.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import waveabsorb as wa
+from waveabsorb.io.modal_files import read_modal_csv, read_uff_modes
+from waveabsorb.loop.study import loop_study
+from waveabsorb.modal.description import ModalDescription, Mode, WaveMedium
+from waveabsorb.modal.parse import modal_toml, parse_modal
+from waveabsorb.plant.described import beam_description, described_plant
+
+SETTINGS = [
+    wa.LoopSettings(),
+    wa.LoopSettings(law="derivative-filter"),
+    wa.LoopSettings(law="sqrt", dt=None, gain=3.0),
+    wa.LoopSettings(delay_s=0.004, gain=2.0),
+    wa.LoopSettings(modes=6, plant_discretization="tustin"),
+]
+
+
+def _numbers(document, prefix=""):
+    """Every number of a JSON document by its key path (strings and booleans apart)."""
+    if isinstance(document, dict):
+        for key, value in document.items():
+            yield from _numbers(value, f"{prefix}.{key}")
+    elif isinstance(document, list):
+        for k, value in enumerate(document):
+            yield from _numbers(value, f"{prefix}[{k}]")
+    elif isinstance(document, int | float) and not isinstance(document, bool):
+        yield prefix, float(document)
+    else:
+        yield prefix, document
+
+
+def _agree(a: dict, b: dict, tol: float = 1e-9) -> None:
+    left, right = dict(_numbers(a)), dict(_numbers(b))
+    assert left.keys() == right.keys()
+    for key, x in left.items():
+        y = right[key]
+        if isinstance(x, float) and isinstance(y, float):
+            if math.isinf(x) or math.isnan(x):
+                assert x == y or (math.isnan(x) and math.isnan(y)), key
+            else:
+                assert abs(x - y) <= tol * max(1.0, abs(x)), (key, x, y)
+        else:
+            assert x == y, key
+
+
+@pytest.fixture(scope="module")
+def fss_model():
+    return parse_modal(tomllib.loads(modal_toml(beam_description(wa.fss())))["modal"])
+
+
+def test_written_model_reads_back_bit_for_bit(fss_model):
+    again = parse_modal(tomllib.loads(modal_toml(fss_model))["modal"])
+    assert again == fss_model
+    assert fss_model.wave_medium.flexural_rigidity_n_m2 == wa.fss().flexural_rigidity_n_m2
+
+
+@pytest.mark.parametrize("settings", SETTINGS, ids=lambda s: f"{s.law}-{s.dt}-{s.delay_s}")
+def test_fss_loop_through_its_modal_model_equals_the_beam_route(fss_model, settings):
+    beam = loop_study(wa.fss(), settings)
+    modal = loop_study(fss_model, settings)
+    assert beam.analysis.stable == modal.analysis.stable
+    for a, b in zip(beam.analysis.modes, modal.analysis.modes, strict=True):
+        assert abs(a.frequency_hz - b.frequency_hz) <= 1e-9 * a.frequency_hz
+        assert abs(a.damping_ratio - b.damping_ratio) <= 1e-9
+    assert beam.margins.gain_margin_db == pytest.approx(modal.margins.gain_margin_db, abs=1e-9)
+    assert beam.margins.phase_margin_deg == pytest.approx(modal.margins.phase_margin_deg,
+                                                          abs=1e-9)  # fmt: skip
+
+
+def test_cli_round_trip_loop_and_simulate(tmp_path, run_cli, run_json):
+    path = tmp_path / "fss.toml"
+    status, _, err = run_cli("modes", "--modal-out", str(path))
+    assert status == 0, err
+    for command in (["loop"], ["loop", "--law", "derivative-filter", "--gain-sweep", "0:4:5"],
+                    ["simulate"], ["loop", "--continuous", "--law", "sqrt"]):  # fmt: skip
+        _agree(run_json(*command), run_json(*command, str(path)))
+    # All or nothing: the file is not replaced without --force.
+    status, _, err = run_cli("modes", "--modal-out", str(path))
+    assert status == 2 and "exists" in err and err.count("\n") == 1
+    assert run_json("modes", str(path))["frequencies_hz"] == pytest.approx(
+        run_json("modes")["frequencies_hz"], rel=1e-12
+    )
+
+
+def _two_mode(**changes) -> ModalDescription:
+    parts = dict(
+        name="boom",
+        inputs=("patch",),
+        outputs=("gauge", "tip"),
+        modes=(Mode(3.0, 0.002, (0.03,), (0.03, 0.5)), Mode(11.0, 0.01, (-0.02,), (0.04, 0.1))),
+        input_unit="N",
+        output_unit="m",
+    )
+    return ModalDescription(**(parts | changes))
+
+
+def test_plant_is_the_residue_sum():
+    model = _two_mode(modes=(Mode(11.0, 0.01, (-0.02,), (0.04, 0.1)),
+                             Mode(3.0, 0.002, (0.03,), (0.03, 0.5))))  # fmt: skip
+    assert model.frequencies_hz.tolist() == [3.0, 11.0]  # kept in ascending frequency
+    plant = described_plant(model)
+    s = 1j * np.array([1.0, 18.0, 70.0, 300.0])
+    expected = np.zeros((s.size, 2), complex)
+    for f, zeta, b, c in ((3.0, 0.002, 0.03, (0.03, 0.5)), (11.0, 0.01, -0.02, (0.04, 0.1))):
+        w = 2 * np.pi * f
+        expected += np.outer(1 / (s**2 + 2 * zeta * w * s + w**2), np.array(c) * b)
+    np.testing.assert_allclose(plant.evaluate(s)[:, :, 0], expected, rtol=1e-13)
+    rate = described_plant(_two_mode(output_unit="m/s"))
+    np.testing.assert_allclose(rate.evaluate(s)[:, :, 0], s[:, None] * expected, rtol=1e-13)
+    # The loop closes the first output onto the first input; "sensor" names it.
+    one = described_plant(model, inputs=("actuator",), outputs=("sensor",))
+    np.testing.assert_allclose(one.evaluate(s)[:, 0, 0], expected[:, 0], rtol=1e-13)
+
+
+def test_loop_without_a_wave_medium_takes_a_rational_law_only():
+    model = _two_mode()
+    with pytest.raises(ValueError, match=r"needs κ from the wave medium"):
+        loop_study(model, wa.LoopSettings())
+    rational = wa.LoopSettings(law="rational", zeros_rad_s=(0.0,), poles_rad_s=(-200.0,),
+                               rational_gain=50.0)  # fmt: skip
+    study = loop_study(model, rational)
+    assert study.analysis.stable
+    assert min(m.damping_ratio for m in study.analysis.modes) > 0.002
+    medium = _two_mode(wave_medium=WaveMedium(2.0, 0.5))
+    law = loop_study(medium, wa.LoopSettings()).setup.law
+    assert law.kappa_nm_s05_per_rad == pytest.approx(math.sqrt(2) / 3 * 2**0.75 * 0.5**0.25)
+    with pytest.raises(ValueError, match="convention 'thesis'"):
+        loop_study(medium, wa.LoopSettings(convention="thesis", law="sqrt"))
+
+
+BAD = [
+    ({"modes": [{"frequency_hz": -1.0}]}, r"modal\.modes\[0\]\.frequency_hz = -1"),
+    ({"modes": [{"damping_ratio": 1.0}]}, r"modal\.modes\[0\]\.damping_ratio = 1 must be"),
+    ({"modes": [{"input_gains": [1.0, 2.0]}]}, r"input_gains has 2 value\(s\) for 1 inputs"),
+    ({"modes": [{"output_gains": []}]}, r"output_gains has 0 value\(s\) for 1 outputs"),
+    ({"modes": [{"output_gains": [float("nan")]}]}, r"output_gains\[0\] must be finite"),
+    ({"modes": [{"shape": 1}]}, r"modal\.modes\[0\]: unknown key 'shape'"),
+    ({"modes": []}, r"at least one mode"),
+    ({"inputs": ["a", "a"]}, r"'a' is named twice"),
+    ({"output_unit": "m/s²"}, r"acceleration outputs"),
+    ({"input_unit": "lbf"}, r"modal\.input_unit must be one of"),
+    ({"colour": "red"}, r"modal: unknown key 'colour'"),
+    ({"wave_medium": {"flexural_rigidity_n_m2": 0.0, "linear_density_kg_m": 1.0}},
+     r"flexural_rigidity_n_m2 must be in \(0"),
+]  # fmt: skip
+
+
+def _table(change: dict) -> dict:
+    mode = {"frequency_hz": 3.0, "damping_ratio": 0.002, "input_gains": [0.03],
+            "output_gains": [0.03]}  # fmt: skip
+    table = {"name": "b", "inputs": ["p"], "outputs": ["g"], "modes": [mode]}
+    if "modes" in change:
+        table["modes"] = [mode | m for m in change["modes"]]
+    return table | {k: v for k, v in change.items() if k != "modes"}
+
+
+@pytest.mark.parametrize(("change", "message"), BAD, ids=[m for _, m in BAD])
+def test_bad_model_is_refused_naming_the_key(change, message):
+    with pytest.raises(ValueError, match=message):
+        parse_modal(_table(change))
+
+
+@pytest.mark.parametrize(("change", "message"), BAD[:3], ids=[m for _, m in BAD[:3]])
+def test_bad_model_on_the_command_line_is_one_line(tmp_path, run_cli, change, message):
+    import tomli_w
+
+    path = tmp_path / "bad.toml"
+    path.write_text(tomli_w.dumps({"modal": _table(change)}))
+    for command in ("loop", "modes", "simulate"):
+        status, out, err = run_cli(command, str(path))
+        assert status == 2 and out == "" and err.count("\n") == 1, err
+        assert str(path) in err
+
+
+def test_commands_without_modal_models_refuse_in_one_line(tmp_path, run_cli):
+    path = tmp_path / "m.toml"
+    path.write_text(modal_toml(_two_mode()))
+    for command in (["design"], ["export"], ["report"], ["robust", "--vary", "E=±5%"],
+                    ["exact"], ["modes", "--shapes"]):  # fmt: skip
+        status, _, err = run_cli(command[0], str(path), *command[1:])
+        assert status == 2 and err.count("\n") == 1, (command, err)
+        assert "modal" in err, (command, err)
+
+
+def test_csv_of_residues(tmp_path, run_cli):
+    path = tmp_path / "boom.csv"
+    path.write_text("frequency_hz,damping_ratio,residue\n11,0.01,-4e-4\n3.016,0.002,9e-4\n")
+    model = read_modal_csv(path)
+    assert model.name == "boom" and model.frequencies_hz.tolist() == [3.016, 11.0]
+    residues = model.output_gains[0] * model.input_gains[:, 0]
+    np.testing.assert_allclose(residues, [9e-4, -4e-4], rtol=1e-15)
+    toml = tmp_path / "boom.toml"
+    status, _, err = run_cli("import", str(path), "--toml", str(toml))
+    assert status == 0, err
+    assert parse_modal(tomllib.loads(toml.read_text())["modal"]) == model
+    for text, message in (
+        ("frequency_hz,damping\n1,0.1\n", "no column 'damping_ratio'"),
+        ("frequency_hz,damping_ratio,residue\n1,x,2\n", "row 2 must give three numbers"),
+        ("frequency_hz,damping_ratio,residue\n1,0.01,2\n-2,0.01,1\n", "row 3.frequency_hz"),
+        ("frequency_hz,damping_ratio,residue\n1,1.5,2\n", "row 2.damping_ratio = 1.5"),
+    ):
+        path.write_text(text)
+        with pytest.raises(ValueError, match=message):
+            read_modal_csv(path)
+        status, out, err = run_cli("import", str(path))
+        assert status == 2 and out == "" and err.count("\n") == 1 and message in err, err
+
+
+def _write_uff55(path: Path, shapes, freqs, damping, masses, analysis_type=2):
+    import pyuff
+
+    uff = pyuff.UFF(str(path))
+    for i, (shape, f, z, m) in enumerate(zip(shapes, freqs, damping, masses, strict=True)):
+        if analysis_type == 3:  # complex modes: an eigenvalue, modal A and B, complex shapes
+            w = 2 * np.pi * f
+            kind = {"eig": complex(-z * w, w * np.sqrt(1 - z * z)), "modal_a": 1.0 + 0j,
+                    "modal_b": 1.0 + 0j, "data_type": 5}  # fmt: skip
+            shape = shape * (1 + 0.1j)
+        else:
+            kind = {"modal_m": m, "freq": f, "modal_damp_vis": z, "modal_damp_his": 0.0,
+                    "data_type": 2}  # fmt: skip
+        data = pyuff.prepare_55(
+            model_type=1, id1="NONE", id2="NONE", id3="NONE", id4="NONE", id5="NONE",
+            analysis_type=analysis_type, data_ch=2, spec_data_type=8,
+            r1=shape[:, 0], r2=shape[:, 1], r3=shape[:, 2], n_data_per_node=3,
+            node_nums=[1, 2, 3, 4], load_case=1, mode_n=i + 1, **kind,
+        )  # fmt: skip
+        uff.write_sets(data, "add")
+
+
+def _fixed_format_values(path: Path) -> list[float]:
+    """The numbers of a UFF 55 file's records as written (E-format fields, parsed here)."""
+    values = []
+    for line in path.read_text().splitlines():
+        if "e" in line.lower() and "NONE" not in line:
+            values += [float(field) for field in line.split()]
+    return values
+
+
+def test_uff55_written_by_pyuff_reads_back_what_the_file_holds(tmp_path, run_cli):
+    rng = np.random.default_rng(7)
+    shapes = rng.normal(size=(3, 4, 3))
+    freqs, damping, masses = [3.016, 10.5, 22.25], [0.002, 0.004, 0.02], [2.0, 0.5, 0.0]
+    path = tmp_path / "boom.unv"
+    _write_uff55(path, shapes, freqs, damping, masses)
+    model = read_uff_modes(path, ("2:y",), ("4:z", "1:x"))
+    # Each mode's record 8 (f, modal mass, ζ, ζ_hysteretic) then 4 nodes × 3 values.
+    held = np.array(_fixed_format_values(path)).reshape(3, 4 + 12)
+    f_held, m_held, z_held = held[:, 0], held[:, 1], held[:, 2]
+    shape_held = held[:, 4:].reshape(3, 4, 3)
+    scale = np.where(m_held > 0, 1 / np.sqrt(np.where(m_held > 0, m_held, 1)), 1.0)
+    np.testing.assert_allclose(model.frequencies_hz, f_held, rtol=1e-12)
+    np.testing.assert_allclose(model.damping_ratios, z_held, rtol=1e-12)
+    np.testing.assert_allclose(model.input_gains[:, 0], shape_held[:, 1, 1] * scale, rtol=1e-12)
+    np.testing.assert_allclose(model.output_gains[0], shape_held[:, 3, 2] * scale, rtol=1e-12)
+    np.testing.assert_allclose(model.output_gains[1], shape_held[:, 0, 0] * scale, rtol=1e-12)
+    # and the file holds the written numbers to its format's six digits
+    np.testing.assert_allclose(shape_held, shapes, rtol=1e-5)
+    toml = tmp_path / "boom.toml"
+    status, out, err = run_cli("import", str(path), "--inputs", "2:y", "--toml", str(toml))
+    assert status == 0, err
+    collocated = parse_modal(tomllib.loads(toml.read_text())["modal"])
+    assert collocated.outputs == ("2:y",)
+    np.testing.assert_array_equal(collocated.output_gains[0], collocated.input_gains[:, 0])
+    status, out, err = run_cli("loop", str(toml), "--law", "rational", "--zeros", "0",
+                               "--poles", "-300", "--gain", "30", "--json")  # fmt: skip
+    assert status == 0, err
+    assert json.loads(out)["stable"]
+
+
+def test_uff_files_that_are_not_normal_modes_are_refused(tmp_path, run_cli):
+    import pyuff
+
+    path = tmp_path / "frf.uff"
+    frf = pyuff.prepare_58(
+        binary=0, func_type=4, rsp_node=1, rsp_dir=3, ref_node=1, ref_dir=3,
+        data=np.ones(8, complex), x=np.arange(8.0), id1="FRF", rsp_ent_name="pt",
+        ref_ent_name="pt", abscissa_spacing=1, abscissa_spec_data_type=18,
+        ordinate_spec_data_type=12, orddenom_spec_data_type=13,
+    )  # fmt: skip
+    pyuff.UFF(str(path)).write_sets(frf, "add")
+    complex_modes = tmp_path / "complex.unv"
+    shapes = np.ones((1, 4, 3))
+    _write_uff55(complex_modes, shapes, [3.0], [0.01], [1.0], analysis_type=3)
+    garbage = tmp_path / "garbage.unv"
+    garbage.write_bytes(b"\x00\x01 not a uff\n    -1\n  55\n")
+    modes = tmp_path / "modes.unv"
+    _write_uff55(modes, shapes, [3.0], [0.01], [1.0])
+    truncated = tmp_path / "truncated.unv"
+    truncated.write_text("\n".join(modes.read_text().splitlines()[:9]) + "\n    -1\n")
+    cases = [
+        (path, ("1:z",), "dataset 1 is UFF dataset 58"),
+        (garbage, ("1:z",), "no UFF dataset in the file"),
+        (truncated, ("1:z",), "not a readable UFF file"),
+        (modes, ("9:z",), "no response z at node 9"),
+        (modes, ("1:q",), "must be NODE:DIR"),
+    ]
+    for file, points, message in cases:
+        with pytest.raises(ValueError, match=message):
+            read_uff_modes(file, points, points)
+        status, out, err = run_cli("import", str(file), "--inputs", points[0])
+        assert status == 2 and out == "" and err.count("\n") == 1 and message in err, err
+    try:
+        read_uff_modes(complex_modes, ("1:z",), ("1:z",))
+    except ValueError as exc:
+        assert "analysis type 3" in str(exc) or "complex" in str(exc)
+    else:  # pragma: no cover - pyuff wrote a complex dataset that reads as real
+        pytest.fail("complex modes were read as normal modes")
+    status, _, err = run_cli("import", str(modes))
+    assert status == 2 and "--inputs" in err
