@@ -359,15 +359,21 @@ def load_modal(path: str | Path | None):
 
     if path is None or str(path).startswith("preset:") or is_deck(str(path)):
         return None
+    return _only_table(path, "modal", parse_modal)
+
+
+def _only_table(path: str | Path, key: str, parse):
+    """``parse`` of a config's ``[key]`` table, ``None`` if it has none; a table beside it
+    or a value ``parse`` refuses is a ConfigError naming the file."""
     text, source = _config_text(path)  # a stream's text is kept for the other loaders
     data = _toml_table(text, source)
-    if "modal" not in data:
+    if key not in data:
         return None
-    extra = sorted(set(data) - {"modal"})
+    extra = sorted(set(data) - {key})
     if extra:
-        raise ConfigError(f"{source}: {extra[0]!r} cannot be combined with [modal]")
+        raise ConfigError(f"{source}: {extra[0]!r} cannot be combined with [{key}]")
     try:
-        return parse_modal(data["modal"])
+        return parse(data[key])
     except ValueError as exc:
         raise ConfigError(f"{source}: {exc}") from None
 
@@ -386,14 +392,4 @@ def _toml_structure(path: str | Path | None):
 
             return structure_from_beam(default_beam())
         return structure_preset(name) if name in STRUCTURE_PRESETS else None
-    text, source = _config_text(path)  # a stream's text is kept for the beam loader
-    data = _toml_table(text, source)
-    if "structure" not in data:
-        return None
-    extra = sorted(set(data) - {"structure"})
-    if extra:
-        raise ConfigError(f"{source}: {extra[0]!r} cannot be combined with [structure]")
-    try:
-        return parse_structure(data["structure"])
-    except ValueError as exc:
-        raise ConfigError(f"{source}: {exc}") from None
+    return _only_table(path, "structure", parse_structure)

@@ -101,15 +101,22 @@ def import_deck(
             "ignored": dict(loaded.ignored),
             "toml_file": written,
         }
+    else:
+        document = None
+    _emit(document, text, written, f"{written}: {len(structure.nodes)} nodes, "
+          f"{len(structure.members)} members from {loaded.bars} bars, "
+          f"{len(structure.lumped_masses)} lumped masses")  # fmt: skip
+
+
+def _emit(document: dict | None, text: str, written: str | None, line: str) -> None:
+    """Print an import's JSON ``document`` (with the TOML ``text`` unless it was
+    ``written``), or the text itself, or the one ``line`` saying what was written."""
+    if document is not None:
         print_json(document if written else {**document, "toml": text})
-        return
-    if written is None:
+    elif written is None:
         sys.stdout.write(text)
-        return
-    echo(
-        f"{written}: {len(structure.nodes)} nodes, {len(structure.members)} members from "
-        f"{loaded.bars} bars, {len(structure.lumped_masses)} lumped masses"
-    )
+    else:
+        echo(line)
 
 
 def _points(text: str | None, flag: str) -> tuple[str, ...] | None:
@@ -157,11 +164,9 @@ def _import_modes(path, toml_file, inputs, outputs, input_unit, output_unit, for
             "output_unit": model.output_unit,
             "toml_file": written,
         }
-        print_json(document if written else {**document, "toml": text})
-        return
-    if written is None:
-        sys.stdout.write(text)
-        return
+    else:
+        document = None
     f = model.frequencies_hz
-    echo(f"{written}: {model.n_modes} modes ({f[0]:.4g} … {f[-1]:.4g} Hz), inputs "
-         f"{', '.join(model.inputs)}, outputs {', '.join(model.outputs)}")  # fmt: skip
+    _emit(document, text, written, f"{written}: {model.n_modes} modes ({f[0]:.4g} … "
+          f"{f[-1]:.4g} Hz), inputs {', '.join(model.inputs)}, outputs "
+          f"{', '.join(model.outputs)}")  # fmt: skip

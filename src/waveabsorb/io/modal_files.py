@@ -193,6 +193,8 @@ def read_modal_csv(
     if missing:
         raise ValueError(f"{source}: the header has no column {missing[0]!r} "
                          f"(it needs {', '.join(CSV_COLUMNS)})")  # fmt: skip
+    if len(rows) == 1:
+        raise ValueError(f"{source}: no mode (one row a mode after the header)")
     if len(rows) - 1 > MAX_MODES:
         raise ValueError(f"{source}: {len(rows) - 1:,} modes (at most {MAX_MODES:,})")
     where = [header.index(c) for c in CSV_COLUMNS]
