@@ -192,11 +192,14 @@ def test_bad_model_on_the_command_line_is_one_line(tmp_path, run_cli, change, me
 def test_commands_without_modal_models_refuse_in_one_line(tmp_path, run_cli):
     path = tmp_path / "m.toml"
     path.write_text(modal_toml(_two_mode()))
-    for command in (["design"], ["export"], ["report"], ["robust", "--vary", "E=±5%"],
-                    ["exact"], ["modes", "--shapes"]):  # fmt: skip
+    for command in (["design"], ["export"], ["report"], ["exact"], ["modes", "--shapes"]):
         status, _, err = run_cli(command[0], str(path), *command[1:])
         assert status == 2 and err.count("\n") == 1, (command, err)
         assert "modal" in err, (command, err)
+    # robust takes it, and names the parameters a modal model has
+    status, _, err = run_cli("robust", str(path), "--vary", "youngs_modulus_pa=±5%")
+    assert status == 2 and "unknown parameter 'youngs_modulus_pa'" in err
+    assert "frequency_hz" in err and "NAME[k] (k = 1…2)" in err
 
 
 def test_csv_of_residues(tmp_path, run_cli):
@@ -325,3 +328,65 @@ def test_uff_files_that_are_not_normal_modes_are_refused(tmp_path, run_cli):
         pytest.fail("complex modes were read as normal modes")
     status, _, err = run_cli("import", str(modes))
     assert status == 2 and "--inputs" in err
+
+
+def _parquet(folder: Path) -> dict:
+    import pyarrow.parquet as pq
+
+    return pq.read_table(folder / "samples.parquet").to_pydict()
+
+
+def test_robust_campaign_through_the_modal_model_equals_the_beam_route(tmp_path, run_cli):
+    """The same draws (one seed, the same dimensions) on the FSS beam and its modal model:
+    the beam's damping_ratio is every mode's, damping_ratio[all] of the modal model."""
+    path = tmp_path / "fss.toml"
+    assert run_cli("modes", "--modal-out", str(path))[0] == 0
+    common = ["--vary", "gain=0.5:4", "--vary", "delay_s=0:0.004", "--samples", "12",
+              "--sampling", "lhs", "--scheduler", "serial"]  # fmt: skip
+    runs = {}
+    for route, config, damping in (("beam", [], "damping_ratio"),
+                                   ("modal", [str(path)], "damping_ratio[all]")):  # fmt: skip
+        out = tmp_path / route
+        status, _, err = run_cli("robust", *config, *common, "--vary",
+                                 f"{damping}=0.001:0.01", "--out", str(out))  # fmt: skip
+        assert status == 0, err
+        runs[route] = _parquet(out)
+    beam, modal = runs["beam"], runs["modal"]
+    modal["damping_ratio"] = modal.pop("damping_ratio[all]")
+    assert beam.keys() == modal.keys() and all(beam["valid"])
+    for key, column in beam.items():
+        if isinstance(column[0], float):
+            np.testing.assert_allclose(modal[key], column, rtol=1e-9, atol=1e-12, err_msg=key)
+        else:
+            assert modal[key] == column, key
+
+
+def test_robust_on_a_modal_model_varies_every_mode(tmp_path, run_cli):
+    path = tmp_path / "m.toml"
+    path.write_text(modal_toml(_two_mode()))
+    rational = ["--law", "rational", "--zeros", "0", "--poles", "-300", "--gain", "30"]
+    out = tmp_path / "out"
+    status, _, err = run_cli("robust", str(path), *rational, "--vary", "frequency_hz=±20%",
+                             "--vary", "residue_scale[2]=0.5:1.5", "--vary",
+                             "frequency_scale=±1%", "--samples", "16", "--scheduler",
+                             "serial", "--sampling", "vertices", "--out", str(out))  # fmt: skip
+    assert status == 0, err
+    table = _parquet(out)
+    f1, f2 = np.array(table["frequency_hz[1]"]), np.array(table["frequency_hz[2]"])
+    # every vertex of the four-dimensional box, each mode about its own nominal
+    assert sorted(set(np.round(f1, 9))) == [2.4, 3.6]
+    assert sorted(set(np.round(f2, 9))) == [8.8, 13.2]
+    assert sorted(set(np.round(table["residue_scale[2]"], 9))) == [0.5, 1.5]
+    # each sample's open-loop mode 1 is its own frequency × the shared factor
+    scaled = f1 * np.array(table["frequency_scale"])
+    np.testing.assert_allclose(table["frequency_hz_mode_1"], scaled, rtol=2e-3)
+    for bad, message in (
+        ("frequency_hz=2:4", "one interval for every mode"),
+        ("frequency_hz[3]=±5%", "unknown parameter 'frequency_hz[3]'"),
+        ("damping_ratio=0.001:1", "must be < 1"),
+        ("damping_ratio[all]=±5%", "damping ratios differ"),
+        ("residue_scale=-1:1", "must be > 0"),
+    ):
+        status, _, err = run_cli("robust", str(path), *rational, "--vary", bad, "--scheduler",
+                                 "serial", "--out", str(tmp_path / "x"))  # fmt: skip
+        assert status == 2 and err.count("\n") == 1 and message in err, (bad, err)

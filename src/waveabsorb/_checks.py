@@ -1,7 +1,10 @@
 """Argument checks shared by the public functions (each raises ValueError naming the
-argument), and small array utilities."""
+argument), small array utilities, and numbers in messages as plain numbers."""
 
 from __future__ import annotations
+
+import re
+from collections.abc import Iterable
 
 import numpy as np
 
@@ -146,3 +149,34 @@ def decode_input(data: bytes, source: str) -> tuple[str, str]:
         return data.decode("utf-8-sig"), source  # a byte-order mark is not content
     except UnicodeDecodeError as exc:
         raise ValueError(f"{source}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+
+
+def check_unique(names: Iterable[str], option: str) -> None:
+    """Refuse a parameter named twice (the later spec would silently replace the earlier).
+
+    Raises
+    ------
+    ValueError
+        Naming the parameter; the message begins with ``option``.
+    """
+    seen: set[str] = set()
+    for name in names:
+        if name in seen:
+            raise ValueError(f"{option}: {name} is given twice: give each parameter once")
+        seen.add(name)
+
+
+def _plain(value: float) -> str:
+    """A number as text a reader expects: ``0.99``, never ``np.float64(0.99)``."""
+    return f"{float(value):.6g}"
+
+
+_NUMPY_SCALAR = re.compile(r"np\.(?:float|int|uint|complex|bool_?)\d*\(([^()]*)\)")
+_NUMPY_ARRAY = re.compile(r"array\((\[[^()]*\])(?:, dtype=\w+)?\)")
+
+
+def plain_numbers(message: str) -> str:
+    """``message`` with NumPy's reprs as plain numbers: ``np.float64(0.99)`` → ``0.99``,
+    ``array([inf])`` → ``[inf]`` (a library message may format a value with ``!r``; the
+    robust campaign reports every message it passes on in this form)."""
+    return _NUMPY_ARRAY.sub(r"\1", _NUMPY_SCALAR.sub(r"\1", message))

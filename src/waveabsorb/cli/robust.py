@@ -100,8 +100,7 @@ def robust(
             )
     if settings.dt is None:
         raise click.UsageError("robust needs a sampled loop (drop --continuous)")
-    # a controller file's plant; a [modal] config refused
-    beam, settings = loop_plant(config, settings, keep_modes=False, command="robust")
+    beam, settings = loop_plant(config, settings, keep_modes=False)  # a controller file's plant
     loop = {"gain": settings.gain, "cutoff_rad_s": settings.cutoff_rad_s, "ts_s": settings.dt,
             "delay_s": settings.delay_s}  # fmt: skip
     try:
@@ -112,7 +111,12 @@ def robust(
             if len(axes) > 2:
                 raise ValueError("grid: at most two parameters (a map)")
         else:
-            uncertain = tuple(parse_uncertain(text, beam, loop) for text in vary)
+            texts = vary
+            if not hasattr(beam, "model_dump"):  # a modal model: NAME is NAME[k] for every k
+                from waveabsorb.robust.modal_parameters import expand_per_mode
+
+                texts = [one for text in vary for one in expand_per_mode(text, beam)]
+            uncertain = tuple(parse_uncertain(text, beam, loop) for text in texts)
             check_unique((u.name for u in uncertain), "vary")
             if not uncertain:
                 raise ValueError("vary: give at least one --vary NAME=SPEC (or a --grid)")

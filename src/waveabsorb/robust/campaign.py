@@ -127,7 +127,9 @@ def run_campaign(
     Parameters
     ----------
     beam, settings
-        The nominal design (a sampled loop).
+        The nominal design (a sampled loop); ``beam`` may be a modal model
+        (:class:`~waveabsorb.modal.description.ModalDescription`: every mode kept unless
+        ``settings.modes`` says otherwise).
     uncertain
         The parameters that vary (:func:`waveabsorb.robust.uncertainty.parse_uncertain`),
         each once; ignored with a ``grid``.
@@ -170,7 +172,11 @@ def run_campaign(
         raise ValueError("robust needs a sampled loop: give a sampling period")
     check_scheduler(scheduler)
     option = "vary" if grid is None else "grid"
-    modes = min(settings.modes or 16, 2 * beam.n_elements + 2)
+    modal = None if hasattr(beam, "model_dump") else beam  # a modal model: its own modes
+    if modal is None:
+        modes = min(settings.modes or 16, 2 * beam.n_elements + 2)
+    else:
+        modes = min(settings.modes or modal.n_modes, modal.n_modes)
     names = tuple(u.name for u in uncertain) if grid is None else tuple(n for n, _ in grid)
     check_unique(names, option)
     loop = {"ts_s": settings.dt, "delay_s": settings.delay_s}
@@ -180,10 +186,16 @@ def run_campaign(
     if grid is None:
         check_samples(samples)
     _check_chunking(samples if grid is None else math.prod(len(v) for _, v in grid), chunk_size)
-    campaign = Campaign(beam.model_dump(), settings, names, modes)
-    common = {"version": store.code_version(), "beam": beam.model_dump(mode="json"),
-              "settings": repr(settings), "names": list(names), "modes": modes,
-              "chunk": chunk_size}  # fmt: skip
+    if modal is None:
+        campaign = Campaign(beam.model_dump(), settings, names, modes)
+        model = {"beam": beam.model_dump(mode="json")}
+    else:
+        from waveabsorb.modal.parse import modal_toml
+
+        campaign = Campaign({}, settings, names, modes, modal=modal)
+        model = {"modal": modal_toml(modal)}
+    common = {"version": store.code_version(), **model, "settings": repr(settings),
+              "names": list(names), "modes": modes, "chunk": chunk_size}  # fmt: skip
     if grid is None:
         work = chunks(uncertain, samples, method, seed, chunk_size)
         description = common | {"uncertain": [u.__dict__ for u in uncertain],

@@ -1,7 +1,8 @@
 """A batch of perturbed designs through to their closed loops: what one task computes.
 
 For each sample the parameters are written into the beam description (validated as any
-config is) and the loop settings; the beam gets its own modal analysis; the sampled loop is
+config is), or into the modal model (:func:`~waveabsorb.robust.modal_parameters.perturbed`),
+and the loop settings; a beam gets its own modal analysis; the sampled loop is
 built, its poles matched to the modes, its gain margin found. A computation delay
 ``delay_s`` (the controller's output reaches the D/A ``delay_s`` after its sample) is
 exact at any fraction of a period: the sampled plant's hold interval is split at it
@@ -39,12 +40,15 @@ class Campaign:
         The varying parameters, in column order.
     modes
         Retained modes of every loop.
+    modal
+        The nominal modal model, when the plant is one (then ``beam_data`` is empty).
     """
 
     beam_data: dict
     settings: object
     names: tuple[str, ...]
     modes: int
+    modal: object = None
 
 
 def result_columns(names: tuple[str, ...], modes: int) -> list[str]:
@@ -74,29 +78,46 @@ def _reason(exc: ValueError) -> str:
 
 
 def _design(campaign: Campaign, values: np.ndarray):
+    """The sample's model (a beam, or a modal model), loop settings and clock factor."""
     from waveabsorb.beam.description import Beam
 
+    if campaign.modal is not None:
+        from waveabsorb.robust.modal_parameters import perturbed
+
+        model = perturbed(campaign.modal, *_model_columns(campaign.names, values))
+        return model, *_loop_of(campaign, campaign.names, values)
     data = {**campaign.beam_data}
     data["lumped_masses"] = [dict(m) for m in data.get("lumped_masses", ())]
     if data.get("patch") is not None:
         data["patch"] = dict(data["patch"])
-    loop = {}
-    for name, value in zip(campaign.names, values, strict=True):
-        if name in ("gain", "cutoff_rad_s", "ts_s", "delay_s", "clock_factor"):
-            loop[name] = float(value)
-        elif (match := _PATH.match(name)) is not None:
+    for name, value in zip(*_model_columns(campaign.names, values), strict=True):
+        if (match := _PATH.match(name)) is not None:
             data["lumped_masses"][int(match.group(2))][match.group(3)] = float(value)
         elif name.startswith("patch."):
             data["patch"][name.removeprefix("patch.")] = float(value)
         else:
             data[name] = float(value)
-    beam = Beam.model_validate(data)
+    return Beam.model_validate(data), *_loop_of(campaign, campaign.names, values)
+
+
+_LOOP = ("gain", "cutoff_rad_s", "ts_s", "delay_s", "clock_factor")
+
+
+def _model_columns(names, values) -> tuple[list[str], list[float]]:
+    """The columns that set the model (the loop settings' apart)."""
+    pairs = [(n, float(v)) for n, v in zip(names, values, strict=True) if n not in _LOOP]
+    return [n for n, _ in pairs], [v for _, v in pairs]
+
+
+def _loop_of(campaign: Campaign, names, values):
+    """The sample's loop settings and clock factor."""
+    loop = {n: float(v) for n, v in zip(names, values, strict=True) if n in _LOOP}
     changes = {k: v for k, v in (("gain", loop.get("gain")), ("cutoff_rad_s",
                loop.get("cutoff_rad_s")), ("dt", loop.get("ts_s"))) if v is not None}  # fmt: skip
     if "delay_s" in loop:
         changes["delay_s"] = loop["delay_s"]
     settings = campaign.settings.with_(**changes, modes=None)
-    return beam, settings, loop.get("clock_factor", 1.0)
+    return settings, loop.get("clock_factor", 1.0)
 
 
 def evaluate_chunk(campaign: Campaign, first: int, values: np.ndarray) -> dict[str, np.ndarray]:
@@ -144,8 +165,8 @@ def evaluate_chunk(campaign: Campaign, first: int, values: np.ndarray) -> dict[s
         try:
             beam, settings, clock = _design(campaign, values[i])
             delays[i] = settings.delay_s
-            modal = modal_analysis(assemble(beam))
-            settings = settings.with_(modes=min(modes, modal.n_modes))
+            modal = None if campaign.modal is not None else modal_analysis(assemble(beam))
+            settings = settings.with_(modes=min(modes, (modal or beam).n_modes))
             setup = build_loop(beam, settings, modal)
             plant, controller = setup.plant, setup.controller
             if clock != 1.0:  # the plant on the rig's clock, the controller's own coefficients

@@ -35,13 +35,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from waveabsorb._checks import _plain, check_unique, plain_numbers  # noqa: F401 (re-exported)
 from waveabsorb.controllers.laws import CUTOFF_LIMITS_RAD_S, MAX_GAIN
 from waveabsorb.plant.delay import DELAY_SNAP_PERIODS, MAX_DELAY_SAMPLES
 
 if TYPE_CHECKING:
-    from collections.abc import Iterable
-
     from waveabsorb.beam.description import Beam
+    from waveabsorb.modal.description import ModalDescription
 
 MAX_TS_S = math.pi / CUTOFF_LIMITS_RAD_S[0]
 """The longest sampling period (s), π / 1e-6 rad/s ≈ 3.1e6 s: beyond it the Nyquist
@@ -151,8 +151,13 @@ _AXIS = re.compile(rf"^({_NUMBER})\s*:\s*({_NUMBER})\s*:\s*({_NUMBER})$")
 _PATH = re.compile(r"^(lumped_masses)\[(\d+)\]\.(mass_kg|rotary_inertia_kg_m2)$")
 
 
-def parameter_names(beam: Beam) -> list[str]:
-    """Every parameter of this beam and loop that may vary."""
+def parameter_names(beam: Beam | ModalDescription) -> list[str]:
+    """Every parameter of this beam (or modal model: :mod:`.modal_parameters`) and loop
+    that may vary."""
+    if not hasattr(beam, "model_dump"):  # a modal model
+        from waveabsorb.robust.modal_parameters import modal_parameter_names
+
+        return [*modal_parameter_names(beam), *LOOP_PARAMETERS]
     data = beam.model_dump()
     names = [n for n in BEAM_KEYS if data.get(n) is not None]
     for i in range(len(beam.lumped_masses)):
@@ -168,6 +173,10 @@ def nominal_value(beam: Beam, name: str, loop: dict[str, float]) -> float:
         return float(loop.get(name, 1.0))
     if name in LOOP_PARAMETERS:
         return float(loop[name])
+    if not hasattr(beam, "model_dump"):  # a modal model
+        from waveabsorb.robust.modal_parameters import modal_nominal
+
+        return modal_nominal(beam, name)
     match = _PATH.match(name)
     if match:
         return float(getattr(beam.lumped_masses[int(match.group(2))], match.group(3)))
@@ -180,8 +189,12 @@ def nominal_value(beam: Beam, name: str, loop: dict[str, float]) -> float:
 
 
 def _range(name: str) -> tuple[float, float]:
+    from waveabsorb.robust.modal_parameters import MODAL_RANGES, base_name
+
     if name in LOOP_PARAMETERS:
         return LOOP_PARAMETERS[name]
+    if base_name(name) != name or name in MODAL_RANGES:  # a modal model's
+        return MODAL_RANGES[base_name(name)]
     key = name.rsplit(".", 1)[-1]
     return _BEAM_RANGES[key]
 
@@ -307,21 +320,6 @@ def parse_grid(
     return name, np.linspace(low, high, int(count))
 
 
-def check_unique(names: Iterable[str], option: str) -> None:
-    """Refuse a parameter named twice (the later spec would silently replace the earlier).
-
-    Raises
-    ------
-    ValueError
-        Naming the parameter; the message begins with ``option``.
-    """
-    seen: set[str] = set()
-    for name in names:
-        if name in seen:
-            raise ValueError(f"{option}: {name} is given twice: give each parameter once")
-        seen.add(name)
-
-
 def check_delay(
     ranges: dict[str, tuple[float, float]], loop: dict[str, float], option: str
 ) -> None:
@@ -367,7 +365,10 @@ def _split(text: str, beam: Beam, option: str, form: str, example: str) -> tuple
         raise ValueError(f"{option} must be NAME={form}, e.g. {example} (got {text!r})")
     valid = parameter_names(beam)
     if name not in valid:
-        raise ValueError(f"{option}: unknown parameter {name!r} (valid: {', '.join(valid)})")
+        shown_names = [n for n in valid if not n.endswith("]") or n.endswith("[all]")]
+        if len(shown_names) < len(valid):  # a modal model's NAME[k], k = 1 … n
+            shown_names.insert(3, f"NAME[k] (k = 1…{beam.n_modes})")
+        raise ValueError(f"{option}: unknown parameter {name!r} (valid: {', '.join(shown_names)})")
     return name, spec
 
 
@@ -381,8 +382,12 @@ def _check_support(uncertain: Uncertain, spec: str, option: str) -> None:
         raise ValueError(
             f"{option} {spec} reaches {low:.4g}..{high:.4g}: {name} must stay finite{truncated}"
         )
+    from waveabsorb.robust.modal_parameters import OPEN_AT_HIGH, OPEN_AT_LOW, base_name
+
     valid_low, valid_high = _range(name)
-    open_low, open_high = name in _OPEN_AT_LOW, name in _OPEN_AT_HIGH
+    base = base_name(name)
+    open_low = name in _OPEN_AT_LOW or (base != name and base in OPEN_AT_LOW)
+    open_high = name in _OPEN_AT_HIGH or (base != name and base in OPEN_AT_HIGH)
     if low < valid_low or (low == valid_low and open_low):
         bound = f"{'>' if open_low else '>='} {valid_low:g}"
     elif high > valid_high or (high == valid_high and open_high):
@@ -392,19 +397,3 @@ def _check_support(uncertain: Uncertain, spec: str, option: str) -> None:
     raise ValueError(
         f"{option} {spec} reaches {low:.4g}..{high:.4g}, but {name} must be {bound}{truncated}"
     )
-
-
-def _plain(value: float) -> str:
-    """A number as text a reader expects: ``0.99``, never ``np.float64(0.99)``."""
-    return f"{float(value):.6g}"
-
-
-_NUMPY_SCALAR = re.compile(r"np\.(?:float|int|uint|complex|bool_?)\d*\(([^()]*)\)")
-_NUMPY_ARRAY = re.compile(r"array\((\[[^()]*\])(?:, dtype=\w+)?\)")
-
-
-def plain_numbers(message: str) -> str:
-    """``message`` with NumPy's reprs as plain numbers: ``np.float64(0.99)`` → ``0.99``,
-    ``array([inf])`` → ``[inf]`` (a library message may format a value with ``!r``; the
-    robust campaign reports every message it passes on in this form)."""
-    return _NUMPY_ARRAY.sub(r"\1", _NUMPY_SCALAR.sub(r"\1", message))
