@@ -390,3 +390,45 @@ def test_robust_on_a_modal_model_varies_every_mode(tmp_path, run_cli):
         status, _, err = run_cli("robust", str(path), *rational, "--vary", bad, "--scheduler",
                                  "serial", "--out", str(tmp_path / "x"))  # fmt: skip
         assert status == 2 and err.count("\n") == 1 and message in err, (bad, err)
+
+
+def test_design_through_the_modal_model_equals_the_beam_route(tmp_path, run_cli):
+    """The FSS beam on the experiment's hub (the design set's loop) and its modal model
+    (every mode, the hub's rigid rotation at 0 Hz included): the same seed gives the same
+    controller file, byte for byte apart from the plant it records."""
+    from waveabsorb.config import load_study
+    from waveabsorb.experiment.rig import hub_variant
+    from waveabsorb.report.serialize_calibration import study_toml
+
+    study = load_study(None)
+    hub = study.model_copy(update={"beam": hub_variant(study.beam, study.experiment)})
+    beam_config = tmp_path / "hub.toml"
+    beam_config.write_text(study_toml(hub, "the FSS beam on the experiment's hub"))
+    modal_config = tmp_path / "hub_modal.toml"
+    status, _, err = run_cli("modes", str(beam_config), "--count", "17",
+                             "--modal-out", str(modal_config))  # fmt: skip
+    assert status == 0, err
+    model = parse_modal(tomllib.loads(modal_config.read_text())["modal"])
+    assert model.n_modes == 17 and model.frequencies_hz[0] == 0.0
+    common = ["--objective", "max-damping", "--maxiter", "3", "--popsize", "6",
+              "--refine-runs", "1", "--refine-rounds", "1", "--check-points", "3"]  # fmt: skip
+    files = {}
+    for route, config, vary in (
+        ("beam", beam_config, ["--vary", "damping_ratio=0.002:0.005"]),
+        ("modal", modal_config, ["--vary", "damping_ratio[all]=0.002:0.005"]),
+    ):
+        out = tmp_path / route
+        status, _, err = run_cli("design", str(config), *common, *vary, "--out", str(out))
+        assert status == 0, err
+        files[route] = json.loads((out / "controller.json").read_text())
+    beam, modal = files["beam"], files["modal"]
+    assert beam["plant"]["mount"] == "hub" and modal["plant"]["mount"] == "modal"
+    assert "card" in beam and "card" not in modal  # the card's axes are a beam's
+    for document in (beam, modal):
+        for key in ("plant", "card"):
+            document.pop(key, None)
+        document["set"]["modes"].pop("fe_degrees_of_freedom")
+        document["set"]["modes"].pop("note")
+    # The set's parameter is the beam's damping_ratio, the model's damping_ratio[all]:
+    text = json.dumps(modal).replace("damping_ratio[all]", "damping_ratio")
+    assert json.loads(text) == beam

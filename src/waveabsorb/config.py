@@ -332,7 +332,7 @@ def _actuator_layer(path: str | Path) -> tuple:
         raise ConfigError(f"{source}: {exc}") from None
 
 
-MODAL_COMMANDS = "modes, loop, simulate and robust"
+MODAL_COMMANDS = "modes, loop, simulate, robust and design"
 """The commands that take a [modal] model, in the words of a refusal."""
 
 

@@ -311,10 +311,15 @@ def design(config, fmin_hz, fmax_hz, points, method, as_json, force, **options) 
         _refuse_unsearched(typed, options["objective"])
         _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json)
         return
-    from waveabsorb.config import load_study
+    from waveabsorb.config import load_modal, load_study
     from waveabsorb.report.serialize import design_document
     from waveabsorb.waves.summary import root_design
 
+    if load_modal(config) is not None:
+        raise click.UsageError(
+            f"{config} is a modal model: its design is the weighted one over a set (give "
+            "--objective max-damping and --vary, docs/modal.md)"
+        )
     beam = load_study(config).beam
     result = root_design(beam, fmin_hz=fmin_hz, fmax_hz=fmax_hz, points=points, method=method)
     document = design_document(result)
@@ -334,7 +339,7 @@ def design(config, fmin_hz, fmax_hz, points, method, as_json, force, **options) 
 
 def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) -> None:
     from waveabsorb.cli.card import card_rows
-    from waveabsorb.config import parse_study, read_config
+    from waveabsorb.config import _config_text, load_modal, parse_study, read_config
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.serialize import dumps
     from waveabsorb.report.serialize_design import (
@@ -371,20 +376,29 @@ def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) 
     if out_dir is not None:
         check_outputs(out_dir, ["controller.json"], force)
     spec = DesignSpec(**fields)
-    text, source, origin = read_config(config)  # the file records this text as its plant
-    study = parse_study(text, source)
-    result = design_controller(study.beam, spec, study.experiment)
+    modal = load_modal(config)
+    text, source, origin = (
+        read_config(config) if modal is None else (*_config_text(config), str(config))
+    )  # the file records this text as its plant
+    if modal is None:
+        study = parse_study(text, source)
+        model, experiment, name = study.beam, study.experiment, study.beam.name
+    else:  # a [modal] model: its own loop, no rig
+        model, experiment, name = modal, None, modal.name
+    result = design_controller(model, spec, experiment)
     card = None
-    if spec.objective == "max-damping":  # a design over a set: how far beyond it holds
+    if spec.objective == "max-damping" and modal is None:  # how far beyond its set it holds
         from waveabsorb.robust.card import design_card
 
-        card = design_card(study.beam, result, study.experiment)
+        card = design_card(model, result, experiment)
     files = []
     if out_dir is not None:
-        plant = design_plant(result, text, origin, study.beam.name)
+        plant = design_plant(result, text, origin, name, "hub" if modal is None else "modal")
         written = {"controller.json": dumps(controller_document(result, plant, card))}
         files = write_outputs(out_dir, written, force)
-    document = design_controller_document(result, files, card) | {"beam": study.beam.name}
+    document = design_controller_document(result, files, card) | {
+        "beam" if modal is None else "modal": name
+    }
     if as_json:
         print_json(document)
         return
@@ -413,6 +427,4 @@ def _weighted(config, fmin_hz, fmax_hz, points, typed, options, force, as_json) 
         *card_rows(card),
         ("files", ", ".join(files) or "—"),
     ]  # fmt: skip
-    print_table(
-        f"Weighted wave design: {study.beam.name}", ["quantity", "value"], rows, labels=True
-    )
+    print_table(f"Weighted wave design: {name}", ["quantity", "value"], rows, labels=True)

@@ -33,9 +33,10 @@ from dataclasses import dataclass
 
 from waveabsorb._checks import shown
 
-MOUNTS = ("hub",)
-"""How the design set holds the config's beam: on the experiment's hub (the emulated rig;
-a hub root is kept as it is). The design knows no other."""
+MOUNTS = ("hub", "modal")
+"""How the design set holds the config's plant: its beam on the experiment's hub (the
+emulated rig; a hub root is kept as it is), or a ``[modal]`` model's first input → first
+output loop as the model gives it."""
 PLANT_KEYS = ("name", "mount", "source", "config_toml", "sha256", "loop", "description", "added")
 LOOP_KEYS = ("ts_s", "plant_discretization", "modes", "delay_s", "input", "output")
 LOOP_FIXED = {"plant_discretization": "zoh", "input": "actuator", "output": "sensor"}
@@ -54,7 +55,8 @@ class DesignPlant:
     name
         The beam's name in the config.
     mount
-        ``"hub"``: the config's beam on the experiment's hub.
+        ``"hub"``: the config's beam on the experiment's hub; ``"modal"``: the config is a
+        modal model, its loop as given.
     source
         Where the design read its config (``"preset:fss"``, a path, ``"standard input"``).
     config_toml

@@ -62,15 +62,30 @@ def _gains(values: object, count: int, names: str, where: str) -> tuple[float, .
     return gains
 
 
+FREQUENCY_AGREEMENT = 1e-12
+"""How closely a mode's ``natural_frequency_rad_s``, where given, must equal 2π·f: the two
+are one number, written twice (an FE tool reports ω; rounding is all that may part them)."""
+
+
 @dataclass(frozen=True)
 class Mode:
     """One mode: frequency (Hz, 0 for a rigid-body mode), damping ratio in [0, 1), and its
-    unit-modal-mass shape at each input and each output."""
+    unit-modal-mass shape at each input and each output. ``natural_frequency_rad_s``
+    (optional) is ω itself, as an FE model computed it: 2π·f cannot reach every double ω,
+    so a model written from an FE model carries both and its loop is the FE's to the bit."""
 
     frequency_hz: float
     damping_ratio: float
     input_gains: tuple[float, ...]
     output_gains: tuple[float, ...]
+    natural_frequency_rad_s: float | None = None
+
+    @property
+    def omega_rad_s(self) -> float:
+        """ω (rad/s): ``natural_frequency_rad_s`` where given, else 2π·f."""
+        if self.natural_frequency_rad_s is not None:
+            return self.natural_frequency_rad_s
+        return 2.0 * math.pi * self.frequency_hz
 
     def check(self, where: str, n_inputs: int, n_outputs: int) -> Mode:
         """This mode with its numbers checked (``where`` names it in messages)."""
@@ -85,11 +100,20 @@ class Mode:
             raise ValueError(
                 f"{where}.damping_ratio = {zeta:g} must be in [0, 1) (an underdamped mode)"
             )
+        omega = self.natural_frequency_rad_s
+        if omega is not None:
+            omega = _finite(omega, f"{where}.natural_frequency_rad_s")
+            if abs(omega - 2.0 * math.pi * f) > FREQUENCY_AGREEMENT * max(omega, 1e-300):
+                raise ValueError(
+                    f"{where}.natural_frequency_rad_s = {omega!r} is not 2π × frequency_hz "
+                    f"= {2.0 * math.pi * f!r} (they must agree to {FREQUENCY_AGREEMENT:g})"
+                )
         return Mode(
             f,
             zeta,
             _gains(self.input_gains, n_inputs, "inputs", f"{where}.input_gains"),
             _gains(self.output_gains, n_outputs, "outputs", f"{where}.output_gains"),
+            omega,
         )
 
 
@@ -190,8 +214,8 @@ class ModalDescription:
 
     @property
     def natural_frequencies_rad_s(self) -> np.ndarray:
-        """ωᵢ (rad/s), ``(n_modes,)``."""
-        return 2.0 * np.pi * np.array([m.frequency_hz for m in self.modes])
+        """ωᵢ (rad/s), ``(n_modes,)``: each mode's ``natural_frequency_rad_s`` or 2π·fᵢ."""
+        return np.array([m.omega_rad_s for m in self.modes], dtype=float)
 
     @property
     def frequencies_hz(self) -> np.ndarray:

@@ -75,10 +75,12 @@ def modal_toml(model: ModalDescription) -> str:
     table["modes"] = [
         {
             "frequency_hz": m.frequency_hz,
+            **({} if m.natural_frequency_rad_s is None
+               else {"natural_frequency_rad_s": m.natural_frequency_rad_s}),
             "damping_ratio": m.damping_ratio,
             "input_gains": list(m.input_gains),
             "output_gains": list(m.output_gains),
         }
         for m in model.modes
-    ]
+    ]  # fmt: skip
     return tomli_w.dumps({"modal": table})

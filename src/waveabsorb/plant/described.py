@@ -100,7 +100,8 @@ def beam_description(beam, modal=None, modes: int | None = None) -> ModalDescrip
     -------
     ModalDescription
         Whose plant equals the beam's loop plant (:func:`~waveabsorb.plant.modal.modal_plant`)
-        to the rounding of ω = 2π f.
+        bit for bit: each mode carries the FE's ω (``natural_frequency_rad_s``) beside its
+        f = ω/2π, as 2π·f cannot reach every double ω.
     """
     from waveabsorb.beam.fe import assemble
     from waveabsorb.beam.modal import default_mode_count, modal_analysis, modes_to_compute
@@ -117,9 +118,9 @@ def beam_description(beam, modal=None, modes: int | None = None) -> ModalDescrip
         inputs=("actuator",),
         outputs=("sensor",),
         modes=tuple(
-            Mode(float(f), float(z), (float(b),), (float(c),))
-            for f, z, b, c in zip(
-                plant.natural_frequencies_rad_s / (2 * np.pi),
+            Mode(float(w) / (2 * np.pi), float(z), (float(b),), (float(c),), float(w))
+            for w, z, b, c in zip(
+                plant.natural_frequencies_rad_s,
                 plant.damping_ratios,
                 plant.modal_input[:, 0],
                 plant.modal_output[0],

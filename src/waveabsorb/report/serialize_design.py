@@ -75,7 +75,10 @@ def dimensions_document(models) -> list[Document]:
 def modes_document(models) -> Document:
     """How many modes the set's loops keep, and whether any is truncated."""
     kept, dof = models.modes_retained, models.fe_dof
-    if dof and kept >= dof:
+    if not dof:  # a modal model's loops: its modes, as given
+        note = (f"every loop keeps all {kept} modes of the modal model, as given (modes it "
+                "leaves out are not in the loop: it has no residual term)")  # fmt: skip
+    elif kept >= dof:
         note = (f"every loop keeps all {kept} modes of the finite-element model ({dof} degrees "
                 "of freedom, the rigid rotation included): no mode is truncated, so no "
                 "residual term")  # fmt: skip
@@ -163,11 +166,14 @@ PLANT_DESCRIPTION = (
 )
 
 
-def design_plant(design, config_toml: str, source: str, name: str) -> DesignPlant:
+def design_plant(
+    design, config_toml: str, source: str, name: str, mount: str = "hub"
+) -> DesignPlant:
     """The plant of a design (:mod:`waveabsorb.controllers.design_plant`): the config it read
-    (``config_toml``, from ``source``), the beam's ``name`` and the set's nominal loop."""
+    (``config_toml``, from ``source``), the beam's (or modal model's) ``name``, how the set
+    holds it (``mount``) and the set's nominal loop."""
     return DesignPlant(
-        name=name, mount="hub", source=source, config_toml=config_toml,
+        name=name, mount=mount, source=source, config_toml=config_toml,
         sha256=text_sha256(config_toml), ts_s=float(design.models.dt),
         modes=int(design.models.plants[0].n_modes),
         delay_s=float(design.models.delays[0]),  # the nominal member's computation delay

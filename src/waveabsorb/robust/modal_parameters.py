@@ -106,11 +106,16 @@ def perturbed(model: ModalDescription, names, values) -> ModalDescription:
             mode = modes[k]
             if kind == "residue_scale":
                 modes[k] = replace(mode, output_gains=tuple(g * value for g in mode.output_gains))
+            elif kind == "frequency_hz":  # a new frequency: the FE's exact ω no longer holds
+                modes[k] = replace(mode, frequency_hz=value, natural_frequency_rad_s=None)
             else:
                 modes[k] = replace(mode, **{kind: value})
     modes = [
-        replace(m, frequency_hz=m.frequency_hz * scale,
-                damping_ratio=m.damping_ratio if shared is None else shared)
+        m
+        if scale == 1.0
+        else replace(m, frequency_hz=m.frequency_hz * scale, natural_frequency_rad_s=None)
         for m in modes
-    ]  # fmt: skip
+    ]
+    if shared is not None:
+        modes = [replace(m, damping_ratio=shared) for m in modes]  # fmt: skip
     return replace(model, modes=tuple(modes))

@@ -154,7 +154,17 @@ def _uncertain(
 ) -> list[Uncertain]:  # fmt: skip
     """The set's parameters; ``implementation``: the loop dimensions of
     :mod:`~waveabsorb.robust.members` are allowed too (else only the beam varies)."""
+    modal = not hasattr(beam, "model_dump")
+    if modal and vary is None:
+        raise ValueError(
+            "vary: a modal model's design set has no default: give --vary (e.g. "
+            "frequency_hz=±20% and damping_ratio=0.0002:0.02)"
+        )
     specs = default_vary(beam) if vary is None else tuple(vary)
+    if modal:  # NAME of a per-mode parameter is NAME[k] for every mode
+        from waveabsorb.robust.modal_parameters import expand_per_mode
+
+        specs = tuple(one for text in specs for one in expand_per_mode(text, beam))
     loop = _loop_settings(dt, delay_s)
     read = parse_dimension if implementation else parse_uncertain
     uncertain: list[Uncertain] = [read(text, beam, loop) for text in specs]
@@ -190,6 +200,8 @@ def set_of(
     loop dimensions (:mod:`~waveabsorb.robust.members`); ``delay_s`` is the delay of the
     rows that do not vary it (0: the rig's own, ``[experiment.hardware]
     computation_delay_s``)."""
+    if not hasattr(beam, "model_dump"):  # a modal model: its own loops, no rig
+        return _modal_set(beam, names, rows, dt, delay_s)
     from waveabsorb.experiment.rig import build_rig
 
     settings = _settings(dt, experiment)
@@ -211,6 +223,29 @@ def set_of(
                     np.array(gains), dof)  # fmt: skip
 
 
+def _modal_set(model, names: tuple[str, ...], rows, dt: float, delay_s: float) -> ModelSet:
+    """The loops of a modal model (first input → first output, every mode, ZOH at each
+    member's T′ with its delay) with ``names`` set to each row."""
+    from waveabsorb.plant.described import described_plant
+    from waveabsorb.plant.sampled import discretize_plant
+    from waveabsorb.robust.modal_parameters import perturbed
+
+    rows = np.asarray(rows, dtype=float).reshape(-1, len(names))
+    plants, gains, models = [], [], {}
+    for row in rows:
+        model_names, model_values, period, delay, gain = split_row(names, row, dt, delay_s)
+        plant = models.get(model_values)
+        if plant is None:
+            member = perturbed(model, model_names, model_values)
+            plant = described_plant(member, inputs=("actuator",), outputs=("sensor",))
+            models[model_values] = plant
+        plants.append(discretize_plant(plant, period, delay_s=delay))
+        gains.append(gain)
+    omega = model.natural_frequencies_rad_s
+    return ModelSet(tuple(names), rows, tuple(plants), float(dt),
+                    omega[omega > 0] / (2 * np.pi), np.array(gains), 0)  # fmt: skip
+
+
 def model_set(
     beam, vary: tuple[str, ...] | None, dt: float, experiment=None, delay_s: float = 0.0
 ) -> ModelSet:
@@ -219,11 +254,12 @@ def model_set(
     Parameters
     ----------
     beam
-        The configured beam (clamped or hub root, with a patch).
+        The configured beam (clamped or hub root, with a patch), or a modal model (its
+        first input → first output; :mod:`~waveabsorb.robust.modal_parameters`).
     vary
-        ``NAME=SPEC`` texts (``None``: :func:`default_vary`): beam parameters and the
-        loop dimensions ``delay_s``, ``ts_s``, ``loop_gain_db``
-        (:mod:`~waveabsorb.robust.members`).
+        ``NAME=SPEC`` texts (``None``: :func:`default_vary`; a modal model has no
+        default): beam (or modal) parameters and the loop dimensions ``delay_s``,
+        ``ts_s``, ``loop_gain_db`` (:mod:`~waveabsorb.robust.members`).
     dt
         Sampling period T (s) of the loop (the controller's).
     experiment

@@ -265,6 +265,26 @@ def _patch_junction(root: str):
     raise ValueError(f"a {root} root holds the rotation: the patch's moment cannot act there")
 
 
+def _modal_junction(model, spec: DesignSpec):
+    """A modal model's wave design: the thesis junction (a moment pair at a held root, the
+    sensor reading θ) in its wave medium; the sensor is where its output is (no offset)."""
+    from waveabsorb.waves.basis import WaveMedium
+
+    if model.wave_medium is None:
+        raise ValueError(
+            f"modal model {model.name!r} has no [modal.wave_medium] (EI and ρA at the pair): "
+            "the weighted wave design starts from it"
+        )
+    if spec.sensor_offset_m:
+        raise ValueError(
+            "sensor_offset_m: a modal model's sensor is where its output is (its gains say "
+            "so); give no offset"
+        )
+    medium = model.wave_medium
+    junction = _patch_junction("clamped")
+    return junction, WaveMedium(medium.flexural_rigidity_n_m2, medium.linear_density_kg_m), 0.0
+
+
 def design_controller(
     beam, spec: DesignSpec, experiment=None, start: np.ndarray | None = None
 ) -> ControllerDesign:
@@ -274,6 +294,9 @@ def design_controller(
     ----------
     beam
         The beam; its root junction is designed for, its hub loop evaluated (it needs a patch).
+        Or a modal model (:class:`~waveabsorb.modal.description.ModalDescription`): the
+        thesis junction in its wave medium is designed for, its first input → first output
+        loop evaluated over the ``--vary`` set (no default set; no sensor offset).
     spec
         The request.
     experiment
@@ -291,13 +314,16 @@ def design_controller(
     from waveabsorb.waves.noncollocated import check_offset
     from waveabsorb.waves.weighted import weighted_sigma
 
-    if beam.patch is None:
-        raise ValueError("the design needs a beam with a patch (the sensor/actuator pair)")
-    lengths = beam.element_lengths_m
-    element = float(sum(lengths[beam.patch.start_node : beam.patch.end_node]))
-    offset = check_offset(spec.sensor_offset_m, element)
-    junction = _patch_junction(beam.root)
-    medium = WaveMedium.from_beam(beam)
+    if not hasattr(beam, "model_dump"):  # a modal model: the thesis junction, its medium
+        junction, medium, offset = _modal_junction(beam, spec)
+    else:
+        if beam.patch is None:
+            raise ValueError("the design needs a beam with a patch (the sensor/actuator pair)")
+        lengths = beam.element_lengths_m
+        element = float(sum(lengths[beam.patch.start_node : beam.patch.end_node]))
+        offset = check_offset(spec.sensor_offset_m, element)
+        junction = _patch_junction(beam.root)
+        medium = WaveMedium.from_beam(beam)
     wave = weighted_design(
         junction, medium, spec.omega_rad_s, reflected=spec.reflected, effort=spec.effort,
         fixed=spec.fixed_part, offset_m=offset,
