@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import tomllib
 from pathlib import Path
 
@@ -325,3 +326,96 @@ def test_uff_files_that_are_not_normal_modes_are_refused(tmp_path, run_cli):
         pytest.fail("complex modes were read as normal modes")
     status, _, err = run_cli("import", str(modes))
     assert status == 2 and "--inputs" in err
+
+
+# Bad input found by a campaign against the modal paths: each was a traceback ("internal
+# error"), a silent misreading, or a message that named the wrong thing.
+
+
+@pytest.mark.parametrize(
+    ("change", "key"),
+    [
+        ({"modes": [{"frequency_hz": 10**400}]}, r"modal\.modes\[0\]\.frequency_hz"),
+        ({"modes": [{"damping_ratio": -(10**400)}]}, r"modal\.modes\[0\]\.damping_ratio"),
+        ({"modes": [{"input_gains": [10**400]}]}, r"modal\.modes\[0\]\.input_gains\[0\]"),
+        ({"wave_medium": {"flexural_rigidity_n_m2": 10**400, "linear_density_kg_m": 1.0}},
+         r"modal\.wave_medium\.flexural_rigidity_n_m2"),
+    ],
+)  # fmt: skip
+def test_integers_beyond_a_double_are_refused_naming_the_key(change, key):
+    with pytest.raises(ValueError, match=key + " must be finite"):
+        parse_modal(_table(change))
+
+
+def test_huge_toml_integers_on_the_command_line_are_one_line(tmp_path, run_cli):
+    import tomli_w
+
+    text = tomli_w.dumps({"modal": _table({})})
+    for digits, message in ((400, "frequency_hz must be finite"), (5000, "4,300 digits")):
+        path = tmp_path / f"huge{digits}.toml"
+        path.write_text(text.replace("frequency_hz = 3.0", f"frequency_hz = 1{'0' * digits}"))
+        for command in ("loop", "modes", "simulate"):
+            status, out, err = run_cli(command, str(path))
+            assert status == 2 and out == "" and err.count("\n") == 1, err
+            assert message in err and str(path) in err and "internal error" not in err, err
+
+
+def test_a_loop_pair_without_residues_is_refused(tmp_path, run_cli):
+    # mode 1 has no input gain, mode 2 no gain at the gauge: nothing from patch to gauge
+    zero = _two_mode(
+        modes=(Mode(3.0, 0.01, (0.0,), (0.2, 0.5)), Mode(9.0, 0.01, (0.1,), (0.0, 1.0)))
+    )
+    rational = wa.LoopSettings(law="rational", poles_rad_s=(-60.0,), rational_gain=1.0)
+    with pytest.raises(ValueError, match="every residue from input 'patch' to output 'gauge'"):
+        loop_study(zero, rational)
+    # the tip sees mode 2, so a loop closed there is analysed
+    tip = wa.LoopSettings(law="rational", poles_rad_s=(-60.0,), rational_gain=1.0, outputs=("tip",))
+    assert loop_study(zero, tip).analysis.stable
+    path = tmp_path / "zero.toml"
+    path.write_text(modal_toml(_two_mode(modes=(Mode(3.0, 0.01, (0.0,), (0.0, 0.0)),),
+                                         wave_medium=WaveMedium(1.0, 1.0))))  # fmt: skip
+    for command in ("loop", "simulate"):  # simulate's reduction was 0/0: ZeroDivisionError
+        status, out, err = run_cli(command, str(path))
+        assert status == 2 and out == "" and err.count("\n") == 1, err
+        assert "every residue" in err and "internal error" not in err, err
+
+
+def test_uff_files_cut_short_or_with_bad_records_are_refused(tmp_path, run_cli):
+    shapes = np.full((3, 4, 3), 0.1)
+    modes = tmp_path / "modes.unv"
+    _write_uff55(modes, shapes, [3.0, 10.0, 20.0], [0.01, 0.02, 0.03], [1.0, 1.0, 0.0])
+    assert read_uff_modes(modes, ("2:y",), ("2:y",)).n_modes == 3
+    text = modes.read_text()
+    cut = tmp_path / "cut.unv"  # pyuff read the first two modes of it, and said nothing
+    cut.write_text(text[: len(text) - 30])
+    negative = tmp_path / "negative.unv"
+    _write_uff55(negative, shapes[:1], [3.0], [0.01], [-1.0])
+    overdamped = tmp_path / "overdamped.unv"
+    _write_uff55(overdamped, shapes[:1], [3.0], [1.0], [1.0])
+    cases = [
+        (cut, "truncated"),
+        (negative, "dataset 1 has modal mass -1"),
+        (overdamped, f"{overdamped}: dataset 1.damping_ratio = 1 must be in [0, 1)"),
+    ]
+    for file, message in cases:
+        with pytest.raises(ValueError, match=re.escape(message)):
+            read_uff_modes(file, ("2:y",), ("2:y",))
+        toml = tmp_path / f"{file.stem}.toml"
+        status, out, err = run_cli("import", str(file), "--inputs", "2:y", "--toml", str(toml))
+        assert status == 2 and out == "" and err.count("\n") == 1 and message in err, err
+        assert not toml.exists()
+
+
+def test_csv_without_modes_or_with_a_column_twice_is_refused(tmp_path, run_cli):
+    for text, message in (
+        ("frequency_hz,damping_ratio,residue\n\n", "a header and no mode"),
+        ("frequency_hz,frequency_hz,damping_ratio,residue\n3,4,0.01,1e-3\n",
+         "names column 'frequency_hz' twice"),
+    ):  # fmt: skip
+        path = tmp_path / "modes.csv"
+        path.write_text(text)
+        with pytest.raises(ValueError, match=message):
+            read_modal_csv(path)
+        status, out, err = run_cli("import", str(path))
+        assert status == 2 and out == "" and err.count("\n") == 1 and message in err, err
+        assert str(path) in err

@@ -310,6 +310,10 @@ def _toml_table(text: str, source: str) -> dict:
         raise ConfigError(f"{source}: malformed TOML: {exc}") from None
     except RecursionError:  # tomllib recurses once per nesting level
         raise ConfigError(f"{source}: arrays or tables nested too deeply") from None
+    except ValueError:  # int() past Python's 4,300-digit limit, which tomllib lets through
+        raise ConfigError(
+            f"{source}: malformed TOML: an integer of more than 4,300 digits"
+        ) from None
 
 
 def _actuator_layer(path: str | Path) -> tuple:

@@ -103,6 +103,11 @@ def read_uff_modes(
             )
         nodes = [int(n) for n in np.atleast_1d(ds.get("node_nums", []))]
         mass = float(ds.get("modal_m") or 0.0)
+        if not math.isfinite(mass) or mass < 0:  # only 0 means "unknown"; else a bad record
+            raise ValueError(
+                f"{source}: dataset {k + 1} has modal mass {mass:g} (a positive mass, or 0 "
+                "for shapes already scaled to unit modal mass)"
+            )
         scale = 1.0 / math.sqrt(mass) if mass > 0 else 1.0
 
         def value(point, mode=ds, where=k, nodes=nodes, scale=scale):
@@ -118,14 +123,14 @@ def read_uff_modes(
                 raise ValueError(f"{source}: dataset {where + 1} has a complex shape")
             return float(np.real(entry)) * scale
 
-        modes.append(
-            Mode(
-                frequency_hz=float(ds.get("freq", math.nan)),
-                damping_ratio=float(ds.get("modal_damp_vis") or 0.0),
-                input_gains=tuple(value(p) for p in points_in),
-                output_gains=tuple(value(p) for p in points_out),
-            )
+        mode = Mode(
+            frequency_hz=float(ds.get("freq", math.nan)),
+            damping_ratio=float(ds.get("modal_damp_vis") or 0.0),
+            input_gains=tuple(value(p) for p in points_in),
+            output_gains=tuple(value(p) for p in points_out),
         )
+        # checked here, so a bad number names the file's dataset, not a TOML key it lacks
+        modes.append(mode.check(f"{source}: dataset {k + 1}", len(inputs), len(outputs)))
     return ModalDescription(
         name=name or _stem(source),
         inputs=tuple(inputs),
@@ -149,6 +154,10 @@ def _uff_sets(data: bytes, source: str) -> list[dict]:
         import pyuff
     except ImportError:  # pragma: no cover - pyuff is a dependency
         raise ValueError("reading UFF files needs pyuff (pip install pyuff)") from None
+    # pyuff drops a dataset that has no closing "    -1" line: a file cut short (a copy or a
+    # download interrupted) would read as fewer modes, silently.
+    lines = [line.strip() for line in data.removeprefix(b"\xef\xbb\xbf").splitlines()]
+    lines = [line for line in lines if line]
     with tempfile.TemporaryDirectory() as folder:
         copy = Path(folder) / "modes.uff"
         copy.write_bytes(data)
@@ -159,6 +168,8 @@ def _uff_sets(data: bytes, source: str) -> list[dict]:
     sets = [sets] if isinstance(sets, dict) else list(sets)
     if not sets:
         raise ValueError(f"{source}: no UFF dataset in the file")
+    if lines[-1] != b"-1" or sum(line == b"-1" for line in lines) % 2:
+        raise ValueError(f"{source}: truncated (its last dataset has no closing -1 line)")
     if len(sets) > MAX_MODES:
         raise ValueError(f"{source}: {len(sets):,} datasets (at most {MAX_MODES:,} modes)")
     return sets
@@ -193,6 +204,11 @@ def read_modal_csv(
     if missing:
         raise ValueError(f"{source}: the header has no column {missing[0]!r} "
                          f"(it needs {', '.join(CSV_COLUMNS)})")  # fmt: skip
+    twice = next((c for c in CSV_COLUMNS if header.count(c) > 1), None)
+    if twice is not None:  # which of the two is meant cannot be told: refused, not guessed
+        raise ValueError(f"{source}: the header names column {twice!r} twice")
+    if len(rows) == 1:  # said here: the model's own message would name [[modal.modes]]
+        raise ValueError(f"{source}: a header and no mode (one row a mode after it)")
     if len(rows) - 1 > MAX_MODES:
         raise ValueError(f"{source}: {len(rows) - 1:,} modes (at most {MAX_MODES:,})")
     where = [header.index(c) for c in CSV_COLUMNS]

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from waveabsorb._checks import check_count
 from waveabsorb.beam.modal import default_mode_count, modal_analysis, modes_to_compute
 from waveabsorb.modal.description import ModalDescription
@@ -38,6 +40,17 @@ def model_plant(
         modes = model.n_modes if settings.modes is None else settings.modes
         check_count(modes, "modes", 1, model.n_modes)
         plant = described_plant(model, modes, inputs=("actuator",), outputs=settings.outputs)
+        # No residue from the actuator to the sensor: the loop sees no mode, and the forced
+        # response's reduction is 0/0; a file of zero gains is a mistake, refused by name.
+        sensor = plant.modal_output[0] + plant.modal_output_rate[0]
+        if not np.any(plant.modal_input[:, 0] * sensor):
+            name = settings.outputs[0]
+            name = name if name in model.outputs else model.outputs[0]  # "sensor": the first
+            raise ValueError(
+                f"modal model {model.name!r}: every residue from input {model.inputs[0]!r} to "
+                f"output {name!r} of the {modes} mode(s) kept is 0 (their input_gains or "
+                "output_gains there are 0): the loop sees no mode"
+            )
         return plant, model, model.wave_medium
     if modal is None:
         from waveabsorb.beam.fe import assemble

@@ -42,7 +42,10 @@ value beyond 1e12 is a unit mistake, and its squares would lose the small modes'
 def _finite(value: object, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise ValueError(f"{where} must be a number (got {value!r})")
-    number = float(value)
+    try:
+        number = float(value)
+    except OverflowError:  # a TOML integer beyond a double (10**400): refused, not a crash
+        raise ValueError(f"{where} must be finite (got an integer beyond ±1.8e308)") from None
     if not math.isfinite(number):
         raise ValueError(f"{where} must be finite (got {number!r})")
     return number
