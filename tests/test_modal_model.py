@@ -433,6 +433,31 @@ def test_design_through_the_modal_model_equals_the_beam_route(tmp_path, run_cli)
     # The set's parameter is the beam's damping_ratio, the model's damping_ratio[all]:
     text = json.dumps(modal).replace("damping_ratio[all]", "damping_ratio")
     assert json.loads(text) == beam
+    _controller_file_of_a_modal_design(tmp_path / "modal" / "controller.json", modal_config,
+                                       run_cli)  # fmt: skip
+
+
+def _controller_file_of_a_modal_design(controller: Path, config: Path, run_cli) -> None:
+    """A controller file designed on a modal model: without CONFIG the commands analyse the
+    model it embeds (one line says so), with the same model as CONFIG silently the same,
+    with another modal model with a warning; beam-only commands refuse it in one line."""
+    runs = {}
+    for name, args in (("file", []), ("same", [str(config)])):
+        status, out, err = run_cli("loop", *args, "--controller", str(controller), "--json")
+        assert status == 0, err
+        runs[name] = (json.loads(out), err)
+    (alone, note), (given, quiet) = runs["file"], runs["same"]
+    assert "the modal model fss, from the controller file" in note and quiet == ""
+    alone.pop("plant"), given.pop("plant")
+    assert alone == given
+    other = config.with_name("other.toml")
+    text = config.read_text().replace("damping_ratio = 0.0036", "damping_ratio = 0.004")
+    other.write_text(text)
+    status, _, err = run_cli("loop", str(other), "--controller", str(controller), "--json")
+    assert status == 0 and "is not the plant" in err
+    for command in ("export", "run", "report"):
+        status, out, err = run_cli(command, "--controller", str(controller))
+        assert status == 2 and err.count("\n") == 1 and "modal model 'fss'" in err, err
 
 
 # Bad input found by a campaign against the modal paths: each was a traceback ("internal
@@ -526,3 +551,50 @@ def test_csv_without_modes_or_with_a_column_twice_is_refused(tmp_path, run_cli):
         status, out, err = run_cli("import", str(path))
         assert status == 2 and out == "" and err.count("\n") == 1 and message in err, err
         assert str(path) in err
+
+
+def test_noncollocated_modal_plant_designed_robustly_and_checked_independently(tmp_path, run_cli):
+    """Issue 22's acceptance: a sensor with the opposite sign to the actuator in mode 2,
+    designed over frequencies ±20 % and damping in [0.0002, 0.02] (each mode its own: a
+    four-dimensional box). The design's claimed worst case (its set and its 5⁴ grid) is then
+    checked by the campaign — another code path (one loop built and analysed per sample,
+    not the design's batched set evaluation) — on the box's 16 vertices and 512 Sobol
+    points: every loop stable, none less damped than claimed, the least gain margin the
+    claimed one."""
+    import pyarrow.parquet as pq
+
+    model = beam_description(wa.fss(), None, 2)
+    second = model.modes[1]
+    flipped = Mode(second.frequency_hz, second.damping_ratio, second.input_gains,
+                   (-second.output_gains[0],))  # fmt: skip
+    noncollocated = (model.modes[0], flipped)
+    config = tmp_path / "nc.toml"
+    config.write_text(modal_toml(ModalDescription(
+        "noncollocated", model.inputs, model.outputs, noncollocated, model.input_unit,
+        model.output_unit, model.wave_medium,
+    )))  # fmt: skip
+    box = ["--vary", "frequency_hz=±20%", "--vary", "damping_ratio=0.0002:0.02"]
+    status, out, err = run_cli(
+        "design", str(config), "--objective", "max-damping", *box, "--damping-target",
+        "0.01,0.005", "--target-modes", "2", "--maxiter", "3", "--popsize", "6",
+        "--refine-runs", "1", "--refine-rounds", "1", "--check-points", "5", "--out",
+        str(tmp_path / "design"), "--json",
+    )  # fmt: skip
+    assert status == 0, err
+    design = json.loads(out)
+    assert design["predicted"]["stable"] and design["grid"]["loops"] == 5**4
+    claimed = np.minimum(design["set"]["worst_damping_ratios"],
+                         design["grid"]["worst_damping_ratios"])  # fmt: skip
+    margin = min(design["set"]["min_gain_margin_db"], design["grid"]["min_gain_margin_db"])
+    assert np.all(claimed > 0.0002)  # both modes damped beyond the box's least open loop
+    status, _, err = run_cli(
+        "robust", str(config), "--controller", str(tmp_path / "design" / "controller.json"),
+        *box, "--sampling", "vertices", "--samples", "528", "--scheduler", "serial", "--out",
+        str(tmp_path / "check"),
+    )  # fmt: skip
+    assert status == 0, err
+    table = pq.read_table(tmp_path / "check" / "samples.parquet").to_pydict()
+    assert all(table["valid"]) and all(table["stable"])
+    found = np.array([min(table[f"damping_ratio_mode_{k}"]) for k in (1, 2)])
+    assert np.all(found >= claimed * (1 - 1e-9)), (found, claimed)
+    assert min(table["gain_margin_db"]) >= margin - 1e-3

@@ -63,9 +63,14 @@ def note(message: str) -> None:
 def embedded_study(designed):
     """The :class:`~waveabsorb.config.Study` of the file's ``plant.config_toml``, read by the
     config loader with its checks (a message names the file and ``plant.config_toml``)."""
-    from waveabsorb.config import parse_study
+    from waveabsorb.config import MODAL_COMMANDS, parse_study
 
     plant = designed.plant
+    if plant.mount == "modal":
+        raise ValueError(
+            f"{designed.source} was designed for the modal model {plant.name!r}; this command "
+            f"needs a beam (modal models work with {MODAL_COMMANDS}, given as CONFIG)"
+        )
     study = parse_study(plant.config_toml, f"{designed.source}: plant.config_toml")
     if study.beam.name != plant.name:
         raise ValueError(
@@ -153,10 +158,32 @@ def loop_plant(config, settings, *, keep_modes: bool = True, command: str = ""):
                           "needs a [beam] config")  # fmt: skip
     if modal is not None:  # a [modal] config: analysed as given, whatever the file's plant
         if designed is not None and designed.plant is not None:
-            warn(f"{config} is a modal model ({modal.name}), not the plant {designed.source} "
-                 f"was designed for ({designed.plant.name} on the experiment's hub): "
-                 f"analysing {config}'s")  # fmt: skip
+            if _same_modal(modal, designed.plant):
+                _record("config, the controller file's plant", designed.plant)
+                return modal, _plant_settings(designed.plant, settings, keep_modes)
+            where = ("a modal model" if designed.plant.mount == "modal"
+                     else "a beam on the experiment's hub")  # fmt: skip
+            warn(f"{config} ({modal.name}) is not the plant {designed.source} was designed "
+                 f"for ({designed.plant.name}, {where}): analysing {config}'s")  # fmt: skip
             _record("config, not the controller file's plant", designed.plant)
+        return modal, settings
+    if designed is not None and designed.plant is not None and designed.plant.mount == "modal":
+        if config is not None:  # a beam config: not the file's plant
+            warn(f"{config} is a beam; {designed.source} was designed for the modal model "
+                 f"{designed.plant.name}: analysing {config}'s")  # fmt: skip
+            _record("config, not the controller file's plant", designed.plant)
+            return load_study(config).beam, settings
+        if command:
+            from waveabsorb.config import MODAL_COMMANDS, ConfigError
+
+            raise ConfigError(f"{designed.source} was designed for the modal model "
+                              f"{designed.plant.name!r} (modal models work with "
+                              f"{MODAL_COMMANDS}); {command} needs a beam")  # fmt: skip
+        modal = _embedded_modal(designed.plant, designed.source)
+        settings = _plant_settings(designed.plant, settings, keep_modes)
+        note(f"the modal model {modal.name}, from the controller file (config "
+             f"{designed.plant.source}, sha256 {designed.plant.short_hash}…)")  # fmt: skip
+        _record("controller file", designed.plant)
         return modal, settings
     if designed is None:
         return load_study(config).beam, settings
@@ -178,6 +205,32 @@ def loop_plant(config, settings, *, keep_modes: bool = True, command: str = ""):
     _record("controller file" if config is None else "config, the controller file's plant",
             designed.plant)  # fmt: skip
     return plant_beam, settings
+
+
+def _embedded_modal(plant, source: str):
+    """The modal model a controller file's plant embeds (its ``config_toml``), checked."""
+    import tomllib
+
+    from waveabsorb.modal.parse import parse_modal
+
+    try:
+        return parse_modal(tomllib.loads(plant.config_toml).get("modal"))
+    except (ValueError, tomllib.TOMLDecodeError) as exc:
+        raise ValueError(f"{source}: plant.config_toml: {exc}") from None
+
+
+def _same_modal(modal, plant) -> bool:
+    """Whether a controller file's plant is this modal model (the same modes, inputs and
+    outputs, whatever its name or the file's layout)."""
+    from dataclasses import replace
+
+    if plant.mount != "modal":
+        return False
+    try:
+        embedded = _embedded_modal(plant, "")
+    except ValueError:
+        return False
+    return replace(embedded, name="-") == replace(modal, name="-")
 
 
 def _record(source: str, plant) -> None:
