@@ -598,3 +598,53 @@ def test_noncollocated_modal_plant_designed_robustly_and_checked_independently(t
     found = np.array([min(table[f"damping_ratio_mode_{k}"]) for k in (1, 2)])
     assert np.all(found >= claimed * (1 - 1e-9)), (found, claimed)
     assert min(table["gain_margin_db"]) >= margin - 1e-3
+
+
+def test_frf_of_a_modal_model_written_as_uff58_is_fitted_back(tmp_path, run_cli):
+    """A three-mode model's FRF (the residue sum, here), written by pyuff as dataset 58 in
+    double precision, read back to what the file holds and fitted by ``frf``: the modes
+    within 0.1 % in frequency and 5 % in damping (issue 22's acceptance)."""
+    import pyuff
+
+    model = ModalDescription(
+        "boom", ("p",), ("g",),
+        (Mode(3.016, 0.002, (0.03,), (0.03,)), Mode(9.42, 0.01, (0.02,), (-0.025,)),
+         Mode(18.8, 0.02, (0.015,), (0.01,))),
+        "N", "m",
+    )  # fmt: skip
+    frequency = np.linspace(0.5, 30.0, 3000)
+    response = described_plant(model).frequency_response(2 * np.pi * frequency)[:, 0, 0]
+    path = tmp_path / "boom.uff"
+    frf = pyuff.prepare_58(
+        binary=0, func_type=4, rsp_node=4, rsp_dir=3, ref_node=2, ref_dir=3, data=response,
+        x=frequency, id1="FRF", rsp_ent_name="g", ref_ent_name="p", abscissa_spacing=1,
+        abscissa_spec_data_type=18, ordinate_spec_data_type=12, orddenom_spec_data_type=13,
+        ord_data_type=6,
+    )  # fmt: skip
+    pyuff.UFF(str(path)).write_sets(frf, "add")
+    from waveabsorb.io.modal_files import read_uff_frf
+
+    f_read, h_read, ref, rsp = read_uff_frf(path)
+    assert (ref, rsp) == ("2:z", "4:z")
+    # An even abscissa is its start and increment, written %13.5e (six digits): the file's
+    # frequencies are those; the values, %20.11e, hold twelve digits.
+    step = float(f"{frequency[1] - frequency[0]:.5e}")
+    held = float(f"{frequency[0]:.5e}") + step * np.arange(frequency.size)
+    np.testing.assert_allclose(f_read, held, rtol=1e-12)
+    np.testing.assert_allclose(h_read, response, rtol=5e-11, atol=5e-12 * np.abs(response).max())
+    status, out, err = run_cli("frf", str(path), "--modes", "3", "--json")
+    assert status == 0, err
+    fitted = json.loads(out)["modes"]
+    for mode, got in zip(model.modes, fitted, strict=True):
+        assert abs(got["frequency_hz"] / mode.frequency_hz - 1) < 1e-3, got
+        assert abs(got["damping_ratio"] / mode.damping_ratio - 1) < 0.05, got
+    for args, message in (
+        (["--input", "9:z"], "no FRF from --input 9:z"),
+        (["--segment-s", "4"], "--segment-s is the Welch segment"),
+    ):
+        status, _, err = run_cli("frf", str(path), *args)
+        assert status == 2 and err.count("\n") == 1 and message in err, err
+    modes_file = tmp_path / "modes.unv"
+    _write_uff55(modes_file, np.ones((1, 4, 3)), [3.0], [0.01], [1.0])
+    status, _, err = run_cli("frf", str(modes_file))
+    assert status == 2 and "dataset 1 is UFF dataset 55" in err

@@ -26,13 +26,15 @@ CHART = "stability.png"
 
 
 @click.command(epilog=_KEYS_HELP)
-@click.argument("record", type=click.Path(dir_okay=False, path_type=str), metavar="FILE.csv")
+@click.argument("record", type=click.Path(dir_okay=False, path_type=str), metavar="FILE")
 @click.option(
-    "--input", "input_name", required=True, metavar="COL", help="Column of the excitation (force…)."
-)
+    "--input", "input_name", default=None, metavar="COL",
+    help="Column of the excitation (force…); a UFF file's reference point NODE:DIR.",
+)  # fmt: skip
 @click.option(
-    "--output", "output_name", required=True, metavar="COL", help="Column of the response."
-)
+    "--output", "output_name", default=None, metavar="COL",
+    help="Column of the response; a UFF file's response point NODE:DIR.",
+)  # fmt: skip
 @click.option(
     "--segment-s", type=float, default=None, help="Welch segment (s) [default: record/8]."
 )
@@ -60,12 +62,18 @@ def frf(
 ):
     """H1 frequency response and coherence (Welch), and natural frequencies, damping
     ratios and residues of the resonances in a band (least-squares pole-residue fit).
-    FILE.csv has a header row; its first column is time (s)."""
+    FILE is a CSV record with a header row, its first column time (s), --input and
+    --output naming its columns; or a UFF file (.uff, .unv) of measured FRFs (dataset 58),
+    fitted as given, --input/--output choosing one by its points."""
     from waveabsorb.experiment.frf import estimate_frf, read_columns
+    from waveabsorb.io.modal_files import is_modal_file
     from waveabsorb.report.files import check_outputs, write_outputs
     from waveabsorb.report.serialize_calibration import frf_document
 
-    if input_name == output_name:  # H1 would be 1 at every frequency: no response measured
+    uff = is_modal_file(record) and not record.lower().endswith(".csv")
+    if not uff and (input_name is None or output_name is None):
+        raise click.UsageError("a CSV record needs --input and --output (its columns)")
+    if input_name == output_name and not uff:  # H1 would be 1: no response measured
         raise click.UsageError(
             f"--input and --output name the same column {input_name!r}: the response of a "
             "column to itself is 1"
@@ -74,11 +82,23 @@ def frf(
     names = [FIGURE] + ([CHART] if stability is not None else [])
     if out_dir is not None:
         check_outputs(out_dir, names, force)
-    time_s, x, y = read_columns(record, (input_name, output_name))
-    estimate = estimate_frf(
-        time_s, x, y, segment_s=segment_s, band_hz=band_hz, modes=modes,
-        names=(input_name, output_name), stability_orders=stability,
-    )  # fmt: skip
+    if uff:
+        from waveabsorb.experiment.frf_given import fit_given_frf
+        from waveabsorb.io.modal_files import read_uff_frf
+
+        if segment_s is not None:
+            raise click.UsageError("--segment-s is the Welch segment of a time record; a UFF "
+                                   "file's FRF is fitted as given")  # fmt: skip
+        frequency, response, input_name, output_name = read_uff_frf(record, input_name, output_name)
+        estimate = fit_given_frf(frequency, response, band_hz=band_hz, modes=modes,
+                                 names=(input_name, output_name),
+                                 stability_orders=stability)  # fmt: skip
+    else:
+        time_s, x, y = read_columns(record, (input_name, output_name))
+        estimate = estimate_frf(
+            time_s, x, y, segment_s=segment_s, band_hz=band_hz, modes=modes,
+            names=(input_name, output_name), stability_orders=stability,
+        )  # fmt: skip
     files = []
     if out_dir is not None:
         from waveabsorb.report.figures import frf_figure, stability_figure
@@ -99,9 +119,14 @@ def frf(
     if as_json:
         print_json(frf_document(record, estimate, files))
         return
+    how = (
+        "(the FRF as given)"
+        if uff
+        else (f"({estimate.segments} segments of {estimate.segment_s:g} s)")
+    )
     print_table(
         f"Modes of {output_name}/{input_name} in {estimate.band_hz[0]:g}–"
-        f"{estimate.band_hz[1]:g} Hz ({estimate.segments} segments of {estimate.segment_s:g} s)",
+        f"{estimate.band_hz[1]:g} Hz {how}",
         ["mode", "frequency_hz", "damping_ratio", "residue_real", "residue_imag"],
         [(m.mode, m.frequency_hz, m.damping_ratio, m.residue_real, m.residue_imag)
          for m in estimate.modes],

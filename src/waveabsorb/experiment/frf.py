@@ -259,10 +259,33 @@ def estimate_frf(
             f"band_hz must satisfy 0 < low < high ≤ Nyquist = {nyquist:g} Hz "
             f"(got {shown(tuple(band_hz))})"
         )
+    return fitted_estimate(
+        frequency, unit_h1, coherence, (low, high), int(modes), ratio, names, rate,
+        per_segment / rate, segments, stability_orders,
+    )  # fmt: skip
+
+
+def fitted_estimate(
+    frequency: np.ndarray,
+    unit_h: np.ndarray,
+    coherence: np.ndarray,
+    band_hz: tuple[float, float],
+    modes: int,
+    ratio: float,
+    names: tuple[str, str],
+    rate: float,
+    segment_s: float,
+    segments: int,
+    stability_orders: int | None,
+) -> FrfEstimate:
+    """The modal fit of a frequency response ``unit_h`` (scaled to unit amplitude; ``ratio``
+    restores its unit) in ``band_hz``, weighted by ``coherence``: an H1 estimate's, or an
+    FRF given as it was measured (:func:`waveabsorb.experiment.frf_given.fit_given_frf`)."""
+    low, high = band_hz
     inside = (frequency >= low) & (frequency <= high)
     omega = 2.0 * np.pi * frequency[inside]
-    unit_model = vector_fit(omega, unit_h1[inside], int(modes), weights=coherence[inside])
-    h1 = unit_h1 * ratio
+    unit_model = vector_fit(omega, unit_h[inside], int(modes), weights=coherence[inside])
+    h1 = unit_h * ratio
     model = PoleResidueFit(
         unit_model.poles_rad_s, unit_model.residues * ratio, unit_model.constant * ratio,
         unit_model.mass_line * ratio,
@@ -270,8 +293,8 @@ def estimate_frf(
     fitted = np.full(frequency.shape, np.nan + 0j)
     fitted[inside] = unit_model.evaluate(omega) * ratio
     weight = np.sqrt(coherence[inside])
-    error = np.linalg.norm(weight * (unit_h1[inside] - unit_model.evaluate(omega))) / (
-        np.linalg.norm(weight * unit_h1[inside])
+    error = np.linalg.norm(weight * (unit_h[inside] - unit_model.evaluate(omega))) / (
+        np.linalg.norm(weight * unit_h[inside])
     )
     numbers = (h1[1:], model.residues, model.constant, model.mass_line, fitted[inside])
     if not all(np.all(np.isfinite(v)) for v in numbers):
@@ -302,7 +325,7 @@ def estimate_frf(
         band_hz=(low, high),
         fitted=fitted,
         modes=tuple(found),
-        segment_s=per_segment / rate,
+        segment_s=segment_s,
         segments=segments,
         mean_coherence_in_band=float(np.mean(coherence[inside])),
         fit_relative_error=float(error),

@@ -142,6 +142,71 @@ def read_uff_modes(
     )
 
 
+UFF_DIRECTIONS = {1: "x", 2: "y", 3: "z", 4: "rx", 5: "ry", 6: "rz"}
+"""UFF 58's direction codes (negative: the opposite sense, written ``-z``)."""
+
+
+def _uff_point(node, direction) -> str:
+    code = int(direction)
+    name = UFF_DIRECTIONS.get(abs(code), str(abs(code)))
+    return f"{int(node)}:{'-' if code < 0 else ''}{name}"
+
+
+def read_uff_frf(
+    path, input_point: str | None = None, output_point: str | None = None
+) -> tuple[np.ndarray, np.ndarray, str, str]:
+    """A frequency response function of a UFF file (dataset 58, function type 4, FRF), read
+    with pyuff: ``(frequency_hz, response, input point, output point)``.
+
+    ``input_point``/``output_point`` (``NODE:DIR``, the reference and response points)
+    choose one FRF among several; a file of one FRF needs neither.
+
+    Raises
+    ------
+    ValueError
+        No FRF in the file, a dataset that is not one, an abscissa that is not frequency
+        in Hz, several FRFs and no choice, or a choice the file does not hold.
+    """
+    data, source = read_input_bytes(path, MAX_MODAL_FILE_BYTES, "UFF file")
+    frfs = []
+    for k, ds in enumerate(_uff_sets(data, source)):
+        if ds.get("type") != 58:
+            raise ValueError(
+                f"{source}: dataset {k + 1} is UFF dataset {ds.get('type')} "
+                f"({_UFF_NAMES.get(ds.get('type'), 'not an FRF')}); frf reads dataset 58 "
+                "(function at nodes) of function type 4 (an FRF)"
+            )
+        if ds.get("func_type") != 4:
+            raise ValueError(
+                f"{source}: dataset {k + 1} has function type {ds.get('func_type')} (4 is a "
+                "frequency response function)"
+            )
+        if ds.get("abscissa_spec_data_type", 18) != 18:
+            raise ValueError(
+                f"{source}: dataset {k + 1}'s abscissa is not frequency (specific data type "
+                f"{ds.get('abscissa_spec_data_type')}; 18 is)"
+            )
+        frfs.append((_uff_point(ds["ref_node"], ds["ref_dir"]),
+                     _uff_point(ds["rsp_node"], ds["rsp_dir"]), ds))  # fmt: skip
+    chosen = [
+        (ref, rsp, ds) for ref, rsp, ds in frfs
+        if input_point in (None, ref) and output_point in (None, rsp)
+    ]  # fmt: skip
+    held = ", ".join(f"{rsp}/{ref}" for ref, rsp, _ in frfs)
+    if not chosen:
+        raise ValueError(f"{source}: no FRF from --input {input_point} to --output "
+                         f"{output_point} (the file holds {held})")  # fmt: skip
+    if len(chosen) > 1:
+        raise ValueError(f"{source}: {len(chosen)} FRFs ({held}): choose one with --input "
+                         "and --output (reference and response points, NODE:DIR)")  # fmt: skip
+    ref, rsp, ds = chosen[0]
+    frequency = np.asarray(ds.get("x"), dtype=float)
+    response = np.asarray(ds.get("data"), dtype=complex)
+    if frequency.shape != response.shape or frequency.ndim != 1:
+        raise ValueError(f"{source}: the FRF's abscissa and values differ in length")
+    return frequency, response, ref, rsp
+
+
 _UFF_NAMES = {58: "a function at nodes, e.g. an FRF", 15: "nodes", 82: "trace lines",
               151: "a header", 164: "units", 2411: "nodes", 2412: "elements"}  # fmt: skip
 
