@@ -648,3 +648,60 @@ def test_frf_of_a_modal_model_written_as_uff58_is_fitted_back(tmp_path, run_cli)
     _write_uff55(modes_file, np.ones((1, 4, 3)), [3.0], [0.01], [1.0])
     status, _, err = run_cli("frf", str(modes_file))
     assert status == 2 and "dataset 1 is UFF dataset 55" in err
+
+
+TWO_PAIRS = ModalDescription(
+    "two-pairs", ("a1", "a2"), ("s1", "s2"),
+    (Mode(1.0, 0.003, (0.5, 0.2), (0.5, 0.2)), Mode(4.0, 0.003, (0.4, -0.6), (0.4, -0.6)),
+     Mode(9.0, 0.003, (0.3, 0.5), (0.3, 0.5))),
+    wave_medium=WaveMedium(1.5, 0.4),
+)  # fmt: skip
+
+
+@pytest.mark.parametrize("dt", [None, 0.01], ids=["continuous", "sampled"])
+def test_decentralized_pairs_equal_python_control_mimo_feedback(dt):
+    """Two collocated pairs, each with the loop's controller: the closed-loop poles against
+    python-control's own MIMO ``feedback`` of the plant with the two controllers appended
+    (an independent assembly), and one pair against the single loop."""
+    import control
+
+    from waveabsorb.loop.pairs import pair_loop
+    from waveabsorb.plant.sampled import discretize_plant
+
+    settings = wa.LoopSettings(dt=dt, gain=3.0)
+    paired = pair_loop(TWO_PAIRS, settings, 2)
+    setup = loop_study(TWO_PAIRS, settings).setup
+    plant = described_plant(TWO_PAIRS)
+    if dt is not None:
+        plant = discretize_plant(plant, dt)
+    p = control.ss(*plant.state_space(), dt=0 if dt is None else dt)
+    c = control.ss(*setup.controller.state_space(), dt=0 if dt is None else dt)
+    reference = np.linalg.eigvals(control.feedback(p, control.append(c, c), sign=-1).A)
+    ours = paired.analysis.poles
+    assert ours.size == reference.size
+    for pole in reference:  # each reference pole has one of ours beside it
+        assert np.min(np.abs(ours - pole)) <= 1e-9 * max(1.0, abs(pole))
+    one = pair_loop(TWO_PAIRS, settings, 1).analysis
+    single = loop_study(TWO_PAIRS, settings).analysis
+    np.testing.assert_allclose([m.damping_ratio for m in one.modes],
+                               [m.damping_ratio for m in single.modes], atol=1e-12)  # fmt: skip
+    # the second pair adds its damping to mode 1, which both pairs see with one sign
+    assert paired.analysis.modes[0].damping_ratio > one.modes[0].damping_ratio
+
+
+def test_pairs_on_the_command_line(tmp_path, run_cli):
+    path = tmp_path / "two.toml"
+    path.write_text(modal_toml(TWO_PAIRS))
+    status, out, err = run_cli("loop", str(path), "--pairs", "2", "--json")
+    assert status == 0, err
+    document = json.loads(out)
+    assert document["pairs"] == [{"input": "a1", "output": "s1"}, {"input": "a2", "output": "s2"}]
+    assert len(document["modes"]) == 3 and "gain_margin_db" not in document
+    for args, message in (
+        (["--pairs", "3"], "pairs must be an integer in 1..2"),
+        (["--pairs", "2", "--gain-sweep", "0:2:3"], "--gain-sweep and --out"),
+    ):
+        status, out, err = run_cli("loop", str(path), *args)
+        assert status == 2 and out == "" and err.count("\n") == 1 and message in err, err
+    status, _, err = run_cli("loop", "--pairs", "2")
+    assert status == 2 and "a beam has one patch" in err

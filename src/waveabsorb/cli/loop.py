@@ -38,11 +38,19 @@ config; name, mount, config, sha256 of the plant the file was designed for).
     metavar="LO:HI:COUNT",
     help="Also sweep the gain factor over LO..HI (COUNT gains).",
 )
+@click.option(
+    "--pairs",
+    type=int,
+    default=None,
+    metavar="N",
+    help="A modal model: close its first N (input k, output k) pairs, each with the loop's "
+    "controller (decentralized; no margins) [default: one loop].",
+)
 @out_option("the open/closed-loop Bode plot (bode.png)")
 @force_option("an existing bode.png")
 @deck_options()
 @json_option  # fmt: skip
-def loop(config, settings, gain_sweep, out_dir, force, as_json) -> None:
+def loop(config, settings, gain_sweep, pairs, out_dir, force, as_json) -> None:
     """Close M = −C θ around the beam and report poles, damping and margins."""
     from waveabsorb.cli.structure import refuse_beam_options, structure_of
 
@@ -62,6 +70,8 @@ def loop(config, settings, gain_sweep, out_dir, force, as_json) -> None:
     if out_dir is not None:
         check_outputs(out_dir, (LOOP_BODE,), force)
     beam, settings = loop_plant(config, settings)  # a controller file's plant
+    if pairs is not None:
+        return _pairs(beam, settings, pairs, (gain_sweep, out_dir), as_json)
     study = loop_study(beam, settings, gains=gains)
     document = loop_document(study) | plant_field()
     if out_dir is not None:
@@ -95,3 +105,31 @@ def loop(config, settings, gain_sweep, out_dir, force, as_json) -> None:
         )
     if out_dir is not None:
         echo("figures: " + ", ".join(document["figures"]))
+
+
+def _pairs(model, settings, pairs: int, refused, as_json: bool) -> None:
+    """``--pairs N``: the decentralized loop of a modal model's first N pairs."""
+    from waveabsorb.cli.controller_plant import plant_field
+    from waveabsorb.loop.pairs import pair_loop
+    from waveabsorb.report.serialize import pairs_document
+
+    if hasattr(model, "model_dump"):
+        raise click.UsageError("--pairs closes a modal model's pairs; a beam has one patch")
+    if any(value is not None for value in refused):
+        raise click.UsageError("--pairs gives poles and damping; --gain-sweep and --out (the "
+                               "Bode plot) are a single loop's")  # fmt: skip
+    paired = pair_loop(model, settings, pairs)
+    document = pairs_document(settings, paired) | plant_field()
+    if as_json:
+        print_json(document)
+        return
+    analysis = paired.analysis
+    verdict = "stable" if analysis.stable else "UNSTABLE: " + ", ".join(analysis.unstable)
+    names = ", ".join(f"{i}→{o}" for i, o in paired.pairs)
+    print_table(
+        f"{settings.law}, gain {settings.gain:g}, {len(paired.pairs)} pairs ({names}) — "
+        f"{verdict}",
+        ["mode", "open_frequency_hz", "frequency_hz", "open_damping_ratio", "damping_ratio"],
+        [(m.mode, m.open_loop_frequency_hz, m.frequency_hz, m.open_loop_damping_ratio,
+          m.damping_ratio) for m in analysis.modes],
+    )  # fmt: skip

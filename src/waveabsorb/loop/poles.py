@@ -245,14 +245,23 @@ def analyse(
         rigid_modes = tuple(int(k) + 1 for k in np.flatnonzero(rigid))
         return replace(inner, modes=tuple(modes), unstable=unstable, rigid_modes=rigid_modes)
     loop = close_loop(plant, controller, gain)
-    poles = loop.poles
+    return described_poles(loop.poles, plant, loop.dt)
+
+
+def described_poles(
+    poles: np.ndarray, plant: ModalPlant | DiscreteModalPlant, dt: float | None
+) -> LoopAnalysis:
+    """The :class:`LoopAnalysis` of a closed loop's ``poles`` (z, or s for ``dt = None``)
+    around ``plant``: each mode's pole found and put on its branch, the verdict, the labels
+    (the second half of :func:`analyse`, for a loop assembled elsewhere, e.g. several
+    pairs: :mod:`waveabsorb.loop.pairs`)."""
     if not np.all(np.isfinite(poles)):
         raise ValueError(
             "the closed loop's poles could not be computed (non-finite values): the model's "
             "scales are outside what double precision resolves (docs/limits.md)"
         )
     open_poles, s_reference = _open_loop_poles(plant)
-    discrete = loop.dt is not None
+    discrete = dt is not None
     upper = poles.imag >= -1e-12 * np.maximum(1.0, np.abs(poles))
     candidates_idx = np.flatnonzero(upper)
     assignment = _match(open_poles, poles[candidates_idx])
@@ -260,9 +269,9 @@ def analyse(
     for i, j in enumerate(assignment):
         pole = poles[candidates_idx[j]]
         if discrete:
-            s = np.log(pole) / loop.dt
+            s = np.log(pole) / dt
             if isinstance(plant, DiscreteModalPlant) and plant.method == "zoh":
-                s = _unalias(np.array([s]), np.array([s_reference[i].imag]), loop.dt)[0]
+                s = _unalias(np.array([s]), np.array([s_reference[i].imag]), dt)[0]
         else:
             s = pole
         ref = s_reference[i]
@@ -280,7 +289,7 @@ def analyse(
             )
         )
     with np.errstate(divide="ignore"):
-        poles_s = np.log(poles.astype(complex)) / loop.dt if discrete else poles
+        poles_s = np.log(poles.astype(complex)) / dt if discrete else poles
     if discrete:
         radius = float(np.max(np.abs(poles))) if poles.size else 0.0
         bad = np.abs(poles) >= 1.0
@@ -303,7 +312,7 @@ def analyse(
         stable=not bool(np.any(bad)),
         unstable=tuple(labels),
         spectral_radius=radius,
-        dt=loop.dt,
+        dt=dt,
     )
 
 

@@ -118,6 +118,22 @@ def mode_document(mode: ModeDamping) -> Document:
     }
 
 
+def pairs_document(settings, paired) -> Document:
+    """``waveabsorb loop --pairs N``: the decentralized loop's pairs, verdict and poles per
+    mode (a MIMO loop has no single gain or phase margin: none is reported)."""
+    analysis = paired.analysis
+    discretization = None if settings.dt is None else settings.plant_discretization
+    return {
+        "law": settings.law, "gain": settings.gain, "convention": settings.convention,
+        "ts_s": settings.dt, "delay_s": settings.delay_s,
+        "plant_discretization": discretization,
+        "pairs": [{"input": i, "output": o} for i, o in paired.pairs],
+        "stable": analysis.stable, "unstable": list(analysis.unstable),
+        "spectral_radius": analysis.spectral_radius,
+        "modes": [mode_document(m) for m in analysis.modes],
+    }  # fmt: skip
+
+
 def loop_document(study: LoopStudy) -> Document:
     """``waveabsorb loop``: poles per mode, verdict, margins and the optional sweep."""
     settings, setup, analysis, margin = study.settings, study.setup, study.analysis, study.margins
