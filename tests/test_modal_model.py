@@ -705,3 +705,33 @@ def test_pairs_on_the_command_line(tmp_path, run_cli):
         assert status == 2 and out == "" and err.count("\n") == 1 and message in err, err
     status, _, err = run_cli("loop", "--pairs", "2")
     assert status == 2 and "a beam has one patch" in err
+
+
+def test_verified_phase_crossing_margin_equals_the_eigenvalue_search():
+    """The check grid's gain margins (the phase crossings' least 1/|L| > 1, verified by a
+    stable loop just below and an unstable one just above) against the exhaustive
+    eigenvalue search (121 gains and bisection to 1e-9) on the 64 corners of a 12-mode
+    modal box, some of whose loops are unstable."""
+    from waveabsorb.loop.setup import build_loop
+    from waveabsorb.robust.members import member_controller
+    from waveabsorb.robust.models import box_check, discrete_controller
+    from waveabsorb.robust.set_evaluation import VERIFY_STEP, _margin_db
+
+    model = beam_description(wa.fss(), None, 12)
+    vary = tuple(f"frequency_hz[{k}]=±20%" for k in (1, 2, 3)) + tuple(
+        f"damping_ratio[{k}]=0.0002:0.02" for k in (1, 2, 3)
+    )
+    grid = box_check(model, vary, 0.01, 2).grid
+    controller = discrete_controller(build_loop(model, wa.LoopSettings(dt=None)).controller,
+                                     0.01)  # fmt: skip
+    fast, exact = [], []
+    for plant in grid.plants:
+        c = member_controller(controller, plant)
+        fast.append(_margin_db(plant, c, 1.0, True))
+        exact.append(_margin_db(plant, c, 1.0, False))
+    fast, exact = np.array(fast), np.array(exact)
+    assert np.array_equal(np.isnan(fast), np.isnan(exact)) and np.isnan(exact).any()
+    finite = np.isfinite(exact)
+    assert finite.sum() > 30
+    step_db = 20 * np.log10(1 + VERIFY_STEP)
+    assert np.max(np.abs(fast[finite] - exact[finite])) <= step_db + 1e-9

@@ -150,6 +150,17 @@ def search_grid(
     return np.logspace(np.log10(top * 1e-6), np.log10(top), points)
 
 
+def phase_crossings(gain, grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Frequencies (rad/s) where the loop gain crosses the real axis, bracketed by ``grid``
+    and refined as in :func:`margins_of`, and the gain there: ``(w, L(w))``."""
+    values = gain(grid)
+    brackets = np.flatnonzero(np.sign(values.imag[:-1]) != np.sign(values.imag[1:]))
+    if not brackets.size:
+        return np.empty(0), np.empty(0, complex)
+    w = _refine(lambda x: gain(x).imag, grid[brackets], grid[brackets + 1])
+    return w, gain(w)
+
+
 def margins_of(gain, grid: np.ndarray) -> Margins:
     """Margins of a loop given by its response: the core of :func:`margins`.
 

@@ -76,16 +76,73 @@ def discrete_controller(controller: Zpk, dt: float) -> Zpk:
 
 COARSE_MARGIN_GAINS = 41
 """Gain factors, 1 to :data:`MARGIN_SEARCH_TOP` (1.5 dB apart), of a check grid's margin
-search before its bisection (``margins="coarse"``): a loop's margin to ~1e-4 relative for a
-few closed loops, where :func:`~waveabsorb.loop.sweep.gain_sweep`'s 121 gains and bisection
-to 1e-9 cost 0.15 s a loop (a minute on a 21 × 21 grid)."""
+search before its bisection (``margins="coarse"``, where the verified phase-crossing margin
+fails): a loop's margin to ~1e-4 relative for a few closed loops, where
+:func:`~waveabsorb.loop.sweep.gain_sweep`'s 121 gains and bisection to 1e-9 cost 0.15 s a
+loop (a minute on a 21 × 21 grid)."""
 
 
-def _margin_db(plant, controller: Zpk, gain: float, coarse: bool) -> float:
-    """The member's gain margin above ``gain`` (dB; NaN if unstable at it)."""
+VERIFY_STEP = 1e-4
+"""The verified margin's bracket: stable at g*(1 − this), unstable at g*(1 + this)."""
+RESONANCE_POINTS = (-3.0, -1.0, -0.3, 0.0, 0.3, 1.0, 3.0)
+"""Where the verified margin's grid samples each mode besides the log grid: ω_d(1 + kζ) for
+these k, so the phase swing across a resonance of ζ = 2e-4 is not stepped over."""
+
+
+def _verified_margin(plant, scaled: Zpk) -> float | None:
+    """The gain margin (a factor) from the loop gain's phase crossings, verified by two
+    closed loops (stable just below it, unstable just above); ``None`` when the check
+    fails or no crossing is found (the caller searches instead).
+
+    Every closed-loop pole crosses the unit circle at a g where 1 + g·L(e^{jωT}) = 0, so
+    at a crossing of the negative real axis: the least 1/|L| > 1 there is the margin, if
+    no crossing was stepped over — which the two loops check."""
+    from waveabsorb.loop.frequency import phase_crossings, search_grid
+    from waveabsorb.robust.kernels import loop_gain_function
+
+    grid = search_grid(plant, points=3000)
+    continuous = getattr(plant, "continuous", plant)
+    omega, zeta = continuous.natural_frequencies_rad_s, continuous.damping_ratios
+    local = (omega[:, None] * (1.0 + np.outer(zeta, RESONANCE_POINTS))).ravel()
+    grid = np.unique(np.concatenate([grid, local[(local > grid[0]) & (local < grid[-1])]]))
+    _, values = phase_crossings(loop_gain_function(plant, scaled), grid)
+    factors = 1.0 / np.abs(values[(values.real < 0) & (np.abs(values) < 1.0)])
+    if not factors.size:
+        return None
+    g = float(factors.min())
+    if _stable_at(plant, scaled, g * (1 - VERIFY_STEP)) and not _stable_at(
+        plant, scaled, g * (1 + VERIFY_STEP)
+    ):
+        return g
+    return None
+
+
+def _stable_at(plant, controller: Zpk, gain: float) -> bool:
+    """Whether the loop closed by ``gain``·controller is stable (its spectral radius alone)."""
+    from waveabsorb.loop.assembly import close_loop
+
+    poles = np.linalg.eigvals(close_loop(plant, controller, gain).a)
+    if getattr(plant, "dt", None) is None:
+        return bool(np.all(poles.real < 0))
+    return bool(np.all(np.abs(poles) < 1.0))
+
+
+def _margin_db(
+    plant, controller: Zpk, gain: float, coarse: bool, stable: bool | None = None
+) -> float:
+    """The member's gain margin above ``gain`` (dB; NaN if unstable at it: ``stable``, when
+    the caller knows). ``coarse``: the margin from the phase crossings, verified by two
+    loops (:func:`_verified_margin`); where that check fails, a coarse search and
+    bisection."""
     from waveabsorb.loop.sweep import batched_analysis, gain_sweep
 
     scaled = Zpk(controller.zeros, controller.poles, controller.gain * gain, controller.dt)
+    if stable is None:
+        stable = _stable_at(plant, scaled, 1.0)
+    if not stable:
+        return math.nan
+    if coarse and (found := _verified_margin(plant, scaled)) is not None:
+        return 20.0 * math.log10(min(found, MARGIN_SEARCH_TOP))
     if not coarse:
         sweep = gain_sweep(plant, scaled, np.geomspace(1.0, MARGIN_SEARCH_TOP, 121))
         if not sweep.stable[0]:
@@ -145,7 +202,8 @@ def evaluate_on_set(
         for j in members:
             plant = models.plants[j]
             coarse = margins == "coarse" and j > 0
-            per_loop[j] = _margin_db(plant, member_controller(zd, plant), loop_gains[j], coarse)
+            per_loop[j] = _margin_db(plant, member_controller(zd, plant), loop_gains[j],
+                                     coarse, bool(stable[0, j]))  # fmt: skip
         margin = float(per_loop[0])
         if margins == "nominal":
             per_loop = None
