@@ -44,9 +44,14 @@ from waveabsorb.robust.set_evaluation import (  # noqa: F401  (re-exported)
 )
 from waveabsorb.robust.uncertainty import Uncertain, parse_uncertain
 
-MAX_SET_PARAMETERS = 7
-"""At most 2⁷ = 128 corners (one closed loop each per evaluation): the beam's E and tip mass
-with the three implementation dimensions and two more."""
+MAX_SET_PARAMETERS = 12
+"""At most 12 parameters: a modal model's frequencies and damping of six modes; the check's
+grid is then the box's 4,096 vertices (:data:`MAX_GRID_MODELS`)."""
+ALL_CORNERS = 7
+"""Up to 7 parameters the set holds every corner (2⁷ = 128 loops, each closed at every
+evaluation of the search); beyond, the two extreme corners and the 2d corners next to them
+(one parameter flipped), and the check's worst loops join the set in the design–check
+rounds (:mod:`~waveabsorb.robust.refine`)."""
 MAX_GRID_MODELS = 4096
 """Largest check grid (loops)."""
 GAIN_MARGIN_PROBE = 2.0
@@ -274,9 +279,22 @@ def model_set(
     names = tuple(u.name for u in uncertain)
     loop = _loop_settings(dt, delay_s)
     nominal = nominal_row(names, lambda n: nominal_value(beam, n, loop), dt, delay_s)
-    corners = list(itertools.product(*(u.support() for u in uncertain)))
+    corners = _corners([u.support() for u in uncertain])
     rows = np.array([nominal, *corners], dtype=float).reshape(-1, len(names))
     return set_of(beam, names, rows, dt, experiment, delay_s)
+
+
+def _corners(supports: list[tuple[float, float]]) -> list[tuple[float, ...]]:
+    """The set's corners (:data:`ALL_CORNERS`): all of them, or beyond 7 parameters the
+    all-low and all-high corners and each with one parameter flipped (2d + 2)."""
+    if len(supports) <= ALL_CORNERS:
+        return list(itertools.product(*supports))
+    lows, highs = [lo for lo, _ in supports], [hi for _, hi in supports]
+    rows = [tuple(lows), tuple(highs)]
+    for k in range(len(supports)):
+        rows.append(tuple(highs[j] if j == k else lows[j] for j in range(len(supports))))
+        rows.append(tuple(lows[j] if j == k else highs[j] for j in range(len(supports))))
+    return rows
 
 
 @dataclass(frozen=True)
