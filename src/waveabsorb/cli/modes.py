@@ -30,8 +30,9 @@ inputs, outputs, input_unit, output_unit.
     "modal_out",
     default=None,
     metavar="FILE.toml",
-    help="Write the beam's modal model at its patch ([modal]: actuator → sensor, the "
-    "--count modes) to this file.",
+    help="Write the modal model ([modal]) to this file: a beam's at its patch (actuator → "
+    "sensor, the --count modes); a structure's at its actuators (every FE mode, each "
+    "joint's own κ).",
 )
 @force_option("an existing --modal-out file")
 @deck_options()
@@ -45,7 +46,9 @@ def modes(config, count, shapes, modal_out, force, as_json) -> None:
     if structure is not None:  # a [structure] config: frames and trusses
         from waveabsorb.cli.structure import modes_command
 
-        refuse_beam_options(("count", "as_json"))
+        refuse_beam_options(("count", "as_json", "modal_out", "force"))
+        if modal_out is not None:  # its FE modes at its joints, each joint's own κ
+            return _structure_modal_out(structure, count, modal_out, force, as_json)
         return modes_command(structure, count, as_json)
     model = load_modal(config)
     if model is not None:  # a [modal] config: its modes as given
@@ -112,3 +115,23 @@ def _modal_modes(model, as_json: bool) -> None:
         ["mode", "frequency_hz", "damping_ratio"],
         rows,
     )
+
+
+def _structure_modal_out(structure, count, path, force, as_json) -> None:
+    """``modes STRUCTURE --modal-out FILE``: the structure's modal model, written."""
+    from waveabsorb.modal.parse import modal_toml
+    from waveabsorb.report.files import check_file, write_atomic
+    from waveabsorb.structure.modal_export import structure_modal_model
+
+    check_file(path, force)
+    model = structure_modal_model(structure, 10 if count is None else count)
+    written = str(write_atomic(path, modal_toml(model), force=force))
+    if as_json:
+        print_json({"structure": structure.name, "modes": model.n_modes,
+                    "inputs": list(model.inputs),
+                    "kappa_nm_s05_per_rad": list(model.kappa_nm_s05_per_rad),
+                    "modal_out": written})  # fmt: skip
+        return
+    kappas = ", ".join(f"{k:.4g}" for k in model.kappa_nm_s05_per_rad)
+    click.echo(f"{written}: {model.n_modes} FE modes at {', '.join(model.inputs)} (κ {kappas} "
+               "N·m·s^½/rad)")  # fmt: skip

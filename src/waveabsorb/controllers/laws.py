@@ -210,6 +210,7 @@ def make_law(
     zeros_rad_s: Sequence[complex] = (),
     poles_rad_s: Sequence[complex] = (),
     rational_gain: float = 1.0,
+    kappa_nm_s05_per_rad: float | None = None,
 ) -> ControlLaw:
     """Build a control law at gain factor 1 in the waveabsorb convention (module docstring).
 
@@ -229,6 +230,8 @@ def make_law(
         elastic natural frequency in the waveabsorb convention.
     zeros_rad_s, poles_rad_s, rational_gain
         The ``rational`` or ``designed`` law's zeros, poles (rad/s) and leading gain.
+    kappa_nm_s05_per_rad
+        κ itself, where a junction's own design gave it (instead of ``beam``'s formula).
 
     Returns
     -------
@@ -243,7 +246,9 @@ def make_law(
     """
     if law not in LAWS:
         raise ValueError(f"law must be one of {LAWS} (got {law!r})")
-    kappa = None if beam is None else kappa_hinf(beam)
+    kappa = kappa_nm_s05_per_rad
+    if kappa is None:
+        kappa = None if beam is None else kappa_hinf(beam)
     if kappa is None and law not in ROOT_LAWS:
         raise ValueError(
             f"law {law!r} needs κ from the wave medium at the actuator (EI and ρA; a modal "

@@ -21,9 +21,9 @@ if TYPE_CHECKING:
 
 def model_plant(
     model: Beam | ModalDescription, settings: LoopSettings, modal: ModalModel | None = None
-) -> tuple[ModalPlant, ModalModel | ModalDescription, Beam | WaveMedium | None]:
+) -> tuple[ModalPlant, ModalModel | ModalDescription, Beam | WaveMedium | float | None]:
     """The continuous plant of a loop, the modal model it was truncated from, and what gives
-    κ (the beam, the modal model's wave medium, or ``None``).
+    κ (the beam, the modal model's wave medium, its first input's own κ, or ``None``).
 
     A beam keeps ``settings.modes`` (default: at most 16) of its FE modes (``modal``: its
     modal model, when the caller has it); a modal model keeps ``settings.modes`` (default:
@@ -51,6 +51,8 @@ def model_plant(
                 f"output {name!r} of the {modes} mode(s) kept is 0 (their input_gains or "
                 "output_gains there are 0): the loop sees no mode"
             )
+        if model.kappa_nm_s05_per_rad is not None:  # the first pair's own κ
+            return plant, model, model.kappa_nm_s05_per_rad[0]
         return plant, model, model.wave_medium
     if modal is None:
         from waveabsorb.beam.fe import assemble

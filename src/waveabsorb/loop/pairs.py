@@ -2,10 +2,11 @@
 
 Pair k reads output k and drives input k of a modal model
 (:class:`~waveabsorb.modal.description.ModalDescription`) through its own copy of the
-loop's controller, uₖ = −C yₖ (the law of :func:`~waveabsorb.loop.setup.build_loop`, each
-pair at the same κ from the model's one wave medium, or the same rational or designed
-controller). The plant keeps every input and output of the pairs, so each pair also feels
-the others through the structure: the loop is one MIMO state space,
+loop's controller, uₖ = −C yₖ (the law of :func:`~waveabsorb.loop.setup.build_loop`: each
+pair at its own κ where the model gives one per input — a structure's joints, each from its
+own scattering design — else at the κ of the model's one wave medium; or the same rational
+or designed controller). The plant keeps every input and output of the pairs, so each pair
+also feels the others through the structure: the loop is one MIMO state space,
 
     A_cl = [[A − B D_c C, −B C_c], [B_c C, A_c]]
 
@@ -45,16 +46,17 @@ class PairedLoop:
     analysis: LoopAnalysis
 
 
-def decentralized(controller: Zpk, count: int):
-    """``count`` copies of a SISO controller as one block-diagonal ``(A, B, C, D)``."""
+def decentralized(controller: Zpk, scales) -> tuple[np.ndarray, ...]:
+    """Copies of a SISO controller, copy k scaled by ``scales[k]``, as one block-diagonal
+    ``(A, B, C, D)``."""
     a, b, c, d = controller.state_space()
-    n = a.shape[0]
+    n, count = a.shape[0], len(scales)
     big = np.zeros((count * n, count * n))
     bb, cc = np.zeros((count * n, count)), np.zeros((count, count * n))
-    for k in range(count):
+    for k, scale in enumerate(scales):
         block = slice(k * n, (k + 1) * n)
-        big[block, block], bb[block, k], cc[k, block] = a, b[:, 0], c[0]
-    return big, bb, cc, float(d[0, 0]) * np.eye(count)
+        big[block, block], bb[block, k], cc[k, block] = a, b[:, 0], scale * c[0]
+    return big, bb, cc, float(d[0, 0]) * np.diag(np.asarray(scales, dtype=float))
 
 
 def closed_matrix(plant_ss, controller_ss) -> np.ndarray:
@@ -97,6 +99,7 @@ def pair_loop(model: ModalDescription, settings, pairs: int) -> PairedLoop:
     ValueError
         Too many pairs, or a setting the single loop refuses.
     """
+    from waveabsorb.controllers.laws import ROOT_LAWS
     from waveabsorb.loop.setup import build_loop
     from waveabsorb.plant.described import described_plant
     from waveabsorb.plant.sampled import DiscreteModalPlant, _discretize
@@ -115,7 +118,11 @@ def pair_loop(model: ModalDescription, settings, pairs: int) -> PairedLoop:
     if sampled:
         plant = _discretize(continuous, settings.dt, settings.plant_discretization,
                             delay_s=settings.delay_s)  # fmt: skip
-    a = closed_matrix(plant.state_space(), decentralized(setup.controller, pairs))
+    scales = np.ones(pairs)
+    kappas = model.kappa_nm_s05_per_rad
+    if kappas is not None and setup.law is not None and settings.law not in ROOT_LAWS:
+        scales = np.asarray(kappas[:pairs]) / kappas[0]  # each pair at its own κ
+    a = closed_matrix(plant.state_space(), decentralized(setup.controller, scales))
     analysis = described_poles(np.linalg.eigvals(a), plant, settings.dt if sampled else None)
     return PairedLoop(tuple(zip(model.inputs[:pairs], model.outputs[:pairs], strict=True)),
                       analysis)  # fmt: skip

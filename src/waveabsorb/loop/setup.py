@@ -363,8 +363,9 @@ def build_loop(
         _check_sampled_phase(plant, dt)
         controller = _beam_m_law(settings.law, dt, settings.cutoff_rad_s)
         return LoopSetup(_discretize(plant, dt, "tustin"), controller, None, modal, settings)
+    kappa = medium if isinstance(medium, float) else None  # a junction's own κ
     law = make_law(
-        medium,
+        None if kappa is not None else medium,
         settings.law,
         cutoff_rad_s=settings.cutoff_rad_s,
         approximation=settings.approximation,
@@ -374,6 +375,7 @@ def build_loop(
         poles_rad_s=settings.poles_rad_s,
         rational_gain=settings.rational_gain,
         reference_rad_s=modal.first_elastic_frequency_rad_s,
+        kappa_nm_s05_per_rad=kappa,
     )
     if dt is None:
         return LoopSetup(plant, law.rational, law, modal, settings)

@@ -167,6 +167,9 @@ class ModalDescription:
         The modes, in ascending frequency.
     wave_medium
         EI and ρA at the controlled pair, for the wave-absorbing laws, or ``None``.
+    kappa_nm_s05_per_rad
+        The wave-absorbing gain κ at each input (N·m·s^½/rad), where a junction's own design
+        gave it (a structure's joint), or ``None``: κ then comes from ``wave_medium``.
     source
         Where the model came from (``"FE of beam fss"``, a file), for the record only.
     """
@@ -178,6 +181,7 @@ class ModalDescription:
     input_unit: str = "N·m"
     output_unit: str = "rad"
     wave_medium: WaveMedium | None = None
+    kappa_nm_s05_per_rad: tuple[float, ...] | None = None
     source: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
@@ -210,6 +214,12 @@ class ModalDescription:
         object.__setattr__(self, "modes", tuple(checked))
         if self.wave_medium is not None and not isinstance(self.wave_medium, WaveMedium):
             raise ValueError("modal.wave_medium must be a WaveMedium")
+        if self.kappa_nm_s05_per_rad is not None:
+            kappas = _gains(self.kappa_nm_s05_per_rad, len(self.inputs), "inputs",
+                            "modal.kappa_nm_s05_per_rad")  # fmt: skip
+            if not all(k > 0 for k in kappas):
+                raise ValueError(f"modal.kappa_nm_s05_per_rad must be positive (got {kappas})")
+            object.__setattr__(self, "kappa_nm_s05_per_rad", kappas)
 
     @property
     def n_modes(self) -> int:

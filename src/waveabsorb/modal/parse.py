@@ -72,6 +72,8 @@ def modal_toml(model: ModalDescription) -> str:
             "flexural_rigidity_n_m2": medium.flexural_rigidity_n_m2,
             "linear_density_kg_m": medium.linear_density_kg_m,
         }
+    if model.kappa_nm_s05_per_rad is not None:
+        table["kappa_nm_s05_per_rad"] = list(model.kappa_nm_s05_per_rad)
     table["modes"] = [
         {
             "frequency_hz": m.frequency_hz,

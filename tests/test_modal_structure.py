@@ -1,0 +1,73 @@
+"""A structure's modal model (issue 22, part 5): its FE modes at its controlled joints, each
+joint with the κ of its own scattering design, closed by ``loop --pairs`` at those κ — the
+structure's own FE closed loop (:func:`waveabsorb.structure.closed_loop.fe_closed_loop`,
+assembled another way: the structure layer's modal loop matrix from the joints' controllers)."""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import waveabsorb as wa
+from waveabsorb.loop.pairs import pair_loop
+from waveabsorb.modal.parse import parse_modal
+from waveabsorb.structure.closed_loop import fe_closed_loop
+from waveabsorb.structure.control import APPROXIMATION_ORDER, design_controllers
+from waveabsorb.structure.exact import exact_frame
+from waveabsorb.structure.exact_modes import natural_frequencies
+from waveabsorb.structure.modal_export import structure_modal_model
+from waveabsorb.structure.placement_fe import band_of
+from waveabsorb.structure.presets import structure_preset
+
+
+@pytest.mark.parametrize("name", ["lframe", "truss10"])
+def test_structure_modal_model_reproduces_its_fe_closed_loop(name):
+    structure = structure_preset(name)
+    model = structure_modal_model(structure)
+    band = band_of(natural_frequencies(exact_frame(structure), 10))
+    controllers = design_controllers(structure, band, rational=True)
+    assert model.kappa_nm_s05_per_rad == tuple(c.gain for c in controllers)
+    reference, _ = fe_closed_loop(structure, controllers)
+    settings = wa.LoopSettings(law="sqrt", dt=None, approximation="oustaloup",
+                               order=APPROXIMATION_ORDER,
+                               band_rad_s=(band[0] / 10, band[1] * 10))  # fmt: skip
+    ours = pair_loop(model, settings, len(structure.actuators)).analysis.poles
+    assert ours.size == reference.size
+    for pole in reference:
+        assert np.min(np.abs(ours - pole)) <= 1e-9 * max(1.0, abs(pole))
+
+
+def test_modes_modal_out_on_a_structure(tmp_path, run_cli):
+    path = tmp_path / "truss.toml"
+    status, _, err = run_cli("modes", "preset:truss10", "--modal-out", str(path))
+    assert status == 0, err
+    written = parse_modal(tomllib.loads(path.read_text())["modal"])
+    assert written == structure_modal_model(structure_preset("truss10"))
+    assert written.inputs == ("T10/T9-T10", "T5/T4-T5") and written.wave_medium is None
+    status, _, err = run_cli("modes", "preset:truss10", "--modal-out", str(path))
+    assert status == 2 and "exists" in err
+
+
+def test_structures_a_modal_model_cannot_hold_are_refused():
+    truss = structure_preset("truss10")
+    force = replace(truss, actuators=(replace(truss.actuators[0], kind="force"),))
+    with pytest.raises(ValueError, match="is a force actuator"):
+        structure_modal_model(force)
+    with pytest.raises(ValueError, match="has no actuators"):
+        structure_modal_model(replace(truss, actuators=()))
+
+
+@pytest.mark.parametrize(
+    ("kappas", "message"),
+    [([1.0], r"kappa_nm_s05_per_rad has 1 value\(s\) for 2 inputs"),
+     ([1.0, -2.0], "must be positive"), ([1.0, float("nan")], "must be finite")],
+)  # fmt: skip
+def test_per_input_kappa_is_checked(kappas, message):
+    from waveabsorb.modal.description import ModalDescription, Mode
+
+    with pytest.raises(ValueError, match=message):
+        ModalDescription("m", ("a", "b"), ("s", "t"), (Mode(1.0, 0.0, (1.0, 1.0), (1.0, 1.0)),),
+                         kappa_nm_s05_per_rad=kappas)  # fmt: skip
