@@ -71,3 +71,48 @@ def test_per_input_kappa_is_checked(kappas, message):
     with pytest.raises(ValueError, match=message):
         ModalDescription("m", ("a", "b"), ("s", "t"), (Mode(1.0, 0.0, (1.0, 1.0), (1.0, 1.0)),),
                          kappa_nm_s05_per_rad=kappas)  # fmt: skip
+
+
+def test_two_pairs_designed_together_against_alone():
+    """Issue 22's part 4 on a planar structure: a 4-bay truss's modal model (two moment
+    joints, each at its own κ), the pairs' gain factors chosen alone and together over a set
+    (frequencies ±10 %, damping 0.001–0.01). The reported least damping in the band of modes
+    1–4 is recomputed here from each member's loop built by ``pair_loop`` with the chosen
+    factors folded into the joints' κ (another assembly), and the joint choice is no worse
+    than the independent one."""
+    from waveabsorb.robust.modal_parameters import perturbed
+    from waveabsorb.robust.pairs_design import design_pair_gains
+    from waveabsorb.structure.presets import truss10
+
+    structure = truss10(elements=1, bays=4)
+    model = structure_modal_model(structure)
+    band = band_of(natural_frequencies(exact_frame(structure), 10))
+    settings = wa.LoopSettings(law="sqrt", dt=None, order=APPROXIMATION_ORDER,
+                               band_rad_s=(band[0] / 10, band[1] * 10))  # fmt: skip
+    vary = ("frequency_scale=0.9:1.1", "damping_ratio[all]=0.001:0.01")
+    design = design_pair_gains(model, settings, 2, vary, modes=4)
+    assert design.models == 5
+
+    def recomputed(factors) -> float:
+        least = np.inf
+        for scale in (1.0, 0.9, 1.1):
+            for zeta in (0.0,) if scale == 1.0 else (0.001, 0.01):
+                member = perturbed(model, ("frequency_scale", "damping_ratio[all]"),
+                                   (scale, zeta))  # fmt: skip
+                kappas = tuple(k * f for k, f in zip(model.kappa_nm_s05_per_rad, factors,
+                                                     strict=True))  # fmt: skip
+                poles = pair_loop(replace(member, kappa_nm_s05_per_rad=kappas), settings,
+                                  2).analysis.poles  # fmt: skip
+                assert np.all(poles.real < 0)
+                elastic = member.natural_frequencies_rad_s
+                edge = np.sqrt(elastic[3] * elastic[4])
+                inside = (poles.imag > 1e-9 * np.abs(poles)) & (np.abs(poles) <= edge)
+                least = min(least, np.min(-poles.real[inside] / np.abs(poles[inside])))
+        return float(least)
+
+    np.testing.assert_allclose(recomputed(design.joint_factors), design.joint_damping,
+                               rtol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(recomputed(design.independent_factors),
+                               design.independent_damping, rtol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(recomputed((1.0, 1.0)), design.wave_damping, rtol=1e-9)
+    assert design.joint_damping >= design.independent_damping
