@@ -735,3 +735,108 @@ def test_verified_phase_crossing_margin_equals_the_eigenvalue_search():
     assert finite.sum() > 30
     step_db = 20 * np.log10(1 + VERIFY_STEP)
     assert np.max(np.abs(fast[finite] - exact[finite])) <= step_db + 1e-9
+
+
+# A second campaign (bad2): a shared factor allowed to reach 0, rigid modes as --vary
+# dimensions, a given FRF's point count left to a fit that advised --segment-s, and a
+# controller file's broken embedded model taken for "another model".
+
+
+def test_frequency_scale_reaching_zero_is_refused(tmp_path, run_cli):
+    """frequency_scale is open at 0 (every mode at 0 Hz is no structure): 0:2 was taken,
+    its vertex at 0 left as a design that could not be built."""
+    from waveabsorb.robust.uncertainty import parse_uncertain
+
+    model = _two_mode()
+    with pytest.raises(ValueError, match=r"frequency_scale must be > 0"):
+        parse_uncertain("frequency_scale=0:2", model, {})
+    path = tmp_path / "m.toml"
+    path.write_text(modal_toml(model))
+    status, out, err = run_cli("robust", str(path), "--law", "rational", "--zeros", "0",
+                               "--poles", "-300", "--gain", "30", "--vary",
+                               "frequency_scale=0:2", "--sampling", "vertices", "--scheduler",
+                               "serial", "--out", str(tmp_path / "out"))  # fmt: skip
+    assert status == 2 and out == "" and err.count("\n") == 1, err
+    assert "frequency_scale must be > 0" in err and not (tmp_path / "out").exists()
+
+
+def test_per_mode_names_skip_rigid_modes_where_they_are_no_parameter():
+    """frequency_hz=±P% on a model with a rigid mode was refused (±P% of 0 Hz is no range),
+    and damping_ratio gave the rigid mode a dimension no loop feels (2ζω = 0)."""
+    from waveabsorb.robust.modal_parameters import expand_per_mode
+
+    model = _two_mode(modes=(Mode(0.0, 0.0, (0.03,), (0.03, 0.5)),
+                             *_two_mode().modes))  # fmt: skip
+    assert expand_per_mode("frequency_hz=±10%", model) == [
+        "frequency_hz[2]=±10%", "frequency_hz[3]=±10%"
+    ]  # fmt: skip
+    assert expand_per_mode("damping_ratio=0.001:0.01", model) == [
+        "damping_ratio[2]=0.001:0.01", "damping_ratio[3]=0.001:0.01"
+    ]  # fmt: skip
+    assert len(expand_per_mode("residue_scale=±10%", model)) == 3  # its residues do act
+    with pytest.raises(ValueError, match="one interval for every mode"):
+        expand_per_mode("frequency_hz=1:20", model)  # two elastic modes, one range
+
+
+def test_given_frf_with_too_few_points_is_refused_without_naming_segment_s(tmp_path, run_cli):
+    """4 points passed the per-mode count for 1 mode but not the fit's 4N + 2, whose message
+    advised --segment-s, an option frf refuses for a UFF file."""
+    import pyuff
+
+    from waveabsorb.experiment.frf_given import fit_given_frf
+
+    f = np.linspace(2.0, 4.0, 4)
+    h = 1 / ((2 * np.pi * 3.0) ** 2 - (2 * np.pi * f) ** 2 + 0.1j * f)
+    with pytest.raises(ValueError, match=r"too few for 1 modes \(at least 6"):
+        fit_given_frf(f, h, modes=1)
+    path = tmp_path / "four.uff"
+    pyuff.UFF(str(path)).write_sets(pyuff.prepare_58(
+        binary=0, func_type=4, rsp_node=4, rsp_dir=3, ref_node=2, ref_dir=3, data=h, x=f,
+        id1="FRF", rsp_ent_name="g", ref_ent_name="p", abscissa_spacing=0,
+        abscissa_spec_data_type=18, ordinate_spec_data_type=12, orddenom_spec_data_type=13,
+        ord_data_type=6,
+    ), "add")  # fmt: skip
+    status, out, err = run_cli("frf", str(path), "--modes", "1")
+    assert status == 2 and out == "" and err.count("\n") == 1, err
+    assert "at least 6" in err and "--segment-s" not in err
+
+
+def test_modal_controller_file_edited_is_refused_with_or_without_the_config(tmp_path, run_cli):
+    """A modal design's file: its plant is described as the modal model it is (not a beam
+    on a hub); an embedded model that no longer reads (bad TOML, a bad value) is refused
+    given the config as without it (it was taken for "another model" and warned about),
+    and a loop.modes beyond the model's names plant.loop.modes, not a --modes not typed."""
+    import hashlib
+
+    config = tmp_path / "two.toml"
+    config.write_text(modal_toml(TWO_PAIRS))
+    out = tmp_path / "design"
+    quick = ["--maxiter", "2", "--popsize", "4", "--refine-runs", "0", "--check-points", "2"]
+    status, _, err = run_cli("design", str(config), "--objective", "max-damping", "--vary",
+                             "frequency_hz[1]=±10%", *quick, "--out", str(out))  # fmt: skip
+    assert status == 0, err
+    document = json.loads((out / "controller.json").read_text())
+    assert document["plant"]["mount"] == "modal"
+    assert "modal model" in document["plant"]["description"]
+    assert "hub" not in document["plant"]["description"]
+    text = document["plant"]["config_toml"]
+    edits = (
+        ("toml", {"config_toml": text + "\n[[["}, "plant.config_toml: "),
+        ("damping", {"config_toml": text.replace("damping_ratio = 0.003",
+                                                 "damping_ratio = 1.5", 1)},
+         "plant.config_toml: modal.modes[0].damping_ratio = 1.5"),
+        ("modes", {"loop": document["plant"]["loop"] | {"modes": 9}},
+         "plant.loop.modes = 9, but plant.config_toml's modal model has 3 modes"),
+    )  # fmt: skip
+    for name, change, message in edits:
+        edited = json.loads(json.dumps(document))
+        edited["plant"] |= change
+        edited["plant"]["sha256"] = hashlib.sha256(
+            edited["plant"]["config_toml"].encode("utf-8")
+        ).hexdigest()
+        path = tmp_path / f"{name}.json"
+        path.write_text(json.dumps(edited))
+        for args in ([], [str(config)]):
+            status, out_text, err = run_cli("loop", *args, "--controller", str(path))
+            assert status == 2 and out_text == "" and err.count("\n") == 1, (name, args, err)
+            assert message in err and "--modes" not in err, (name, args, err)

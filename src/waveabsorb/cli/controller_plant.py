@@ -158,7 +158,7 @@ def loop_plant(config, settings, *, keep_modes: bool = True, command: str = ""):
                           "needs a [beam] config")  # fmt: skip
     if modal is not None:  # a [modal] config: analysed as given, whatever the file's plant
         if designed is not None and designed.plant is not None:
-            if _same_modal(modal, designed.plant):
+            if _same_modal(modal, designed.plant, designed.source):
                 _record("config, the controller file's plant", designed.plant)
                 return modal, _plant_settings(designed.plant, settings, keep_modes)
             where = ("a modal model" if designed.plant.mount == "modal"
@@ -214,22 +214,24 @@ def _embedded_modal(plant, source: str):
     from waveabsorb.modal.parse import parse_modal
 
     try:
-        return parse_modal(tomllib.loads(plant.config_toml).get("modal"))
+        model = parse_modal(tomllib.loads(plant.config_toml).get("modal"))
     except (ValueError, tomllib.TOMLDecodeError) as exc:
         raise ValueError(f"{source}: plant.config_toml: {exc}") from None
+    if plant.modes > model.n_modes:  # else the loop's refusal would name a --modes not given
+        raise ValueError(f"{source}: plant.loop.modes = {plant.modes}, but plant.config_toml's "
+                         f"modal model has {model.n_modes} modes")  # fmt: skip
+    return model
 
 
-def _same_modal(modal, plant) -> bool:
+def _same_modal(modal, plant, source: str) -> bool:
     """Whether a controller file's plant is this modal model (the same modes, inputs and
-    outputs, whatever its name or the file's layout)."""
+    outputs, whatever its name or the file's layout). A broken embedded model is refused
+    (naming ``source``), with a config as without one: it is no "other model"."""
     from dataclasses import replace
 
     if plant.mount != "modal":
         return False
-    try:
-        embedded = _embedded_modal(plant, "")
-    except ValueError:
-        return False
+    embedded = _embedded_modal(plant, source)
     return replace(embedded, name="-") == replace(modal, name="-")
 
 

@@ -11,8 +11,10 @@ import numpy as np
 from waveabsorb.experiment.frf import MAX_MODES, FrfEstimate, fitted_estimate
 
 MIN_POINTS_PER_MODE = 4
-"""Fewest frequencies in the band per fitted mode (its pole, residue, and the residual terms
-shared by all need at least that many equations)."""
+"""Fewest frequencies in the band per fitted mode (its pole and residue), beside the
+:data:`RESIDUAL_POINTS` of the residual terms all modes share."""
+RESIDUAL_POINTS = 2
+"""The residual constant and mass line's own frequencies (the fit's 4N + 2)."""
 
 
 def fit_given_frf(
@@ -67,10 +69,14 @@ def fit_given_frf(
         raise ValueError(f"band_hz must satisfy 0 < low < high within the FRF's "
                          f"{f[0]:g}–{f[-1]:g} Hz (got {low:g}, {high:g})")  # fmt: skip
     inside = (f >= low) & (f <= high)
-    if int(inside.sum()) < MIN_POINTS_PER_MODE * int(modes):
+    # Checked here, not left to the fit: its message would advise a --segment-s a given FRF
+    # has not.
+    needed = MIN_POINTS_PER_MODE * int(modes) + RESIDUAL_POINTS
+    if int(inside.sum()) < needed:
         raise ValueError(
             f"the band {low:g}–{high:g} Hz holds {int(inside.sum())} frequencies: too few "
-            f"for {modes} modes (at least {MIN_POINTS_PER_MODE} each)"
+            f"for {modes} modes (at least {needed}: {MIN_POINTS_PER_MODE} each and "
+            f"{RESIDUAL_POINTS} for the residual terms)"
         )
     scale = float(np.max(np.abs(h[inside])))
     if not scale > 0:

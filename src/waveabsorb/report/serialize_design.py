@@ -164,6 +164,11 @@ PLANT_DESCRIPTION = (
     "([experiment.hub]; a hub root as it is), every mode, actuator to sensor, exact ZOH at "
     "loop.ts_s; commands given this file without a config analyse it"
 )
+MODAL_PLANT_DESCRIPTION = (
+    "the loop the design set was built from: the config's modal model ([modal]), every mode, "
+    "its first input driven from its first output, exact ZOH at loop.ts_s; commands given "
+    "this file without a config analyse it"
+)
 
 
 def design_plant(
@@ -232,7 +237,9 @@ def controller_document(design, plant: DesignPlant | None = None, card=None) -> 
     if card is not None:
         record["card"] = card_document(card)
     if plant is not None:
-        record["plant"] = plant.document(PLANT_DESCRIPTION)
+        # A modal design's plant is no beam on a hub: its reader is told what it is.
+        modal = plant.mount == "modal"
+        record["plant"] = plant.document(MODAL_PLANT_DESCRIPTION if modal else PLANT_DESCRIPTION)
     return record
 
 

@@ -14,7 +14,8 @@ language of :mod:`waveabsorb.robust.uncertainty`.
 
 and the loop's settings (``gain``, ``cutoff_rad_s``, ``ts_s``, ``delay_s``,
 ``clock_factor``) as for a beam. A name without ``[k]`` becomes one column per mode
-(``frequency_hz[1]`` … ``frequency_hz[n]``); a ±P % spec takes each mode's own nominal. A
+(``frequency_hz[1]`` … ``frequency_hz[n]``; ``frequency_hz`` and ``damping_ratio`` skip the
+rigid modes, at 0 Hz); a ±P % spec takes each mode's own nominal. A
 frequency interval for every mode at once is refused (it would give every mode one range),
 and so is a ±P % on a shared damping ratio whose modes' ratios differ.
 
@@ -83,12 +84,18 @@ def expand_per_mode(text: str, model: ModalDescription) -> list[str]:
     name, spec = name.strip(), spec.strip()
     if not sep or name not in PER_MODE:
         return [text]
-    if name == "frequency_hz" and ":" in spec and model.n_modes > 1:
+    modes = list(range(1, model.n_modes + 1))
+    if name != "residue_scale":
+        # A rigid mode's frequency is 0 by what it is, and its damping acts through 2ζω = 0:
+        # neither is a parameter (a ±P% of 0 is no range, and a dimension that changes no
+        # loop doubles the design set's corners). Its residues do act: residue_scale keeps it.
+        modes = [k for k in modes if model.modes[k - 1].frequency_hz > 0] or modes
+    if name == "frequency_hz" and ":" in spec and len(modes) > 1:
         raise ValueError(
             f"vary frequency_hz={spec}: one interval for every mode's frequency would give "
             "them all one range; give ±P% (each mode about its own) or frequency_hz[k]=LO:HI"
         )
-    return [f"{name}[{k}]={spec}" for k in range(1, model.n_modes + 1)]
+    return [f"{name}[{k}]={spec}" for k in modes]
 
 
 def perturbed(model: ModalDescription, names, values) -> ModalDescription:

@@ -386,7 +386,9 @@ def _check_support(uncertain: Uncertain, spec: str, option: str) -> None:
 
     valid_low, valid_high = _range(name)
     base = base_name(name)
-    open_low = name in _OPEN_AT_LOW or (base != name and base in OPEN_AT_LOW)
+    # The modal names are open by their base name, a shared one (frequency_scale) too: no
+    # beam key shares a modal base name, so one set serves both.
+    open_low = name in _OPEN_AT_LOW or base in OPEN_AT_LOW
     open_high = name in _OPEN_AT_HIGH or (base != name and base in OPEN_AT_HIGH)
     if low < valid_low or (low == valid_low and open_low):
         bound = f"{'>' if open_low else '>='} {valid_low:g}"
