@@ -432,6 +432,7 @@ def test_design_through_the_modal_model_equals_the_beam_route(tmp_path, run_cli)
         document["set"]["modes"].pop("note")
     # The set's parameter is the beam's damping_ratio, the model's damping_ratio[all]:
     text = json.dumps(modal).replace("damping_ratio[all]", "damping_ratio")
+    text = text.replace('"kind": "modal"', '"kind": "beam"')  # what the set's parameter is
     assert json.loads(text) == beam
     _controller_file_of_a_modal_design(tmp_path / "modal" / "controller.json", modal_config,
                                        run_cli)  # fmt: skip

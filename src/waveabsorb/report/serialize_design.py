@@ -50,8 +50,10 @@ def predicted_document(design) -> Document:
 
 
 def _unit(name: str) -> str:
+    name = name.split("[", 1)[0]  # a modal model's frequency_hz[3]: its base name's unit
     for suffix, unit in (("_db", "dB"), ("_pa", "Pa"), ("_kg_m2", "kg·m²"), ("_kg_m", "kg/m"),
-                         ("_kg", "kg"), ("_m4", "m⁴"), ("_s", "s"), ("_m", "m")):  # fmt: skip
+                         ("_kg", "kg"), ("_m4", "m⁴"), ("_hz", "Hz"), ("_s", "s"),
+                         ("_m", "m")):  # fmt: skip
         if name.endswith(suffix):
             return unit
     return ""
@@ -65,7 +67,8 @@ def dimensions_document(models) -> list[Document]:
     """The set's dimensions: each parameter, what it is, its range over the set's corners."""
     corners = models.values[1 : 1 + 2 ** len(models.names)]
     return [
-        {"name": name, "kind": _KINDS.get(name, "beam"), "unit": _unit(name),
+        {"name": name, "kind": _KINDS.get(name, "modal" if not models.fe_dof else "beam"),
+         "unit": _unit(name),
          "low": float(corners[:, j].min()), "high": float(corners[:, j].max()),
          "nominal": float(models.values[0, j])}
         for j, name in enumerate(models.names)
