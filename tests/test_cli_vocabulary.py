@@ -50,6 +50,7 @@ MEANINGS = {
     "--vary": "an uncertain parameter",
     "--zeros": "zeros (rad/s)",
     "--ignore-unsupported": "skip the cards waveabsorb does not read",
+    "--pairs": "its first n",
     "--actuators-from": "layered on the deck",
 }
 #: Words that name a thing: an option whose help uses them is that thing's option.

@@ -116,3 +116,34 @@ def test_two_pairs_designed_together_against_alone():
                                design.independent_damping, rtol=1e-9)  # fmt: skip
     np.testing.assert_allclose(recomputed((1.0, 1.0)), design.wave_damping, rtol=1e-9)
     assert design.joint_damping >= design.independent_damping
+
+
+def test_design_pairs_on_the_command_line(tmp_path, run_cli):
+    import json
+
+    from waveabsorb.modal.description import ModalDescription, Mode, WaveMedium
+    from waveabsorb.modal.parse import modal_toml
+
+    model = ModalDescription(
+        "two", ("a1", "a2"), ("s1", "s2"),
+        (Mode(1.0, 0.003, (0.5, 0.2), (0.5, 0.2)), Mode(4.0, 0.003, (0.4, -0.6), (0.4, -0.6)),
+         Mode(9.0, 0.003, (0.3, 0.5), (0.3, 0.5))),
+        wave_medium=WaveMedium(1.5, 0.4),
+    )  # fmt: skip
+    path = tmp_path / "two.toml"
+    path.write_text(modal_toml(model))
+    args = ["design", str(path), "--vary", "frequency_scale=0.9:1.1", "--target-modes", "2",
+            "--maxiter", "3"]  # fmt: skip
+    status, out, err = run_cli(*args, "--pairs", "2", "--json")
+    assert status == 0, err
+    document = json.loads(out)
+    assert document["models"] == 3 and len(document["joint_factors"]) == 2
+    assert document["joint_damping"] >= document["independent_damping"]
+    for extra, message in (
+        (["--pairs", "2", "--fit-order", "3"], "--fit-order would be ignored"),
+        (["--pairs", "3"], "pairs must be an integer in 1..2"),
+    ):
+        status, out, err = run_cli(*args, *extra)
+        assert status == 2 and out == "" and err.count("\n") == 1 and message in err, err
+    status, _, err = run_cli("design", str(path), "--pairs", "2")
+    assert status == 2 and "give --vary" in err

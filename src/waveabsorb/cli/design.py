@@ -273,6 +273,15 @@ def parse_weight(text: str):
     "refining again (0: the grid only checks).",
     **_library(default=_spec("refine_rounds")),
 )
+@click.option(
+    "--pairs",
+    type=int,
+    default=None,
+    metavar="N",
+    help="A modal model: choose the gain factors of its first N pairs' wave designs (each "
+    "pair alone, and together) for the least damping of modes 1..--target-modes over the "
+    "--vary set (docs/modal.md) [default: one loop].",
+)
 @out_option("controller.json")
 @force_option("a controller.json already in --out")
 @deck_options()
@@ -303,6 +312,10 @@ def design(config, fmin_hz, fmax_hz, points, method, as_json, force, **options) 
         for name in (*_DESIGN_FIELDS, "fmin_hz", "fmax_hz", "points")
         if context.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE
     }
+    if options["pairs"] is not None:
+        from waveabsorb.cli.design_table import pairs_design
+
+        return pairs_design(config, typed, options, as_json)
     if typed & set(_DESIGN_FIELDS):
         if context.get_parameter_source("method") == click.core.ParameterSource.COMMANDLINE:
             raise click.UsageError(

@@ -123,6 +123,12 @@ def design_pair_gains(
     from waveabsorb.plant.described import described_plant
     from waveabsorb.plant.sampled import _discretize
 
+    most = min(len(model.inputs), len(model.outputs))
+    if isinstance(pairs, bool) or not isinstance(pairs, int) or not 1 <= pairs <= most:
+        raise ValueError(
+            f"pairs must be an integer in 1..{most}: modal model {model.name!r} has "
+            f"{len(model.inputs)} inputs and {len(model.outputs)} outputs"
+        )
     controller = build_loop(model, settings).controller
     kappas = model.kappa_nm_s05_per_rad
     base = np.ones(pairs)
