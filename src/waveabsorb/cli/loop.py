@@ -111,9 +111,10 @@ def _pairs(model, settings, pairs: int, refused, as_json: bool) -> None:
     """``--pairs N``: the decentralized loop of a modal model's first N pairs."""
     from waveabsorb.cli.controller_plant import plant_field
     from waveabsorb.loop.pairs import pair_loop
+    from waveabsorb.modal.description import ModalDescription
     from waveabsorb.report.serialize import pairs_document
 
-    if hasattr(model, "model_dump"):
+    if not isinstance(model, ModalDescription):
         raise click.UsageError("--pairs closes a modal model's pairs; a beam has one patch")
     if any(value is not None for value in refused):
         raise click.UsageError("--pairs gives poles and damping; --gain-sweep and --out (the "

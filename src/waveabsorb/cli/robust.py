@@ -112,7 +112,9 @@ def robust(
                 raise ValueError("grid: at most two parameters (a map)")
         else:
             texts = vary
-            if not hasattr(beam, "model_dump"):  # a modal model: NAME is NAME[k] for every k
+            from waveabsorb.modal.description import ModalDescription
+
+            if isinstance(beam, ModalDescription):  # NAME is NAME[k] for every mode k
                 from waveabsorb.robust.modal_parameters import expand_per_mode
 
                 texts = [one for text in vary for one in expand_per_mode(text, beam)]

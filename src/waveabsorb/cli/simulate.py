@@ -46,6 +46,7 @@ def simulate(config, settings, disturbance_hz, amplitude_nm, csv_path, force, as
     """Response of θ to d = A sin(2πft) N·m at the actuator, without and with control."""
     from waveabsorb.cli.controller_plant import loop_plant
     from waveabsorb.loop.setup import build_loop
+    from waveabsorb.modal.description import ModalDescription
     from waveabsorb.report.files import check_file, write_atomic
     from waveabsorb.report.serialize import forced_csv, relabelled, simulate_document
     from waveabsorb.simulate.responses import forced_response
@@ -60,7 +61,8 @@ def simulate(config, settings, disturbance_hz, amplitude_nm, csv_path, force, as
         setup.plant, setup.controller, disturbance_hz, amplitude_nm=amplitude_nm
     )
     document = simulate_document(settings, response)
-    units = getattr(beam, "input_unit", "N·m"), getattr(beam, "output_unit", "rad")
+    modal = isinstance(beam, ModalDescription)
+    units = (beam.input_unit, beam.output_unit) if modal else ("N·m", "rad")
     document = relabelled(document, *units)  # a modal model's units in the keys
     if csv_path is not None:
         document["csv"] = str(write_atomic(csv_path, forced_csv(response, units), force=force))

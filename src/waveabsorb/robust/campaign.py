@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from waveabsorb.modal.description import ModalDescription
 from waveabsorb.robust import store
 from waveabsorb.robust.evaluate import Campaign, evaluate_chunk
 from waveabsorb.robust.sampling import check_samples, chunks, grid_chunks
@@ -172,7 +173,7 @@ def run_campaign(
         raise ValueError("robust needs a sampled loop: give a sampling period")
     check_scheduler(scheduler)
     option = "vary" if grid is None else "grid"
-    modal = None if hasattr(beam, "model_dump") else beam  # a modal model: its own modes
+    modal = beam if isinstance(beam, ModalDescription) else None  # its own modes
     if modal is None:
         modes = min(settings.modes or 16, 2 * beam.n_elements + 2)
     else:

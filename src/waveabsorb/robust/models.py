@@ -29,6 +29,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from waveabsorb.modal.description import ModalDescription
 from waveabsorb.robust.members import (
     check_dimensions,
     parse_dimension,
@@ -159,7 +160,7 @@ def _uncertain(
 ) -> list[Uncertain]:  # fmt: skip
     """The set's parameters; ``implementation``: the loop dimensions of
     :mod:`~waveabsorb.robust.members` are allowed too (else only the beam varies)."""
-    modal = not hasattr(beam, "model_dump")
+    modal = isinstance(beam, ModalDescription)
     if modal and vary is None:
         raise ValueError(
             "vary: a modal model's design set has no default: give --vary (e.g. "
@@ -205,7 +206,7 @@ def set_of(
     loop dimensions (:mod:`~waveabsorb.robust.members`); ``delay_s`` is the delay of the
     rows that do not vary it (0: the rig's own, ``[experiment.hardware]
     computation_delay_s``)."""
-    if not hasattr(beam, "model_dump"):  # a modal model: its own loops, no rig
+    if isinstance(beam, ModalDescription):  # its own loops, no rig
         return _modal_set(beam, names, rows, dt, delay_s)
     from waveabsorb.experiment.rig import build_rig
 

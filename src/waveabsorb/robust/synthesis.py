@@ -49,6 +49,7 @@ from waveabsorb.controllers.fit import (
     sections_zpk,
 )
 from waveabsorb.controllers.zpk import Zpk
+from waveabsorb.modal.description import ModalDescription
 from waveabsorb.robust.design_spec import (  # noqa: F401  (re-exported)
     _DE,
     _EPIGRAPH,
@@ -314,7 +315,7 @@ def design_controller(
     from waveabsorb.waves.noncollocated import check_offset
     from waveabsorb.waves.weighted import weighted_sigma
 
-    if not hasattr(beam, "model_dump"):  # a modal model: the thesis junction, its medium
+    if isinstance(beam, ModalDescription):  # the thesis junction, its medium
         junction, medium, offset = _modal_junction(beam, spec)
     else:
         if beam.patch is None:

@@ -37,11 +37,11 @@ import numpy as np
 
 from waveabsorb._checks import _plain, check_unique, plain_numbers  # noqa: F401 (re-exported)
 from waveabsorb.controllers.laws import CUTOFF_LIMITS_RAD_S, MAX_GAIN
+from waveabsorb.modal.description import ModalDescription
 from waveabsorb.plant.delay import DELAY_SNAP_PERIODS, MAX_DELAY_SAMPLES
 
 if TYPE_CHECKING:
     from waveabsorb.beam.description import Beam
-    from waveabsorb.modal.description import ModalDescription
 
 MAX_TS_S = math.pi / CUTOFF_LIMITS_RAD_S[0]
 """The longest sampling period (s), π / 1e-6 rad/s ≈ 3.1e6 s: beyond it the Nyquist
@@ -154,7 +154,7 @@ _PATH = re.compile(r"^(lumped_masses)\[(\d+)\]\.(mass_kg|rotary_inertia_kg_m2)$"
 def parameter_names(beam: Beam | ModalDescription) -> list[str]:
     """Every parameter of this beam (or modal model: :mod:`.modal_parameters`) and loop
     that may vary."""
-    if not hasattr(beam, "model_dump"):  # a modal model
+    if isinstance(beam, ModalDescription):
         from waveabsorb.robust.modal_parameters import modal_parameter_names
 
         return [*modal_parameter_names(beam), *LOOP_PARAMETERS]
@@ -173,7 +173,7 @@ def nominal_value(beam: Beam, name: str, loop: dict[str, float]) -> float:
         return float(loop.get(name, 1.0))
     if name in LOOP_PARAMETERS:
         return float(loop[name])
-    if not hasattr(beam, "model_dump"):  # a modal model
+    if isinstance(beam, ModalDescription):
         from waveabsorb.robust.modal_parameters import modal_nominal
 
         return modal_nominal(beam, name)
