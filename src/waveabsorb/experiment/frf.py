@@ -226,12 +226,7 @@ def estimate_frf(
     _, y = check_record(time_s, output_signal)
     rate = 1.0 / float(np.mean(np.diff(t)))
     duration = t[-1] - t[0]
-    if (
-        isinstance(modes, bool)
-        or not isinstance(modes, int | np.integer)
-        or not (1 <= modes <= MAX_MODES)
-    ):
-        raise ValueError(f"modes must be an integer in 1..{MAX_MODES} (got {shown(modes)})")
+    modes = check_modes(modes)
     if segment_s is None:
         segment_s = duration / DEFAULT_SEGMENTS
     per_segment, segments = _check_segment(segment_s, t.size, rate)
@@ -260,9 +255,20 @@ def estimate_frf(
             f"(got {shown(tuple(band_hz))})"
         )
     return fitted_estimate(
-        frequency, unit_h1, coherence, (low, high), int(modes), ratio, names, rate,
+        frequency, unit_h1, coherence, (low, high), modes, ratio, names, rate,
         per_segment / rate, segments, stability_orders,
     )  # fmt: skip
+
+
+def check_modes(modes) -> int:
+    """The fit's number of resonances ``modes``, checked: 1 … :data:`MAX_MODES`."""
+    if (
+        isinstance(modes, bool)
+        or not isinstance(modes, int | np.integer)
+        or not (1 <= modes <= MAX_MODES)
+    ):
+        raise ValueError(f"modes must be an integer in 1..{MAX_MODES} (got {shown(modes)})")
+    return int(modes)
 
 
 def fitted_estimate(
@@ -284,7 +290,7 @@ def fitted_estimate(
     low, high = band_hz
     inside = (frequency >= low) & (frequency <= high)
     omega = 2.0 * np.pi * frequency[inside]
-    unit_model = vector_fit(omega, unit_h[inside], int(modes), weights=coherence[inside])
+    unit_model = vector_fit(omega, unit_h[inside], modes, weights=coherence[inside])
     h1 = unit_h * ratio
     model = PoleResidueFit(
         unit_model.poles_rad_s, unit_model.residues * ratio, unit_model.constant * ratio,

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from waveabsorb.experiment.frf import MAX_MODES, FrfEstimate, fitted_estimate
+from waveabsorb.experiment.frf import FrfEstimate, check_modes, fitted_estimate
 
 MIN_POINTS_PER_MODE = 4
 """Fewest frequencies in the band per fitted mode (its pole and residue), beside the
@@ -58,12 +58,7 @@ def fit_given_frf(
         raise ValueError("the FRF has a frequency or a value that is not a finite number")
     if f[0] < 0 or np.any(np.diff(f) <= 0):
         raise ValueError("the FRF's frequencies must be ≥ 0 and strictly ascending")
-    if (
-        isinstance(modes, bool)
-        or not isinstance(modes, int | np.integer)
-        or not (1 <= modes <= MAX_MODES)
-    ):
-        raise ValueError(f"modes must be an integer in 1..{MAX_MODES} (got {modes!r})")
+    modes = check_modes(modes)
     low, high = band_hz if band_hz is not None else (float(f[f > 0][0]), float(f[-1]))
     if not (0.0 < low < high and low <= f[-1] and high >= f[0]):
         raise ValueError(f"band_hz must satisfy 0 < low < high within the FRF's "
@@ -71,7 +66,7 @@ def fit_given_frf(
     inside = (f >= low) & (f <= high)
     # Checked here, not left to the fit: its message would advise a --segment-s a given FRF
     # has not.
-    needed = MIN_POINTS_PER_MODE * int(modes) + RESIDUAL_POINTS
+    needed = MIN_POINTS_PER_MODE * modes + RESIDUAL_POINTS
     if int(inside.sum()) < needed:
         raise ValueError(
             f"the band {low:g}–{high:g} Hz holds {int(inside.sum())} frequencies: too few "
@@ -82,5 +77,5 @@ def fit_given_frf(
     if not scale > 0:
         raise ValueError("the FRF is zero in the band: there is no response to fit")
     return fitted_estimate(f, h / scale, np.ones(f.size), (float(low), float(high)),
-                           int(modes), scale, names, math.nan, math.nan, 0,
+                           modes, scale, names, math.nan, math.nan, 0,
                            stability_orders)  # fmt: skip
