@@ -78,6 +78,42 @@ def closed_matrix(plant_ss, controller_ss) -> np.ndarray:
     return a
 
 
+def check_pairs(model: ModalDescription, pairs: int) -> None:
+    """Refuse a pair count outside 1 … min(inputs, outputs) of ``model``."""
+    most = min(len(model.inputs), len(model.outputs))
+    if isinstance(pairs, bool) or not isinstance(pairs, int) or not 1 <= pairs <= most:
+        raise ValueError(
+            f"pairs must be an integer in 1..{most}: modal model {model.name!r} has "
+            f"{len(model.inputs)} inputs and {len(model.outputs)} outputs"
+        )
+
+
+def pair_scales(model: ModalDescription, settings, pairs: int) -> np.ndarray:
+    """Each pair's factor on the loop's controller (the first pair's): κₖ/κ₁ where the
+    model gives a κ per input and the law is one of κ (not a rational or designed one),
+    else 1."""
+    from waveabsorb.controllers.laws import ROOT_LAWS
+
+    kappas = model.kappa_nm_s05_per_rad
+    if kappas is None or settings.law in ROOT_LAWS:
+        return np.ones(pairs)
+    return np.asarray(kappas[:pairs]) / kappas[0]
+
+
+def pairs_plant(model: ModalDescription, settings, pairs: int, modes: int | None = None):
+    """The plant of ``model``'s first ``pairs`` inputs and outputs (``modes`` kept: all by
+    default), sampled as the loop's settings say (continuous for ``settings.dt = None``)."""
+    from waveabsorb.plant.described import described_plant
+    from waveabsorb.plant.sampled import _discretize
+
+    plant = described_plant(model, modes, inputs=model.inputs[:pairs],
+                            outputs=model.outputs[:pairs])  # fmt: skip
+    if settings.dt is None:
+        return plant
+    return _discretize(plant, settings.dt, settings.plant_discretization,
+                       delay_s=settings.delay_s)  # fmt: skip
+
+
 def pair_loop(model: ModalDescription, settings, pairs: int) -> PairedLoop:
     """Close the first ``pairs`` (input k, output k) of ``model`` with the loop's controller.
 
@@ -99,30 +135,13 @@ def pair_loop(model: ModalDescription, settings, pairs: int) -> PairedLoop:
     ValueError
         Too many pairs, or a setting the single loop refuses.
     """
-    from waveabsorb.controllers.laws import ROOT_LAWS
     from waveabsorb.loop.setup import build_loop
-    from waveabsorb.plant.described import described_plant
-    from waveabsorb.plant.sampled import DiscreteModalPlant, _discretize
 
-    most = min(len(model.inputs), len(model.outputs))
-    if isinstance(pairs, bool) or not isinstance(pairs, int) or not 1 <= pairs <= most:
-        raise ValueError(
-            f"pairs must be an integer in 1..{most}: modal model {model.name!r} has "
-            f"{len(model.inputs)} inputs and {len(model.outputs)} outputs"
-        )
+    check_pairs(model, pairs)
     setup = build_loop(model, settings)  # the law, checked as for one pair
-    continuous = described_plant(model, setup.plant.n_modes, inputs=model.inputs[:pairs],
-                                 outputs=model.outputs[:pairs])  # fmt: skip
-    sampled = isinstance(setup.plant, DiscreteModalPlant)
-    plant = continuous
-    if sampled:
-        plant = _discretize(continuous, settings.dt, settings.plant_discretization,
-                            delay_s=settings.delay_s)  # fmt: skip
-    scales = np.ones(pairs)
-    kappas = model.kappa_nm_s05_per_rad
-    if kappas is not None and setup.law is not None and settings.law not in ROOT_LAWS:
-        scales = np.asarray(kappas[:pairs]) / kappas[0]  # each pair at its own κ
+    plant = pairs_plant(model, settings, pairs, setup.plant.n_modes)
+    scales = pair_scales(model, settings, pairs)
     a = closed_matrix(plant.state_space(), decentralized(setup.controller, scales))
-    analysis = described_poles(np.linalg.eigvals(a), plant, settings.dt if sampled else None)
+    analysis = described_poles(np.linalg.eigvals(a), plant, settings.dt)
     return PairedLoop(tuple(zip(model.inputs[:pairs], model.outputs[:pairs], strict=True)),
                       analysis)  # fmt: skip

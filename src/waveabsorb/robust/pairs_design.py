@@ -117,34 +117,25 @@ def design_pair_gains(
     """
     from scipy.optimize import differential_evolution, minimize_scalar
 
-    from waveabsorb.controllers.laws import ROOT_LAWS
-    from waveabsorb.loop.pairs import closed_matrix, decentralized
+    from waveabsorb.loop.pairs import (
+        check_pairs,
+        closed_matrix,
+        decentralized,
+        pair_scales,
+        pairs_plant,
+    )
     from waveabsorb.loop.setup import build_loop
-    from waveabsorb.plant.described import described_plant
-    from waveabsorb.plant.sampled import _discretize
 
-    most = min(len(model.inputs), len(model.outputs))
-    if isinstance(pairs, bool) or not isinstance(pairs, int) or not 1 <= pairs <= most:
-        raise ValueError(
-            f"pairs must be an integer in 1..{most}: modal model {model.name!r} has "
-            f"{len(model.inputs)} inputs and {len(model.outputs)} outputs"
-        )
+    check_pairs(model, pairs)
     controller = build_loop(model, settings).controller
-    kappas = model.kappa_nm_s05_per_rad
-    base = np.ones(pairs)
-    if kappas is not None and settings.law not in ROOT_LAWS:
-        base = np.asarray(kappas[:pairs]) / kappas[0]
+    base = pair_scales(model, settings, pairs)
     loops = []
     for member in _members(model, vary, settings.dt):
         omega = member.natural_frequencies_rad_s
         elastic = omega[omega > 0]
         if elastic.size <= modes:
             raise ValueError(f"modes = {modes}: the model needs more elastic modes than that")
-        plant = described_plant(member, inputs=member.inputs[:pairs],
-                                outputs=member.outputs[:pairs])  # fmt: skip
-        if settings.dt is not None:
-            plant = _discretize(plant, settings.dt, settings.plant_discretization,
-                                delay_s=settings.delay_s)  # fmt: skip
+        plant = pairs_plant(member, settings, pairs)
         edge = float(np.sqrt(elastic[modes - 1] * elastic[modes]))
         loops.append((plant.state_space(), edge))
 
