@@ -366,10 +366,25 @@ def load_modal(path: str | Path | None):
     return _only_table(path, "modal", parse_modal)
 
 
+def parse_modal_config(text: str, source: str):
+    """The modal model of a ``[modal]`` config's text, checked as :func:`load_modal` checks
+    a file's (a controller file's embedded plant; a text without ``[modal]`` is refused)."""
+    from waveabsorb.modal.parse import parse_modal
+
+    model = _table_in(text, source, "modal", parse_modal)
+    if model is None:
+        raise ConfigError(f"{source}: no [modal] table")
+    return model
+
+
 def _only_table(path: str | Path, key: str, parse):
-    """``parse`` of a config's ``[key]`` table, ``None`` if it has none; a table beside it
-    or a value ``parse`` refuses is a ConfigError naming the file."""
-    text, source = _config_text(path)  # a stream's text is kept for the other loaders
+    """``parse`` of a config's ``[key]`` table, ``None`` if it has none (:func:`_table_in`)."""
+    return _table_in(*_config_text(path), key, parse)  # a stream's text is kept for the rest
+
+
+def _table_in(text: str, source: str, key: str, parse):
+    """``parse`` of a config text's ``[key]`` table, ``None`` if it has none; a table beside
+    it or a value ``parse`` refuses is a ConfigError naming ``source``."""
     data = _toml_table(text, source)
     if key not in data:
         return None

@@ -208,15 +208,11 @@ def loop_plant(config, settings, *, keep_modes: bool = True, command: str = ""):
 
 
 def _embedded_modal(plant, source: str):
-    """The modal model a controller file's plant embeds (its ``config_toml``), checked."""
-    import tomllib
+    """The modal model a controller file's plant embeds (its ``config_toml``), checked as a
+    config is."""
+    from waveabsorb.config import parse_modal_config
 
-    from waveabsorb.modal.parse import parse_modal
-
-    try:
-        model = parse_modal(tomllib.loads(plant.config_toml).get("modal"))
-    except (ValueError, tomllib.TOMLDecodeError) as exc:
-        raise ValueError(f"{source}: plant.config_toml: {exc}") from None
+    model = parse_modal_config(plant.config_toml, f"{source}: plant.config_toml")
     if plant.modes > model.n_modes:  # else the loop's refusal would name a --modes not given
         raise ValueError(f"{source}: plant.loop.modes = {plant.modes}, but plant.config_toml's "
                          f"modal model has {model.n_modes} modes")  # fmt: skip
