@@ -61,7 +61,7 @@ def modal_parameter_names(model: ModalDescription) -> list[str]:
 
 def modal_nominal(model: ModalDescription, name: str) -> float:
     """The model's value of ``name`` (factors: 1)."""
-    if name in ("frequency_scale",) or base_name(name) == "residue_scale":
+    if name == "frequency_scale" or base_name(name) == "residue_scale":
         return 1.0
     if name == "damping_ratio[all]":
         ratios = {m.damping_ratio for m in model.modes}

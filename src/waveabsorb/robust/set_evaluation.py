@@ -121,10 +121,10 @@ def _stable_at(plant, controller: Zpk, gain: float) -> bool:
     """Whether the loop closed by ``gain``·controller is stable (its spectral radius alone)."""
     from waveabsorb.loop.assembly import close_loop
 
-    poles = np.linalg.eigvals(close_loop(plant, controller, gain).a)
-    if getattr(plant, "dt", None) is None:
-        return bool(np.all(poles.real < 0))
-    return bool(np.all(np.abs(poles) < 1.0))
+    loop = close_loop(plant, controller, gain)
+    if loop.dt is None:
+        return bool(np.all(loop.poles.real < 0))
+    return bool(np.all(np.abs(loop.poles) < 1.0))
 
 
 def _margin_db(
