@@ -121,17 +121,11 @@ def test_two_pairs_designed_together_against_alone():
 def test_design_pairs_on_the_command_line(tmp_path, run_cli):
     import json
 
-    from waveabsorb.modal.description import ModalDescription, Mode, WaveMedium
+    from tests.test_modal_model import TWO_PAIRS
     from waveabsorb.modal.parse import modal_toml
 
-    model = ModalDescription(
-        "two", ("a1", "a2"), ("s1", "s2"),
-        (Mode(1.0, 0.003, (0.5, 0.2), (0.5, 0.2)), Mode(4.0, 0.003, (0.4, -0.6), (0.4, -0.6)),
-         Mode(9.0, 0.003, (0.3, 0.5), (0.3, 0.5))),
-        wave_medium=WaveMedium(1.5, 0.4),
-    )  # fmt: skip
     path = tmp_path / "two.toml"
-    path.write_text(modal_toml(model))
+    path.write_text(modal_toml(TWO_PAIRS))
     args = ["design", str(path), "--vary", "frequency_scale=0.9:1.1", "--target-modes", "2",
             "--maxiter", "3"]  # fmt: skip
     status, out, err = run_cli(*args, "--pairs", "2", "--json")
